@@ -1,0 +1,28 @@
+# wheelgp: Gaussian-process models for wheel locomotion, from raw runs to every thesis result.
+# `snakemake -j2` rebuilds everything for config/config.yaml; see README.md.
+
+
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+report: "workflow/report/workflow.rst"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/ingest.smk"
+include: "workflow/rules/features.smk"
+include: "workflow/rules/split.smk"
+include: "workflow/rules/pca.smk"
+include: "workflow/rules/eda.smk"
+
+
+rule all:
+    input:
+        get_final_output(),
+    default_target: True

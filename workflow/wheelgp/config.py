@@ -1,0 +1,138 @@
+"""Study configuration: schema validation with defaults and errors that name the key.
+
+The schema (``workflow/schemas/config.schema.yaml``) fixes every key and its
+default with ``additionalProperties: false``, so a typo is an error rather
+than a silently ignored setting. Method settings are free-form in the schema
+and checked here against the library's own defaults, so the list of valid
+keys lives next to the code that reads them.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import jsonschema
+import yaml
+
+SCHEMA_PATH = Path(__file__).resolve().parents[1] / "schemas" / "config.schema.yaml"
+DATASET_SOURCES = ("simulate", "runs", "table")
+
+
+class ConfigError(ValueError):
+    """A configuration problem, with the dotted key path in the message."""
+
+
+def _with_defaults(validator_class):
+    validate_properties = validator_class.VALIDATORS["properties"]
+
+    def set_defaults(validator, properties, instance, schema):
+        if isinstance(instance, dict):
+            for name, subschema in properties.items():
+                if "default" in subschema and name not in instance:
+                    instance[name] = copy.deepcopy(subschema["default"])
+        yield from validate_properties(validator, properties, instance, schema)
+
+    return jsonschema.validators.extend(validator_class, {"properties": set_defaults})
+
+
+_Validator = _with_defaults(jsonschema.Draft202012Validator)
+
+
+def _key(path) -> str:
+    return ".".join(str(p) for p in path) or "<top level>"
+
+
+def _describe(error: jsonschema.ValidationError) -> str:
+    where = _key(error.absolute_path)
+    if error.validator == "additionalProperties":
+        allowed = sorted(error.schema.get("properties", {}))
+        unknown = sorted(set(error.instance) - set(allowed))
+        keys = ", ".join(f"'{_key([*error.absolute_path, k])}'" for k in unknown)
+        hint = f" (allowed here: {', '.join(allowed)})" if allowed else ""
+        return f"config: unknown key {keys}{hint}"
+    if error.validator == "oneOf" and error.absolute_path and error.absolute_path[0] == "datasets":
+        given = [s for s in DATASET_SOURCES if s in error.instance]
+        return (
+            f"config: {where} must have exactly one of {', '.join(DATASET_SOURCES)}"
+            f" (found: {', '.join(given) or 'none'})"
+        )
+    if error.validator == "propertyNames":
+        return f"config: {where}: name {error.instance!r} must match {error.validator_value}"
+    return f"config: {where}: {error.message}"
+
+
+def validate_config(config: dict, schema_path: str | Path = SCHEMA_PATH) -> dict:
+    """Validate ``config`` in place, fill in defaults, and return it.
+
+    Raises :class:`ConfigError` whose message names the offending key.
+    """
+    schema = yaml.safe_load(Path(schema_path).read_text())
+    errors = sorted(_Validator(schema).iter_errors(config), key=lambda e: list(e.absolute_path))
+    if errors:
+        # The deepest error is the most specific one (oneOf reports its branches too).
+        error = max(errors, key=lambda e: len(e.absolute_path))
+        if any(e.validator == "additionalProperties" for e in errors):
+            error = next(e for e in errors if e.validator == "additionalProperties")
+        raise ConfigError(_describe(error))
+    _check_split(config["split"])
+    _check_method_settings(config)
+    return config
+
+
+def _check_split(split: dict) -> None:
+    total = split["train"] + split["validation"] + split["test"]
+    if abs(total - 1.0) > 1e-9:
+        raise ConfigError(
+            f"config: split.train + split.validation + split.test must be 1, got {total:g}"
+        )
+
+
+def _unknown_settings(given: dict, defaults: dict, where: str) -> None:
+    unknown = sorted(set(given) - set(defaults))
+    if unknown:
+        raise ConfigError(
+            f"config: unknown key '{where}.{unknown[0]}' (allowed here: {', '.join(sorted(defaults))})"
+        )
+
+
+def _check_method_settings(config: dict) -> None:
+    from wheelgp.evaluate import DEFAULT_EVALUATION_SETTINGS
+    from wheelgp.search import DEFAULT_SETTINGS, METHODS
+
+    for name, entry in config["search"]["methods"].items():
+        algorithm = entry.get("algorithm", name)
+        if algorithm not in METHODS:
+            raise ConfigError(
+                f"config: search.methods.{name}: unknown algorithm {algorithm!r}"
+                f" (known: {', '.join(METHODS)})"
+            )
+        _unknown_settings(
+            entry["settings"], DEFAULT_SETTINGS[algorithm], f"search.methods.{name}.settings"
+        )
+    every_setting = {k: v for s in DEFAULT_SETTINGS.values() for k, v in s.items()}
+    _unknown_settings(config["search"]["defaults"], every_setting, "search.defaults")
+    _unknown_settings(
+        config["evaluate"]["settings"], DEFAULT_EVALUATION_SETTINGS, "evaluate.settings"
+    )
+
+
+def method_settings(config: dict, name: str) -> tuple[str, dict]:
+    """The library algorithm and its full settings for search entry ``name``."""
+    from wheelgp.search import DEFAULT_SETTINGS
+
+    entry = config["search"]["methods"][name]
+    algorithm = entry.get("algorithm", name)
+    defaults = DEFAULT_SETTINGS[algorithm]
+    shared = {k: v for k, v in config["search"]["defaults"].items() if k in defaults}
+    return algorithm, {**defaults, **shared, **entry["settings"]}
+
+
+def load_config(path: str | Path) -> dict:
+    """Read a YAML study file and validate it."""
+    path = Path(path)
+    try:
+        config = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"config: {path}: not valid YAML ({exc})") from None
+    return validate_config(config)

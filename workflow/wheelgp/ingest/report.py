@@ -1,0 +1,38 @@
+"""The ingest report: what was read, what was kept, what was quarantined and why."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from wheelgp.contract import RUN_ID
+from wheelgp.ingest.runs import IngestResult
+from wheelgp.io import markdown_table
+
+
+def ingest_report(dataset: str, source: str, result: IngestResult) -> tuple[dict, str]:
+    """A JSON-able summary and its Markdown rendering."""
+    rows = result.table.groupby(RUN_ID).size()
+    summary = {
+        "dataset": dataset,
+        "source": source,
+        "runs_accepted": len(result.accepted),
+        "runs_quarantined": len(result.quarantined),
+        "rows": int(len(result.table)),
+        "rows_per_run": {"min": int(rows.min()), "max": int(rows.max())},
+        "columns": [c for c in result.table.columns],
+        "layouts": dict(sorted(result.layouts.items())),
+        "quarantined": result.quarantined,
+    }
+    lines = [
+        f"# Ingest report: {dataset}",
+        "",
+        f"* source: {source}",
+        f"* runs accepted: {summary['runs_accepted']}",
+        f"* runs quarantined: {summary['runs_quarantined']}",
+        f"* rows: {summary['rows']} ({rows.min()}-{rows.max()} per run)",
+        f"* height-map layouts read: {summary['layouts']}",
+        "",
+    ]
+    if result.quarantined:
+        lines += ["## Quarantined", "", markdown_table(pd.DataFrame(result.quarantined))]
+    return summary, "\n".join(lines) + "\n"
