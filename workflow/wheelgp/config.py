@@ -92,7 +92,8 @@ def _unknown_settings(given: dict, defaults: dict, where: str) -> None:
     unknown = sorted(set(given) - set(defaults))
     if unknown:
         raise ConfigError(
-            f"config: unknown key '{where}.{unknown[0]}' (allowed here: {', '.join(sorted(defaults))})"
+            f"config: unknown key '{where}.{unknown[0]}'"
+            f" (allowed here: {', '.join(sorted(defaults))})"
         )
 
 

@@ -174,7 +174,9 @@ def _height_map(path: Path, table: pa.Table) -> np.ndarray:
             )
         if column.null_count:
             i = int(np.flatnonzero(column.is_null().to_numpy(zero_copy_only=False))[0])
-            raise IngestError(f"ingest: {path} {_row(path, i)} column {HEIGHT_MAP_LIST_COLUMN}: empty")
+            raise IngestError(
+                f"ingest: {path} {_row(path, i)} column {HEIGHT_MAP_LIST_COLUMN}: empty"
+            )
         flat = column.flatten().to_numpy(zero_copy_only=False).astype(np.float32, copy=False)
         maps = flat.reshape(len(column), HEIGHT_MAP_SIZE)
         bad = np.argwhere(~np.isfinite(maps))

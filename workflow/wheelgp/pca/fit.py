@@ -38,7 +38,9 @@ class PCAModel:
         """Principal-component scores of ``frame`` (the first ``keep``, default the threshold's)."""
         keep = self.n_components if keep is None else keep
         scores = self.pca.transform(self.scaler.transform(frame[self.features].to_numpy()))
-        return pd.DataFrame(scores[:, :keep], columns=self.component_names[:keep], index=frame.index)
+        return pd.DataFrame(
+            scores[:, :keep], columns=self.component_names[:keep], index=frame.index
+        )
 
     def explained_variance(self) -> pd.DataFrame:
         ratio = self.pca.explained_variance_ratio_
@@ -64,4 +66,6 @@ def fit_pca(train: pd.DataFrame, features: list[str], threshold: float) -> PCAMo
     scaler = StandardScaler().fit(X)
     # svd_solver="full" is deterministic; the sign convention is sklearn's svd_flip.
     pca = PCA(svd_solver="full").fit(scaler.transform(X))
-    return PCAModel(features, scaler, pca, components_for_threshold(pca.explained_variance_ratio_, threshold))
+    return PCAModel(
+        features, scaler, pca, components_for_threshold(pca.explained_variance_ratio_, threshold)
+    )

@@ -1,0 +1,59 @@
+# wheelgp default study: simulated TerRA-like and SCM-like runs, every thesis stage.
+# Every key is explained in config/README.md; the schema with all defaults is
+# workflow/schemas/config.schema.yaml (an unknown key is an error).
+
+datasets:
+  terra:
+    label: TerRA-like (low fidelity)
+    simulate:
+      fidelity: terra        # one-point Bekker/Wong-Reece model, vectorised over runs
+      runs: 200              # the thesis used 500 per fidelity (config/thesis.yaml)
+      seed: 1                # same seed as scm: run i of both datasets shares its scenario
+      soil_mode: narrow      # one nominal simulant +-5 % (wide: the full parameter ranges)
+  scm:
+    label: SCM-like (medium fidelity)
+    simulate:
+      fidelity: scm          # soil-node grid with ruts and bulldozing
+      runs: 80               # fewer medium-fidelity runs than low-fidelity, as in the thesis
+      seed: 1
+      soil_mode: narrow
+
+target: force_x              # traction force, the thesis's target
+
+ingest:
+  on_error: fail             # or quarantine: skip bad runs and list them in the ingest report
+
+features:
+  near_zero_std: 0.005       # drop columns with std <= this (the thesis: std rounding to 0.00)
+  leak_columns: [force_y, force_z, torque_x, torque_y, torque_z]
+
+split:                       # by run, seeded; proportions exact to the run
+  train: 0.7
+  validation: 0.2
+  test: 0.1
+  seed: 42
+
+pca:
+  variance_threshold: 0.8    # components kept (thesis section 3.5.2: 80 %)
+
+eda:
+  tsne_sample: 1000          # training rows embedded by t-SNE (perplexity 40, 1000 iterations)
+
+model:
+  inputs: features           # GP inputs: the filtered features, or `pca` for the kept components
+
+search:
+  seed: 0
+  defaults: {}
+  methods:                   # name: {algorithm: <wheelgp.search.METHODS>, settings: {...}}
+    halving: {}
+    pc_compare: {}
+    greedy_bic: {}
+    forward_bic: {}
+    greedy_aic: {}
+    subset_bic: {}
+    compositional: {}
+
+evaluate:
+  seed: 0
+  settings: {}

@@ -1,0 +1,13 @@
+# The thesis's scale: 500 simulated runs per fidelity (section 3.4.1). Expect tens of minutes.
+#   snakemake -j2 --configfile config/thesis.yaml
+
+datasets:
+  terra:
+    label: TerRA-like (low fidelity)
+    simulate: {fidelity: terra, runs: 500, seed: 1}
+  scm:
+    label: SCM-like (medium fidelity)
+    simulate: {fidelity: scm, runs: 500, seed: 1}
+
+eda:
+  tsne_sample: 2000

@@ -1,0 +1,54 @@
+"""Shared fixtures: run files in the data contract, written by the tests themselves."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from wheelgp.contract import (
+    HEIGHT_MAP_COLUMNS,
+    HEIGHT_MAP_LIST_COLUMN,
+    HEIGHT_MAP_SIZE,
+    KINEMATIC_COLUMNS,
+)
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def run_frame(rows: int = 151, seed: int = 0) -> tuple[pd.DataFrame, np.ndarray]:
+    """Kinematics (18 float columns) and height maps (rows x 4096 float32) of a fake run."""
+    rng = np.random.default_rng(seed)
+    kinematics = pd.DataFrame(
+        rng.normal(size=(rows, len(KINEMATIC_COLUMNS))), columns=KINEMATIC_COLUMNS
+    )
+    height_map = rng.normal(scale=1e-3, size=(rows, HEIGHT_MAP_SIZE)).astype(np.float32)
+    return kinematics, height_map
+
+
+def write_run(path: Path, kinematics: pd.DataFrame, height_map: np.ndarray) -> Path:
+    """Write a run in the layout its suffix implies (CSV: hm_ columns; Parquet: list column)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix == ".csv":
+        hm = pd.DataFrame(height_map, columns=HEIGHT_MAP_COLUMNS)
+        pd.concat([kinematics, hm], axis=1).to_csv(path, index=False)
+    else:
+        table = pa.Table.from_pandas(kinematics, preserve_index=False).append_column(
+            HEIGHT_MAP_LIST_COLUMN,
+            pa.FixedSizeListArray.from_arrays(pa.array(height_map.reshape(-1)), HEIGHT_MAP_SIZE),
+        )
+        pq.write_table(table, path)
+    return path
+
+
+@pytest.fixture
+def run_folder(tmp_path):
+    """A folder of 6 valid Parquet runs, run_0000 ... run_0005."""
+    folder = tmp_path / "runs"
+    for i in range(6):
+        write_run(folder / f"run_{i:04d}.parquet", *run_frame(seed=i))
+    return folder

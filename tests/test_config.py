@@ -1,0 +1,103 @@
+"""The study config: defaults from the schema, and errors that name the key."""
+
+import copy
+
+import pytest
+import yaml
+from conftest import REPO
+
+from wheelgp.config import ConfigError, load_config, method_settings, validate_config
+
+MINIMAL = {"datasets": {"terra": {"simulate": {"fidelity": "terra"}}}}
+
+
+def config(**overrides):
+    data = copy.deepcopy(MINIMAL)
+    data.update(overrides)
+    return data
+
+
+@pytest.mark.parametrize("name", ["config.yaml", "smoke.yaml", "thesis.yaml"])
+def test_shipped_configs_are_valid(name):
+    loaded = load_config(REPO / "config" / name)
+    assert set(loaded["datasets"]) == {"terra", "scm"}
+
+
+def test_defaults_are_filled_in():
+    loaded = validate_config(config())
+    assert loaded["split"] == {"train": 0.7, "validation": 0.2, "test": 0.1, "seed": 42}
+    assert loaded["datasets"]["terra"]["simulate"]["runs"] == 100
+    assert loaded["features"]["leak_columns"][-1] == "torque_z"
+    assert "compositional" in loaded["search"]["methods"]
+
+
+def test_unknown_top_level_key_is_named():
+    with pytest.raises(ConfigError, match=r"unknown key 'splitt'"):
+        validate_config(config(splitt={"seed": 1}))
+
+
+def test_mistyped_nested_key_is_named_with_its_path():
+    data = config()
+    data["datasets"]["terra"]["simulate"]["runz"] = 3
+    with pytest.raises(
+        ConfigError,
+        match=r"unknown key 'datasets.terra.simulate.runz' \(allowed here: fidelity, format, runs",
+    ):
+        validate_config(data)
+
+
+def test_wrong_type_names_the_key():
+    with pytest.raises(ConfigError, match=r"config: split.seed: 'abc' is not of type 'integer'"):
+        validate_config(config(split={"seed": "abc"}))
+
+
+def test_dataset_needs_exactly_one_source():
+    data = config()
+    data["datasets"]["terra"]["table"] = {"path": "x.csv", "target": "y"}
+    with pytest.raises(
+        ConfigError,
+        match=r"datasets.terra must have exactly one of simulate, runs, table \(found: simulate, table\)",
+    ):
+        validate_config(data)
+
+
+def test_split_fractions_must_sum_to_one():
+    with pytest.raises(ConfigError, match="must be 1, got 1.1"):
+        validate_config(config(split={"train": 0.8}))
+
+
+def test_unknown_method_and_setting_are_named():
+    with pytest.raises(ConfigError, match=r"search.methods.mine: unknown algorithm 'annealing'"):
+        validate_config(config(search={"methods": {"mine": {"algorithm": "annealing"}}}))
+    with pytest.raises(
+        ConfigError, match=r"unknown key 'search.methods.halving.settings.subsampel'"
+    ):
+        validate_config(config(search={"methods": {"halving": {"settings": {"subsampel": 10}}}}))
+
+
+def test_method_settings_layer_defaults_shared_and_own(tmp_path):
+    data = validate_config(
+        config(
+            search={
+                "defaults": {"subsample": 111},
+                "methods": {
+                    "fast": {"algorithm": "greedy_bic", "settings": {"subsample": 222}},
+                    "greedy_bic": {},
+                },
+            }
+        )
+    )
+    assert method_settings(data, "fast") == (
+        "greedy_bic",
+        {**method_settings(data, "greedy_bic")[1], "subsample": 222},
+    )
+    assert method_settings(data, "greedy_bic")[1]["subsample"] == 111
+
+
+def test_invalid_yaml_names_the_file(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("datasets: [unclosed")
+    with pytest.raises(ConfigError, match=r"bad.yaml: not valid YAML"):
+        load_config(path)
+    path.write_text(yaml.safe_dump(MINIMAL))
+    assert load_config(path)["datasets"]["terra"]["simulate"]["fidelity"] == "terra"

@@ -1,0 +1,105 @@
+"""Split by run, PCA on the training runs only, feature filtering with reasons."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from wheelgp.features import positional_statistics, select_features
+from wheelgp.pca import components_for_threshold, fit_pca
+from wheelgp.split import SplitError, split_by_run, split_counts
+
+THESIS = {"train": 0.7, "validation": 0.2, "test": 0.1}
+
+
+@pytest.mark.parametrize(
+    "n, expected",
+    [(3, (1, 1, 1)), (10, (7, 2, 1)), (200, (140, 40, 20)), (11, (8, 2, 1)), (57, (40, 11, 6))],
+)
+def test_split_counts_are_exact_to_the_run(n, expected):
+    counts = split_counts(n, THESIS)
+    assert tuple(counts.values()) == expected
+    assert sum(counts.values()) == n
+
+
+def test_too_few_runs_for_a_split_is_an_error():
+    with pytest.raises(
+        SplitError, match=r"split: 2 run\(s\); a 70%/20%/10% split by run needs at least 3"
+    ):
+        split_counts(2, THESIS)
+
+
+def test_no_run_is_in_two_sets_and_every_run_is_assigned():
+    ids = [f"run_{i:04d}" for i in range(53)]
+    table = split_by_run(np.repeat(ids, 151), THESIS, seed=3)
+    assert table["run_id"].is_unique
+    assert sorted(table["run_id"]) == ids
+    assert table["split"].value_counts().to_dict() == split_counts(53, THESIS)
+
+
+def test_split_is_seeded_and_order_independent():
+    ids = [f"run_{i:04d}" for i in range(30)]
+    a = split_by_run(ids, THESIS, seed=1)
+    b = split_by_run(list(reversed(ids)), THESIS, seed=1)
+    c = split_by_run(ids, THESIS, seed=2)
+    pd.testing.assert_frame_equal(a, b)
+    assert not a["split"].equals(c["split"])
+
+
+def test_components_for_threshold():
+    ratio = np.array([0.5, 0.3, 0.15, 0.05])
+    assert components_for_threshold(ratio, 0.8) == 2
+    assert components_for_threshold(ratio, 0.81) == 3
+    assert components_for_threshold(ratio, 1.0) == 4
+
+
+def test_pca_is_fitted_on_the_training_rows_only():
+    rng = np.random.default_rng(0)
+    train = pd.DataFrame(rng.normal(size=(500, 3)) * [1.0, 2.0, 3.0], columns=list("abc"))
+    shifted = train + 100.0  # a validation set far from the training mean
+    model = fit_pca(train, list("abc"), 0.8)
+    np.testing.assert_allclose(model.scaler.mean_, train.mean().to_numpy())
+    # Training scores are centred; the shifted set keeps its offset instead of being re-centred.
+    assert np.abs(model.transform(train, keep=3).mean()).max() < 1e-10
+    assert np.abs(model.transform(shifted, keep=3).mean()).max() > 1.0
+    refit = fit_pca(pd.concat([train, shifted]), list("abc"), 0.8)
+    assert not np.allclose(refit.scaler.mean_, model.scaler.mean_)
+
+
+def test_near_zero_variance_and_leaks_are_dropped_with_reasons():
+    rng = np.random.default_rng(1)
+    table = pd.DataFrame(
+        {
+            "run_id": "r",
+            "step": range(200),
+            "force_x": rng.normal(size=200),
+            "torque_y": rng.normal(size=200),
+            "coordinate_y": np.zeros(200),
+            "coordinate_z": 0.12 + rng.normal(scale=0.001, size=200),
+            "velocity_x": rng.normal(size=200),
+        }
+    )
+    chosen = select_features(table, "force_x", near_zero_std=0.005, leak_columns=["torque_y"])
+    assert chosen.features == ["velocity_x"]
+    reasons = chosen.reasons.set_index("column")["reason"]
+    assert reasons["force_x"] == "target"
+    assert reasons["torque_y"].startswith("leaks the target")
+    assert reasons["coordinate_y"].startswith("near-zero variance")
+    assert reasons["coordinate_z"].startswith("near-zero variance")
+
+
+def test_correlated_duplicate_feature_is_dropped_when_asked():
+    rng = np.random.default_rng(2)
+    x = rng.normal(size=300)
+    table = pd.DataFrame(
+        {"a": x, "b": 2 * x + 1e-3 * rng.normal(size=300), "c": rng.normal(size=300), "y": x}
+    )
+    chosen = select_features(table, "y", max_abs_correlation=0.99)
+    assert chosen.features == ["a", "c"]
+    assert "with a" in chosen.reasons.set_index("column").loc["b", "reason"]
+
+
+def test_positional_statistics_match_pandas():
+    table = pd.DataFrame({"run_id": "r", "step": range(5), "x": [1.0, 2.0, 3.0, 4.0, 10.0]})
+    stats = positional_statistics(table).set_index("column").loc["x"]
+    assert stats["mean"] == 4.0 and stats["median"] == 3.0 and stats["max"] == 10.0
+    assert stats["std"] == pytest.approx(np.std([1, 2, 3, 4, 10], ddof=1))

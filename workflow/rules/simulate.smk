@@ -1,0 +1,17 @@
+rule simulate:
+    output:
+        runs=directory("data/simulated/{dataset}"),
+    log:
+        "logs/simulate/{dataset}.log",
+    benchmark:
+        "benchmarks/simulate/{dataset}.tsv"
+    params:
+        fidelity=lambda w: dataset_config(w)["simulate"]["fidelity"],
+        n_runs=lambda w: dataset_config(w)["simulate"]["runs"],
+        seed=lambda w: dataset_config(w)["simulate"]["seed"],
+        soil_mode=lambda w: dataset_config(w)["simulate"]["soil_mode"],
+        fmt=lambda w: dataset_config(w)["simulate"]["format"],
+        n_steps=lambda w: dataset_config(w)["simulate"]["steps"],
+    threads: 2
+    script:
+        "../scripts/simulate.py"
