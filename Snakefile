@@ -25,6 +25,7 @@ include: "workflow/rules/features.smk"
 include: "workflow/rules/split.smk"
 include: "workflow/rules/pca.smk"
 include: "workflow/rules/eda.smk"
+include: "workflow/rules/search.smk"
 
 
 rule all:

@@ -11,6 +11,7 @@ except ConfigError as error:
     raise WorkflowError(str(error)) from None
 
 DATASETS = sorted(config["datasets"])
+METHODS = sorted(config["search"]["methods"])
 SPLITS = ["train", "validation", "test"]
 EDA_FIGURES = ["density", "correlation", "target_density", "tsne_2d", "tsne_3d", "scree"]
 
@@ -18,6 +19,7 @@ EDA_FIGURES = ["density", "correlation", "target_density", "tsne_2d", "tsne_3d",
 wildcard_constraints:
     dataset="|".join(re.escape(d) for d in DATASETS),
     split="|".join(SPLITS),
+    method="|".join(re.escape(m) for m in METHODS),
 
 
 def dataset_config(wildcards):
@@ -101,4 +103,5 @@ def get_final_output():
             f"results/{name}/pca/explained_variance.csv",
         ]
         outputs += eda_figures(name)
+        outputs += expand("results/{dataset}/search/{method}/kernel.json", dataset=name, method=METHODS)
     return outputs

@@ -1,0 +1,23 @@
+# Kernel search per (dataset, method): reads the training and validation splits only.
+
+
+rule search:
+    input:
+        **model_inputs("train", "validation"),
+    output:
+        kernel="results/{dataset}/search/{method}/kernel.json",
+        trace="results/{dataset}/search/{method}/trace.parquet",
+        info="results/{dataset}/search/{method}/info.json",
+    log:
+        "logs/search/{dataset}/{method}.log",
+    benchmark:
+        "benchmarks/search/{dataset}/{method}.tsv"
+    params:
+        algorithm=lambda w: method_settings(config, w.method)[0],
+        settings=lambda w: method_settings(config, w.method)[1],
+        seed=config["search"]["seed"],
+    threads: 2
+    resources:
+        mem_mb=4000,
+    script:
+        "../scripts/search.py"

@@ -1,0 +1,34 @@
+"""Snakemake script: run one kernel-search method on the training and validation splits."""
+
+import pandas as pd
+
+from wheelgp.io import read_json, write_json, write_parquet
+from wheelgp.logs import log_to
+from wheelgp.search import search
+
+log = log_to(snakemake.log[0], "search")
+
+chosen = read_json(snakemake.input.features)
+features, target = chosen["features"], chosen["target"]
+train = pd.read_parquet(snakemake.input.train)
+validation = pd.read_parquet(snakemake.input.validation)
+settings = dict(snakemake.params.settings)
+if "n_jobs" in settings:
+    settings["n_jobs"] = min(settings["n_jobs"], snakemake.threads)
+result = search(
+    snakemake.params.algorithm,
+    train[features].to_numpy(float),
+    train[target].to_numpy(float),
+    validation[features].to_numpy(float),
+    validation[target].to_numpy(float),
+    settings=settings,
+    random_state=snakemake.params.seed,
+    log=log.info,
+)
+write_json(result.kernel.to_json(), snakemake.output.kernel)
+write_parquet(result.trace, snakemake.output.trace)
+write_json(
+    {**result.info, "features": features, "target": target, "expression": str(result.kernel)},
+    snakemake.output.info,
+)
+log.info("chosen kernel: %s", result.kernel)
