@@ -14,7 +14,6 @@ if not workflow.config_settings.configfiles:
     configfile: "config/config.yaml"
 
 
-
 report: "workflow/report/workflow.rst"
 
 
@@ -29,6 +28,6 @@ include: "workflow/rules/search.smk"
 
 
 rule all:
+    default_target: True
     input:
         get_final_output(),
-    default_target: True

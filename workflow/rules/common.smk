@@ -13,7 +13,14 @@ except ConfigError as error:
 DATASETS = sorted(config["datasets"])
 METHODS = sorted(config["search"]["methods"])
 SPLITS = ["train", "validation", "test"]
-EDA_FIGURES = ["density", "correlation", "target_density", "tsne_2d", "tsne_3d", "scree"]
+EDA_FIGURES = [
+    "density",
+    "correlation",
+    "target_density",
+    "tsne_2d",
+    "tsne_3d",
+    "scree",
+]
 
 
 wildcard_constraints:
@@ -28,7 +35,9 @@ def dataset_config(wildcards):
 
 def dataset_source(name):
     """simulate | runs | table: which kind of dataset entry ``name`` is."""
-    return next(s for s in ("simulate", "runs", "table") if s in config["datasets"][name])
+    return next(
+        s for s in ("simulate", "runs", "table") if s in config["datasets"][name]
+    )
 
 
 def dataset_label(wildcards):
@@ -103,5 +112,9 @@ def get_final_output():
             f"results/{name}/pca/explained_variance.csv",
         ]
         outputs += eda_figures(name)
-        outputs += expand("results/{dataset}/search/{method}/kernel.json", dataset=name, method=METHODS)
+        outputs += expand(
+            "results/{dataset}/search/{method}/kernel.json",
+            dataset=name,
+            method=METHODS,
+        )
     return outputs

@@ -12,12 +12,12 @@ rule search:
         "logs/search/{dataset}/{method}.log",
     benchmark:
         "benchmarks/search/{dataset}/{method}.tsv"
+    threads: 2
+    resources:
+        mem_mb=4000,
     params:
         algorithm=lambda w: method_settings(config, w.method)[0],
         settings=lambda w: method_settings(config, w.method)[1],
         seed=config["search"]["seed"],
-    threads: 2
-    resources:
-        mem_mb=4000,
     script:
         "../scripts/search.py"

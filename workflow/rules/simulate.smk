@@ -5,6 +5,7 @@ rule simulate:
         "logs/simulate/{dataset}.log",
     benchmark:
         "benchmarks/simulate/{dataset}.tsv"
+    threads: 2
     params:
         fidelity=lambda w: dataset_config(w)["simulate"]["fidelity"],
         n_runs=lambda w: dataset_config(w)["simulate"]["runs"],
@@ -12,6 +13,5 @@ rule simulate:
         soil_mode=lambda w: dataset_config(w)["simulate"]["soil_mode"],
         fmt=lambda w: dataset_config(w)["simulate"]["format"],
         n_steps=lambda w: dataset_config(w)["simulate"]["steps"],
-    threads: 2
     script:
         "../scripts/simulate.py"

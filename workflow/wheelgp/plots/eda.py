@@ -34,9 +34,7 @@ def density_figure(table: pd.DataFrame, columns: list[str], title: str, sample: 
     data = _sample(table, sample, seed)
     groups: dict[str, list[str]] = {}
     for column in columns:
-        family = next(
-            (g for g in KINEMATIC_GROUPS if column in {f"{g}_{a}" for a in AXES}), column
-        )
+        family = next((g for g in KINEMATIC_GROUPS if column in {f"{g}_{a}" for a in AXES}), column)
         groups.setdefault(family, []).append(column)
     n = len(groups)
     ncols = min(3, n)
