@@ -1,0 +1,42 @@
+"""The embedded wheel–soil simulator (SIMULATOR.md; DESIGN.md section 3).
+
+Two fidelities driven by the same per-run scenario (paired runs):
+
+* ``"terra"``: low fidelity, TerRA-like one-point elasto-plastic contact
+  (:mod:`wheelgp.simulate.terra`);
+* ``"scm"``: medium fidelity, SCM-like soil-node grid with ruts and
+  bulldozing (:mod:`wheelgp.simulate.scm`).
+
+``write_dataset`` writes raw run files exactly in the ingest contract;
+``simulate_runs`` returns the same runs in memory; ``sample_scenarios``
+exposes the shared scenarios. Commands: ``python -m wheelgp.simulate.stats``,
+``python -m wheelgp.simulate.bench``, ``python -m wheelgp.simulate.learnability``.
+"""
+
+from wheelgp.simulate.dataset import (
+    FIDELITIES,
+    FORMATS,
+    SimulationResult,
+    run_file_name,
+    run_table,
+    simulate_batch,
+    simulate_runs,
+    write_dataset,
+)
+from wheelgp.simulate.scenario import SOIL_MODES, TESTBED, Scenarios, Testbed, sample_scenarios
+
+__all__ = [
+    "FIDELITIES",
+    "FORMATS",
+    "SOIL_MODES",
+    "TESTBED",
+    "Scenarios",
+    "SimulationResult",
+    "Testbed",
+    "run_file_name",
+    "run_table",
+    "sample_scenarios",
+    "simulate_batch",
+    "simulate_runs",
+    "write_dataset",
+]

@@ -1,0 +1,267 @@
+"""Medium fidelity, SCM-like: a grid of soil nodes under the wheel.
+
+After Krenn & Hirzinger's Soil Contact Model and Chrono's ``SCMTerrain``
+(SIMULATOR.md sections 1 and 3), on the terrain grid (spacing ``D`` = 2.34 mm)
+and vectorised over runs. Each node keeps its initial level ``L0``, its
+plastic sinkage ``p`` (the surface is ``L0 - p``: ruts and rims persist behind
+the wheel) and its accumulated shear displacement ``k``. Per substep, in an
+80 x 64-node window around the wheel:
+
+1. Rim height over a node at ``dx`` from the centre (``|y| <= b/2``):
+   ``h_w = z - sqrt(r^2 - dx^2)``; sinkage ``s = L0 - h_w``; angle
+   ``sin theta = dx / r``.
+2. Pressure: elastic trial ``sigma = K_e (s - p)``, contact where > 0; Bekker
+   yield ``sigma_B = (k_c / b + k_phi) s^n`` with ``1/b = (L_c + W_c)/(L_c W_c)``
+   from the contact extent; above it ``sigma = sigma_B`` and
+   ``p = s - sigma_B / K_e``; then ``sigma -= R v_z,rim`` (can go below 0).
+3. Janosi shear: rim slip ``v_t = v_x cos theta + v_z sin theta - omega r``,
+   ``k += |v_t| dt`` (reset off contact),
+   ``tau = -sgn(v_t)(c + sigma tan phi)(1 - exp(-k / K))``.
+4. Node force ``D^2 (sigma N + tau t)`` with the radial normal ``N`` and the
+   rim tangent ``t``, plus ``-0.2 D^2 sigma dL/dy`` laterally from the deformed
+   surface; torques about the wheel centre.
+5. Slip-sinkage excavation ``p += kappa |v_t| dt |tau| / tau_max``.
+6. Bulldozing: 0.3 of the pressed and excavated volume is spread over the
+   untouched 4-neighbour ring of the contact; then sweeps in x and y move a
+   quarter of any excess over the 35 deg repose slope between free nodes.
+
+Settled runs sink for 0.15 s with x locked and the wheel still before the
+recorded part starts; unsettled runs are held touching the surface and let go
+at ``t = 0``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wheelgp.contract import HEIGHT_MAP_SIDE, HEIGHT_MAP_SIZE
+from wheelgp.simulate.scenario import TESTBED, Scenarios, Testbed
+from wheelgp.simulate.terrain import NODE_SPACING
+from wheelgp.simulate.trajectory import Trajectories, wheel_node, window_columns
+
+
+@dataclass(frozen=True)
+class ScmSettings:
+    """Model constants of the SCM-like grid (SIMULATOR.md section 3)."""
+
+    elastic_stiffness: float = 4.0e7  # Pa/m
+    damping: float = 3.0e4  # Pa s/m
+    lateral_factor: float = 0.2
+    excavation: float = 0.03
+    bulldozing: float = 0.3
+    repose_angle: float = np.deg2rad(35.0)
+    erosion_sweeps: int = 3
+    settle_time: float = 0.15  # s
+    #: Window rows behind/ahead of the wheel node: covers contact down to ~4 cm sinkage.
+    window_rows: int = 80
+    substeps: int = 4
+
+
+SCM = ScmSettings()
+
+
+def _touching_height(level: np.ndarray, x: np.ndarray, testbed: Testbed) -> np.ndarray:
+    """Wheel-centre height at which the rim just touches ``level`` (``(n_runs, nx, ny)``)."""
+    r = testbed.radius
+    nx, ny = level.shape[1:]
+    y = (np.arange(ny) - (ny - 1) / 2) * NODE_SPACING
+    under = np.abs(y) <= testbed.width / 2
+    xs = np.arange(nx) * NODE_SPACING
+    dx = xs[None, :] - x[:, None]
+    rim = np.where(np.abs(dx) < r, np.sqrt(np.maximum(r**2 - dx**2, 0.0)), -np.inf)
+    top = level[:, :, under].max(axis=2)
+    return (top + rim).max(axis=1)
+
+
+def simulate_scm(
+    scen: Scenarios,
+    n_steps: int,
+    *,
+    testbed: Testbed = TESTBED,
+    settings: ScmSettings = SCM,
+) -> Trajectories:
+    """Integrate a batch of SCM-like runs and record ``n_steps`` rows and height maps each."""
+    n_runs = len(scen)
+    r, b, mass, g = testbed.radius, testbed.width, testbed.mass, testbed.gravity
+    d = NODE_SPACING
+    area = d * d
+    dt = testbed.dt_out / settings.substeps
+    duration = (n_steps - 1) * testbed.dt_out
+    k_e, damping = settings.elastic_stiffness, settings.damping
+
+    band = window_columns(scen.terrain.shape[2])
+    # Node arrays are float32: heights of 1e-3..1e-1 m keep ~1e-9 m resolution,
+    # and numpy's float32 transcendental loops are several times faster.
+    f32 = np.float32
+    level0 = np.ascontiguousarray(scen.terrain[:, :, band], dtype=f32)
+    nx, ny = level0.shape[1:]
+    sink_p = np.zeros_like(level0)
+    y = (np.arange(ny) - (ny - 1) / 2) * d
+    wheel_cols = np.flatnonzero(np.abs(y) <= b / 2)
+    cw = slice(wheel_cols[0], wheel_cols[-1] + 1)
+    # Shear state exists only where the rim can be; the lateral slope needs one more column.
+    shear_k = np.zeros((n_runs, nx, len(wheel_cols)), dtype=f32)
+    cw_wide = slice(wheel_cols[0] - 1, wheel_cols[-1] + 2)
+    y_w = y[cw].astype(f32)
+    n_rows = settings.window_rows
+    run = np.arange(n_runs)[:, None]
+
+    def col(v):
+        return np.asarray(v, dtype=f32)[:, None, None]
+
+    n_exp = col(scen.n)
+    k_c, k_phi = scen.k_c, scen.k_phi
+    cohesion = col(scen.cohesion)
+    tan_phi = col(np.tan(scen.friction_angle))
+    inv_shear_modulus = col(1.0 / scen.shear_modulus)
+    repose = f32(d * np.tan(settings.repose_angle))
+    k_e32, damping32, inv_k_e = f32(k_e), f32(damping), f32(1.0 / k_e)
+    g_hat = scen.gravity_direction
+    gx, gz = g * g_hat[:, 0], g * g_hat[:, 2]
+
+    def erode(level, sink, free):
+        """Move 1/4 of each slope excess over the repose angle between free neighbours."""
+        for axis in (1, 2):
+            lo = [slice(None)] * 3
+            hi = [slice(None)] * 3
+            lo[axis] = slice(None, -1)
+            hi[axis] = slice(1, None)
+            lo, hi = tuple(lo), tuple(hi)
+            both = free[lo] & free[hi]
+            for _ in range(settings.erosion_sweeps):
+                surface = level - sink
+                diff = surface[hi] - surface[lo]
+                excess = np.maximum(np.abs(diff) - repose, f32(0.0))
+                move = f32(0.25) * excess * np.sign(diff) * both
+                sink[lo] -= move
+                sink[hi] += move
+
+    def substep(x, z, vx, vz, omega, erosion=True):
+        i0 = np.clip(wheel_node(x) - n_rows // 2, 0, nx - n_rows)
+        rows = i0[:, None] + np.arange(n_rows)
+        lev = level0[run, rows]
+        sp = sink_p[run, rows]
+        dx = rows * d - x[:, None]
+        inside = np.abs(dx) < r
+        depth = np.sqrt(np.maximum(r**2 - dx**2, 0.0))
+        sin_t, cos_t = dx / r, depth / r
+        rim = (z[:, None] - depth).astype(f32)[:, :, None]
+
+        lev_w, sp_w = lev[:, :, cw], sp[:, :, cw]
+        sinkage = lev_w - rim
+        trial = k_e32 * (sinkage - sp_w)
+        contact = (trial > 0) & inside[:, :, None]
+        n_x = np.maximum(contact.any(axis=2).sum(axis=1), 1) * d
+        n_y = np.maximum(contact.any(axis=1).sum(axis=1), 1) * d
+        inv_b = (n_x + n_y) / (n_x * n_y)
+        sigma_b = col(k_c * inv_b + k_phi) * np.exp(n_exp * np.log(np.maximum(sinkage, f32(1e-9))))
+        plastic = contact & (trial > sigma_b)
+        sp_new = sp_w + plastic * (sinkage - sigma_b * inv_k_e - sp_w)
+        v_rim = (vz[:, None] - omega[:, None] * dx).astype(f32)
+        sigma = (trial + plastic * (sigma_b - trial) - damping32 * v_rim[:, :, None]) * contact
+
+        v_t = vx[:, None] * cos_t + vz[:, None] * sin_t - (omega * r)[:, None]
+        slip_step = (np.abs(v_t) * dt).astype(f32)[:, :, None]
+        ks_w = (shear_k[run, rows] + slip_step) * contact
+        mobilised = -np.expm1(-ks_w * inv_shear_modulus)
+        tau_max = cohesion + np.maximum(sigma, f32(0.0)) * tan_phi
+        tau = (-np.sign(v_t)).astype(f32)[:, :, None] * tau_max * mobilised * contact
+
+        surface = lev[:, :, cw_wide] - sp[:, :, cw_wide]
+        slope_y = (surface[:, :, 2:] - surface[:, :, :-2]) * f32(1 / (2 * d))
+        f_lat = f32(-settings.lateral_factor * area) * sigma * slope_y
+
+        s_sigma, s_tau = sigma.sum(axis=2), tau.sum(axis=2)
+        y_sigma, y_tau = (sigma * y_w).sum(axis=2), (tau * y_w).sum(axis=2)
+        s_lat = f_lat.sum(axis=2, dtype=float)
+        fx_row = area * (-sin_t * s_sigma + cos_t * s_tau)
+        fz_row = area * (cos_t * s_sigma + sin_t * s_tau)
+        dz = -depth
+        fx = fx_row.sum(axis=1)
+        fy = s_lat.sum(axis=1)
+        fz = fz_row.sum(axis=1)
+        tx = (area * (cos_t * y_sigma + sin_t * y_tau) - dz * s_lat).sum(axis=1)
+        ty = (dz * fx_row - dx * fz_row).sum(axis=1)
+        tz = (dx * s_lat - area * (-sin_t * y_sigma + cos_t * y_tau)).sum(axis=1)
+
+        sp_new += f32(settings.excavation) * slip_step * mobilised * contact
+        moved = settings.bulldozing * (sp_new - sp_w).sum(axis=(1, 2), dtype=float)
+        sp[:, :, cw] = sp_new
+        touched = np.zeros(sp.shape, dtype=bool)
+        touched[:, :, cw] = contact
+        near = np.zeros_like(touched)
+        near[:, 1:] |= touched[:, :-1]
+        near[:, :-1] |= touched[:, 1:]
+        near[:, :, 1:] |= touched[:, :, :-1]
+        near[:, :, :-1] |= touched[:, :, 1:]
+        ring = near & ~touched & (sp <= 0.0)
+        n_ring = np.maximum(ring.sum(axis=(1, 2)), 1)
+        sp -= ring * col(moved / n_ring)
+        if erosion:
+            erode(lev, sp, ~touched)
+        sink_p[run, rows] = sp
+        shear_k[run, rows] = ks_w
+        force = np.stack([fx, fy, fz], axis=1)
+        torque = np.stack([tx, ty, tz], axis=1)
+        return force, torque
+
+    def accelerate(force, x, z, vx, vz, lock_x):
+        vx = vx + dt * (force[:, 0] / mass + gx)
+        vz = vz + dt * (force[:, 2] / mass + gz)
+        if lock_x:
+            vx = np.zeros_like(vx)
+        return x + dt * vx, z + dt * vz, vx, vz
+
+    x = np.full(n_runs, testbed.start_x)
+    z = _touching_height(level0, x, testbed)
+    z_hold = z.copy()
+    vx = np.zeros(n_runs)
+    vz = np.zeros(n_runs)
+    still = np.zeros(n_runs)
+    hold = scen.unsettled
+    for _ in range(int(round(settings.settle_time / dt))):
+        force, _ = substep(x, z, vx, vz, still, erosion=False)
+        x, z, vx, vz = accelerate(force, x, z, vx, vz, lock_x=True)
+        z = np.where(hold, z_hold, z)
+        vz = np.where(hold, 0.0, vz)
+
+    vx = scen.omega_start * r * (1 - scen.initial_slip)
+    rec = {k: np.empty((n_runs, n_steps)) for k in ("x", "z", "vx", "vz", "w")}
+    force_rec = np.empty((n_runs, n_steps, 3))
+    torque_rec = np.empty((n_runs, n_steps, 3))
+    maps = np.empty((n_runs, n_steps, HEIGHT_MAP_SIZE), dtype=np.float32)
+    for k in range(n_steps):
+        for sub in range(settings.substeps):
+            t = (k * settings.substeps + sub) * dt
+            omega = scen.omega(t, duration)
+            # Slopes relax once per output interval: the repose limit is
+            # reached either way, at a quarter of the cost.
+            force, torque = substep(x, z, vx, vz, omega, erosion=sub == settings.substeps - 1)
+            if sub == 0:
+                force_rec[:, k], torque_rec[:, k] = force, torque
+                for key, val in zip(
+                    ("x", "z", "vx", "vz", "w"), (x, z, vx, vz, omega), strict=True
+                ):
+                    rec[key][:, k] = val
+                rows = np.clip(
+                    wheel_node(x)[:, None] - HEIGHT_MAP_SIDE // 2 + np.arange(HEIGHT_MAP_SIDE),
+                    0,
+                    nx - 1,
+                )
+                surface = level0[run, rows] - sink_p[run, rows]
+                maps[:, k] = surface.reshape(n_runs, HEIGHT_MAP_SIZE)
+                if k == n_steps - 1:
+                    break
+            x, z, vx, vz = accelerate(force, x, z, vx, vz, lock_x=False)
+    return Trajectories(
+        force=force_rec,
+        torque=torque_rec,
+        x=rec["x"],
+        z=rec["z"],
+        velocity_x=rec["vx"],
+        velocity_z=rec["vz"],
+        omega=rec["w"],
+        height_maps=maps,
+    )
