@@ -1,0 +1,580 @@
+r"""Gaussian-process regression with a lean exact log marginal likelihood.
+
+sklearn's ``GaussianProcessRegressor.log_marginal_likelihood`` builds the
+full gradient tensor :math:`\partial K / \partial \theta` of shape
+(n, n, n_θ) and forms :math:`K^{-1}` by two triangular solves against the
+identity. Both are avoidable. With :math:`K = LL^\top` (LAPACK ``potrf``),
+:math:`\alpha = K^{-1} y` and :math:`K^{-1}` from ``potri`` (half the flops of
+the identity solves),
+
+.. math::
+    \log p(y \mid X, \theta) = -\tfrac12 y^\top \alpha - \sum_i \log L_{ii}
+        - \tfrac n2 \log 2\pi, \qquad
+    \frac{\partial \log p}{\partial \theta_j}
+        = \tfrac12 \sum_{ik} W_{ik} \frac{\partial K_{ik}}{\partial \theta_j},
+    \quad W = \alpha\alpha^\top - K^{-1},
+
+and every :math:`\partial K / \partial \theta_j` of the base kernels is an
+elementwise function of quantities already computed for :math:`K`, so each
+gradient entry is one weighted sum over the n×n matrix, never a stored
+tensor. For an ARD length scale :math:`\ell_k` of a stationary kernel
+:math:`k(s)`, :math:`s = \sum_k (x_k - x'_k)^2/\ell_k^2`,
+
+.. math::
+    \sum_{ij} W_{ij} \frac{\partial K_{ij}}{\partial \log \ell_k}
+    = \sum_i z_{ik}^2 (M\mathbf 1)_i + \sum_j z_{jk}^2 (M^\top \mathbf 1)_j
+      - 2\, z_k^\top M z_k, \qquad M = W \circ (-2 k'(s)),\ z = x/\ell,
+
+one matrix product for all k. Products of kernels pass :math:`W \circ K_\text{other}`
+to each factor; sums pass :math:`W` unchanged. Only one triangle of
+:math:`K^{-1}` is needed: for symmetric S, :math:`\sum W \circ S = \sum \hat W \circ S`
+with :math:`\hat W = \alpha\alpha^\top - (2\,\mathrm{triu}(K^{-1}) - \mathrm{diag}(K^{-1}))`.
+
+Supported kernels: sums and products of ``RBF``, ``Matern`` (ν = 1/2, 3/2,
+5/2, ∞; isotropic or ARD), ``RationalQuadratic``, ``ExpSineSquared``,
+``DotProduct``, ``ConstantKernel``, ``WhiteKernel`` and
+:class:`~wheelgp.kernels.OnDimension` wrappers of them. Anything else (and
+multi-output targets) falls back to sklearn's own computation, so
+:class:`FastGaussianProcessRegressor` is a drop-in replacement.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg import blas, lapack
+from scipy.spatial.distance import pdist, squareform
+from sklearn.gaussian_process import GaussianProcessRegressor
+from sklearn.gaussian_process import kernels as sk
+
+from wheelgp.kernels.on_dimension import OnDimension
+
+__all__ = [
+    "FastGaussianProcessRegressor",
+    "aic",
+    "bic",
+    "fast_log_marginal_likelihood",
+    "information_criteria",
+    "supports_fast_path",
+]
+
+
+# --------------------------------------------------------------------------- criteria
+def bic(log_marginal_likelihood: float, n_hyperparameters: int, n_samples: int) -> float:
+    r"""Bayesian information criterion :math:`-2 \ln L + k \ln n` (lower is better).
+
+    The thesis (Eq. 3.3) prints :math:`2 \ln L + k \ln n`; minimising that would
+    reward a *worse* likelihood, so we use the standard sign (Schwarz 1978).
+    """
+    return -2.0 * float(log_marginal_likelihood) + n_hyperparameters * math.log(n_samples)
+
+
+def aic(log_marginal_likelihood: float, n_hyperparameters: int) -> float:
+    r"""Akaike information criterion :math:`-2 \ln L + 2k` (lower is better)."""
+    return -2.0 * float(log_marginal_likelihood) + 2.0 * n_hyperparameters
+
+
+def information_criteria(
+    log_marginal_likelihood: float, n_hyperparameters: int, n_samples: int
+) -> dict[str, float]:
+    """``{"bic": ..., "aic": ...}`` for one fitted model."""
+    return {
+        "bic": bic(log_marginal_likelihood, n_hyperparameters, n_samples),
+        "aic": aic(log_marginal_likelihood, n_hyperparameters),
+    }
+
+
+# --------------------------------------------------------------------------- covariances
+class _Cov:
+    """A covariance matrix stored as ``scale * full + const + diag * I``.
+
+    Constant and white kernels never need an n×n array, and an amplitude
+    ``ConstantKernel() * k`` is a scale, not an elementwise pass.
+    """
+
+    __slots__ = ("full", "scale", "const", "diag")
+
+    def __init__(self, full=None, scale=1.0, const=0.0, diag=0.0):
+        self.full, self.scale, self.const, self.diag = full, scale, const, diag
+
+    @property
+    def is_const(self):
+        return self.full is None and self.diag == 0.0
+
+    def dense(self, n):
+        if self.full is None:
+            out = np.full((n, n), self.const)
+        else:
+            out = self.full * self.scale if self.scale != 1.0 else self.full.copy()
+            if self.const:
+                out += self.const
+        if self.diag:
+            out[np.diag_indices(n)] += self.diag
+        return out
+
+    def diagonal(self, n):
+        d = np.full(n, self.const + self.diag)
+        if self.full is not None:
+            d += self.scale * np.diagonal(self.full)
+        return d
+
+    def scaled(self, c):
+        return _Cov(self.full, self.scale * c, self.const * c, self.diag * c)
+
+
+def _add_covs(covs, n):
+    fulls = [c for c in covs if c.full is not None]
+    const = sum(c.const for c in covs)
+    diag = sum(c.diag for c in covs)
+    if not fulls:
+        return _Cov(None, 1.0, const, diag)
+    if len(fulls) == 1:
+        return _Cov(fulls[0].full, fulls[0].scale, const, diag)
+    out = fulls[0].full * fulls[0].scale
+    for c in fulls[1:]:
+        if c.scale == 1.0:
+            out += c.full
+        else:
+            out += c.scale * c.full
+    return _Cov(out, 1.0, const, diag)
+
+
+class _Weight:
+    r"""The gradient weight :math:`s \cdot G \circ \mathrm{value}(m)` seen by one node.
+
+    Products hand each factor the weight times the other factor's covariance;
+    keeping that lazy lets a ``ConstantKernel`` factor cost one scalar.
+    """
+
+    __slots__ = ("G", "s", "mult", "_matrix", "_gsum")
+
+    def __init__(self, G, s=1.0, mult=None):
+        self.G, self.s, self.mult = G, s, mult
+        self._matrix = None
+        self._gsum = None
+
+    def _gsum_value(self):
+        if self._gsum is None:
+            self._gsum = float(self.G.sum())
+        return self._gsum
+
+    def total(self):
+        """:math:`\\sum_{ij}` of the effective weight."""
+        if self.mult is None:
+            return self.s * self._gsum_value()
+        return self.s * self._inner(self.mult)
+
+    def trace(self):
+        d = np.diagonal(self.G)
+        if self.mult is None:
+            return self.s * float(d.sum())
+        return self.s * float(d @ self.mult.diagonal(len(d)))
+
+    def _inner(self, cov):
+        out = 0.0
+        if cov.full is not None:
+            out += cov.scale * float(np.vdot(self.G, cov.full))
+        if cov.const:
+            out += cov.const * self._gsum_value()
+        if cov.diag:
+            out += cov.diag * float(np.diagonal(self.G).sum())
+        return out
+
+    def matrix(self):
+        """The effective weight as an n×n array (materialised once)."""
+        if self._matrix is None:
+            if self.mult is None:
+                m = self.G * self.s if self.s != 1.0 else self.G
+            else:
+                m = self.mult.dense(self.G.shape[0])
+                m *= self.G
+                if self.s != 1.0:
+                    m *= self.s
+            self._matrix = m
+        return self._matrix
+
+    def dot(self, F):
+        """:math:`\\sum_{ij} w_{ij} F_{ij}` for a symmetric array F."""
+        if self.mult is None:
+            return self.s * float(np.vdot(self.G, F))
+        return float(np.vdot(self.matrix(), F))
+
+    def times(self, cov):
+        """The weight a factor sees when the other factors multiply to ``cov``."""
+        if cov.is_const:
+            return _Weight(self.G, self.s * cov.const, self.mult)
+        if self.mult is None:
+            return _Weight(self.G, self.s, cov)
+        return _Weight(self.matrix(), 1.0, cov)
+
+
+# --------------------------------------------------------------------------- nodes
+class _Unsupported(Exception):
+    pass
+
+
+def _free(kernel, name):
+    """Whether hyperparameter ``name`` of ``kernel`` is free (in theta)."""
+    for h in kernel.hyperparameters:
+        if h.name == name:
+            return not h.fixed
+    raise _Unsupported(name)
+
+
+class _Distances:
+    """Pairwise distances of the training inputs, computed once per fit.
+
+    The optimiser evaluates the likelihood at many θ for the same X; isotropic
+    kernels only rescale these matrices.
+    """
+
+    def __init__(self, X):
+        self.X = X
+        self._cache = {}
+
+    def get(self, dim, metric):
+        key = (dim, metric)
+        if key not in self._cache:
+            if metric == "euclidean":
+                self._cache[key] = np.sqrt(self.get(dim, "sqeuclidean"))
+            else:
+                Xd = self.X if dim is None else self.X[:, [dim]]
+                self._cache[key] = squareform(pdist(Xd, metric="sqeuclidean"))
+        return self._cache[key]
+
+    def inputs(self, dim):
+        return self.X if dim is None else self.X[:, [dim]]
+
+
+class _Node:
+    cov: _Cov
+
+    def grad(self, w: _Weight) -> list[float]:  # pragma: no cover
+        raise NotImplementedError
+
+
+class _ConstantNode(_Node):
+    def __init__(self, kernel):
+        self.c = float(kernel.constant_value)
+        self.free = _free(kernel, "constant_value")
+        self.cov = _Cov(None, 1.0, self.c, 0.0)
+
+    def grad(self, w):
+        return [self.c * w.total()] if self.free else []
+
+
+class _WhiteNode(_Node):
+    def __init__(self, kernel):
+        self.v = float(kernel.noise_level)
+        self.free = _free(kernel, "noise_level")
+        self.cov = _Cov(None, 1.0, 0.0, self.v)
+
+    def grad(self, w):
+        return [self.v * w.trace()] if self.free else []
+
+
+class _DotProductNode(_Node):
+    def __init__(self, kernel, dist, dim):
+        X = dist.inputs(dim)
+        self.s0sq = float(kernel.sigma_0) ** 2
+        self.free = _free(kernel, "sigma_0")
+        self.cov = _Cov(X @ X.T, 1.0, self.s0sq, 0.0)
+
+    def grad(self, w):
+        return [2.0 * self.s0sq * w.total()] if self.free else []
+
+
+class _StationaryNode(_Node):
+    """RBF and Matern ν ∈ {1/2, 3/2, 5/2}, isotropic or ARD."""
+
+    def __init__(self, kernel, dist, dim, nu):
+        ls = np.atleast_1d(np.asarray(kernel.length_scale, dtype=float))
+        self.free = _free(kernel, "length_scale")
+        self.nu = nu
+        self.ard = ls.size > 1
+        if self.ard:
+            self.Z = dist.inputs(dim) / ls
+            s = squareform(pdist(self.Z, metric="sqeuclidean"))
+        else:
+            s = dist.get(dim, "sqeuclidean") / ls[0] ** 2
+        self.s = s
+        if nu == np.inf:
+            K = np.exp(-0.5 * s)
+            self.phi = K  # -2 k'(s)
+        else:
+            r = np.sqrt(s)
+            if nu == 0.5:
+                K = np.exp(-r)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    self.phi = np.where(r > 0, K / r, 0.0)
+            elif nu == 1.5:
+                a = math.sqrt(3.0) * r
+                e = np.exp(-a)
+                K = (1.0 + a) * e
+                self.phi = 3.0 * e
+            else:
+                a = math.sqrt(5.0) * r
+                e = np.exp(-a)
+                K = (1.0 + a + a * a / 3.0) * e
+                self.phi = (5.0 / 3.0) * (1.0 + a) * e
+        self.cov = _Cov(K)
+
+    def grad(self, w):
+        if not self.free:
+            return []
+        if not self.ard:
+            return [w.dot(self.phi * self.s)]
+        M = w.matrix() * self.phi
+        Z2 = self.Z * self.Z
+        quad = np.einsum("ik,ik->k", self.Z, M @ self.Z)
+        return list(Z2.T @ M.sum(axis=1) + Z2.T @ M.sum(axis=0) - 2.0 * quad)
+
+
+class _RationalQuadraticNode(_Node):
+    def __init__(self, kernel, dist, dim):
+        self.a = float(kernel.alpha)
+        ls = float(kernel.length_scale)
+        self.free_a = _free(kernel, "alpha")
+        self.free_l = _free(kernel, "length_scale")
+        s = dist.get(dim, "sqeuclidean") / ls**2
+        base = 1.0 + s / (2.0 * self.a)
+        self.logbase = np.log(base)
+        K = np.exp(-self.a * self.logbase)
+        self.s_over_base = s / base
+        self.cov = _Cov(K)
+
+    def grad(self, w):
+        K = self.cov.full
+        out = []
+        g_l = w.dot(K * self.s_over_base) if (self.free_l or self.free_a) else 0.0
+        if self.free_a:  # sklearn's theta order: alpha, then length_scale
+            out.append(-self.a * w.dot(K * self.logbase) + 0.5 * g_l)
+        if self.free_l:
+            out.append(g_l)
+        return out
+
+
+class _ExpSineSquaredNode(_Node):
+    def __init__(self, kernel, dist, dim):
+        ls = float(kernel.length_scale)
+        p = float(kernel.periodicity)
+        self.free_l = _free(kernel, "length_scale")
+        self.free_p = _free(kernel, "periodicity")
+        arg = (np.pi / p) * dist.get(dim, "euclidean")
+        sin = np.sin(arg)
+        self.sin2 = sin * sin
+        K = np.exp((-2.0 / ls**2) * self.sin2)
+        self.c = 4.0 / ls**2
+        self.arg_sincos = (arg * np.cos(arg)) * sin if self.free_p else None
+        self.cov = _Cov(K)
+
+    def grad(self, w):
+        K = self.cov.full
+        out = []
+        if self.free_l:
+            out.append(self.c * w.dot(self.sin2 * K))
+        if self.free_p:
+            out.append(self.c * w.dot(self.arg_sincos * K))
+        return out
+
+
+class _SumNode(_Node):
+    def __init__(self, kernel, dist, dim, n):
+        self.k1 = _build(kernel.k1, dist, dim, n)
+        self.k2 = _build(kernel.k2, dist, dim, n)
+        self.cov = _add_covs([self.k1.cov, self.k2.cov], n)
+
+    def grad(self, w):
+        return self.k1.grad(w) + self.k2.grad(w)
+
+
+class _ProductNode(_Node):
+    def __init__(self, kernel, dist, dim, n):
+        self.k1 = _build(kernel.k1, dist, dim, n)
+        self.k2 = _build(kernel.k2, dist, dim, n)
+        a, b = self.k1.cov, self.k2.cov
+        if a.is_const:
+            self.cov = b.scaled(a.const)
+        elif b.is_const:
+            self.cov = a.scaled(b.const)
+        else:
+            A = a.dense(n)
+            A *= b.dense(n)
+            self.cov = _Cov(A)
+
+    def grad(self, w):
+        return self.k1.grad(w.times(self.k2.cov)) + self.k2.grad(w.times(self.k1.cov))
+
+
+def _build(kernel, dist, dim, n) -> _Node:
+    if isinstance(kernel, sk.Sum):
+        return _SumNode(kernel, dist, dim, n)
+    if isinstance(kernel, sk.Product):
+        return _ProductNode(kernel, dist, dim, n)
+    if isinstance(kernel, OnDimension):
+        if dim is not None:
+            raise _Unsupported("nested OnDimension")
+        return _build(kernel.kernel, dist, int(kernel.dim), n)
+    if isinstance(kernel, sk.Matern):
+        if kernel.nu not in (0.5, 1.5, 2.5, np.inf):
+            raise _Unsupported(f"Matern nu={kernel.nu}")
+        return _StationaryNode(kernel, dist, dim, kernel.nu)
+    if type(kernel) is sk.RBF:
+        return _StationaryNode(kernel, dist, dim, np.inf)
+    if type(kernel) is sk.RationalQuadratic:
+        if np.ndim(kernel.length_scale) and np.size(kernel.length_scale) > 1:
+            raise _Unsupported("anisotropic RationalQuadratic")
+        return _RationalQuadraticNode(kernel, dist, dim)
+    if type(kernel) is sk.ExpSineSquared:
+        return _ExpSineSquaredNode(kernel, dist, dim)
+    if type(kernel) is sk.DotProduct:
+        return _DotProductNode(kernel, dist, dim)
+    if type(kernel) is sk.ConstantKernel:
+        return _ConstantNode(kernel)
+    if type(kernel) is sk.WhiteKernel:
+        return _WhiteNode(kernel)
+    raise _Unsupported(type(kernel).__name__)
+
+
+def supports_fast_path(kernel: sk.Kernel) -> bool:
+    """Whether :func:`fast_log_marginal_likelihood` handles ``kernel`` itself."""
+    try:
+        _check_supported(kernel)
+    except _Unsupported:
+        return False
+    return True
+
+
+def _check_supported(kernel):
+    if isinstance(kernel, (sk.Sum, sk.Product)):
+        _check_supported(kernel.k1)
+        _check_supported(kernel.k2)
+    elif isinstance(kernel, OnDimension):
+        if isinstance(kernel.kernel, OnDimension):
+            raise _Unsupported("nested OnDimension")
+        _check_supported(kernel.kernel)
+    elif isinstance(kernel, sk.Matern):
+        if kernel.nu not in (0.5, 1.5, 2.5, np.inf):
+            raise _Unsupported(f"Matern nu={kernel.nu}")
+    elif type(kernel) is sk.RationalQuadratic:
+        if np.size(kernel.length_scale) > 1:
+            raise _Unsupported("anisotropic RationalQuadratic")
+    elif type(kernel) not in (
+        sk.RBF,
+        sk.ExpSineSquared,
+        sk.DotProduct,
+        sk.ConstantKernel,
+        sk.WhiteKernel,
+    ):
+        raise _Unsupported(type(kernel).__name__)
+
+
+_TRIANGLE_WEIGHTS: dict[int, np.ndarray] = {}
+
+
+def _triangle_weights(n):
+    """Fortran-ordered n×n array: -2 below the diagonal, -1 on it, 0 above."""
+    if n not in _TRIANGLE_WEIGHTS:
+        if len(_TRIANGLE_WEIGHTS) >= 2:
+            _TRIANGLE_WEIGHTS.pop(next(iter(_TRIANGLE_WEIGHTS)))
+        w = np.tril(np.full((n, n), -2.0), -1)
+        w[np.diag_indices(n)] = -1.0
+        _TRIANGLE_WEIGHTS[n] = np.asfortranarray(w)
+    return _TRIANGLE_WEIGHTS[n]
+
+
+def fast_log_marginal_likelihood(kernel, X, y, alpha=1e-10, eval_gradient=False, distances=None):
+    r"""Log marginal likelihood of ``kernel`` (at its current θ) for (X, y).
+
+    Parameters
+    ----------
+    kernel : sklearn Kernel
+        A kernel for which :func:`supports_fast_path` is True.
+    X : ndarray of shape (n_samples, n_features)
+    y : ndarray of shape (n_samples,)
+        Target as the regressor sees it (already normalised if normalize_y).
+    alpha : float or ndarray of shape (n_samples,)
+        Added to the diagonal of K, as in sklearn.
+    eval_gradient : bool
+        Also return the gradient with respect to ``kernel.theta`` (log space).
+    distances : _Distances, optional
+        Cache of pairwise distances of X, reused across calls with the same X.
+
+    Returns
+    -------
+    lml : float
+    grad : ndarray of shape (n_dims,), only if eval_gradient
+        ``(-inf, zeros)`` when K + alpha·I is not positive definite, as sklearn.
+    """
+    X = np.asarray(X, dtype=float)
+    n = X.shape[0]
+    dist = distances if distances is not None else _Distances(X)
+    node = _build(kernel, dist, None, n)
+    K = node.cov.dense(n)
+    K[np.diag_indices(n)] += alpha
+    # K is symmetric, so its C-contiguous buffer is also the Fortran-ordered K:
+    # LAPACK factors it in place without a copy.
+    # clean=0: zeroing the other triangle inside the wrapper costs a third of
+    # the factorisation; the triangle mask below does it in one pass.
+    c, info = lapack.dpotrf(K.T, lower=1, clean=0, overwrite_a=1)
+    n_theta = len(kernel.theta)
+    if info != 0:
+        return (-np.inf, np.zeros(n_theta)) if eval_gradient else -np.inf
+    a, info = lapack.dpotrs(c, y, lower=1)
+    diag_L = np.diagonal(c)
+    lml = -0.5 * float(y @ a) - float(np.log(diag_L).sum()) - 0.5 * n * math.log(2.0 * math.pi)
+    if not eval_gradient:
+        return lml
+    inv, info = lapack.dpotri(c, lower=1, overwrite_c=1)
+    if info != 0:
+        return -np.inf, np.zeros(n_theta)
+    # inv holds the lower (Fortran) triangle of K^-1 (the other triangle is
+    # left over from K); W_hat = alpha alpha^T - (2 tril(K^-1) - diag(K^-1))
+    # has the same inner product as W with every symmetric matrix.
+    np.multiply(inv, _triangle_weights(n), out=inv)
+    G = blas.dger(1.0, a, a, a=inv, overwrite_a=1)
+    grad = 0.5 * np.asarray(node.grad(_Weight(G.T)), dtype=float)
+    return lml, grad
+
+
+# --------------------------------------------------------------------------- regressor
+class FastGaussianProcessRegressor(GaussianProcessRegressor):
+    """sklearn's ``GaussianProcessRegressor`` with the lean likelihood above.
+
+    Same constructor, attributes and results (value and gradient equal to
+    sklearn's to rounding); every GP fit in the project uses it. Kernels or
+    targets the fast path does not cover use sklearn's computation.
+    """
+
+    def log_marginal_likelihood(self, theta=None, eval_gradient=False, clone_kernel=True):
+        if theta is None:
+            return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
+        y = self.y_train_
+        if y.ndim == 2 and y.shape[1] == 1:
+            y = y[:, 0]
+        kernel = self.kernel_
+        if y.ndim != 1 or not supports_fast_path(kernel):
+            return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
+        if clone_kernel:
+            kernel = kernel.clone_with_theta(theta)
+        else:
+            kernel.theta = theta
+        dist = getattr(self, "_wheelgp_distances", None)
+        if dist is None or dist.X is not self.X_train_:
+            dist = _Distances(np.asarray(self.X_train_, dtype=float))
+            self._wheelgp_distances = dist
+        return fast_log_marginal_likelihood(
+            kernel,
+            dist.X,
+            np.ascontiguousarray(y, dtype=float),
+            self.alpha,
+            eval_gradient,
+            dist,
+        )
+
+    def __getstate__(self):
+        state = super().__getstate__() if hasattr(super(), "__getstate__") else dict(self.__dict__)
+        state = dict(state)
+        state.pop("_wheelgp_distances", None)  # a cache, n×n: not worth pickling
+        return state
