@@ -1,0 +1,25 @@
+"""Tables a person reads, each written as Parquet + CSV + Markdown.
+
+* :mod:`.evaluation`: per method the basic/found/final RMSE, MAE and time
+  (thesis Tables 3.3-3.8) and the overall comparison with the peers;
+* :mod:`.kernels`: the kernels found by every method with a one-line
+  reading (Tables 3.9/3.10);
+* :mod:`.benchmarks`: per-rule wall time and memory from Snakemake's
+  ``benchmark:`` files;
+* :func:`write_table_files`: the three-format writer.
+"""
+
+from wheelgp.tables.benchmarks import benchmark_table, read_benchmarks
+from wheelgp.tables.evaluation import method_table, overall_table
+from wheelgp.tables.kernels import interpret_kernel, kernel_table
+from wheelgp.tables.writer import write_table_files
+
+__all__ = [
+    "benchmark_table",
+    "interpret_kernel",
+    "kernel_table",
+    "method_table",
+    "overall_table",
+    "read_benchmarks",
+    "write_table_files",
+]

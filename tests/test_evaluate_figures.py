@@ -1,0 +1,76 @@
+"""Evaluation figures: one learning-curve panel per method, deterministic SVG."""
+
+import pandas as pd
+import pytest
+from wheelgp.plots.common import save_figure
+from wheelgp.plots.evaluation import comparison_figure, learning_curve_figure
+
+
+def curves():
+    rows = [
+        dict(method=m, size=s, seed=seed, r2=0.5 + s / 200 + 0.01 * seed, fraction_of_full=s / 100)
+        for m in ("halving", "greedy_bic", "pc_compare", "compositional")
+        for s in (20, 50, 100)
+        for seed in range(3)
+    ]
+    return pd.DataFrame(rows)
+
+
+def test_learning_curves_have_one_visible_panel_per_method_on_a_log_axis():
+    fig = learning_curve_figure(curves(), "SCM")
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    assert sorted(ax.get_title() for ax in visible) == [
+        "compositional",
+        "greedy_bic",
+        "halving",
+        "pc_compare",
+    ]
+    assert all(ax.get_xscale() == "log" for ax in visible)
+
+
+def test_learning_curve_rejects_an_unknown_score():
+    with pytest.raises(ValueError, match="score"):
+        learning_curve_figure(curves(), "SCM", score="accuracy")
+
+
+def test_learning_curve_svg_is_identical_across_reruns(tmp_path):
+    for name in ("a", "b"):
+        save_figure(
+            learning_curve_figure(curves(), "SCM"),
+            tmp_path / f"{name}.png",
+            tmp_path / f"{name}.svg",
+        )
+    assert (tmp_path / "a.svg").read_bytes() == (tmp_path / "b.svg").read_bytes()
+    assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
+
+
+def test_comparison_figure_draws_one_bar_per_entry():
+    overall = pd.DataFrame(
+        dict(
+            dataset="scm",
+            entry=["basic", "greedy_bic", "hgb"],
+            kind=["basic", "final", "peer"],
+            rmse=[2.0, 1.0, 1.5],
+            nlpd=[2.0, 1.0, 1.8],
+            meets_goal=[False, True, False],
+        )
+    )
+    fig = comparison_figure(overall, "scm")
+    rmse_axis = fig.axes[0]
+    assert [t.get_text() for t in rmse_axis.get_xticklabels()] == ["basic", "greedy_bic", "hgb"]
+    assert [p.get_height() for p in rmse_axis.patches] == [2.0, 1.0, 1.5]
+
+
+def test_comparison_figure_names_a_missing_dataset():
+    overall = pd.DataFrame(
+        dict(
+            dataset=["scm"],
+            entry=["basic"],
+            kind=["basic"],
+            rmse=[1.0],
+            nlpd=[1.0],
+            meets_goal=[False],
+        )
+    )
+    with pytest.raises(ValueError, match="terra"):
+        comparison_figure(overall, "terra")

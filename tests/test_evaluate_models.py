@@ -1,0 +1,132 @@
+"""The GP fitting protocol: kernels, noise floors, subsamples, tuning candidates."""
+
+import inspect
+
+import numpy as np
+import pytest
+from evaluate_splits import FEATURES, TARGET, one_blas_thread, split_frame  # noqa: F401
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+from wheelgp.evaluate.models import (
+    PROTOCOL,
+    FitConfig,
+    basic_kernel,
+    design_matrix,
+    fit_gp,
+    predict_gp,
+    subsample_rows,
+    tune_final,
+    tuning_candidates,
+    with_noise_floor,
+)
+from wheelgp.evaluate.settings import resolve_settings
+
+
+def test_basic_kernel_is_constant_times_rbf_plus_white():
+    kernel = basic_kernel()
+    assert isinstance(kernel.k1.k1, ConstantKernel)
+    assert isinstance(kernel.k1.k2, RBF)
+    assert isinstance(kernel.k2, WhiteKernel)
+    assert kernel.n_dims == 3
+
+
+def test_basic_kernel_with_ard_has_one_length_scale_per_input():
+    assert basic_kernel(4, ard=True).n_dims == 2 + 4
+
+
+def test_noise_floor_raises_the_lower_bound_and_start_of_every_white_kernel():
+    kernel = ConstantKernel() * RBF() + WhiteKernel(1e-6, (1e-8, 1.0))
+    floored = with_noise_floor(kernel, 1e-3)
+    assert floored.k2.noise_level_bounds == (1e-3, 1.0)
+    assert floored.k2.noise_level == pytest.approx(1e-3)
+    assert kernel.k2.noise_level_bounds == (1e-8, 1.0)  # the original is untouched
+
+
+def test_noise_floor_reaches_a_white_kernel_inside_a_wrapper():
+    kernels = pytest.importorskip("wheelgp.kernels")
+    kernel = RBF() + kernels.OnDimension(WhiteKernel(1e-6, (1e-8, 1.0)), 0)
+    assert with_noise_floor(kernel, 1e-2).k2.kernel.noise_level_bounds == (1e-2, 1.0)
+
+
+def test_subsample_is_seeded_sorted_and_of_the_requested_size():
+    a = subsample_rows(1000, 50, random_state=7)
+    assert len(a) == 50 and len(set(a)) == 50
+    assert np.all(np.diff(a) > 0)
+    np.testing.assert_array_equal(a, subsample_rows(1000, 50, random_state=7))
+    assert not np.array_equal(a, subsample_rows(1000, 50, random_state=8))
+
+
+def test_subsample_larger_than_the_data_keeps_every_row():
+    np.testing.assert_array_equal(subsample_rows(10, 50, 0), np.arange(10))
+    np.testing.assert_array_equal(subsample_rows(10, None, 0), np.arange(10))
+
+
+def test_design_matrix_names_a_missing_column_and_the_split():
+    frame = split_frame(10, 0).drop(columns=["gravity_x"])
+    with pytest.raises(ValueError, match="validation.*gravity_x"):
+        design_matrix(frame, FEATURES, TARGET, "validation")
+
+
+def test_design_matrix_names_the_row_and_column_of_a_nan():
+    frame = split_frame(10, 0)
+    frame.loc[4, "coordinate_z"] = np.nan
+    with pytest.raises(ValueError, match="train row 4 column 'coordinate_z'"):
+        design_matrix(frame, FEATURES, TARGET, "train")
+
+
+def test_one_at_a_time_tuning_varies_one_option_from_the_protocol():
+    tuning = resolve_settings({})["tuning"]  # restarts [0,2], floor [None,1e-3], robust
+    candidates = tuning_candidates(tuning)
+    assert candidates[0] == PROTOCOL
+    assert candidates[1:] == [
+        FitConfig(n_restarts=2),
+        FitConfig(noise_floor=1e-3),
+        FitConfig(input_scaling="robust"),
+    ]
+
+
+def test_grid_tuning_tries_the_full_product():
+    tuning = resolve_settings({"tuning": {"search": "grid"}})["tuning"]
+    candidates = tuning_candidates(tuning)
+    assert len(candidates) == 2 * 2 * 2 * 1
+    assert FitConfig(n_restarts=2, noise_floor=1e-3, input_scaling="robust") in candidates
+
+
+def test_a_numerically_singular_fit_is_recorded_not_raised():
+    X = np.linspace(0, 1, 30)[:, None]
+    kernel = ConstantKernel(1e12, "fixed") * RBF(10.0, "fixed")  # rank one, no noise
+    model = fit_gp(kernel, X, np.sin(X[:, 0]), FitConfig(normalize_y=False))
+    assert not model.ok
+    assert model.status.startswith("failed")
+
+
+def test_prediction_std_includes_the_white_noise():
+    X = np.linspace(-2, 2, 40)[:, None]
+    y = np.sin(X[:, 0]) + 0.3 * np.random.default_rng(0).normal(size=40)
+    model = fit_gp(ConstantKernel() * RBF() + WhiteKernel(), X, y)
+    _, std = predict_gp(model, X, chunk=7)
+    noise = model.kernel_.k2.noise_level * np.var(y)  # normalize_y: noise in target units
+    assert np.all(std**2 >= noise * 0.999)
+
+
+def test_tuning_functions_take_no_test_set():
+    from wheelgp.evaluate.evaluate import fit_models
+
+    for function in (tune_final, fit_models, fit_gp):
+        names = " ".join(inspect.signature(function).parameters)
+        assert "test" not in names, function.__name__
+
+
+def test_tuning_keeps_the_candidate_with_the_lowest_criterion():
+    train, validation = split_frame(60, 1), split_frame(40, 2)
+    X, y = design_matrix(train, FEATURES, TARGET, "train")
+    Xv, yv = design_matrix(validation, FEATURES, TARGET, "validation")
+    for criterion in ("validation_rmse", "validation_nlpd"):
+        settings = resolve_settings(
+            {"criterion": criterion, "tuning": {"n_restarts": [0, 1], "noise_floor": [None, 0.5]}}
+        )
+        kernel = ConstantKernel() * RBF(np.ones(3)) + WhiteKernel()
+        best, trace = tune_final(kernel, X, y, Xv, yv, settings, random_state=0)
+        assert trace[criterion].nunique() > 1  # the choice is not trivial
+        chosen = trace.loc[trace["chosen"]].iloc[0]
+        assert chosen[criterion] == trace[criterion].min()
+        assert best.config.noise_floor == (None if np.isnan(chosen["noise_floor"]) else 0.5)

@@ -1,0 +1,208 @@
+"""The evaluation rule scripts, chained on a tiny study with a stand-in ``snakemake`` object.
+
+The scripts run in one subprocess (their logging setup is process-wide), in
+DAG order: evaluate -> peers -> learning curve -> tables -> figures -> benchmarks.
+"""
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import pandas as pd
+import pytest
+from conftest import REPO
+from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, splits
+
+kernels = pytest.importorskip("wheelgp.kernels")
+
+DRIVER = textwrap.dedent(
+    """
+    import json, runpy, sys
+    from types import SimpleNamespace as NS
+
+    for job in json.load(open(sys.argv[1])):
+        snakemake = NS(
+            input=NS(**job["input"]), output=NS(**job["output"]), params=NS(**job["params"]),
+            wildcards=NS(**job["wildcards"]), log=[job["log"]], threads=1,
+        )
+        runpy.run_path(job["script"], init_globals={"snakemake": snakemake})
+    """
+)
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    root = tmp_path_factory.mktemp("study")
+    data = {}
+    for name, frame in zip(("train", "validation", "test"), splits(), strict=True):
+        data[name] = str(root / f"{name}.parquet")
+        frame.to_parquet(data[name], index=False)
+    data["features"] = str(root / "features.json")
+    (root / "features.json").write_text(json.dumps({"features": FEATURES, "target": TARGET}))
+    found = {
+        "halving": "DotProduct + White",
+        "greedy_bic": "Constant * RBF(d0) + DotProduct + White",
+    }
+    for method, text in found.items():
+        (root / f"{method}.json").write_text(json.dumps(kernels.parse_kernel(text).to_json()))
+    bench = root / "benchmarks" / "evaluate" / "scm"
+    bench.mkdir(parents=True)
+    (bench / "halving.tsv").write_text(
+        "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+        "2.5\t0:00:02\t300\t400\t280\t290\t0\t1\t90\t2.2\n"
+    )
+
+    def tables(stem):
+        return {
+            k: str(root / f"{stem}.{ext}")
+            for k, ext in (("parquet", "parquet"), ("csv", "csv"), ("markdown", "md"))
+        }
+
+    settings, seed, methods = FAST_SETTINGS, 0, sorted(found)
+    splits_in = {k: data[k] for k in ("train", "validation", "test", "features")}
+    jobs = []
+    for method in methods:
+        wc = {"dataset": "scm", "method": method}
+        jobs.append(
+            dict(
+                script="evaluate.py",
+                wildcards=wc,
+                params={"settings": settings, "seed": seed},
+                input={**splits_in, "kernel": str(root / f"{method}.json")},
+                output={
+                    k: str(root / f"{method}_{k}.{e}")
+                    for k, e in (("metrics", "parquet"), ("timings", "parquet"), ("fitted", "json"))
+                },
+            )
+        )
+        jobs.append(
+            dict(
+                script="learning_curve.py",
+                wildcards=wc,
+                params={"settings": settings, "seed": seed},
+                input={
+                    "train": data["train"],
+                    "test": data["test"],
+                    "features": data["features"],
+                    "kernel": str(root / f"{method}.json"),
+                    "fitted": str(root / f"{method}_fitted.json"),
+                },
+                output={"curve": str(root / f"{method}_curve.parquet")},
+            )
+        )
+        jobs.append(
+            dict(
+                script="table_method.py",
+                wildcards=wc,
+                params={"label": "SCM"},
+                input={
+                    "metrics": str(root / f"{method}_metrics.parquet"),
+                    "timings": str(root / f"{method}_timings.parquet"),
+                },
+                output=tables(f"{method}_table"),
+            )
+        )
+    jobs += [
+        dict(
+            script="evaluate_peers.py",
+            wildcards={"dataset": "scm"},
+            params={"settings": settings, "seed": seed},
+            input=splits_in,
+            output={
+                k: str(root / f"peers_{k}.{e}")
+                for k, e in (("metrics", "parquet"), ("timings", "parquet"), ("fitted", "json"))
+            },
+        ),
+        dict(
+            script="table_kernels.py",
+            wildcards={"dataset": "scm"},
+            params={"methods": methods, "label": "SCM"},
+            input={
+                "kernels": [str(root / f"{m}.json") for m in methods],
+                "features": data["features"],
+            },
+            output=tables("kernels"),
+        ),
+        dict(
+            script="table_overall.py",
+            wildcards={},
+            params={},
+            input={
+                "metrics": [str(root / f"{m}_metrics.parquet") for m in methods],
+                "peers": [str(root / "peers_metrics.parquet")],
+            },
+            output=tables("overall"),
+        ),
+        dict(
+            script="plot_learning_curves.py",
+            wildcards={"dataset": "scm"},
+            params={"label": "SCM"},
+            input={"curves": [str(root / f"{m}_curve.parquet") for m in methods]},
+            output={"png": str(root / "curves.png"), "svg": str(root / "curves.svg")},
+        ),
+        dict(
+            script="plot_comparison.py",
+            wildcards={"dataset": "scm"},
+            params={"label": "SCM"},
+            input={"overall": str(root / "overall.parquet")},
+            output={"png": str(root / "comparison.png"), "svg": str(root / "comparison.svg")},
+        ),
+        dict(
+            script="benchmark_table.py",
+            wildcards={},
+            params={},
+            input={"benchmarks": [str(bench / "halving.tsv")]},
+            output=tables("benchmarks"),
+        ),
+    ]
+    for i, job in enumerate(jobs):
+        job["script"] = str(REPO / "workflow" / "scripts" / job["script"])
+        job["log"] = str(root / f"job{i}.log")
+    (root / "jobs.json").write_text(json.dumps(jobs))
+    (root / "driver.py").write_text(DRIVER)
+    result = subprocess.run(
+        [sys.executable, str(root / "driver.py"), str(root / "jobs.json")],
+        capture_output=True,
+        text=True,
+        env={"OPENBLAS_NUM_THREADS": "1", "PATH": ""},
+    )
+    assert result.returncode == 0, result.stderr[-4000:]
+    return root
+
+
+def test_evaluate_script_labels_rows_with_dataset_and_method(study):
+    metrics = pd.read_parquet(study / "greedy_bic_metrics.parquet")
+    assert list(metrics["model"]) == ["basic", "found", "final"]
+    assert set(metrics["dataset"]) == {"scm"} and set(metrics["method"]) == {"greedy_bic"}
+    assert "train_seconds" in pd.read_parquet(study / "greedy_bic_timings.parquet")
+
+
+def test_learning_curve_script_uses_the_final_model(study):
+    curve = pd.read_parquet(study / "halving_curve.parquet")
+    assert sorted(set(curve["size"])) == [10, 30, 60]
+    assert set(curve["method"]) == {"halving"}
+
+
+def test_table_scripts_write_all_three_formats(study):
+    for stem in ("halving_table", "greedy_bic_table", "kernels", "overall", "benchmarks"):
+        for ext in ("parquet", "csv", "md"):
+            assert (study / f"{stem}.{ext}").stat().st_size > 0, f"{stem}.{ext}"
+    kernels_table = pd.read_parquet(study / "kernels.parquet")
+    assert list(kernels_table["Method"]) == ["greedy_bic", "halving"]
+    overall = pd.read_parquet(study / "overall.parquet")
+    assert list(overall["entry"]) == [
+        "basic",
+        "greedy_bic",
+        "halving",
+        "hgb",
+        "linear",
+        "hgb_subsample",
+        "linear_subsample",
+    ]
+
+
+def test_figure_scripts_write_png_and_svg(study):
+    for stem in ("curves", "comparison"):
+        assert (study / f"{stem}.png").read_bytes().startswith(b"\x89PNG")
+        assert b"<svg" in (study / f"{stem}.svg").read_bytes()[:2000]

@@ -1,0 +1,43 @@
+"""Snakemake script: basic / found / final GP models of one method, scored on the test set.
+
+Expects (rule with wildcards ``dataset`` and ``method``):
+    input.train, input.validation, input.test   split Parquet files
+    input.features   JSON {"features": [...], "target": "force_x"}
+    input.kernel     the search's kernel.json (KernelExpr JSON)
+    params.settings  config["evaluate"]["settings"] (dict)
+    params.seed      config["evaluate"]["seed"] (int)
+    output.metrics   Parquet: dataset, method, model, status, n_train, n_test, rmse, ...
+    output.timings   Parquet: dataset, method, model, train/fit/predict seconds
+    output.fitted    JSON: fitted kernels, tuning trace and choice
+    log[0]
+"""
+
+import pandas as pd
+from wheelgp.evaluate import evaluate_method
+from wheelgp.io import read_json, write_json, write_parquet
+from wheelgp.logs import log_to
+
+log = log_to(snakemake.log[0], "evaluate")
+
+chosen = read_json(snakemake.input.features)
+train, validation, test = (
+    pd.read_parquet(getattr(snakemake.input, s)) for s in ("train", "validation", "test")
+)
+results, timings, fitted = evaluate_method(
+    read_json(snakemake.input.kernel),
+    train,
+    validation,
+    test,
+    chosen["features"],
+    chosen["target"],
+    snakemake.params.settings,
+    snakemake.params.seed,
+)
+for frame in (results, timings):
+    frame.insert(0, "method", snakemake.wildcards.method)
+    frame.insert(0, "dataset", snakemake.wildcards.dataset)
+write_parquet(results, snakemake.output.metrics)
+write_parquet(timings, snakemake.output.timings)
+write_json(fitted, snakemake.output.fitted)
+log.info("chosen fit options %s\n%s", fitted["chosen"], results.to_string(index=False))
+log.info("timings\n%s", timings.to_string(index=False))

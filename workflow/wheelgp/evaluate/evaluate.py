@@ -1,0 +1,217 @@
+"""Evaluation of one kernel-search method: basic, found and final models on the test set.
+
+The thesis's three models (section 3.7), fitted by one protocol
+(:mod:`wheelgp.evaluate.models`) on the same seeded training subsample:
+
+* ``basic``: ``C * RBF + White`` by maximum marginal likelihood, the kernel a
+  user would write without a search;
+* ``found``: the method's kernel, fitted the same way, nothing tuned;
+* ``final``: the method's kernel with its fit options chosen on the
+  validation split (:func:`~wheelgp.evaluate.models.tune_final`).
+
+All three are fitted by :func:`fit_models`, which has no test-set argument;
+:func:`evaluate_method` reads the test rows only afterwards, to score them.
+Result values and timings come back in separate tables so that a rerun
+gives an equal result table.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from wheelgp.evaluate.metrics import METRIC_COLUMNS, regression_metrics
+from wheelgp.evaluate.models import (
+    PROTOCOL,
+    FittedGP,
+    as_sklearn_kernel,
+    basic_kernel,
+    design_matrix,
+    fit_gp,
+    predict_gp,
+    subsample_rows,
+    tune_final,
+)
+from wheelgp.evaluate.settings import resolve_settings
+
+#: The three GP models of every method, in table order.
+GP_MODELS = ("basic", "found", "final")
+#: Columns of the result table of :func:`evaluate_method` / ``evaluate_peers``.
+RESULT_COLUMNS = ("model", "status", "n_train", "n_test", *METRIC_COLUMNS)
+#: Columns of the timing table.
+TIMING_COLUMNS = ("model", "train_seconds", "fit_seconds", "predict_seconds")
+
+
+def json_ready(value):
+    """``value`` with NaN/inf floats as ``None`` and numpy scalars as Python ones."""
+    if isinstance(value, Mapping):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def fit_models(
+    kernel,
+    X_train: np.ndarray,
+    y_train: np.ndarray,
+    X_validation: np.ndarray,
+    y_validation: np.ndarray,
+    settings: Mapping,
+    random_state=0,
+) -> tuple[dict[str, FittedGP], pd.DataFrame]:
+    """Fit the basic, found and final GP models (no test set involved).
+
+    Parameters
+    ----------
+    kernel : sklearn kernel or KernelExpr
+        the method's kernel; its hyperparameters are the starting point.
+    X_train, y_train : arrays of shape (n, d), (n,)
+        the training rows to fit on (already subsampled).
+    X_validation, y_validation : arrays of shape (m, d), (m,)
+        the rows the final model's tuning is chosen on.
+    settings : resolved evaluation settings.
+    random_state : int
+
+    Returns
+    -------
+    models : dict ``{"basic", "found", "final"} -> FittedGP``
+    tuning_trace : DataFrame, one row per tuning candidate.
+    """
+    found_kernel = as_sklearn_kernel(kernel)
+    basic = fit_gp(
+        basic_kernel(X_train.shape[1], ard=settings["basic_ard"]),
+        X_train,
+        y_train,
+        PROTOCOL,
+        random_state,
+    )
+    found = fit_gp(found_kernel, X_train, y_train, PROTOCOL, random_state)
+    final, trace = tune_final(
+        found_kernel,
+        X_train,
+        y_train,
+        X_validation,
+        y_validation,
+        settings,
+        random_state,
+        known_fits={PROTOCOL: found},
+    )
+    return {"basic": basic, "found": found, "final": final}, trace
+
+
+def score_models(
+    models: Mapping[str, object],
+    X_test: np.ndarray,
+    y_test: np.ndarray,
+    predict_chunk: int,
+    predict=None,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Score fitted models on the test rows: (results, prediction seconds per model).
+
+    ``predict(model, X, chunk) -> (mean, std)`` defaults to :func:`predict_gp`;
+    a model whose fit failed gets NaN metrics and its failure as status.
+    """
+    predict = predict or predict_gp
+    rows, seconds = [], {}
+    for name, model in models.items():
+        row = {"model": name, "status": model.status, "n_train": model.n_train}
+        row["n_test"] = len(y_test)
+        if model.ok:
+            start = time.perf_counter()
+            mean, std = predict(model, X_test, predict_chunk)
+            seconds[name] = time.perf_counter() - start
+            row.update(regression_metrics(y_test, mean, std))
+        else:
+            seconds[name] = float("nan")
+            row.update(dict.fromkeys(METRIC_COLUMNS, float("nan")))
+        rows.append(row)
+    return pd.DataFrame(rows, columns=list(RESULT_COLUMNS)), pd.Series(seconds)
+
+
+def evaluate_method(
+    kernel_expr,
+    train: pd.DataFrame,
+    validation: pd.DataFrame,
+    test: pd.DataFrame,
+    feature_columns: Sequence[str],
+    target: str,
+    settings: Mapping | None = None,
+    random_state=0,
+) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    """Basic, found and final GP models of one method, scored on the test set.
+
+    Parameters
+    ----------
+    kernel_expr : KernelExpr, its JSON dict, or an sklearn kernel
+        the method's chosen kernel (hyperparameters on standardised inputs).
+    train, validation, test : DataFrame
+        the splits, each with ``feature_columns`` and ``target`` (other
+        columns such as ``run_id``/``step`` are ignored).
+    feature_columns : sequence of str
+    target : str
+    settings : mapping, optional
+        the ``evaluation`` settings (see ``DEFAULT_EVALUATION_SETTINGS``).
+    random_state : int
+        seeds the training subsample and the optimizer restarts.
+
+    Returns
+    -------
+    results : DataFrame
+        one row per model (basic, found, final): ``model, status, n_train,
+        n_test, rmse, mae, r2, nlpd, coverage95``. Deterministic.
+    timings : DataFrame
+        ``model, train_seconds, fit_seconds, predict_seconds``; for ``final``,
+        ``train_seconds`` is the whole tuning, ``fit_seconds`` the kept fit.
+    fitted : dict
+        JSON-ready: fitted kernels and log-hyperparameters per model, the
+        tuning trace and choice, the subsample size.
+    """
+    settings = resolve_settings(settings)
+    X_all, y_all = design_matrix(train, feature_columns, target, "train")
+    rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
+    X_train, y_train = X_all[rows], y_all[rows]
+    X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
+    val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
+    X_val, y_val = X_val[val_rows], y_val[val_rows]
+
+    models, trace = fit_models(kernel_expr, X_train, y_train, X_val, y_val, settings, random_state)
+
+    # the test split is read here and nowhere else, after every fit is done
+    X_test, y_test = design_matrix(test, feature_columns, target, "test")
+    results, predict_seconds = score_models(models, X_test, y_test, settings["predict_chunk"])
+
+    timings = pd.DataFrame(
+        {
+            "model": list(GP_MODELS),
+            "train_seconds": [
+                models["basic"].fit_seconds,
+                models["found"].fit_seconds,
+                models["final"].info["tuning_seconds"],
+            ],
+            "fit_seconds": [models[m].fit_seconds for m in GP_MODELS],
+            "predict_seconds": [predict_seconds[m] for m in GP_MODELS],
+        },
+        columns=list(TIMING_COLUMNS),
+    )
+    fitted = {
+        "feature_columns": list(feature_columns),
+        "target": target,
+        "train_rows": int(len(y_all)),
+        "train_subsample": int(len(y_train)),
+        "validation_rows": int(len(y_val)),
+        "random_state": random_state,
+        "criterion": settings["criterion"],
+        "models": {name: models[name].summary() for name in GP_MODELS},
+        "tuning": trace.drop(columns=["chosen"]).to_dict(orient="records"),
+        "chosen": models["final"].config.to_dict(),
+    }
+    return results, timings, json_ready(fitted)

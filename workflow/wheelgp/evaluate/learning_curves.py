@@ -1,0 +1,125 @@
+"""Test score against training-set size (the thesis's Figures 3.12/3.13).
+
+For each seed, the training rows are put in a seeded random order and the
+GP is fitted on the first ``size`` rows for every size in
+``learning_curve.sizes``, so the subsets of one seed are nested and a
+curve's steps show the value of more data rather than of other data. Every
+fit starts from the final model's tuned hyperparameters and fit options
+(without restarts: the start already is a tuned optimum, and restarts would
+multiply the cost by the number of sizes times seeds) and is scored on the
+whole test set.
+
+The thesis plots "what part of the performance can be recreated using the
+given size": here ``fraction_of_full`` = R^2 / R^2_full, with R^2_full the
+mean test R^2 over seeds at the largest size.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+
+import numpy as np
+import pandas as pd
+
+from wheelgp.evaluate.metrics import r2, rmse
+from wheelgp.evaluate.models import (
+    PROTOCOL,
+    FitConfig,
+    as_sklearn_kernel,
+    design_matrix,
+    fit_gp,
+    with_noise_floor,
+)
+from wheelgp.evaluate.settings import resolve_settings
+
+#: Columns of the tidy learning-curve table.
+CURVE_COLUMNS = ("size", "seed", "status", "r2", "rmse", "fraction_of_full")
+
+
+def final_model_spec(kernel_expr, fitted: Mapping) -> tuple[object, FitConfig]:
+    """The final model's kernel (tuned hyperparameters) and fit options.
+
+    Parameters
+    ----------
+    kernel_expr : KernelExpr, its JSON dict, or an sklearn kernel
+        the method's kernel (the structure the final model was fitted with).
+    fitted : mapping
+        the ``fitted`` dict of ``evaluate_method``.
+    """
+    final = fitted["models"]["final"]
+    config = FitConfig(**final["config"])
+    kernel = with_noise_floor(as_sklearn_kernel(kernel_expr), config.noise_floor)
+    if final.get("status") == "ok":
+        kernel = kernel.clone_with_theta(np.asarray(final["theta"], dtype=float))
+    return kernel, config
+
+
+def curve_sizes(sizes: Sequence[int], n_rows: int) -> list[int]:
+    """``sizes`` capped at ``n_rows``, sorted, duplicates removed."""
+    return sorted({min(int(s), n_rows) for s in sizes})
+
+
+def learning_curve(
+    kernel,
+    train: pd.DataFrame,
+    test: pd.DataFrame,
+    feature_columns: Sequence[str],
+    target: str,
+    settings: Mapping | None = None,
+    config: FitConfig = PROTOCOL,
+    random_state=0,
+) -> pd.DataFrame:
+    """Test R^2 of the GP fitted on growing seeded subsets of the training split.
+
+    Parameters
+    ----------
+    kernel : sklearn kernel or KernelExpr
+        the kernel and its starting hyperparameters (see :func:`final_model_spec`).
+    train, test : DataFrame with ``feature_columns`` and ``target``
+    feature_columns : sequence of str
+    target : str
+    settings : evaluation settings; ``learning_curve.sizes`` and ``.seeds`` are used.
+    config : FitConfig
+        fit options; ``n_restarts`` is set to 0.
+    random_state : int
+        seed ``i`` orders the rows with ``SeedSequence([random_state, i])``.
+
+    Returns
+    -------
+    DataFrame with columns ``size, seed, status, r2, rmse, fraction_of_full``,
+    one row per (size, seed), sorted by size then seed.
+    """
+    settings = resolve_settings(settings)
+    X_train, y_train = design_matrix(train, feature_columns, target, "train")
+    X_test, y_test = design_matrix(test, feature_columns, target, "test")
+    sizes = curve_sizes(settings["learning_curve"]["sizes"], len(y_train))
+    config = replace(config, n_restarts=0)
+    kernel = as_sklearn_kernel(kernel)
+    rows = []
+    for seed in range(settings["learning_curve"]["seeds"]):
+        order = np.random.default_rng(np.random.SeedSequence([random_state, seed])).permutation(
+            len(y_train)
+        )
+        for size in sizes:
+            subset = order[:size]
+            model = fit_gp(kernel, X_train[subset], y_train[subset], config, random_state)
+            row = {"size": size, "seed": seed, "status": model.status}
+            if model.ok:
+                # only the mean is scored; chunking keeps the cross-covariance small
+                chunk = settings["predict_chunk"]
+                mean = np.concatenate(
+                    [
+                        model.pipeline.predict(X_test[i : i + chunk])
+                        for i in range(0, len(y_test), chunk)
+                    ]
+                )
+                row.update(r2=r2(y_test, mean), rmse=rmse(y_test, mean))
+            else:
+                row.update(r2=float("nan"), rmse=float("nan"))
+            rows.append(row)
+    curve = pd.DataFrame(rows)
+    full = curve.loc[curve["size"] == sizes[-1], "r2"].mean()
+    # a non-positive full-size R^2 makes the ratio meaningless (and sign-flipped)
+    curve["fraction_of_full"] = curve["r2"] / full if full > 0 else float("nan")
+    return curve[list(CURVE_COLUMNS)].sort_values(["size", "seed"], ignore_index=True)

@@ -1,0 +1,182 @@
+"""Settings of the evaluation stage: defaults, validation, merging.
+
+The config's ``evaluation:`` block is merged over
+:data:`DEFAULT_EVALUATION_SETTINGS`; a key that is not listed there is an
+error naming the key, so a typo never falls back to a silent default.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Mapping
+
+#: Defaults of every evaluation setting.
+#:
+#: ``train_subsample``
+#:     rows of the training split each GP model (basic, found, final) is fitted
+#:     on, drawn once with the evaluation seed; GP cost is cubic in this number.
+#:     ``None`` uses every training row.
+#: ``predict_chunk``
+#:     test/validation rows predicted per call (bounds the n_chunk x n_train
+#:     cross-covariance in memory).
+#: ``validation_subsample``
+#:     validation rows that score each tuning candidate (``None``: all).
+#: ``criterion``
+#:     how the final model's tuning candidate is chosen on the validation split:
+#:     ``"validation_rmse"`` or ``"validation_nlpd"`` (lowest wins).
+#: ``basic_ard``
+#:     ``False``: the basic kernel ``C * RBF + White`` has one length scale, as
+#:     a user would write it; ``True``: one per input dimension.
+#: ``tuning``
+#:     the final model's search space. Each list holds the values tried for one
+#:     fitting option; the *found* model's protocol (0 restarts, the kernel's
+#:     own noise bounds, standard scaling, normalised target) is always the
+#:     first candidate. ``search: "one_at_a_time"`` varies one option at a time
+#:     from that protocol (1 + sum of the extra values candidates);
+#:     ``search: "grid"`` tries the full product.
+#:
+#:     * ``n_restarts``: optimizer restarts from random log-uniform draws
+#:       inside the hyperparameter bounds (the best marginal likelihood wins);
+#:     * ``noise_floor``: lower bound of every ``WhiteKernel`` noise level, in
+#:       units of the standardised target's variance (``None``: the kernel's
+#:       own bound). A floor stops the model from interpolating noise, which
+#:       is what ruins NLPD and coverage;
+#:     * ``input_scaling``: ``"standard"`` (training mean/std), ``"robust"``
+#:       (median/IQR) or ``"none"``;
+#:     * ``normalize_y``: standardise the target before fitting.
+#: ``learning_curve``
+#:     ``sizes`` of the nested training subsets (capped at the training rows)
+#:     and the number of ``seeds`` (independent subset orders).
+#: ``peers``
+#:     the non-GP regressors of the comparison table: gradient-boosted trees
+#:     (``hgb_*`` are ``HistGradientBoostingRegressor`` arguments), a ridge
+#:     regression (``ridge_alpha``) and whether both are also fitted on the GP's
+#:     training subsample (``on_subsample``) for a comparison at equal size.
+DEFAULT_EVALUATION_SETTINGS: dict = {
+    "train_subsample": 800,
+    "predict_chunk": 2000,
+    "validation_subsample": None,
+    "criterion": "validation_rmse",
+    "basic_ard": False,
+    "tuning": {
+        "search": "one_at_a_time",
+        "n_restarts": [0, 2],
+        "noise_floor": [None, 1e-3],
+        "input_scaling": ["standard", "robust"],
+        "normalize_y": [True],
+    },
+    "learning_curve": {
+        "sizes": [20, 50, 100, 200, 400],
+        "seeds": 3,
+    },
+    "peers": {
+        "hgb_max_iter": 200,
+        "hgb_learning_rate": 0.1,
+        "hgb_max_leaf_nodes": 31,
+        "hgb_early_stopping": True,
+        "ridge_alpha": 1.0,
+        "on_subsample": True,
+    },
+}
+
+CRITERIA = ("validation_rmse", "validation_nlpd")
+TUNING_SEARCHES = ("one_at_a_time", "grid")
+INPUT_SCALINGS = ("standard", "robust", "none")
+
+
+def _merge(defaults: Mapping, given: Mapping, where: str) -> dict:
+    merged = copy.deepcopy(dict(defaults))
+    for key, value in given.items():
+        if key not in defaults:
+            known = ", ".join(sorted(defaults))
+            raise ValueError(f"evaluation settings: unknown key '{where}{key}' (known: {known})")
+        if isinstance(defaults[key], Mapping):
+            if not isinstance(value, Mapping):
+                raise ValueError(f"evaluation settings: '{where}{key}' must be a mapping")
+            merged[key] = _merge(defaults[key], value, f"{where}{key}.")
+        else:
+            merged[key] = copy.deepcopy(value)
+    return merged
+
+
+def _fail(name: str, expected: str, value) -> None:
+    raise ValueError(f"evaluation settings: '{name}' must be {expected}, got {value!r}")
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _positive_int_or_none(value, name: str) -> None:
+    if value is not None and not (_is_int(value) and value >= 1):
+        _fail(name, "a positive integer or null", value)
+
+
+def _positive_int(value, name: str) -> None:
+    if not (_is_int(value) and value >= 1):
+        _fail(name, "a positive integer", value)
+
+
+def _boolean(value, name: str) -> None:
+    if not isinstance(value, bool):
+        _fail(name, "true or false", value)
+
+
+def _nonempty_list(value, name: str) -> list:
+    if not isinstance(value, list | tuple) or len(value) == 0:
+        _fail(name, "a non-empty list", value)
+    return list(value)
+
+
+def resolve_settings(settings: Mapping | None = None) -> dict:
+    """Merge ``settings`` over the defaults and check every value.
+
+    Raises
+    ------
+    ValueError
+        naming the offending key for an unknown key or an invalid value.
+    """
+    s = _merge(DEFAULT_EVALUATION_SETTINGS, settings or {}, "")
+    _positive_int_or_none(s["train_subsample"], "train_subsample")
+    _positive_int_or_none(s["validation_subsample"], "validation_subsample")
+    _positive_int(s["predict_chunk"], "predict_chunk")
+    if s["criterion"] not in CRITERIA:
+        _fail("criterion", f"one of {CRITERIA}", s["criterion"])
+    _boolean(s["basic_ard"], "basic_ard")
+
+    tuning = s["tuning"]
+    if tuning["search"] not in TUNING_SEARCHES:
+        _fail("tuning.search", f"one of {TUNING_SEARCHES}", tuning["search"])
+    for value in _nonempty_list(tuning["n_restarts"], "tuning.n_restarts"):
+        if not (_is_int(value) and value >= 0):
+            _fail("tuning.n_restarts", "a list of integers >= 0", value)
+    for value in _nonempty_list(tuning["noise_floor"], "tuning.noise_floor"):
+        if value is None:
+            continue
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            _fail("tuning.noise_floor", "a list of positive numbers or nulls", value)
+    for value in _nonempty_list(tuning["input_scaling"], "tuning.input_scaling"):
+        if value not in INPUT_SCALINGS:
+            _fail("tuning.input_scaling", f"a list of {INPUT_SCALINGS}", value)
+    for value in _nonempty_list(tuning["normalize_y"], "tuning.normalize_y"):
+        _boolean(value, "tuning.normalize_y")
+
+    curve = s["learning_curve"]
+    for value in _nonempty_list(curve["sizes"], "learning_curve.sizes"):
+        if not (_is_int(value) and value >= 2):
+            _fail("learning_curve.sizes", "a list of integers >= 2", value)
+    _positive_int(curve["seeds"], "learning_curve.seeds")
+
+    peers = s["peers"]
+    for key in ("hgb_max_iter", "hgb_max_leaf_nodes"):
+        _positive_int(peers[key], f"peers.{key}")
+    rate = peers["hgb_learning_rate"]
+    if not (isinstance(rate, int | float) and not isinstance(rate, bool) and rate > 0):
+        _fail("peers.hgb_learning_rate", "a positive number", rate)
+    alpha = peers["ridge_alpha"]
+    if not (isinstance(alpha, int | float) and not isinstance(alpha, bool) and alpha >= 0):
+        _fail("peers.ridge_alpha", "a number >= 0", alpha)
+    for key in ("hgb_early_stopping", "on_subsample"):
+        _boolean(peers[key], f"peers.{key}")
+    return s

@@ -1,0 +1,97 @@
+"""Figures of the evaluation stage: learning curves (Figs 3.12/3.13) and the comparison."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+from matplotlib.ticker import NullLocator
+
+from wheelgp.plots.common import plt
+
+#: y-axis labels of the learning-curve scores.
+SCORE_LABELS = {
+    "fraction_of_full": "score (fraction of full-size $R^2$)",
+    "r2": "test $R^2$",
+}
+
+
+def learning_curve_figure(curves: pd.DataFrame, title: str, score: str = "fraction_of_full"):
+    """One panel per method: test score against training size, mean and min-max band.
+
+    Parameters
+    ----------
+    curves : DataFrame
+        the concatenated ``learning_curve`` tables of one dataset with a
+        ``method`` column (``method, size, seed, r2, fraction_of_full``).
+    title : str
+    score : ``"fraction_of_full"`` (what the thesis plots) or ``"r2"``.
+
+    The x axis is logarithmic (sizes grow geometrically); the band spans the
+    seeds' minimum to maximum, the line is their mean.
+    """
+    if score not in SCORE_LABELS:
+        raise ValueError(f"learning curve figure: score must be one of {list(SCORE_LABELS)}")
+    methods = sorted(curves["method"].unique()) if len(curves) else []
+    n = max(len(methods), 1)
+    ncols = min(3, n)
+    nrows = math.ceil(n / ncols)
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=(4.2 * ncols, 3.4 * nrows), squeeze=False, sharey=True
+    )
+    for ax, method in zip(axes.flat, methods, strict=False):
+        data = curves[curves["method"] == method]
+        stats = data.groupby("size")[score].agg(["mean", "min", "max"]).sort_index()
+        sizes = stats.index.to_numpy(dtype=float)
+        ax.fill_between(sizes, stats["min"], stats["max"], alpha=0.25, label="min-max over seeds")
+        ax.plot(sizes, stats["mean"], marker="o", label="mean over seeds")
+        ax.set_xscale("log")
+        ax.set_xticks(sizes, [f"{int(v)}" for v in sizes])
+        ax.xaxis.set_minor_locator(NullLocator())
+        ax.set_title(method)
+        ax.set_xlabel("training-set size")
+        if score == "fraction_of_full":
+            ax.axhline(1.0, color="grey", lw=0.8, ls=":")
+    for ax in axes.flat[len(methods) :]:
+        ax.set_visible(False)
+    for ax in axes[:, 0]:
+        ax.set_ylabel(SCORE_LABELS[score])
+    if methods:
+        axes.flat[0].legend(loc="lower right", fontsize="small")
+    fig.suptitle(title)
+    return fig
+
+
+def comparison_figure(overall: pd.DataFrame, dataset: str, title: str | None = None):
+    """Test RMSE and NLPD of the basic model, every method's final model and the peers.
+
+    Parameters
+    ----------
+    overall : DataFrame from :func:`wheelgp.tables.evaluation.overall_table`.
+    dataset : the dataset whose rows are drawn.
+
+    Bars are coloured by kind (basic, final, peer); the basic model's and the
+    gradient-boosted trees' values are drawn as reference lines, and the
+    final models that meet the goal (beat both, coverage in [0.92, 0.98])
+    are marked with a star.
+    """
+    data = overall[overall["dataset"] == dataset].reset_index(drop=True)
+    if data.empty:
+        raise ValueError(f"comparison figure: no rows for dataset {dataset!r}")
+    colours = {"basic": "tab:grey", "final": "tab:blue", "peer": "tab:orange"}
+    fig, axes = plt.subplots(1, 2, figsize=(max(7.0, 0.55 * len(data) * 2 + 3), 3.8))
+    x = np.arange(len(data))
+    for ax, metric, label in ((axes[0], "rmse", "test RMSE"), (axes[1], "nlpd", "test NLPD")):
+        ax.bar(x, data[metric], color=[colours.get(k, "tab:green") for k in data["kind"]])
+        for entry, style in (("basic", "--"), ("hgb", ":")):
+            ref = data.loc[data["entry"] == entry, metric]
+            if len(ref):
+                ax.axhline(float(ref.iloc[0]), color="black", lw=0.8, ls=style, label=entry)
+        for i in np.flatnonzero(data["meets_goal"].to_numpy(dtype=bool)):
+            ax.annotate("*", (x[i], data[metric].iloc[i]), ha="center", va="bottom")
+        ax.set_xticks(x, data["entry"], rotation=45, ha="right")
+        ax.set_ylabel(label)
+        ax.legend(fontsize="small")
+    fig.suptitle(title or f"{dataset}: final models and peers on the test set")
+    return fig

@@ -1,0 +1,34 @@
+"""Every table a person reads is written three ways: Parquet, CSV and Markdown."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+
+import pandas as pd
+
+from wheelgp.io import markdown_table, write_csv, write_parquet, write_text
+
+
+def write_table_files(
+    table: pd.DataFrame,
+    parquet: str | os.PathLike,
+    csv: str | os.PathLike,
+    markdown: str | os.PathLike,
+    title: str | None = None,
+    sort_by: Sequence[str] | None = None,
+    floatfmt: str = ".4g",
+) -> None:
+    """Write ``table`` as Parquet (the cached value), CSV and a Markdown page.
+
+    ``title`` becomes the Markdown page's heading; the rows keep the builder's
+    order unless ``sort_by`` is given (builders already return a fixed order).
+    """
+    if sort_by:
+        table = table.sort_values(list(sort_by), kind="stable", ignore_index=True)
+    write_parquet(table, parquet)
+    write_csv(table, csv)
+    text = markdown_table(table, floatfmt=floatfmt)
+    if title:
+        text = f"# {title}\n\n{text}"
+    write_text(text, markdown)
