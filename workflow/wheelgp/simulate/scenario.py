@@ -20,6 +20,8 @@ import numpy as np
 
 from wheelgp.simulate.terrain import (
     NODE_SPACING,
+    STRIP_NODES_X,
+    STRIP_NODES_Y,
     sample_terrain_parameters,
     terrain_strip,
 )
@@ -35,6 +37,8 @@ class Testbed:
     ``gravity * g_hat`` acts in the slope frame. ``mass * gravity`` ~ 39 N is
     the wheel load implied by the thesis's mean ``force_z``.
     """
+
+    __test__ = False  # not a pytest class, despite the name
 
     radius: float = 0.125
     width: float = 0.10
@@ -209,4 +213,58 @@ def sample_scenarios(seed: int, run_ids: Sequence[int], soil_mode: str = "narrow
     )
 
 
-__all__ = ["NODE_SPACING", "SOIL_MODES", "TESTBED", "Scenarios", "Testbed", "sample_scenarios"]
+def controlled_scenarios(
+    slope_deg,
+    omega_start,
+    omega_end=None,
+    *,
+    soil: dict[str, float] | None = None,
+    terrain: np.ndarray | None = None,
+    initial_slip=0.0,
+    unsettled=False,
+) -> Scenarios:
+    """Hand-set scenarios for experiments and tests (flat terrain, nominal soil by default).
+
+    Arguments broadcast to one value per run; ``soil`` overrides entries of
+    ``NOMINAL_SOIL``; ``terrain`` is ``(n_runs, 320, 96)`` or one strip for all.
+    Without ``omega_end`` the angular velocity is constant.
+    """
+    slope = np.deg2rad(np.atleast_1d(np.asarray(slope_deg, dtype=float)))
+    omega_end = omega_start if omega_end is None else omega_end
+    arrays = np.broadcast_arrays(slope, omega_start, omega_end, initial_slip, unsettled)
+    n_runs = len(arrays[0])
+    params = {**NOMINAL_SOIL, **(soil or {})}
+    unknown = set(params) - set(NOMINAL_SOIL)
+    if unknown:
+        raise ValueError(f"simulate: unknown soil parameter(s) {sorted(unknown)}")
+    if terrain is None:
+        terrain = np.zeros((n_runs, STRIP_NODES_X, STRIP_NODES_Y))
+    terrain = np.broadcast_to(terrain, (n_runs, STRIP_NODES_X, STRIP_NODES_Y)).copy()
+    return Scenarios(
+        run_ids=np.arange(n_runs),
+        soil_mode="controlled",
+        slope=arrays[0].astype(float),
+        omega_start=arrays[1].astype(float),
+        omega_end=arrays[2].astype(float),
+        ramp_start=np.full(n_runs, 0.5),
+        ramp_duration=np.full(n_runs, 0.05),
+        initial_slip=arrays[3].astype(float),
+        unsettled=arrays[4].astype(bool),
+        start_gap=np.zeros(n_runs),
+        terrain=terrain,
+        **{
+            k: np.broadcast_to(np.asarray(v, dtype=float), (n_runs,)).copy()
+            for k, v in params.items()
+        },
+    )
+
+
+__all__ = [
+    "NODE_SPACING",
+    "SOIL_MODES",
+    "TESTBED",
+    "Scenarios",
+    "Testbed",
+    "controlled_scenarios",
+    "sample_scenarios",
+]

@@ -16,7 +16,9 @@ the wheel) and its accumulated shear displacement ``k``. Per substep, in an
    ``p = s - sigma_B / K_e``; then ``sigma -= R v_z,rim`` (can go below 0).
 3. Janosi shear: rim slip ``v_t = v_x cos theta + v_z sin theta - omega r``,
    ``k += |v_t| dt`` (reset off contact),
-   ``tau = -sgn(v_t)(c + sigma tan phi)(1 - exp(-k / K))``.
+   ``tau = -tanh(v_t / v_s)(c + sigma tan phi)(1 - exp(-k / K))`` with
+   ``v_s = 0.05 max(|omega r|, |v_x|, 5 mm/s)``: Chrono's ``-sgn(v_t)``,
+   regularised so that slip is a smooth function of the pull.
 4. Node force ``D^2 (sigma N + tau t)`` with the radial normal ``N`` and the
    rim tangent ``t``, plus ``-0.2 D^2 sigma dL/dy`` laterally from the deformed
    surface; torques about the wheel centre.
@@ -53,7 +55,11 @@ class ScmSettings:
     bulldozing: float = 0.3
     repose_angle: float = np.deg2rad(35.0)
     erosion_sweeps: int = 3
+    #: Shear direction regularisation: fraction of the rolling speed, and its floor (m/s).
+    slip_regularisation: float = 0.05
+    slip_floor: float = 0.005
     settle_time: float = 0.15  # s
+    rolling_warmup: bool = True
     #: Window rows behind/ahead of the wheel node: covers contact down to ~4 cm sinkage.
     window_rows: int = 80
     substeps: int = 4
@@ -73,6 +79,24 @@ def _touching_height(level: np.ndarray, x: np.ndarray, testbed: Testbed) -> np.n
     rim = np.where(np.abs(dx) < r, np.sqrt(np.maximum(r**2 - dx**2, 0.0)), -np.inf)
     top = level[:, :, under].max(axis=2)
     return (top + rim).max(axis=1)
+
+
+def _static_sinkage(scen: Scenarios, testbed: Testbed) -> np.ndarray:
+    """Sinkage of a still rigid wheel pressed by ``M g cos(slope)`` into Bekker soil.
+
+    Over the symmetric chord ``|x| <= l = sqrt(2 r z)``:
+    ``W = 2 b k z^n sqrt(2 r z) I(n)``, ``I(n) = int_0^1 (1 - u^2)^n du``,
+    ``k = k_c / b + k_phi`` with ``1/b ~ 1/width + 1/(chord of 1 cm sinkage)``.
+    """
+    from scipy.special import gamma
+
+    r, b = testbed.radius, testbed.width
+    n = scen.n
+    integral = np.sqrt(np.pi) * gamma(n + 1) / (2 * gamma(n + 1.5))
+    inv_b = 1 / b + 1 / (2 * np.sqrt(2 * r * 0.01))
+    k = scen.k_c * inv_b + scen.k_phi
+    load = testbed.mass * testbed.gravity * np.cos(scen.slope)
+    return (load / (2 * b * k * np.sqrt(2 * r) * integral)) ** (1 / (n + 0.5))
 
 
 def simulate_scm(
@@ -163,11 +187,20 @@ def simulate_scm(
         sigma = (trial + plastic * (sigma_b - trial) - damping32 * v_rim[:, :, None]) * contact
 
         v_t = vx[:, None] * cos_t + vz[:, None] * sin_t - (omega * r)[:, None]
+        # Chrono's Janosi: mobilisation from the accumulated |v_t| dt, direction
+        # against the current rim slip. The sign is regularised over 5 % of the
+        # rolling speed: a bare sign(v_t) flips the whole patch at zero slip and
+        # the wheel sticks at s = 0 under any pull (stick-slip), a signed
+        # displacement makes the soil an undamped shear spring.
+        slip_scale = settings.slip_regularisation * np.maximum(
+            np.maximum(np.abs(omega * r), np.abs(vx)), settings.slip_floor
+        )
+        direction = (-np.tanh(v_t / slip_scale[:, None])).astype(f32)[:, :, None]
         slip_step = (np.abs(v_t) * dt).astype(f32)[:, :, None]
         ks_w = (shear_k[run, rows] + slip_step) * contact
         mobilised = -np.expm1(-ks_w * inv_shear_modulus)
         tau_max = cohesion + np.maximum(sigma, f32(0.0)) * tan_phi
-        tau = (-np.sign(v_t)).astype(f32)[:, :, None] * tau_max * mobilised * contact
+        tau = direction * tau_max * mobilised * contact
 
         surface = lev[:, :, cw_wide] - sp[:, :, cw_wide]
         slope_y = (surface[:, :, 2:] - surface[:, :, :-2]) * f32(1 / (2 * d))
@@ -207,34 +240,39 @@ def simulate_scm(
         torque = np.stack([tx, ty, tz], axis=1)
         return force, torque
 
-    def accelerate(force, x, z, vx, vz, lock_x):
+    def accelerate(force, x, z, vx, vz):
         vx = vx + dt * (force[:, 0] / mass + gx)
         vz = vz + dt * (force[:, 2] / mass + gz)
-        if lock_x:
-            vx = np.zeros_like(vx)
         return x + dt * vx, z + dt * vz, vx, vz
 
-    x = np.full(n_runs, testbed.start_x)
-    z = _touching_height(level0, x, testbed)
-    z_hold = z.copy()
-    vx = np.zeros(n_runs)
-    vz = np.zeros(n_runs)
-    still = np.zeros(n_runs)
+    # Warm-up (not recorded). Settled runs roll for ``settle_time`` at their
+    # initial speed and wheel rate with x prescribed, so that they enter the
+    # record in a rolling rut; unsettled runs are held touching the surface.
     hold = scen.unsettled
-    for _ in range(int(round(settings.settle_time / dt))):
-        force, _ = substep(x, z, vx, vz, still, erosion=False)
-        x, z, vx, vz = accelerate(force, x, z, vx, vz, lock_x=True)
+    v_start = scen.omega_start * r * (1 - scen.initial_slip)
+    warm_vx = np.where(hold | (not settings.rolling_warmup), 0.0, v_start)
+    warm_omega = np.where(hold | (not settings.rolling_warmup), 0.0, scen.omega_start)
+    x = testbed.start_x - warm_vx * settings.settle_time
+    z_hold = _touching_height(level0, x, testbed)
+    # Settled runs start near the static Bekker sinkage so the warm-up only has
+    # to finish the job (from touching they would still sink at t = 0).
+    z = np.where(hold, z_hold, z_hold - 0.9 * _static_sinkage(scen, testbed))
+    vz = np.zeros(n_runs)
+    for step in range(int(round(settings.settle_time / dt))):
+        erosion = step % settings.substeps == settings.substeps - 1
+        force, _ = substep(x, z, warm_vx, vz, warm_omega, erosion=erosion)
+        vz = vz + dt * (force[:, 2] / mass + gz)
+        x, z = x + dt * warm_vx, z + dt * vz
         z = np.where(hold, z_hold, z)
         vz = np.where(hold, 0.0, vz)
-
-    vx = scen.omega_start * r * (1 - scen.initial_slip)
+    vx = v_start.copy()
     rec = {k: np.empty((n_runs, n_steps)) for k in ("x", "z", "vx", "vz", "w")}
     force_rec = np.empty((n_runs, n_steps, 3))
     torque_rec = np.empty((n_runs, n_steps, 3))
     maps = np.empty((n_runs, n_steps, HEIGHT_MAP_SIZE), dtype=np.float32)
     for k in range(n_steps):
         for sub in range(settings.substeps):
-            t = (k * settings.substeps + sub) * dt
+            t = k * testbed.dt_out + sub * dt
             omega = scen.omega(t, duration)
             # Slopes relax once per output interval: the repose limit is
             # reached either way, at a quarter of the cost.
@@ -254,7 +292,7 @@ def simulate_scm(
                 maps[:, k] = surface.reshape(n_runs, HEIGHT_MAP_SIZE)
                 if k == n_steps - 1:
                     break
-            x, z, vx, vz = accelerate(force, x, z, vx, vz, lock_x=False)
+            x, z, vx, vz = accelerate(force, x, z, vx, vz)
     return Trajectories(
         force=force_rec,
         torque=torque_rec,

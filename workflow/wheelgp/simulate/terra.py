@@ -197,7 +197,7 @@ def simulate_terra(
 
     for k in range(n_steps):
         for sub in range(settings.substeps):
-            t = (k * settings.substeps + sub) * dt
+            t = k * testbed.dt_out + sub * dt
             omega = scen.omega(t, duration)
             fx, fy, fz, z_p, j = forces(x, z, vx, vz, z_p, j, omega)
             if sub == 0:
