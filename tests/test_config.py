@@ -56,7 +56,8 @@ def test_dataset_needs_exactly_one_source():
     data["datasets"]["terra"]["table"] = {"path": "x.csv", "target": "y"}
     with pytest.raises(
         ConfigError,
-        match=r"datasets.terra must have exactly one of simulate, runs, table \(found: simulate, table\)",
+        match=r"datasets.terra must have exactly one of simulate, runs, table"
+        r" \(found: simulate, table\)",
     ):
         validate_config(data)
 

@@ -1,10 +1,10 @@
 rule pca:
     input:
+        # Fitted on the training runs alone; the other splits are only transformed (pca_scores).
         train="results/{dataset}/split/train.parquet",
-        validation="results/{dataset}/split/validation.parquet",
-        test="results/{dataset}/split/test.parquet",
         features="results/{dataset}/features/features.json",
     output:
+        model="results/{dataset}/pca/model.json",
         explained="results/{dataset}/pca/explained_variance.parquet",
         csv=report(
             "results/{dataset}/pca/explained_variance.csv",
@@ -14,12 +14,22 @@ rule pca:
         ),
         loadings="results/{dataset}/pca/loadings.csv",
         features="results/{dataset}/pca/features.json",
-        train="results/{dataset}/pca/train.parquet",
-        validation="results/{dataset}/pca/validation.parquet",
-        test="results/{dataset}/pca/test.parquet",
     log:
         "logs/pca/{dataset}.log",
     params:
         threshold=config["pca"]["variance_threshold"],
     script:
         "../scripts/pca.py"
+
+
+rule pca_scores:
+    input:
+        split="results/{dataset}/split/{split}.parquet",
+        model="results/{dataset}/pca/model.json",
+        features="results/{dataset}/features/features.json",
+    output:
+        scores="results/{dataset}/pca/{split}.parquet",
+    log:
+        "logs/pca_scores/{dataset}_{split}.log",
+    script:
+        "../scripts/pca_scores.py"

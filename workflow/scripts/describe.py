@@ -1,6 +1,7 @@
 """Snakemake script: positional statistics per column (thesis Tables 3.1/3.2)."""
 
 import pandas as pd
+
 from wheelgp.features import positional_statistics
 from wheelgp.io import markdown_table, write_csv, write_parquet, write_text
 from wheelgp.logs import log_to

@@ -1,6 +1,7 @@
 """Snakemake script: correlation heatmap of the varying columns (Figs 3.3/3.8)."""
 
 import pandas as pd
+
 from wheelgp.logs import log_to
 from wheelgp.plots.common import save_figure
 from wheelgp.plots.eda import correlation_figure

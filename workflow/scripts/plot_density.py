@@ -1,6 +1,7 @@
 """Snakemake script: density of every varying column, grouped by quantity (Figs 3.2/3.7)."""
 
 import pandas as pd
+
 from wheelgp.contract import RUN_ID, STEP
 from wheelgp.logs import log_to
 from wheelgp.plots.common import save_figure

@@ -2,6 +2,7 @@
 
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
+
 from wheelgp.contract import HEIGHT_MAP_LIST_COLUMN, RUN_ID, STEP
 from wheelgp.logs import log_to
 from wheelgp.plots.common import save_figure

@@ -1,6 +1,7 @@
 """Snakemake script: explained variance per principal component, log axis (Figs 3.6/3.11)."""
 
 import pandas as pd
+
 from wheelgp.logs import log_to
 from wheelgp.plots.common import save_figure
 from wheelgp.plots.eda import scree_figure

@@ -1,6 +1,7 @@
 """Snakemake script: target density on the training and validation runs (Figs 3.4/3.9)."""
 
 import pandas as pd
+
 from wheelgp.io import read_json
 from wheelgp.logs import log_to
 from wheelgp.plots.common import save_figure

@@ -1,6 +1,7 @@
 """Snakemake script: seeded t-SNE of the training features in 2-D or 3-D (Figs 3.5/3.10)."""
 
 import pandas as pd
+
 from wheelgp.io import read_json
 from wheelgp.logs import log_to
 from wheelgp.plots.common import save_figure

@@ -1,6 +1,7 @@
 """Snakemake script: choose the model inputs and say why each column went."""
 
 import pandas as pd
+
 from wheelgp.features import correlation_matrix, select_features
 from wheelgp.io import write_csv, write_json, write_parquet
 from wheelgp.logs import log_to

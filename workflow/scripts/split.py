@@ -1,6 +1,7 @@
 """Snakemake script: 70/20/10 split by run; one Parquet per set with the model columns."""
 
 import pandas as pd
+
 from wheelgp.contract import RUN_ID, STEP
 from wheelgp.io import read_json, write_json, write_parquet
 from wheelgp.logs import log_to

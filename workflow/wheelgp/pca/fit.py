@@ -54,6 +54,36 @@ class PCAModel:
             }
         )
 
+    def to_json(self) -> dict:
+        """Everything needed to transform new rows: feature order, scaling, axes."""
+        return {
+            "features": list(self.features),
+            "mean": self.scaler.mean_.tolist(),
+            "scale": self.scaler.scale_.tolist(),
+            "components": self.pca.components_.tolist(),
+            "centre": self.pca.mean_.tolist(),
+            "explained_variance": self.pca.explained_variance_.tolist(),
+            "explained_variance_ratio": self.pca.explained_variance_ratio_.tolist(),
+            "n_components": self.n_components,
+        }
+
+    @classmethod
+    def from_json(cls, data: dict) -> PCAModel:
+        scaler = StandardScaler()
+        scaler.mean_ = np.asarray(data["mean"])
+        scaler.scale_ = np.asarray(data["scale"])
+        scaler.var_ = scaler.scale_**2
+        scaler.n_features_in_ = len(data["features"])
+        pca = PCA()
+        pca.components_ = np.asarray(data["components"])
+        pca.n_components_ = len(pca.components_)
+        pca.mean_ = np.asarray(data["centre"])
+        pca.explained_variance_ = np.asarray(data["explained_variance"])
+        pca.explained_variance_ratio_ = np.asarray(data["explained_variance_ratio"])
+        pca.whiten = False
+        pca.n_features_in_ = len(data["features"])
+        return cls(list(data["features"]), scaler, pca, int(data["n_components"]))
+
     def loadings(self) -> pd.DataFrame:
         frame = pd.DataFrame(self.pca.components_, columns=self.features)
         frame.insert(0, "component", self.component_names)
