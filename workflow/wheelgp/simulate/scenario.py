@@ -56,15 +56,18 @@ SLOPE_STD = np.deg2rad(8.5)
 SLOPE_MAX = np.deg2rad(28.0)
 UNSETTLED_FRACTION = 0.3
 
-#: Nominal simulant of the "narrow" soil mode (a fine sand in the middle of the
-#: "wide" ranges); each parameter is jittered by +-5 %.
+#: Nominal simulant of the "narrow" soil mode: a medium-dense fine sand inside
+#: the "wide" ranges; each parameter is jittered by +-5 %. phi and K were
+#: chosen so that the force_x spread of both fidelities resembles Tables
+#: 3.1/3.2 (phi 31 deg, K 12 mm gave TerRA-like force_x std 7.4 and SCM-like
+#: extremes of only -29/+17 N).
 NOMINAL_SOIL = {
     "n": 1.0,
     "k_c": 1.0e3,  # N/m^(n+1)
     "k_phi": 3.0e5,  # N/m^(n+2)
     "cohesion": 500.0,  # Pa
-    "friction_angle": np.deg2rad(31.0),
-    "shear_modulus": 0.012,  # Janosi K, m
+    "friction_angle": np.deg2rad(33.0),
+    "shear_modulus": 0.008,  # Janosi K, m
     "c1": 0.40,
     "c2": 0.25,
 }

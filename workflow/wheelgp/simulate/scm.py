@@ -27,9 +27,10 @@ the wheel) and its accumulated shear displacement ``k``. Per substep, in an
    untouched 4-neighbour ring of the contact; then sweeps in x and y move a
    quarter of any excess over the 35 deg repose slope between free nodes.
 
-Settled runs sink for 0.15 s with x locked and the wheel still before the
-recorded part starts; unsettled runs are held touching the surface and let go
-at ``t = 0``.
+Settled runs start at the analytic rolling sinkage in a rut pressed behind
+them and roll for an unrecorded 0.15 s warm-up at their initial speed (x
+prescribed); unsettled runs are held touching the surface and let go at
+``t = 0``.
 """
 
 from __future__ import annotations
@@ -81,22 +82,22 @@ def _touching_height(level: np.ndarray, x: np.ndarray, testbed: Testbed) -> np.n
     return (top + rim).max(axis=1)
 
 
-def _static_sinkage(scen: Scenarios, testbed: Testbed) -> np.ndarray:
-    """Sinkage of a still rigid wheel pressed by ``M g cos(slope)`` into Bekker soil.
+def _rolling_sinkage(scen: Scenarios, testbed: Testbed) -> np.ndarray:
+    """Sinkage of a rigid wheel rolling on Bekker soil under ``M g cos(slope)``.
 
-    Over the symmetric chord ``|x| <= l = sqrt(2 r z)``:
-    ``W = 2 b k z^n sqrt(2 r z) I(n)``, ``I(n) = int_0^1 (1 - u^2)^n du``,
-    ``k = k_c / b + k_phi`` with ``1/b ~ 1/width + 1/(chord of 1 cm sinkage)``.
+    Only the front half of the chord, ``0 <= x <= l = sqrt(2 r z)``, carries load:
+    ``W = b k z^n sqrt(2 r z) I(n)``, ``I(n) = int_0^1 (1 - u^2)^n du``,
+    ``k = k_c / b + k_phi`` with ``1/b ~ 1/width + 1/(chord at 2 cm sinkage)``.
     """
     from scipy.special import gamma
 
     r, b = testbed.radius, testbed.width
     n = scen.n
     integral = np.sqrt(np.pi) * gamma(n + 1) / (2 * gamma(n + 1.5))
-    inv_b = 1 / b + 1 / (2 * np.sqrt(2 * r * 0.01))
+    inv_b = 1 / b + 1 / np.sqrt(2 * r * 0.02)
     k = scen.k_c * inv_b + scen.k_phi
     load = testbed.mass * testbed.gravity * np.cos(scen.slope)
-    return (load / (2 * b * k * np.sqrt(2 * r) * integral)) ** (1 / (n + 0.5))
+    return (load / (b * k * np.sqrt(2 * r) * integral)) ** (1 / (n + 0.5))
 
 
 def simulate_scm(
@@ -254,9 +255,30 @@ def simulate_scm(
     warm_omega = np.where(hold | (not settings.rolling_warmup), 0.0, scen.omega_start)
     x = testbed.start_x - warm_vx * settings.settle_time
     z_hold = _touching_height(level0, x, testbed)
-    # Settled runs start near the static Bekker sinkage so the warm-up only has
-    # to finish the job (from touching they would still sink at t = 0).
-    z = np.where(hold, z_hold, z_hold - 0.9 * _static_sinkage(scen, testbed))
+    # Settled runs start at the rolling Bekker sinkage in a rut pressed to the
+    # rim's bottom behind them, as if they had rolled in: a 0.15 s warm-up
+    # alone covers ~2 cm, far less than the contact length, and the wheel
+    # would still be sinking into its rut when the record starts.
+    z = np.where(hold, z_hold, z_hold - _rolling_sinkage(scen, testbed))
+    behind = (np.arange(nx) * d)[None, :] <= x[:, None]
+    bottom = (z - r)[:, None, None]
+    rut = np.maximum(level0[:, :, cw] - bottom, 0.0) * (behind & ~hold[:, None])[:, :, None]
+    sink_p[:, :, cw] = rut
+    # ... and with the shear that steady rolling at slip s0 has accumulated on
+    # the loaded nodes ahead of the bottom: with v = omega r (1 - s0), a node
+    # now at angle theta has collected int |v_t| dt =
+    # r [(sin t1 - sin t) / (1 - s0) - (t1 - t) / 2 - (sin 2 t1 - sin 2 t) / 4].
+    theta1 = np.arccos(np.clip(1 - (z_hold - z) / r, -1.0, 1.0))[:, None]
+    ahead = (np.arange(nx) * d)[None, :] - x[:, None]
+    theta = np.arcsin(np.clip(ahead / r, -1.0, 1.0))
+    loaded = (ahead > 0) & (theta < theta1) & ~hold[:, None] & (scen.omega_start > 0)[:, None]
+    keep = np.maximum(1 - scen.initial_slip, 0.05)[:, None]
+    sheared = r * (
+        (np.sin(theta1) - np.sin(theta)) / keep
+        - (theta1 - theta) / 2
+        - (np.sin(2 * theta1) - np.sin(2 * theta)) / 4
+    )
+    shear_k[:] = (np.maximum(sheared, 0.0) * loaded)[:, :, None]
     vz = np.zeros(n_runs)
     for step in range(int(round(settings.settle_time / dt))):
         erosion = step % settings.substeps == settings.substeps - 1
