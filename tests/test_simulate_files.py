@@ -7,6 +7,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+
 from wheelgp.contract import HEIGHT_MAP_COLUMNS, HEIGHT_MAP_LIST_COLUMN, KINEMATIC_COLUMNS
 from wheelgp.simulate import (
     FIDELITIES,

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from wheelgp.simulate.scenario import NOMINAL_SOIL, TESTBED, Testbed, controlled_scenarios
 from wheelgp.simulate.scm import simulate_scm
 from wheelgp.simulate.terra import simulate_terra
