@@ -37,7 +37,8 @@ FAST_SETTINGS = {
 
 @pytest.fixture(scope="module", autouse=True)
 def one_blas_thread():
-    """Tiny GP fits with two BLAS threads on a busy 2-core machine run 30x slower (spinning
-    threads); the pipeline's evaluation jobs run with one thread, and so do these tests."""
-    with threadpool_limits(limits=1, user_api="blas"):
+    """Tiny GP fits (BLAS) and boosted trees (OpenMP) with two threads on a busy 2-core
+    machine run up to 30x slower (spinning threads); the pipeline's evaluation jobs run with
+    one thread, and so do these tests."""
+    with threadpool_limits(limits=1):
         yield

@@ -2,6 +2,7 @@
 
 import pandas as pd
 import pytest
+
 from wheelgp.plots.common import save_figure
 from wheelgp.plots.evaluation import comparison_figure, learning_curve_figure
 

@@ -5,6 +5,7 @@ import pandas as pd
 import pytest
 from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, one_blas_thread, splits  # noqa: F401
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+
 from wheelgp.evaluate import evaluate_method, final_model_spec, learning_curve
 from wheelgp.evaluate.learning_curves import curve_sizes
 from wheelgp.evaluate.models import FitConfig

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 from scipy.stats import norm
+
 from wheelgp.evaluate.metrics import coverage, mae, nlpd, r2, regression_metrics, rmse
 
 Y = np.array([1.0, 2.0, 3.0])

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from evaluate_splits import FEATURES, TARGET, one_blas_thread, split_frame  # noqa: F401
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+
 from wheelgp.evaluate.models import (
     PROTOCOL,
     FitConfig,
@@ -74,11 +75,11 @@ def test_design_matrix_names_the_row_and_column_of_a_nan():
 
 
 def test_one_at_a_time_tuning_varies_one_option_from_the_protocol():
-    tuning = resolve_settings({})["tuning"]  # restarts [0,2], floor [None,1e-3], robust
+    tuning = resolve_settings({})["tuning"]  # restarts [0,1], floor [None,1e-3], robust
     candidates = tuning_candidates(tuning)
     assert candidates[0] == PROTOCOL
     assert candidates[1:] == [
-        FitConfig(n_restarts=2),
+        FitConfig(n_restarts=1),
         FitConfig(noise_floor=1e-3),
         FitConfig(input_scaling="robust"),
     ]
@@ -88,7 +89,7 @@ def test_grid_tuning_tries_the_full_product():
     tuning = resolve_settings({"tuning": {"search": "grid"}})["tuning"]
     candidates = tuning_candidates(tuning)
     assert len(candidates) == 2 * 2 * 2 * 1
-    assert FitConfig(n_restarts=2, noise_floor=1e-3, input_scaling="robust") in candidates
+    assert FitConfig(n_restarts=1, noise_floor=1e-3, input_scaling="robust") in candidates
 
 
 def test_a_numerically_singular_fit_is_recorded_not_raised():

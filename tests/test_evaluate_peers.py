@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, one_blas_thread, split_frame, splits  # noqa: F401
+
 from wheelgp.evaluate import evaluate_peers
 from wheelgp.evaluate.peers import fit_peer
 

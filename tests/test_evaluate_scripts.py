@@ -5,6 +5,7 @@ DAG order: evaluate -> peers -> learning curve -> tables -> figures -> benchmark
 """
 
 import json
+import os
 import subprocess
 import sys
 import textwrap
@@ -165,7 +166,7 @@ def study(tmp_path_factory):
         [sys.executable, str(root / "driver.py"), str(root / "jobs.json")],
         capture_output=True,
         text=True,
-        env={"OPENBLAS_NUM_THREADS": "1", "PATH": ""},
+        env={**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
     )
     assert result.returncode == 0, result.stderr[-4000:]
     return root

@@ -1,6 +1,7 @@
 """Evaluation settings: defaults, merging, and errors that name the key."""
 
 import pytest
+
 from wheelgp.evaluate import DEFAULT_EVALUATION_SETTINGS, resolve_settings
 
 

@@ -2,6 +2,7 @@
 
 import pandas as pd
 import pytest
+
 from wheelgp.tables import benchmark_table
 from wheelgp.tables.benchmarks import BENCHMARK_COLUMNS, benchmark_job
 

@@ -2,6 +2,7 @@
 
 import pandas as pd
 import pytest
+
 from wheelgp.tables import method_table, overall_table, write_table_files
 
 

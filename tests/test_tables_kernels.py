@@ -26,7 +26,7 @@ def test_a_constant_factor_is_an_amplitude_not_a_term():
 
 def test_a_product_of_two_kernels_is_an_interaction():
     assert reading("Constant * Periodic(d2) * DotProduct(d0)") == (
-        "an interaction of a periodic component on coordinate_z and a linear term on velocity_x"
+        "an interaction of a periodic component on coordinate_z with a linear term on velocity_x"
     )
 
 

@@ -13,6 +13,7 @@ Expects (rule with wildcards ``dataset`` and ``method``):
 """
 
 import pandas as pd
+
 from wheelgp.evaluate import evaluate_method
 from wheelgp.io import read_json, write_json, write_parquet
 from wheelgp.logs import log_to

@@ -12,6 +12,7 @@ Expects (rule with wildcard ``dataset``):
 """
 
 import pandas as pd
+
 from wheelgp.evaluate import evaluate_peers
 from wheelgp.io import read_json, write_json, write_parquet
 from wheelgp.logs import log_to

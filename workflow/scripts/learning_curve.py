@@ -12,6 +12,7 @@ Expects (rule with wildcards ``dataset`` and ``method``):
 """
 
 import pandas as pd
+
 from wheelgp.evaluate import final_model_spec, learning_curve
 from wheelgp.io import read_json, write_parquet
 from wheelgp.logs import log_to

@@ -8,6 +8,7 @@ Expects (rule with wildcard ``dataset``):
 """
 
 import pandas as pd
+
 from wheelgp.logs import log_to
 from wheelgp.plots.common import save_figure
 from wheelgp.plots.evaluation import comparison_figure

@@ -9,6 +9,7 @@ Expects (rule with wildcard ``dataset``):
 """
 
 import pandas as pd
+
 from wheelgp.logs import log_to
 from wheelgp.plots.common import save_figure
 from wheelgp.plots.evaluation import learning_curve_figure

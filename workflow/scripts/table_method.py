@@ -8,6 +8,7 @@ Expects (rule with wildcards ``dataset`` and ``method``):
 """
 
 import pandas as pd
+
 from wheelgp.logs import log_to
 from wheelgp.tables import method_table, write_table_files
 

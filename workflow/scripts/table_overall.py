@@ -8,6 +8,7 @@ Expects:
 """
 
 import pandas as pd
+
 from wheelgp.logs import log_to
 from wheelgp.tables import overall_table, write_table_files
 

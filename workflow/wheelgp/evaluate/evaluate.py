@@ -86,7 +86,7 @@ def fit_models(
     models : dict ``{"basic", "found", "final"} -> FittedGP``
     tuning_trace : DataFrame, one row per tuning candidate.
     """
-    found_kernel = as_sklearn_kernel(kernel)
+    found_kernel = as_sklearn_kernel(kernel, X_train.shape[1])
     basic = fit_gp(
         basic_kernel(X_train.shape[1], ard=settings["basic_ard"]),
         X_train,

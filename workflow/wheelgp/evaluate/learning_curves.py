@@ -49,7 +49,8 @@ def final_model_spec(kernel_expr, fitted: Mapping) -> tuple[object, FitConfig]:
     """
     final = fitted["models"]["final"]
     config = FitConfig(**final["config"])
-    kernel = with_noise_floor(as_sklearn_kernel(kernel_expr), config.noise_floor)
+    n_features = len(fitted["feature_columns"])
+    kernel = with_noise_floor(as_sklearn_kernel(kernel_expr, n_features), config.noise_floor)
     if final.get("status") == "ok":
         kernel = kernel.clone_with_theta(np.asarray(final["theta"], dtype=float))
     return kernel, config
@@ -95,7 +96,7 @@ def learning_curve(
     X_test, y_test = design_matrix(test, feature_columns, target, "test")
     sizes = curve_sizes(settings["learning_curve"]["sizes"], len(y_train))
     config = replace(config, n_restarts=0)
-    kernel = as_sklearn_kernel(kernel)
+    kernel = as_sklearn_kernel(kernel, X_train.shape[1])
     rows = []
     for seed in range(settings["learning_curve"]["seeds"]):
         order = np.random.default_rng(np.random.SeedSequence([random_state, seed])).permutation(

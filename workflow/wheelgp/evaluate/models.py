@@ -128,16 +128,19 @@ def basic_kernel(n_features: int | None = None, ard: bool = False) -> Kernel:
     return ConstantKernel() * RBF(length_scale=length_scale) + WhiteKernel()
 
 
-def as_sklearn_kernel(kernel) -> Kernel:
-    """A fresh sklearn kernel from a ``KernelExpr``, its JSON dict, or a kernel."""
+def as_sklearn_kernel(kernel, n_features: int | None = None) -> Kernel:
+    """A fresh sklearn kernel from a ``KernelExpr``, its JSON dict, or a kernel.
+
+    ``n_features`` resolves an unfitted ``(ard)`` kernel's length-scale vector.
+    """
     if isinstance(kernel, Kernel):
         return copy.deepcopy(kernel)
     if hasattr(kernel, "to_sklearn"):
-        return kernel.to_sklearn()
+        return kernel.to_sklearn(n_features)
     if isinstance(kernel, Mapping):
         from wheelgp.kernels import KernelExpr
 
-        return KernelExpr.from_json(kernel).to_sklearn()
+        return KernelExpr.from_json(kernel).to_sklearn(n_features)
     raise TypeError(f"cannot make an sklearn kernel from {type(kernel).__name__}")
 
 
@@ -234,7 +237,7 @@ def fit_gp(kernel, X: np.ndarray, y: np.ndarray, config: FitConfig = PROTOCOL, r
     -------
     FittedGP
     """
-    kernel = with_noise_floor(as_sklearn_kernel(kernel), config.noise_floor)
+    kernel = with_noise_floor(as_sklearn_kernel(kernel, X.shape[1]), config.noise_floor)
     gp = FastGaussianProcessRegressor(
         kernel=kernel,
         normalize_y=config.normalize_y,
@@ -334,7 +337,7 @@ def tune_final(
         chosen.
     """
     start = time.perf_counter()
-    kernel = as_sklearn_kernel(kernel)
+    kernel = as_sklearn_kernel(kernel, X_train.shape[1])
     known_fits = dict(known_fits or {})
     white = has_white_noise(kernel)
     rows, models = [], []

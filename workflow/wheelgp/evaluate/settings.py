@@ -16,7 +16,10 @@ from collections.abc import Mapping
 #: ``train_subsample``
 #:     rows of the training split each GP model (basic, found, final) is fitted
 #:     on, drawn once with the evaluation seed; GP cost is cubic in this number.
-#:     ``None`` uses every training row.
+#:     ``None`` uses every training row. The draw is the search's own
+#:     (``default_rng(seed).choice``, sorted), so with the search's default
+#:     ``subsample`` (600) and the same seed the models are fitted on exactly
+#:     the rows the kernel was found on.
 #: ``predict_chunk``
 #:     test/validation rows predicted per call (bounds the n_chunk x n_train
 #:     cross-covariance in memory).
@@ -54,14 +57,14 @@ from collections.abc import Mapping
 #:     regression (``ridge_alpha``) and whether both are also fitted on the GP's
 #:     training subsample (``on_subsample``) for a comparison at equal size.
 DEFAULT_EVALUATION_SETTINGS: dict = {
-    "train_subsample": 800,
+    "train_subsample": 600,
     "predict_chunk": 2000,
     "validation_subsample": None,
     "criterion": "validation_rmse",
     "basic_ard": False,
     "tuning": {
         "search": "one_at_a_time",
-        "n_restarts": [0, 2],
+        "n_restarts": [0, 1],
         "noise_floor": [None, 1e-3],
         "input_scaling": ["standard", "robust"],
         "normalize_y": [True],

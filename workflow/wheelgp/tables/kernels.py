@@ -3,7 +3,7 @@
 The interpretation is generated from the expression tree, not written by
 hand, so it stays true when a search finds something else: a sum reads as
 "sum of A and B plus noise", a ``Constant`` factor is an amplitude (not
-mentioned), a product of two non-constant parts is an interaction, and a
+mentioned), a product of non-constant parts is an interaction ("A with B"), and a
 base kernel on one input names that input's feature.
 """
 
@@ -74,7 +74,8 @@ def _reading(expr, feature_names: Sequence[str], n_relevant: int) -> str:
         parts = [_reading(f, feature_names, n_relevant) for f in factors]
         if len(parts) == 1:  # C x k: the constant is k's amplitude
             return parts[0]
-        return f"an interaction of {_join(parts)}"
+        # "with", not "and": the product must stay one item inside a sum's list
+        return "an interaction of " + " with ".join(parts)
     if isinstance(expr, Sum):
         is_noise = [isinstance(t, Base) and t.name == "White" for t in expr.children]
         parts = [
