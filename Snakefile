@@ -25,6 +25,8 @@ include: "workflow/rules/split.smk"
 include: "workflow/rules/pca.smk"
 include: "workflow/rules/eda.smk"
 include: "workflow/rules/search.smk"
+include: "workflow/rules/evaluate.smk"
+include: "workflow/rules/tables.smk"
 
 
 rule all:

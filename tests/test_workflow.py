@@ -195,3 +195,37 @@ def test_table_dataset_runs_through_the_same_stages(user_runs):
     summary = json.loads((workdir / "results" / "plain" / "split" / "summary.json").read_text())
     assert {k: v["runs"] for k, v in summary.items()} == {"train": 7, "validation": 2, "test": 1}
     assert summary["train"]["rows"] == 42
+
+
+# --- the DAG: the test split is read by the evaluation rules only ----------------------------
+
+TEST_READERS = {"evaluate", "evaluate_peers", "learning_curve"}
+
+
+def jobs_reading(dry_run: str, pattern: str) -> set[str]:
+    """Rules of the dry-run jobs whose inputs match ``pattern`` (``all`` only collects)."""
+    readers, rule = set(), None
+    for line in dry_run.splitlines():
+        if line.startswith(("rule ", "localrule ")):
+            rule = line.split()[1].rstrip(":")
+        elif line.strip().startswith("input:") and re.search(pattern, line):
+            readers.add(rule)
+    return readers - {"all"}
+
+
+@pytest.mark.parametrize("inputs", ["features", "pca"])
+def test_only_evaluation_rules_read_the_test_split(inputs):
+    result = snakemake(
+        REPO,
+        "-n",
+        "--forceall",
+        "--configfile",
+        "config/smoke.yaml",
+        "--config",
+        f"model={{inputs: {inputs}}}",
+    )
+    out = result.stdout
+    assert jobs_reading(out, r"/split/test\.parquet") <= TEST_READERS | {"pca_scores"}
+    assert jobs_reading(out, r"/(split|pca)/test\.parquet") >= TEST_READERS
+    assert jobs_reading(out, r"/pca/test\.parquet") <= TEST_READERS
+    assert "search" not in jobs_reading(out, r"test\.parquet")

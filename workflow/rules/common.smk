@@ -102,6 +102,20 @@ def eda_figures(name):
     return figures
 
 
+def benchmark_files():
+    """The benchmark: files of every costly job of the study."""
+    files = []
+    for name in DATASETS:
+        if dataset_source(name) == "simulate":
+            files.append(f"benchmarks/simulate/{name}.tsv")
+        files.append(f"benchmarks/ingest/{name}.tsv")
+        files += [f"benchmarks/plot_tsne/{name}_{d}d.tsv" for d in (2, 3)]
+        files.append(f"benchmarks/evaluate_peers/{name}.tsv")
+        for rule_name in ("search", "evaluate", "learning_curve"):
+            files += [f"benchmarks/{rule_name}/{name}/{m}.tsv" for m in METHODS]
+    return files
+
+
 def get_final_output():
     outputs = []
     for name in DATASETS:
@@ -111,10 +125,13 @@ def get_final_output():
             f"results/{name}/features/selection.csv",
             f"results/{name}/pca/explained_variance.csv",
         ]
+        outputs += [f"results/{name}/pca/{s}.parquet" for s in SPLITS]
         outputs += eda_figures(name)
-        outputs += expand(
-            "results/{dataset}/search/{method}/kernel.json",
-            dataset=name,
-            method=METHODS,
-        )
+        outputs += [f"results/tables/{name}/models_{m}.md" for m in METHODS]
+        outputs += [
+            f"results/tables/{name}/kernels.md",
+            f"results/{name}/figures/learning_curves.png",
+            f"results/{name}/figures/comparison.png",
+        ]
+    outputs += ["results/tables/overall.md", "results/tables/benchmarks.md"]
     return outputs
