@@ -40,7 +40,7 @@ FIDELITIES = ("terra", "scm")
 FORMATS = ("parquet", "csv")
 #: Runs per vectorised batch: large for the cheap one-point model, small for
 #: the grid model so that a batch's node arrays stay in cache.
-BATCH_SIZE = {"terra": 64, "scm": 16}
+BATCH_SIZE = {"terra": 128, "scm": 16}
 _RUN_FILE = re.compile(r"run_\d{4,}\.(parquet|csv)")
 
 logger = logging.getLogger(__name__)
@@ -52,7 +52,8 @@ class SimulationResult:
 
     ``kinematics``: ``(n_runs, n_steps, 18)`` float64 in ``KINEMATIC_COLUMNS``
     order; ``height_maps``: ``(n_runs, n_steps, 4096)`` float32 or ``None`` when
-    not requested; ``scenarios``: the drawn :class:`Scenarios` (terrain included).
+    not requested; ``scenarios``: the drawn :class:`Scenarios` (terrain included);
+    ``wheel_x``: absolute wheel position along the strip, ``(n_runs, n_steps)``.
     """
 
     fidelity: str
@@ -62,6 +63,19 @@ class SimulationResult:
     kinematics: np.ndarray
     height_maps: np.ndarray | None
     scenarios: Scenarios
+    wheel_x: np.ndarray
+
+    def height_map(self, index: int) -> np.ndarray:
+        """The ``(n_steps, 4096)`` float32 surfaces of the ``index``-th run.
+
+        TerRA-like surfaces are the undeformed terrain, so they can be cut out
+        of the strip on demand when ``height_maps`` was not kept.
+        """
+        if self.height_maps is not None:
+            return self.height_maps[index]
+        if self.fidelity != "terra":
+            raise ValueError("simulate: SCM-like height maps exist only if kept (height_maps=True)")
+        return terrain_height_maps(self.scenarios.terrain[index], self.wheel_x[index])
 
     def frame(self, index: int) -> pd.DataFrame:
         """The kinematic columns of the ``index``-th run as a DataFrame."""
@@ -117,6 +131,7 @@ def simulate_batch(
         kinematics=kinematics_array(traj, scen, TESTBED, duration),
         height_maps=maps,
         scenarios=scen,
+        wheel_x=traj.x,
     )
 
 
@@ -161,6 +176,7 @@ def _concat(results: list[SimulationResult]) -> SimulationResult:
         kinematics=np.concatenate([r.kinematics for r in results]),
         height_maps=maps,
         scenarios=Scenarios(**scen_fields),
+        wheel_x=np.concatenate([r.wheel_x for r in results]),
     )
 
 
@@ -246,11 +262,13 @@ def _simulate_and_write(
     n_steps: int,
     fmt: str,
 ) -> list[Path]:
-    result = simulate_batch(fidelity, seed, run_ids, soil_mode, n_steps, height_maps=True)
+    # TerRA-like maps are cut out run by run: a 128-run batch of them would take 300 MB.
+    keep = fidelity != "terra"
+    result = simulate_batch(fidelity, seed, run_ids, soil_mode, n_steps, height_maps=keep)
     paths = []
     for i, run_id in enumerate(result.run_ids):
         path = out_dir / run_file_name(run_id, fmt)
-        write_run(path, result.kinematics[i], result.height_maps[i], fmt)
+        write_run(path, result.kinematics[i], result.height_map(i), fmt)
         paths.append(path)
     return paths
 

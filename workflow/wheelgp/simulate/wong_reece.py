@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
+_GL_NODES, _GL_WEIGHTS = (a.astype(np.float32) for a in np.polynomial.legendre.leggauss(16))
 
 
 def bekker_load(sinkage, *, n, k_c, k_phi, radius, width):
@@ -64,29 +64,35 @@ def traction_ratio(
 
     Parameters broadcast; the result has their broadcast shape.
     """
-    theta1 = np.maximum(np.asarray(entry_angle, dtype=float), 1e-3)[..., None]
-    s = np.clip(np.asarray(slip, dtype=float), -0.999, 1.0)[..., None]
+    # float32 throughout: a ratio needs no more than 7 digits, and numpy's
+    # float32 transcendental loops are several times faster than float64's
+    # (this is most of the TerRA-like model's cost).
+    f32 = np.float32
+    theta1 = np.maximum(np.asarray(entry_angle, dtype=f32), f32(1e-3))[..., None]
+    s = np.clip(np.asarray(slip, dtype=f32), f32(-0.999), f32(1.0))[..., None]
+    radius, width = f32(radius), f32(width)
 
     def p(v):
-        return np.asarray(v, dtype=float)[..., None]
+        return np.asarray(v, dtype=f32)[..., None]
 
     n_, c1_, c2_ = p(n), p(c1), p(c2)
-    theta = 0.5 * theta1 * (_GL_NODES + 1.0)
-    weights = 0.5 * theta1 * _GL_WEIGHTS
-    theta_m = np.clip(c1_ + c2_ * s, 0.05, 0.95) * theta1
+    theta = f32(0.5) * theta1 * (_GL_NODES + f32(1.0))
+    weights = f32(0.5) * theta1 * _GL_WEIGHTS
+    theta_m = np.clip(c1_ + c2_ * s, f32(0.05), f32(0.95)) * theta1
     theta_star = np.where(theta >= theta_m, theta, theta1 - theta * (theta1 - theta_m) / theta_m)
     cos1 = np.cos(theta1)
     scale = p(stiffening) * (p(k_c) / width + p(k_phi)) * radius**n_
-    sigma = scale * np.maximum(np.cos(theta_star) - cos1, 0.0) ** n_
+    sigma = scale * np.maximum(np.cos(theta_star) - cos1, f32(0.0)) ** n_
 
     sin1 = np.sin(theta1)
     sin_t, cos_t = np.sin(theta), np.cos(theta)
     arc = theta1 - theta
     chord = sin1 - sin_t
-    j = radius * np.where(s >= 0, arc - (1.0 - s) * chord, arc - chord / (1.0 + s))
+    one = f32(1.0)
+    j = radius * np.where(s >= 0, arc - (one - s) * chord, arc - chord / (one + s))
     tau_max = p(cohesion) + sigma * np.tan(p(friction_angle))
     tau = tau_max * -np.expm1(-np.abs(j) / p(shear_modulus)) * np.sign(j)
 
     load = np.sum(weights * (sigma * cos_t + tau * sin_t), axis=-1)
     pull = np.sum(weights * (tau * cos_t - sigma * sin_t), axis=-1)
-    return pull / np.maximum(load, 1e-9)
+    return (pull / np.maximum(load, f32(1e-9))).astype(float)
