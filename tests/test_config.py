@@ -102,3 +102,8 @@ def test_invalid_yaml_names_the_file(tmp_path):
         load_config(path)
     path.write_text(yaml.safe_dump(MINIMAL))
     assert load_config(path)["datasets"]["terra"]["simulate"]["fidelity"] == "terra"
+
+
+def test_nested_evaluation_setting_typo_is_named():
+    with pytest.raises(ConfigError, match=r"unknown key 'evaluate.settings.tuning.restarts'"):
+        validate_config(config(evaluate={"settings": {"tuning": {"restarts": [0]}}}))

@@ -98,7 +98,7 @@ def _unknown_settings(given: dict, defaults: dict, where: str) -> None:
 
 
 def _check_method_settings(config: dict) -> None:
-    from wheelgp.evaluate import DEFAULT_EVALUATION_SETTINGS
+    from wheelgp.evaluate import resolve_settings
     from wheelgp.search import DEFAULT_SETTINGS, METHODS
 
     for name, entry in config["search"]["methods"].items():
@@ -113,9 +113,16 @@ def _check_method_settings(config: dict) -> None:
         )
     every_setting = {k: v for s in DEFAULT_SETTINGS.values() for k, v in s.items()}
     _unknown_settings(config["search"]["defaults"], every_setting, "search.defaults")
-    _unknown_settings(
-        config["evaluate"]["settings"], DEFAULT_EVALUATION_SETTINGS, "evaluate.settings"
-    )
+    try:
+        resolve_settings(config["evaluate"]["settings"])
+    except ValueError as exc:
+        # resolve_settings names nested keys relative to the settings block.
+        message = (
+            str(exc)
+            .replace("evaluation settings: ", "")
+            .replace("key '", "key 'evaluate.settings.")
+        )
+        raise ConfigError(f"config: {message}") from None
 
 
 def method_settings(config: dict, name: str) -> tuple[str, dict]:
