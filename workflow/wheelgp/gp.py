@@ -215,11 +215,13 @@ class _Unsupported(Exception):
 
 
 def _free(kernel, name):
-    """Whether hyperparameter ``name`` of ``kernel`` is free (in theta)."""
-    for h in kernel.hyperparameters:
-        if h.name == name:
-            return not h.fixed
-    raise _Unsupported(name)
+    """Whether hyperparameter ``name`` of ``kernel`` is free (in theta).
+
+    Read from the bounds attribute: sklearn's ``hyperparameters`` property
+    walks ``dir()`` and costs more than a small likelihood evaluation.
+    """
+    bounds = getattr(kernel, name + "_bounds")
+    return not (isinstance(bounds, str) and bounds == "fixed")
 
 
 class _Distances:
@@ -286,7 +288,12 @@ class _DotProductNode(_Node):
 
 
 class _StationaryNode(_Node):
-    """RBF and Matern ν ∈ {1/2, 3/2, 5/2}, isotropic or ARD."""
+    """RBF and Matern ν ∈ {1/2, 3/2, 5/2}, isotropic or ARD.
+
+    With s the squared scaled distance and k(s) the kernel, the gradient weight
+    of a length scale is -2 k'(s) times the squared scaled coordinate difference;
+    for one isotropic scale that is ``-2 k'(s) s``, computed only when asked.
+    """
 
     def __init__(self, kernel, dist, dim, nu):
         ls = np.atleast_1d(np.asarray(kernel.length_scale, dtype=float))
@@ -295,37 +302,54 @@ class _StationaryNode(_Node):
         self.ard = ls.size > 1
         if self.ard:
             self.Z = dist.inputs(dim) / ls
-            s = squareform(pdist(self.Z, metric="sqeuclidean"))
+            self.s = squareform(pdist(self.Z, metric="sqeuclidean"))
+            r = np.sqrt(self.s) if nu != np.inf else None
         else:
-            s = dist.get(dim, "sqeuclidean") / ls[0] ** 2
-        self.s = s
+            self.s = dist.get(dim, "sqeuclidean") / ls[0] ** 2
+            r = dist.get(dim, "euclidean") / ls[0] if nu != np.inf else None
+        self.r = r
         if nu == np.inf:
-            K = np.exp(-0.5 * s)
-            self.phi = K  # -2 k'(s)
+            K = np.exp(-0.5 * self.s)
+        elif nu == 0.5:
+            K = np.exp(-r)
+        elif nu == 1.5:
+            self.a = math.sqrt(3.0) * r
+            self.e = np.exp(-self.a)
+            K = (1.0 + self.a) * self.e
         else:
-            r = np.sqrt(s)
-            if nu == 0.5:
-                K = np.exp(-r)
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    self.phi = np.where(r > 0, K / r, 0.0)
-            elif nu == 1.5:
-                a = math.sqrt(3.0) * r
-                e = np.exp(-a)
-                K = (1.0 + a) * e
-                self.phi = 3.0 * e
-            else:
-                a = math.sqrt(5.0) * r
-                e = np.exp(-a)
-                K = (1.0 + a + a * a / 3.0) * e
-                self.phi = (5.0 / 3.0) * (1.0 + a) * e
+            self.a = math.sqrt(5.0) * r
+            self.e = np.exp(-self.a)
+            K = (1.0 + self.a + self.a * self.a / 3.0) * self.e
         self.cov = _Cov(K)
+
+    def _phi(self):
+        """-2 k'(s), the weight of each squared scaled coordinate difference."""
+        K = self.cov.full
+        if self.nu == np.inf:
+            return K
+        if self.nu == 0.5:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                return np.where(self.r > 0, K / self.r, 0.0)
+        if self.nu == 1.5:
+            return 3.0 * self.e
+        return (5.0 / 3.0) * (1.0 + self.a) * self.e
+
+    def _phi_times_s(self):
+        K = self.cov.full
+        if self.nu == np.inf:
+            return K * self.s
+        if self.nu == 0.5:
+            return K * self.r
+        if self.nu == 1.5:
+            return (self.a * self.a) * self.e
+        return (self.a * self.a / 3.0) * (1.0 + self.a) * self.e
 
     def grad(self, w):
         if not self.free:
             return []
         if not self.ard:
-            return [w.dot(self.phi * self.s)]
-        M = w.matrix() * self.phi
+            return [w.dot(self._phi_times_s())]
+        M = w.matrix() * self._phi()
         Z2 = self.Z * self.Z
         quad = np.einsum("ik,ik->k", self.Z, M @ self.Z)
         return list(Z2.T @ M.sum(axis=1) + Z2.T @ M.sum(axis=0) - 2.0 * quad)
@@ -356,17 +380,34 @@ class _RationalQuadraticNode(_Node):
 
 
 class _ExpSineSquaredNode(_Node):
+    """ExpSineSquared. On one input column the sines and cosines of all pairwise
+    differences come from n sines and cosines by the angle-difference formulas
+    (numpy's float64 sin/cos cost ~40 times an exp per element)."""
+
     def __init__(self, kernel, dist, dim):
         ls = float(kernel.length_scale)
         p = float(kernel.periodicity)
         self.free_l = _free(kernel, "length_scale")
         self.free_p = _free(kernel, "periodicity")
-        arg = (np.pi / p) * dist.get(dim, "euclidean")
-        sin = np.sin(arg)
+        X = dist.inputs(dim)
+        if X.shape[1] == 1:
+            a = (np.pi / p) * X[:, 0]
+            sa, ca = np.sin(a), np.cos(a)
+            sin = np.multiply.outer(sa, ca)
+            sin -= sin.T  # sin(a_i - a_j)
+            if self.free_p:
+                cos = np.multiply.outer(ca, ca)
+                cos += np.multiply.outer(sa, sa)  # cos(a_i - a_j)
+                arg = np.subtract.outer(a, a)
+        else:
+            arg = (np.pi / p) * dist.get(dim, "euclidean")
+            sin = np.sin(arg)
+            cos = np.cos(arg) if self.free_p else None
         self.sin2 = sin * sin
         K = np.exp((-2.0 / ls**2) * self.sin2)
         self.c = 4.0 / ls**2
-        self.arg_sincos = (arg * np.cos(arg)) * sin if self.free_p else None
+        # arg * sin * cos is even in the difference, so signed differences do
+        self.arg_sincos = (arg * cos) * sin if self.free_p else None
         self.cov = _Cov(K)
 
     def grad(self, w):
@@ -518,9 +559,8 @@ def fast_log_marginal_likelihood(kernel, X, y, alpha=1e-10, eval_gradient=False,
     # clean=0: zeroing the other triangle inside the wrapper costs a third of
     # the factorisation; the triangle mask below does it in one pass.
     c, info = lapack.dpotrf(K.T, lower=1, clean=0, overwrite_a=1)
-    n_theta = len(kernel.theta)
     if info != 0:
-        return (-np.inf, np.zeros(n_theta)) if eval_gradient else -np.inf
+        return (-np.inf, np.zeros(kernel.n_dims)) if eval_gradient else -np.inf
     a, info = lapack.dpotrs(c, y, lower=1)
     diag_L = np.diagonal(c)
     lml = -0.5 * float(y @ a) - float(np.log(diag_L).sum()) - 0.5 * n * math.log(2.0 * math.pi)
@@ -528,7 +568,7 @@ def fast_log_marginal_likelihood(kernel, X, y, alpha=1e-10, eval_gradient=False,
         return lml
     inv, info = lapack.dpotri(c, lower=1, overwrite_c=1)
     if info != 0:
-        return -np.inf, np.zeros(n_theta)
+        return -np.inf, np.zeros(kernel.n_dims)
     # inv holds the lower (Fortran) triangle of K^-1 (the other triangle is
     # left over from K); W_hat = alpha alpha^T - (2 tril(K^-1) - diag(K^-1))
     # has the same inner product as W with every symmetric matrix.
@@ -559,7 +599,7 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
         if clone_kernel:
             kernel = kernel.clone_with_theta(theta)
         else:
-            kernel.theta = theta
+            self._set_theta(kernel, theta)
         dist = getattr(self, "_wheelgp_distances", None)
         if dist is None or dist.X is not self.X_train_:
             dist = _Distances(np.asarray(self.X_train_, dtype=float))
@@ -573,8 +613,40 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
             dist,
         )
 
+    def _set_theta(self, kernel, theta):
+        """``kernel.theta = theta`` without sklearn's per-call ``dir()`` walks."""
+        cached = getattr(self, "_wheelgp_theta_plan", None)
+        if cached is None or cached[0] is not kernel:
+            cached = (kernel, _theta_plan(kernel))
+            self._wheelgp_theta_plan = cached
+        plan = cached[1]
+        theta = np.asarray(theta, dtype=float)
+        if sum(size for _, _, size, _ in plan) != len(theta):
+            kernel.theta = theta  # let sklearn raise its own error
+            return
+        i = 0
+        for obj, name, size, is_array in plan:
+            value = np.exp(theta[i : i + size])
+            setattr(obj, name, value if is_array else float(value[0]))
+            i += size
+
     def __getstate__(self):
-        state = super().__getstate__() if hasattr(super(), "__getstate__") else dict(self.__dict__)
-        state = dict(state)
-        state.pop("_wheelgp_distances", None)  # a cache, n×n: not worth pickling
+        state = dict(super().__getstate__())
+        # caches: the distances are n×n, the plan refers to kernel_ by identity
+        state.pop("_wheelgp_distances", None)
+        state.pop("_wheelgp_theta_plan", None)
         return state
+
+
+def _theta_plan(kernel):
+    """(kernel object, attribute, n_elements, is_array) for each theta block, in
+    sklearn's theta order (k1 before k2; a kernel's hyperparameters sorted by name)."""
+    if isinstance(kernel, (sk.Sum, sk.Product)):
+        return _theta_plan(kernel.k1) + _theta_plan(kernel.k2)
+    if isinstance(kernel, OnDimension):
+        return _theta_plan(kernel.kernel)
+    plan = []
+    for h in kernel.hyperparameters:
+        if not h.fixed:
+            plan.append((kernel, h.name, h.n_elements, h.n_elements > 1))
+    return plan

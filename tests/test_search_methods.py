@@ -1,0 +1,247 @@
+"""Search methods: settings, trace, determinism, failures, and each method's rule."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from sklearn.gaussian_process import GaussianProcessRegressor
+
+from wheelgp.kernels import KernelExpr, parse_kernel
+from wheelgp.kernels.functions import kernel_function
+from wheelgp.search import DEFAULT_SETTINGS, METHODS, common, search, standardise_inputs
+from wheelgp.search.halving import halving_criterion
+from wheelgp.search.pc_compare import score_kernel_function, standardised_components
+
+FAST = {"n_jobs": 1, "max_iter": 60}
+
+
+def linear_data(n=60, seed=0):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-2, 2, size=(n + 30, 1))
+    y = 3.0 + 2.0 * X[:, 0] + 0.1 * rng.normal(size=n + 30)
+    return X[:n], y[:n], X[n:], y[n:]
+
+
+def test_methods_include_the_thesis_and_future_work():
+    for name in [
+        "halving",
+        "pc_compare",
+        "greedy_bic",
+        "greedy_aic",
+        "forward_bic",
+        "subset_bic",
+        "compositional",
+    ]:
+        assert name in METHODS
+
+
+def test_every_method_lists_the_common_settings():
+    for method in METHODS:
+        for key in ["subsample", "n_jobs", "restarts", "base_kernels", "max_iter", "jitter"]:
+            assert key in DEFAULT_SETTINGS[method], (method, key)
+
+
+def test_unknown_setting_is_an_error_naming_key_and_method():
+    X, y, Xv, yv = linear_data()
+    with pytest.raises(ValueError, match=r"'greedy_bic'.*'max_dpeth'"):
+        search("greedy_bic", X, y, Xv, yv, {"max_dpeth": 3})
+
+
+def test_unknown_method_is_an_error_listing_the_methods():
+    X, y, Xv, yv = linear_data()
+    with pytest.raises(ValueError, match="compositional"):
+        search("beam", X, y, Xv, yv)
+
+
+def test_search_runs_on_a_seeded_subsample_recorded_in_info_and_trace():
+    X, y, Xv, yv = linear_data(n=80)
+    result = search("pc_compare", X, y, Xv, yv, {**FAST, "subsample": 50}, random_state=3)
+    assert result.info["n_train_used"] == 50
+    assert result.info["n_train_given"] == 80
+    assert result.info["subsample_seed"] == 3
+    fitted = result.trace[result.trace["status"] == "ok"]
+    assert (fitted["n_train"] == 50).all()
+
+
+def test_trace_has_the_documented_columns_and_one_chosen_row():
+    X, y, Xv, yv = linear_data()
+    settings = {**FAST, "base_kernels": ["RBF", "DotProduct"]}
+    result = search("forward_bic", X, y, Xv, yv, settings)
+    for column in common.TRACE_COLUMNS:
+        assert column in result.trace.columns
+    assert result.trace.columns[-1] == "fit_seconds"
+    assert result.trace["chosen"].sum() == 1
+    chosen = result.trace[result.trace["chosen"]].iloc[0]
+    assert chosen["expression"] == str(result.kernel)
+    assert KernelExpr.from_json(json.loads(chosen["kernel_json"])).params_equal(result.kernel)
+
+
+def test_same_inputs_and_seed_give_the_same_trace_and_kernel():
+    X, y, Xv, yv = linear_data()
+    settings = {**FAST, "base_kernels": ["RBF", "Periodic", "DotProduct"], "restarts": 1}
+    a = search("greedy_bic", X, y, Xv, yv, settings, random_state=5)
+    b = search("greedy_bic", X, y, Xv, yv, settings, random_state=5)
+    pd.testing.assert_frame_equal(
+        a.trace.drop(columns="fit_seconds"), b.trace.drop(columns="fit_seconds")
+    )
+    assert a.kernel.params_equal(b.kernel, rtol=0)
+
+
+def test_parallel_workers_give_the_serial_trace():
+    X, y, Xv, yv = linear_data()
+    settings = {**FAST, "base_kernels": ["RBF", "DotProduct", "Constant"]}
+    serial = search("forward_bic", X, y, Xv, yv, {**settings, "n_jobs": 1})
+    parallel = search("forward_bic", X, y, Xv, yv, {**settings, "n_jobs": 2})
+    pd.testing.assert_frame_equal(
+        serial.trace.drop(columns="fit_seconds"), parallel.trace.drop(columns="fit_seconds")
+    )
+
+
+def test_bic_and_aic_in_the_trace_follow_the_formulas_on_sklearn_likelihood():
+    X, y, Xv, yv = linear_data()
+    result = search("forward_bic", X, y, Xv, yv, {**FAST, "base_kernels": ["RBF", "DotProduct"]})
+    row = result.trace[result.trace["chosen"]].iloc[0]
+    kernel = KernelExpr.from_json(json.loads(row["kernel_json"])).to_sklearn()
+    ref = GaussianProcessRegressor(kernel, alpha=row["alpha"], normalize_y=True, optimizer=None)
+    ref.fit(standardise_inputs(X, result.info), y)
+    lml, k, n = ref.log_marginal_likelihood_value_, ref.kernel_.n_dims, len(y)
+    assert row["log_marginal_likelihood"] == pytest.approx(lml, rel=1e-9)
+    assert row["n_hyperparameters"] == k
+    assert row["bic"] == pytest.approx(-2 * lml + k * np.log(n), rel=1e-9)
+    assert row["aic"] == pytest.approx(-2 * lml + 2 * k, rel=1e-9)
+
+
+class _FailsOnDotProduct(common.FastGaussianProcessRegressor):
+    """A regressor whose fit fails numerically for DotProduct kernels below alpha 1e-3."""
+
+    fail_below = np.inf
+
+    def fit(self, X, y):
+        if "DotProduct" in repr(self.kernel) and self.alpha < self.fail_below:
+            raise np.linalg.LinAlgError("K is not positive definite (test)")
+        return super().fit(X, y)
+
+
+def test_numerically_failing_candidate_is_recorded_and_the_search_goes_on(monkeypatch):
+    monkeypatch.setattr(common, "FastGaussianProcessRegressor", _FailsOnDotProduct)
+    X, y, Xv, yv = linear_data()
+    result = search("halving", X, y, Xv, yv, {**FAST, "base_kernels": ["RBF", "DotProduct"]})
+    failed = result.trace[result.trace["expression"] == "Constant × DotProduct + White"].iloc[0]
+    assert failed["status"] == "failed"
+    assert "alpha=0.001" in failed["message"]  # every jitter was tried
+    assert str(result.kernel) == "Constant × RBF + White"
+
+
+def test_larger_jitter_rescues_a_failing_fit(monkeypatch):
+    monkeypatch.setattr(_FailsOnDotProduct, "fail_below", 1e-6)
+    monkeypatch.setattr(common, "FastGaussianProcessRegressor", _FailsOnDotProduct)
+    X, y, Xv, yv = linear_data()
+    result = search("halving", X, y, Xv, yv, {**FAST, "base_kernels": ["DotProduct"]})
+    row = result.trace.iloc[0]
+    assert row["status"] == "ok" and row["alpha"] == 1e-6
+
+
+# --------------------------------------------------------------------------- halving
+def test_halving_criterion_accepts_a_half_score_inside_the_interval():
+    residuals = np.random.default_rng(0).normal(scale=2.0, size=400)
+    full_rmse = np.sqrt(np.mean(residuals**2))
+    valid, low, high = halving_criterion(residuals, full_rmse * 1.01, 0.8, 500)
+    assert valid and low < full_rmse < high
+
+
+def test_halving_criterion_rejects_a_half_score_outside_the_interval():
+    residuals = np.random.default_rng(0).normal(scale=2.0, size=400)
+    full_rmse = np.sqrt(np.mean(residuals**2))
+    valid, low, high = halving_criterion(residuals, full_rmse * 1.3, 0.8, 500)
+    assert not valid and high < full_rmse * 1.3
+
+
+def test_halving_says_when_it_falls_back_to_the_best_validation_score():
+    X, y, Xv, yv = linear_data()
+    settings = {**FAST, "base_kernels": ["RBF", "Constant"], "confidence": 1e-6}
+    result = search("halving", X, y, Xv, yv, settings)
+    assert not result.trace["valid"].any()
+    assert "no candidate" in result.info["fallback"]
+    best = result.trace.loc[result.trace["val_rmse"].idxmin(), "expression"]
+    assert str(result.kernel) == best
+
+
+def test_halving_fits_the_half_model_on_half_the_rows():
+    X, y, Xv, yv = linear_data(n=60)
+    result = search("halving", X, y, Xv, yv, {**FAST, "base_kernels": ["DotProduct"]})
+    row = result.trace.iloc[0]
+    assert row["n_train_half"] == 30
+    assert row["half_val_rmse"] != row["val_rmse"]
+
+
+# --------------------------------------------------------------------------- pc_compare
+def test_own_kernel_functions_are_not_degenerate_at_zero():
+    x = np.linspace(-2, 2, 9)
+    np.testing.assert_allclose(kernel_function("DotProduct")(x), x)
+    np.testing.assert_allclose(kernel_function("RBF")(x), np.exp(-0.5 * x**2))
+    assert np.all(kernel_function("Constant")(x) == 1.0)
+    assert np.all(kernel_function("White")(x) == 0.0)
+
+
+def test_affine_comparison_scores_a_constant_function_as_the_baseline():
+    y = np.random.default_rng(0).normal(size=50)
+    y = (y - y.mean()) / y.std()
+    assert score_kernel_function(np.ones(50), y) == pytest.approx(1.0)
+    assert score_kernel_function(3 * y + 1, y) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_pc_compare_picks_the_kernel_whose_function_matches_the_target():
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(200, 3))
+    Xs = (X[:150] - X[:150].mean(axis=0)) / X[:150].std(axis=0)
+    Z, _ = standardised_components(Xs, 0.3)
+    y = np.exp(-0.5 * Z[:, 0] ** 2)  # the RBF function of the first component
+    result = search(
+        "pc_compare", X[:150], y, X[150:], np.zeros(50), {**FAST, "variance_threshold": 0.3}
+    )
+    scores = result.trace[result.trace["pc"] == 1].set_index("kernel_function")["pc_rmse"]
+    assert scores.idxmin() == "RBF" and scores.min() < 1e-9
+    assert str(result.kernel) == "Constant × RBF + White"
+
+
+# --------------------------------------------------------------------------- greedy
+def test_backward_greedy_removes_the_terms_a_linear_target_does_not_need():
+    X, y, Xv, yv = linear_data(n=80)
+    settings = {**FAST, "base_kernels": ["RBF", "Periodic", "DotProduct"]}
+    result = search("greedy_bic", X, y, Xv, yv, settings)
+    assert result.trace["step"].max() >= 2  # at least two removals were accepted
+    assert str(result.kernel) == "Constant × DotProduct + White"
+
+
+def test_forward_greedy_adds_only_what_lowers_bic():
+    X, y, Xv, yv = linear_data(n=80)
+    settings = {**FAST, "base_kernels": ["RBF", "Periodic", "DotProduct"]}
+    result = search("forward_bic", X, y, Xv, yv, settings)
+    assert result.trace.iloc[0]["expression"] == "White"
+    assert str(result.kernel) == "Constant × DotProduct + White"
+
+
+def test_subset_greedy_tries_removing_two_summands_at_once():
+    X, y, Xv, yv = linear_data(n=50)
+    settings = {**FAST, "base_kernels": ["RBF", "Periodic", "DotProduct"], "max_rounds": 1}
+    result = search("subset_bic", X, y, Xv, yv, settings)
+    removed = result.trace["removed"].dropna()
+    assert len(removed) == 3 + 3
+    assert any(" + " in r for r in removed)
+
+
+def test_greedy_aic_ranks_by_aic():
+    X, y, Xv, yv = linear_data(n=50)
+    result = search("greedy_aic", X, y, Xv, yv, {**FAST, "base_kernels": ["RBF", "DotProduct"]})
+    assert result.info["criterion"] == "aic"
+    ok = result.trace[result.trace["status"] == "ok"]
+    assert result.trace[result.trace["chosen"]]["aic"].iloc[0] == ok["aic"].min()
+
+
+def test_start_model_is_the_sum_of_all_base_kernels_plus_white():
+    X, y, Xv, yv = linear_data(n=40)
+    settings = {**FAST, "base_kernels": ["RBF", "DotProduct", "Constant"], "max_rounds": 0}
+    result = search("greedy_bic", X, y, Xv, yv, settings)
+    start = parse_kernel(result.trace.iloc[0]["expression"])
+    assert start == parse_kernel("Constant * RBF + Constant * DotProduct + Constant + White")

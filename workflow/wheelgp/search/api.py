@@ -1,0 +1,157 @@
+"""One entry point for every kernel-search method: :func:`search`."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import partial
+
+import numpy as np
+import pandas as pd
+
+from wheelgp.kernels import KernelExpr
+from wheelgp.search import compositional, greedy, halving, pc_compare
+from wheelgp.search.common import CandidateRunner, prepare_data, resolve_settings
+
+_METHODS = {
+    "halving": (halving.DEFAULTS, halving.run, "bic"),
+    "pc_compare": (pc_compare.DEFAULTS, pc_compare.run, "bic"),
+    "greedy_bic": (
+        greedy.DEFAULTS,
+        lambda d, s, r, rs: greedy.run_backward(d, s, r, rs, "bic", s["max_subset"]),
+        "bic",
+    ),
+    "greedy_aic": (
+        greedy.DEFAULTS,
+        lambda d, s, r, rs: greedy.run_backward(d, s, r, rs, "aic", s["max_subset"]),
+        "aic",
+    ),
+    "subset_bic": (
+        {**greedy.DEFAULTS, "max_subset": 2},
+        lambda d, s, r, rs: greedy.run_backward(d, s, r, rs, "bic", s["max_subset"]),
+        "bic",
+    ),
+    "forward_bic": (
+        {k: v for k, v in greedy.DEFAULTS.items() if k not in ("start_restarts", "max_subset")}
+        | {"restarts": 1},
+        partial(greedy.run_forward, criterion="bic"),
+        "bic",
+    ),
+    "compositional": (compositional.DEFAULTS, compositional.run, "bic"),
+}
+
+#: Method names accepted by :func:`search` (and the pipeline's config).
+METHODS: tuple[str, ...] = tuple(_METHODS)
+
+#: Every setting of every method with its default (a fresh copy per access is
+#: not needed: :func:`search` never mutates these).
+DEFAULT_SETTINGS: dict[str, dict] = {m: dict(spec[0]) for m, spec in _METHODS.items()}
+
+
+@dataclass
+class SearchResult:
+    """The outcome of one search.
+
+    Attributes
+    ----------
+    kernel : KernelExpr
+        The chosen kernel with its fitted hyperparameters (inputs standardised
+        by ``info["x_mean"]``/``info["x_scale"]``, target normalised).
+    trace : pandas.DataFrame
+        One row per candidate (see ``wheelgp.search.common.TRACE_COLUMNS``);
+        all columns are deterministic except ``fit_seconds``.
+    info : dict
+        method, settings, subsample size and seed, criterion, chosen expression,
+        fallback notes, wall seconds.
+    """
+
+    kernel: KernelExpr | None
+    trace: pd.DataFrame
+    info: dict = field(default_factory=dict)
+
+
+def search(
+    method: str,
+    X_train,
+    y_train,
+    X_val,
+    y_val,
+    settings: dict | None = None,
+    random_state: int = 0,
+    log=None,
+) -> SearchResult:
+    """Choose a GP kernel for (X_train, y_train) with ``method``.
+
+    Parameters
+    ----------
+    method : str
+        One of :data:`METHODS`.
+    X_train : array-like of shape (n_train, n_features)
+    y_train : array-like of shape (n_train,)
+    X_val : array-like of shape (n_val, n_features)
+    y_val : array-like of shape (n_val,)
+        Validation rows score candidates (validation RMSE) and, for halving,
+        decide validity; the test set is never seen here.
+    settings : dict, optional
+        Overrides of ``DEFAULT_SETTINGS[method]``; an unknown key raises
+        ValueError naming the key and the method.
+    random_state : int
+        Seeds the training subsample, halving's half and bootstrap, and every
+        optimiser restart: the same inputs give the same trace and kernel.
+    log : None, callable or logging.Logger
+        Receives one line per candidate (expression, score, seconds).
+
+    Notes
+    -----
+    The search uses a seeded subsample of ``settings["subsample"]`` training
+    rows, standardises X with that subsample's mean and standard deviation,
+    and fits every GP with ``normalize_y=True`` (likelihoods and BIC/AIC are
+    for the normalised target; validation RMSE is in the target's units).
+    """
+    if method not in _METHODS:
+        raise ValueError(f"unknown search method {method!r}; known: {', '.join(METHODS)}")
+    defaults, run, criterion = _METHODS[method]
+    cfg = resolve_settings(method, defaults, settings)
+    t0 = time.perf_counter()
+    data = prepare_data(X_train, y_train, X_val, y_val, int(cfg["subsample"]), random_state)
+    with CandidateRunner(method, data, cfg, random_state, log, criterion) as runner:
+        chosen, kernel, extra = run(data, cfg, runner, random_state)
+    if chosen is not None:
+        runner.mark_chosen(chosen)
+    trace = runner.trace()
+    info = {
+        "method": method,
+        "settings": cfg,
+        "random_state": int(random_state),
+        "subsample_seed": int(random_state),
+        "n_train_given": int(data.n_train_given),
+        "n_train_used": int(data.n),
+        "n_val": int(len(data.y_val)),
+        "n_features": int(data.n_features),
+        "x_mean": [float(v) for v in data.x_mean],
+        "x_scale": [float(v) for v in data.x_scale],
+        "normalize_y": True,
+        "n_candidates": int((trace["status"] != "scored").sum()),
+        "n_failed": int((trace["status"] == "failed").sum()),
+        "chosen_expression": None if kernel is None else str(kernel),
+        "chosen_candidate": None if chosen is None else int(chosen),
+        "fallback": None,
+        **extra,
+        "wall_seconds": time.perf_counter() - t0,
+    }
+    if chosen is not None:
+        row = trace.loc[chosen]
+        info["chosen_val_rmse"] = float(row["val_rmse"])
+        info["chosen_bic"] = float(row["bic"])
+        info["chosen_log_marginal_likelihood"] = float(row["log_marginal_likelihood"])
+    runner.log(
+        f"[{method}] chose {info['chosen_expression']} after {info['n_candidates']} candidates "
+        f"({info['n_failed']} failed) in {info['wall_seconds']:.1f} s"
+    )
+    return SearchResult(kernel, trace, info)
+
+
+def standardise_inputs(X, info: dict) -> np.ndarray:
+    """Apply a search's input standardisation (``info["x_mean"]``, ``info["x_scale"]``)."""
+    X = np.asarray(X, dtype=float)
+    return (X - np.asarray(info["x_mean"])) / np.asarray(info["x_scale"])

@@ -1,0 +1,137 @@
+r"""Compositional kernel search (Duvenaud et al. 2013, "CKS"), on multi-dimensional inputs.
+
+Base kernels act on one input dimension each (``RBF(d2)``, ``Periodic(d0)``,
+``DotProduct(d1)``, ``RationalQuadratic(d3)``: CKS's SE, PER, LIN, RQ). The
+search is greedy by BIC:
+
+* depth 1: every ``Constant × B(d) + White``;
+* each further depth expands the best kernel S found so far with the grammar
+  ``S → S + B`` (a new summand ``Constant × B(d)``), ``S → S × B`` (applied
+  to each summand, and to the whole sum when it has several), and
+  ``B → B'`` (a base kernel replaced by another family on the same
+  dimension); candidates already tried (same canonical form) are skipped;
+* it stops at ``max_depth`` or when a depth brings no BIC improvement.
+
+As in CKS, hyperparameters inherited from the parent are reused as the
+first optimiser start and ``restarts`` further starts redraw only the new
+ones. Noise is a White summand outside the grammar (CKS's Gaussian
+likelihood). Differences from CKS, for cost: ``S × B`` and ``S + B`` apply to
+the root and its summands rather than to every subexpression, and ``B → B'``
+keeps the dimension. GPy-ABCD (pip) is 1-D only; this works on any number
+of inputs (``dims`` limits the dimensions if set).
+"""
+
+from __future__ import annotations
+
+from wheelgp.kernels import Base, Product, Sum
+from wheelgp.search.common import (
+    COMMON_SETTINGS,
+    criterion_value,
+    is_white,
+    summand,
+    white_of,
+    with_white,
+)
+
+DEFAULTS = {
+    **COMMON_SETTINGS,
+    "subsample": 300,
+    "restarts": 0,  # random restarts of new hyperparameters, besides the fresh start
+    "base_kernels": ["RBF", "Periodic", "DotProduct", "RationalQuadratic"],
+    "max_depth": 3,
+    "dims": None,
+    "criterion": "bic",
+    "fresh_start": True,  # one more start per candidate from default values
+}
+
+
+def _terms(expr):
+    return [t for t in expr.summands() if not is_white(t)]
+
+
+def _replace_base(expr, index, new):
+    counter = [-1]
+
+    def walk(node):
+        if isinstance(node, Base):
+            counter[0] += 1
+            return new if counter[0] == index else node
+        return type(node)([walk(c) for c in node.children])
+
+    return walk(expr)
+
+
+def expansions(expr, bases, dims):
+    """All grammar expansions of ``expr`` (fitted values kept, new bases unfitted)."""
+    terms, white = _terms(expr), white_of(expr)
+    out = []
+    for b in bases:
+        for d in dims:
+            out.append(with_white([*terms, summand(b, d)], white))
+    for i, term in enumerate(terms):
+        for b in bases:
+            for d in dims:
+                new_term = term * Base(b, d)
+                out.append(with_white([*terms[:i], new_term, *terms[i + 1 :]], white))
+    if len(terms) > 1:
+        for b in bases:
+            for d in dims:
+                out.append(with_white([Product([Sum(terms), Base(b, d)])], white))
+    sum_of_terms = Sum(terms) if len(terms) > 1 else terms[0] if terms else None
+    if sum_of_terms is not None:
+        for i, base in enumerate(sum_of_terms.bases()):
+            if base.name == "Constant" or base.dim is None:
+                continue
+            for b in bases:
+                if b != base.name:
+                    replaced = _replace_base(sum_of_terms, i, Base(b, base.dim))
+                    out.append(with_white(replaced.summands(), white))
+    return out
+
+
+def run(data, settings, runner, random_state):
+    criterion = settings["criterion"]
+    if criterion not in ("bic", "aic"):
+        raise ValueError(
+            f"search method 'compositional': setting 'criterion' must be 'bic' or 'aic', "
+            f"got {criterion!r}"
+        )
+    dims = list(range(data.n_features)) if settings["dims"] is None else list(settings["dims"])
+    bad = [d for d in dims if not 0 <= int(d) < data.n_features]
+    if bad:
+        raise ValueError(
+            f"search method 'compositional': setting 'dims' has {bad}, "
+            f"but the inputs have {data.n_features} columns"
+        )
+    bases = settings["base_kernels"]
+    seen = set()
+
+    def fresh(exprs):
+        out = []
+        for e in exprs:
+            key = e.key
+            if key not in seen:
+                seen.add(key)
+                out.append(e)
+        return out
+
+    level = runner.fit(fresh([with_white([summand(b, d)]) for b in bases for d in dims]), step=1)
+    best = min(level, key=lambda r: (criterion_value(r.row, criterion), r.row["candidate"]))
+    info = {"criterion": criterion, "depth_reached": 1}
+    if best.row["status"] != "ok":
+        return None, None, {**info, "fallback": "every depth-1 candidate failed"}
+    runner.log(f"[compositional] depth 1 best: {best.row['expression']}")
+    for depth in range(2, int(settings["max_depth"]) + 1):
+        candidates = fresh(expansions(best.expr, bases, dims))
+        if not candidates:
+            break
+        level = runner.fit(candidates, step=depth)
+        top = min(level, key=lambda r: (criterion_value(r.row, criterion), r.row["candidate"]))
+        info["depth_reached"] = depth
+        if criterion_value(top.row, criterion) < criterion_value(best.row, criterion):
+            best = top
+            runner.log(f"[compositional] depth {depth} best: {best.row['expression']}")
+        else:
+            runner.log(f"[compositional] depth {depth}: no expansion improves {criterion}")
+            break
+    return best.row["candidate"], best.expr, info
