@@ -51,6 +51,7 @@ def evaluate(
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
     from sklearn.linear_model import LinearRegression
     from sklearn.preprocessing import StandardScaler
+    from threadpoolctl import threadpool_limits
 
     rng = np.random.default_rng(seed)
     n_runs = kinematics.shape[0]
@@ -73,8 +74,11 @@ def evaluate(
         "baseline -M g gravity_x": _scores(y_test, -TESTBED.mass * TESTBED.gravity * x_test[:, gx])
     }
     out["linear"] = _scores(y_test, LinearRegression().fit(xs_train, y_train).predict(xs_test))
-    hgb = HistGradientBoostingRegressor(random_state=seed).fit(xs_train, y_train)
-    out["hist gradient boosting"] = _scores(y_test, hgb.predict(xs_test))
+    # One OpenMP thread: on a shared 2-core machine HGB's spinning threads made
+    # a 0.1 s fit take 25 s.
+    with threadpool_limits(limits=1):
+        hgb = HistGradientBoostingRegressor(random_state=seed).fit(xs_train, y_train)
+        out["hist gradient boosting"] = _scores(y_test, hgb.predict(xs_test))
     if gp:
         pick = rng.choice(len(y_train), size=min(gp_rows, len(y_train)), replace=False)
         kernel = ConstantKernel() * RBF(length_scale=np.ones(len(FEATURES))) + WhiteKernel()
