@@ -182,6 +182,7 @@ def test_stale_run_files_of_a_larger_study_are_removed(tmp_path):
         ({"soil_mode": "mud"}, "soil_mode 'mud'"),
         ({"fmt": "xlsx"}, "format 'xlsx'"),
         ({"n_runs": 0}, "n_runs must be >= 1"),
+        ({"n_steps": 1000}, "n_steps must be in"),
     ],
 )
 def test_bad_settings_are_named_in_the_error(tmp_path, kwargs, message):

@@ -41,6 +41,7 @@ FORMATS = ("parquet", "csv")
 #: Runs per vectorised batch: large for the cheap one-point model, small for
 #: the grid model so that a batch's node arrays stay in cache.
 BATCH_SIZE = {"terra": 128, "scm": 16}
+MAX_STEPS = 301
 _RUN_FILE = re.compile(r"run_\d{4,}\.(parquet|csv)")
 
 logger = logging.getLogger(__name__)
@@ -97,8 +98,11 @@ def _check(fidelity: str, soil_mode: str, n_steps: int) -> None:
         raise ValueError(f"simulate: fidelity {fidelity!r} is not one of {FIDELITIES}")
     if soil_mode not in SOIL_MODES:
         raise ValueError(f"simulate: soil_mode {soil_mode!r} is not one of {SOIL_MODES}")
-    if int(n_steps) < 2:
-        raise ValueError(f"simulate: n_steps must be >= 2, got {n_steps}")
+    if not 2 <= int(n_steps) <= MAX_STEPS:
+        raise ValueError(
+            f"simulate: n_steps must be in [2, {MAX_STEPS}], got {n_steps} "
+            "(the 0.75 m terrain strip holds about 1 s of travel at full speed)"
+        )
 
 
 def simulate_batch(
