@@ -14,6 +14,8 @@ rule plot_density:
         svg="results/{dataset}/figures/density.svg",
     log:
         "logs/plot_density/{dataset}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         label=dataset_label,
         sample=config["eda"]["density_sample"],
@@ -35,6 +37,8 @@ rule plot_correlation:
         svg="results/{dataset}/figures/correlation.svg",
     log:
         "logs/plot_correlation/{dataset}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         label=dataset_label,
     script:
@@ -57,6 +61,8 @@ rule plot_target_density:
         svg="results/{dataset}/figures/target_density.svg",
     log:
         "logs/plot_target_density/{dataset}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         label=dataset_label,
     script:
@@ -81,6 +87,8 @@ rule plot_tsne:
         "benchmarks/plot_tsne/{dataset}_{dims}d.tsv"
     wildcard_constraints:
         dims="2|3",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         label=dataset_label,
         sample=config["eda"]["tsne_sample"],
@@ -104,6 +112,8 @@ rule plot_scree:
         svg="results/{dataset}/figures/scree.svg",
     log:
         "logs/plot_scree/{dataset}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         label=dataset_label,
         threshold=config["pca"]["variance_threshold"],
@@ -124,6 +134,8 @@ rule plot_height_map:
         svg="results/{dataset}/figures/height_map.svg",
     log:
         "logs/plot_height_map/{dataset}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         label=dataset_label,
     script:

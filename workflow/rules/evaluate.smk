@@ -13,6 +13,8 @@ rule evaluate:
         "logs/evaluate/{dataset}/{method}.log",
     benchmark:
         "benchmarks/evaluate/{dataset}/{method}.tsv"
+    conda:
+        "../envs/wheelgp.yaml"
     threads: 1
     resources:
         mem_mb=2000,
@@ -34,6 +36,8 @@ rule evaluate_peers:
         "logs/evaluate_peers/{dataset}.log",
     benchmark:
         "benchmarks/evaluate_peers/{dataset}.tsv"
+    conda:
+        "../envs/wheelgp.yaml"
     threads: 1
     params:
         settings=config["evaluate"]["settings"],
@@ -53,6 +57,8 @@ rule learning_curve:
         "logs/learning_curve/{dataset}/{method}.log",
     benchmark:
         "benchmarks/learning_curve/{dataset}/{method}.tsv"
+    conda:
+        "../envs/wheelgp.yaml"
     threads: 1
     params:
         settings=config["evaluate"]["settings"],
@@ -76,6 +82,8 @@ rule plot_learning_curves:
         svg="results/{dataset}/figures/learning_curves.svg",
     log:
         "logs/plot_learning_curves/{dataset}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         label=dataset_label,
         score="fraction_of_full",

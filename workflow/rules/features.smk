@@ -12,6 +12,8 @@ rule describe:
         ),
     log:
         "logs/describe/{dataset}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         label=dataset_label,
     script:
@@ -32,6 +34,8 @@ rule select_features:
         correlation="results/{dataset}/features/correlation.parquet",
     log:
         "logs/select_features/{dataset}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         target=lambda w: dataset_target(w.dataset),
         settings=config["features"],

@@ -15,6 +15,8 @@ rule ingest:
         "logs/ingest/{dataset}.log",
     benchmark:
         "benchmarks/ingest/{dataset}.tsv"
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         source=lambda w: dataset_source(w.dataset),
         entry=dataset_config,

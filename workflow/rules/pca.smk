@@ -16,6 +16,8 @@ rule pca:
         features="results/{dataset}/pca/features.json",
     log:
         "logs/pca/{dataset}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         threshold=config["pca"]["variance_threshold"],
     script:
@@ -31,5 +33,7 @@ rule pca_scores:
         scores="results/{dataset}/pca/{split}.parquet",
     log:
         "logs/pca_scores/{dataset}_{split}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     script:
         "../scripts/pca_scores.py"

@@ -12,6 +12,8 @@ rule search:
         "logs/search/{dataset}/{method}.log",
     benchmark:
         "benchmarks/search/{dataset}/{method}.tsv"
+    conda:
+        "../envs/wheelgp.yaml"
     threads: 2
     resources:
         mem_mb=4000,

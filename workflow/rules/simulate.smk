@@ -5,6 +5,8 @@ rule simulate:
         "logs/simulate/{dataset}.log",
     benchmark:
         "benchmarks/simulate/{dataset}.tsv"
+    conda:
+        "../envs/wheelgp.yaml"
     threads: 2
     params:
         fidelity=lambda w: dataset_config(w)["simulate"]["fidelity"],

@@ -10,6 +10,8 @@ rule split:
         summary="results/{dataset}/split/summary.json",
     log:
         "logs/split/{dataset}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         fractions={s: config["split"][s] for s in SPLITS},
         seed=config["split"]["seed"],

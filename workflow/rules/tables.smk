@@ -16,6 +16,8 @@ rule table_method:
         ),
     log:
         "logs/table_method/{dataset}/{method}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         label=dataset_label,
     script:
@@ -39,6 +41,8 @@ rule table_kernels:
         ),
     log:
         "logs/table_kernels/{dataset}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         methods=METHODS,
         label=dataset_label,
@@ -64,6 +68,8 @@ rule table_overall:
         ),
     log:
         "logs/table_overall.log",
+    conda:
+        "../envs/wheelgp.yaml"
     script:
         "../scripts/table_overall.py"
 
@@ -81,6 +87,8 @@ rule plot_comparison:
         svg="results/{dataset}/figures/comparison.svg",
     log:
         "logs/plot_comparison/{dataset}.log",
+    conda:
+        "../envs/wheelgp.yaml"
     params:
         label=dataset_label,
     script:
@@ -100,5 +108,7 @@ rule benchmark_table:
         ),
     log:
         "logs/benchmark_table.log",
+    conda:
+        "../envs/wheelgp.yaml"
     script:
         "../scripts/benchmark_table.py"
