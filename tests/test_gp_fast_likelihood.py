@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process import kernels as sk
+
 from wheelgp.gp import (
     FastGaussianProcessRegressor,
     aic,

@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 from sklearn.gaussian_process import kernels as sk
+
 from wheelgp.kernels import Base, KernelExpr, OnDimension, parse_kernel
 
 

@@ -93,20 +93,28 @@ class _Cov:
     ``ConstantKernel() * k`` is a scale, not an elementwise pass.
     """
 
-    __slots__ = ("full", "scale", "const", "diag")
+    __slots__ = ("full", "scale", "const", "diag", "owned")
 
-    def __init__(self, full=None, scale=1.0, const=0.0, diag=0.0):
+    def __init__(self, full=None, scale=1.0, const=0.0, diag=0.0, owned=False):
         self.full, self.scale, self.const, self.diag = full, scale, const, diag
+        # owned: ``full`` is a temporary no node keeps, so dense() may reuse it
+        self.owned = owned
 
     @property
     def is_const(self):
         return self.full is None and self.diag == 0.0
 
-    def dense(self, n):
+    def dense(self, n, reuse=False):
+        """The matrix as a new array (or ``full`` itself, updated, if ``reuse`` and owned)."""
         if self.full is None:
             out = np.full((n, n), self.const)
         else:
-            out = self.full * self.scale if self.scale != 1.0 else self.full.copy()
+            if reuse and self.owned:
+                out = self.full
+                if self.scale != 1.0:
+                    out *= self.scale
+            else:
+                out = self.full * self.scale if self.scale != 1.0 else self.full.copy()
             if self.const:
                 out += self.const
         if self.diag:
@@ -137,7 +145,7 @@ def _add_covs(covs, n):
             out += c.full
         else:
             out += c.scale * c.full
-    return _Cov(out, 1.0, const, diag)
+    return _Cov(out, 1.0, const, diag, owned=True)
 
 
 class _Weight:
@@ -442,7 +450,7 @@ class _ProductNode(_Node):
         else:
             A = a.dense(n)
             A *= b.dense(n)
-            self.cov = _Cov(A)
+            self.cov = _Cov(A, owned=True)
 
     def grad(self, w):
         return self.k1.grad(w.times(self.k2.cov)) + self.k2.grad(w.times(self.k1.cov))
@@ -552,7 +560,7 @@ def fast_log_marginal_likelihood(kernel, X, y, alpha=1e-10, eval_gradient=False,
     n = X.shape[0]
     dist = distances if distances is not None else _Distances(X)
     node = _build(kernel, dist, None, n)
-    K = node.cov.dense(n)
+    K = node.cov.dense(n, reuse=True)
     K[np.diag_indices(n)] += alpha
     # K is symmetric, so its C-contiguous buffer is also the Fortran-ordered K:
     # LAPACK factors it in place without a copy.

@@ -27,13 +27,14 @@ _METHODS = {
         "aic",
     ),
     "subset_bic": (
-        {**greedy.DEFAULTS, "max_subset": 2},
+        # pairs make a round about four times as many fits: fewer rows keep it in budget
+        {**greedy.DEFAULTS, "max_subset": 2, "subsample": 300},
         lambda d, s, r, rs: greedy.run_backward(d, s, r, rs, "bic", s["max_subset"]),
         "bic",
     ),
     "forward_bic": (
         {k: v for k, v in greedy.DEFAULTS.items() if k not in ("start_restarts", "max_subset")}
-        | {"restarts": 1},
+        | {"restarts": 0},
         partial(greedy.run_forward, criterion="bic"),
         "bic",
     ),

@@ -41,7 +41,7 @@ COMMON_SETTINGS = {
     "n_jobs": 2,  # candidate fits in parallel worker processes
     "blas_threads": 1,  # BLAS threads per candidate fit
     "restarts": 1,  # extra optimiser starts from random hyperparameters
-    "max_iter": 200,  # L-BFGS-B iterations per start
+    "max_iter": 100,  # L-BFGS-B iterations per start
     "jitter": [1e-10, 1e-6, 1e-3],  # alpha added to K's diagonal, tried in turn
 }
 

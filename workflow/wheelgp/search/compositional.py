@@ -1,8 +1,8 @@
 r"""Compositional kernel search (Duvenaud et al. 2013, "CKS"), on multi-dimensional inputs.
 
 Base kernels act on one input dimension each (``RBF(d2)``, ``Periodic(d0)``,
-``DotProduct(d1)``, ``RationalQuadratic(d3)``: CKS's SE, PER, LIN, RQ). The
-search is greedy by BIC:
+``DotProduct(d1)``: CKS's SE, PER, LIN; add ``RationalQuadratic`` for CKS's
+RQ via ``base_kernels``). The search is greedy by BIC:
 
 * depth 1: every ``Constant × B(d) + White``;
 * each further depth expands the best kernel S found so far with the grammar
@@ -14,7 +14,9 @@ search is greedy by BIC:
 
 As in CKS, hyperparameters inherited from the parent are reused as the
 first optimiser start and ``restarts`` further starts redraw only the new
-ones. Noise is a White summand outside the grammar (CKS's Gaussian
+ones; with ``fresh_start`` one more start begins from default values (and a
+new periodic kernel gets a start at the periodogram's period), which lets a
+candidate leave its parent's basin. Noise is a White summand outside the grammar (CKS's Gaussian
 likelihood). Differences from CKS, for cost: ``S × B`` and ``S + B`` apply to
 the root and its summands rather than to every subexpression, and ``B → B'``
 keeps the dimension. GPy-ABCD (pip) is 1-D only; this works on any number
@@ -35,9 +37,13 @@ from wheelgp.search.common import (
 
 DEFAULTS = {
     **COMMON_SETTINGS,
-    "subsample": 300,
+    # candidates per depth grow with inputs × base kernels (about 20, 45, 90 for
+    # 7 inputs): 250 rows keep a depth-3 search near half a minute on 2 cores
+    "subsample": 250,
     "restarts": 0,  # random restarts of new hyperparameters, besides the fresh start
-    "base_kernels": ["RBF", "Periodic", "DotProduct", "RationalQuadratic"],
+    # CKS's SE, PER, LIN; RQ (CKS) is left out by default as in ABCD (Lloyd et al.
+    # 2014): it adds a quarter more candidates and is rarely told apart from SE
+    "base_kernels": ["RBF", "Periodic", "DotProduct"],
     "max_depth": 3,
     "dims": None,
     "criterion": "bic",

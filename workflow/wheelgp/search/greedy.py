@@ -37,6 +37,9 @@ from wheelgp.search.common import (
 
 DEFAULTS = {
     **COMMON_SETTINGS,
+    # 400 rows: a round refits every model with one summand fewer (up to 8
+    # fits of up to 18 hyperparameters), so n costs here more than elsewhere
+    "subsample": 400,
     "restarts": 0,
     "base_kernels": list(SEARCH_BASES),
     "start_restarts": 1,  # restarts for the first model (nothing to warm-start from)

@@ -1,0 +1,56 @@
+"""KernelSearchRegressor behaves like an sklearn regressor."""
+
+import numpy as np
+import pandas as pd
+from sklearn.base import clone
+from sklearn.gaussian_process.kernels import Kernel
+
+from wheelgp.search import KernelSearchRegressor
+
+SETTINGS = {"n_jobs": 1, "max_iter": 60, "base_kernels": ["RBF", "DotProduct"]}
+
+
+def data(n=80, seed=0):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-2, 2, size=(n, 2)) * [1.0, 100.0]  # unequal scales: standardised inside
+    y = np.sin(2 * X[:, 0]) + 0.01 * X[:, 1] + 0.05 * rng.normal(size=n)
+    return X, y
+
+
+def test_fit_predict_with_std_and_score():
+    X, y = data()
+    model = KernelSearchRegressor("forward_bic", SETTINGS).fit(X[:60], y[:60])
+    mean, std = model.predict(X[60:], return_std=True)
+    assert mean.shape == std.shape == (20,)
+    assert np.all(std > 0)
+    assert model.score(X[60:], y[60:]) > 0.9
+
+
+def test_fitted_attributes_are_the_chosen_kernel_and_its_trace():
+    X, y = data()
+    model = KernelSearchRegressor("forward_bic", SETTINGS).fit(X, y)
+    assert isinstance(model.kernel_, Kernel)
+    assert isinstance(model.trace_, pd.DataFrame) and model.trace_["chosen"].sum() == 1
+    assert str(model.expression_) == model.search_info_["chosen_expression"]
+    assert model.search_info_["n_val"] == 16  # validation_fraction=0.2 of 80 rows
+
+
+def test_get_params_and_clone_round_trip():
+    model = KernelSearchRegressor("compositional", {"max_depth": 2}, random_state=4)
+    params = model.get_params()
+    assert params["method"] == "compositional" and params["random_state"] == 4
+    assert clone(model).get_params() == params
+
+
+def test_explicit_validation_set_is_used():
+    X, y = data()
+    model = KernelSearchRegressor("pc_compare", SETTINGS).fit(X[:50], y[:50], X[50:], y[50:])
+    assert model.search_info_["n_val"] == 30
+    assert model.search_info_["n_train_used"] == 50
+
+
+def test_same_random_state_gives_the_same_predictions():
+    X, y = data()
+    a = KernelSearchRegressor("forward_bic", SETTINGS, random_state=1).fit(X, y).predict(X)
+    b = KernelSearchRegressor("forward_bic", SETTINGS, random_state=1).fit(X, y).predict(X)
+    np.testing.assert_array_equal(a, b)

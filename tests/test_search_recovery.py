@@ -1,0 +1,39 @@
+"""Structure recovery: on data drawn from known composite kernels the searches find them.
+
+Each test runs three seeds and asks for at least two recoveries ("most seeds");
+``python -m wheelgp.search.bench --recovery`` reports the rates over more seeds.
+"""
+
+from wheelgp.kernels import parse_kernel
+from wheelgp.search import search
+from wheelgp.search.synthetic import recovered, sample_case
+
+SEEDS = (0, 1, 2)
+
+
+def recovery_count(case, method, n, settings):
+    hits = 0
+    for seed in SEEDS:
+        X, y, X_val, y_val, truth = sample_case(case, n, seed)
+        result = search(method, X, y, X_val, y_val, {"n_jobs": 1, **settings}, random_state=seed)
+        hits += recovered(result.kernel, truth)
+    return hits
+
+
+def test_compositional_recovers_rbf_on_one_input_plus_linear_on_another():
+    assert recovery_count("rbf_d0_plus_linear_d1", "compositional", 100, {"max_depth": 2}) >= 2
+
+
+def test_compositional_recovers_periodic_times_rbf_in_one_dimension():
+    assert recovery_count("periodic_times_rbf_1d", "compositional", 120, {"max_depth": 3}) >= 2
+
+
+def test_greedy_bic_recovers_periodic_plus_linear():
+    settings = {"base_kernels": ["RBF", "Matern32", "Periodic", "DotProduct", "Constant"]}
+    assert recovery_count("periodic_plus_linear_1d", "greedy_bic", 100, settings) >= 2
+
+
+def test_recovered_ignores_hyperparameter_values_but_not_structure():
+    _, _, _, _, truth = sample_case("rbf_d0_plus_linear_d1", 20, 0)
+    assert recovered(parse_kernel("White + Constant*DotProduct(d1) + Constant*RBF(d0)"), truth)
+    assert not recovered(parse_kernel("Constant*DotProduct(d0) + Constant*RBF(d1) + White"), truth)
