@@ -202,7 +202,7 @@ def method_timings(X, y, Xv, yv, methods=None, random_state=0):
     return pd.DataFrame(rows)
 
 
-def recovery_rates(seeds=10):
+def recovery_rates(seeds=10, cases=None):
     from wheelgp.search import search
     from wheelgp.search.synthetic import recovered, sample_case
 
@@ -215,11 +215,13 @@ def recovery_rates(seeds=10):
     ]
     rows = []
     for case, method, n, settings in plan:
+        if cases and case not in cases and method not in cases:
+            continue
         hits = 0
         for seed in range(seeds):
             X, y, Xv, yv, truth = sample_case(case, n, seed)
             result = search(method, X, y, Xv, yv, settings, random_state=seed)
-            hits += recovered(result.kernel, truth)
+            hits += recovered(result.kernel, truth, X.shape[1])
         rows.append({"case": case, "method": method, "n": n, "recovered": hits, "seeds": seeds})
         print(f"{case:26s} {method:14s} n={n}: recovered {hits}/{seeds}", flush=True)
     return pd.DataFrame(rows)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from wheelgp.kernels import Base, KernelExpr
+from wheelgp.kernels.expr import _map_bases
 
 
 def _c(value):
@@ -62,6 +63,19 @@ def sample_case(name: str, n: int, seed: int):
     return X[:n], y[:n], X[n:], y[n:], truth.unfitted()
 
 
-def recovered(found: KernelExpr, truth: KernelExpr) -> bool:
-    """Same structure (canonical form, hyperparameter values ignored)."""
-    return found is not None and found.unfitted() == truth.unfitted()
+def recovered(found: KernelExpr, truth: KernelExpr, n_features: int | None = None) -> bool:
+    """Same structure (canonical form, hyperparameter values ignored).
+
+    With one input (``n_features=1``) ``Periodic(d0)`` and ``Periodic`` are the same
+    kernel, so dimension labels are dropped before comparing.
+    """
+    if found is None:
+        return False
+
+    def key(expr):
+        expr = expr.unfitted()
+        if n_features == 1:
+            expr = _map_bases(expr, lambda b: Base(b.name, None, None, b.bounds, b.ard))
+        return expr
+
+    return key(found) == key(truth)
