@@ -27,8 +27,9 @@ result = search(
 )
 write_json(result.kernel.to_json(), snakemake.output.kernel)
 write_parquet(result.trace, snakemake.output.trace)
-write_json(
-    {**result.info, "features": features, "target": target, "expression": str(result.kernel)},
-    snakemake.output.info,
-)
-log.info("chosen kernel: %s", result.kernel)
+info = dict(result.info)
+# Wall time is in the benchmark file; keeping it out of info.json keeps reruns identical.
+seconds = info.pop("wall_seconds", None)
+info.update(features=features, target=target, expression=str(result.kernel))
+write_json(info, snakemake.output.info)
+log.info("chosen kernel: %s (%.1f s)", result.kernel, seconds or float("nan"))
