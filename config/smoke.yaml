@@ -1,5 +1,7 @@
-# A few runs per dataset, tiny search budgets: CI and a first look (well under a minute).
+# A few runs per dataset and small GP budgets: CI and a first look (about a minute on 2 cores).
 #   snakemake -j2 --configfile config/smoke.yaml
+# The numbers it produces mean little (one test run per dataset); it checks that every
+# stage runs and that outputs are wired together.
 
 datasets:
   terra:
@@ -15,10 +17,18 @@ eda:
   tsne_max_iter: 250
 
 search:
-  defaults: {}
+  defaults:
+    subsample: 150
+    max_iter: 50
+    n_jobs: 1                # at this size, starting worker processes costs more than it saves
   methods:
-    halving: {}
-    greedy_bic: {}
+    halving:
+      settings: {base_kernels: [RBF, Matern52, DotProduct, Constant]}
+    greedy_bic:
+      settings: {base_kernels: [RBF, Matern52, DotProduct]}
 
 evaluate:
-  settings: {}
+  settings:
+    train_subsample: 150
+    tuning: {n_restarts: [0], input_scaling: [standard]}
+    learning_curve: {sizes: [20, 50, 100], seeds: 2}

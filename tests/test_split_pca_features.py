@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from wheelgp.features import positional_statistics, select_features
-from wheelgp.pca import components_for_threshold, fit_pca
+from wheelgp.pca import PCAModel, components_for_threshold, fit_pca
 from wheelgp.split import SplitError, split_by_run, split_counts
 
 THESIS = {"train": 0.7, "validation": 0.2, "test": 0.1}
@@ -57,12 +57,12 @@ def test_pca_is_fitted_on_the_training_rows_only():
     train = pd.DataFrame(rng.normal(size=(500, 3)) * [1.0, 2.0, 3.0], columns=list("abc"))
     shifted = train + 100.0  # a validation set far from the training mean
     model = fit_pca(train, list("abc"), 0.8)
-    np.testing.assert_allclose(model.scaler.mean_, train.mean().to_numpy())
+    np.testing.assert_allclose(model.mean, train.mean().to_numpy())
     # Training scores are centred; the shifted set keeps its offset instead of being re-centred.
     assert np.abs(model.transform(train, keep=3).mean()).max() < 1e-10
     assert np.abs(model.transform(shifted, keep=3).mean()).max() > 1.0
     refit = fit_pca(pd.concat([train, shifted]), list("abc"), 0.8)
-    assert not np.allclose(refit.scaler.mean_, model.scaler.mean_)
+    assert not np.allclose(refit.mean, model.mean)
 
 
 def test_near_zero_variance_and_leaks_are_dropped_with_reasons():
@@ -103,3 +103,16 @@ def test_positional_statistics_match_pandas():
     stats = positional_statistics(table).set_index("column").loc["x"]
     assert stats["mean"] == 4.0 and stats["median"] == 3.0 and stats["max"] == 10.0
     assert stats["std"] == pytest.approx(np.std([1, 2, 3, 4, 10], ddof=1))
+
+
+def test_pca_json_round_trip_transforms_identically():
+    from sklearn.decomposition import PCA
+
+    rng = np.random.default_rng(4)
+    train = pd.DataFrame(rng.normal(size=(300, 4)) @ rng.normal(size=(4, 4)), columns=list("abcd"))
+    model = fit_pca(train, list("abcd"), 0.9)
+    again = PCAModel.from_json(model.to_json())
+    pd.testing.assert_frame_equal(model.transform(train), again.transform(train))
+    standardised = (train - train.mean()) / train.std(ddof=0)
+    reference = PCA(svd_solver="full").fit(standardised).transform(standardised)
+    np.testing.assert_allclose(model.transform(train, keep=4).to_numpy(), reference, atol=1e-10)

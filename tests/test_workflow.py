@@ -22,7 +22,7 @@ from conftest import REPO, run_frame, write_run
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 COPIED = ("Snakefile", "workflow", "config")
 # Columns that hold wall-clock measurements; everything else must be reproducible.
-TIMING = re.compile(r"(seconds|_time|time_s|timing)")
+TIMING = re.compile(r"(?i)(seconds|time)")
 
 pytestmark = pytest.mark.slow
 
@@ -142,7 +142,7 @@ def test_bad_config_key_fails_before_anything_runs(tmp_path):
     (workdir / "config" / "bad.yaml").write_text(yaml.safe_dump(study))
     result = snakemake(workdir, "--configfile", "config/bad.yaml", "-n", check=False)
     assert result.returncode != 0
-    assert "unknown key 'split.sed'" in result.stderr
+    assert "unknown key 'split.sed'" in result.stdout + result.stderr
     assert not (workdir / "results").exists()
 
 
@@ -175,16 +175,16 @@ def user_runs(tmp_path_factory):
     }
     (workdir / "config" / "user.yaml").write_text(yaml.safe_dump(study))
     targets = [f"results/{d}/{f}" for d in study["datasets"] for f in FRONT]
-    snakemake(workdir, "--configfile", "config/user.yaml", *targets)
+    snakemake(workdir, *targets, "--configfile", "config/user.yaml")
     return workdir, targets
 
 
 def test_changing_one_raw_file_replans_only_its_dataset(user_runs):
     workdir, targets = user_runs
-    assert planned_jobs(workdir, "--configfile", "config/user.yaml", *targets) == []
+    assert planned_jobs(workdir, *targets, "--configfile", "config/user.yaml") == []
     kinematics, hm = run_frame(rows=20, seed=999)
     write_run(workdir / "data" / "raw" / "rover_a" / "run_002.parquet", kinematics, hm)
-    planned = planned_jobs(workdir, "--configfile", "config/user.yaml", *targets)
+    planned = planned_jobs(workdir, *targets, "--configfile", "config/user.yaml")
     assert planned, "a changed raw file must replan its dataset"
     assert all(path.startswith("results/rover_a/") for path in planned), planned
     assert "results/rover_a/ingest/table.parquet" in planned

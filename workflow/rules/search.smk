@@ -14,7 +14,7 @@ rule search:
         "benchmarks/search/{dataset}/{method}.tsv"
     conda:
         "../envs/wheelgp.yaml"
-    threads: 2
+    threads: lambda w: method_settings(config, w.method)[1].get("n_jobs", 1)
     resources:
         mem_mb=4000,
     params:

@@ -12,8 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from sklearn.decomposition import PCA
-from sklearn.preprocessing import StandardScaler
 
 
 def components_for_threshold(explained_ratio: np.ndarray, threshold: float) -> int:
@@ -25,77 +23,90 @@ def components_for_threshold(explained_ratio: np.ndarray, threshold: float) -> i
 
 @dataclass
 class PCAModel:
+    """A fitted PCA: ``scores = ((X - mean) / scale - centre) @ components.T``.
+
+    Plain arrays, so transforming a split needs neither sklearn nor a pickle.
+    """
+
     features: list[str]
-    scaler: StandardScaler
-    pca: PCA
+    mean: np.ndarray  # (d,) training mean of each feature
+    scale: np.ndarray  # (d,) training standard deviation (1 where constant)
+    centre: np.ndarray  # (d,) mean of the standardised training rows (~0)
+    components: np.ndarray  # (d, d) principal axes, one per row
+    explained_variance_: np.ndarray  # (d,)
     n_components: int
 
     @property
     def component_names(self) -> list[str]:
-        return [f"PC{i + 1}" for i in range(self.pca.n_components_)]
+        return [f"PC{i + 1}" for i in range(len(self.components))]
+
+    @property
+    def explained_variance_ratio(self) -> np.ndarray:
+        return self.explained_variance_ / self.explained_variance_.sum()
 
     def transform(self, frame: pd.DataFrame, keep: int | None = None) -> pd.DataFrame:
         """Principal-component scores of ``frame`` (the first ``keep``, default the threshold's)."""
         keep = self.n_components if keep is None else keep
-        scores = self.pca.transform(self.scaler.transform(frame[self.features].to_numpy()))
-        return pd.DataFrame(
-            scores[:, :keep], columns=self.component_names[:keep], index=frame.index
-        )
+        X = frame[self.features].to_numpy(dtype=np.float64)
+        scores = ((X - self.mean) / self.scale - self.centre) @ self.components[:keep].T
+        return pd.DataFrame(scores, columns=self.component_names[:keep], index=frame.index)
 
     def explained_variance(self) -> pd.DataFrame:
-        ratio = self.pca.explained_variance_ratio_
+        ratio = self.explained_variance_ratio
         return pd.DataFrame(
             {
                 "component": self.component_names,
-                "explained_variance": self.pca.explained_variance_,
+                "explained_variance": self.explained_variance_,
                 "explained_variance_ratio": ratio,
                 "cumulative_ratio": np.cumsum(ratio),
                 "kept": np.arange(len(ratio)) < self.n_components,
             }
         )
 
+    def loadings(self) -> pd.DataFrame:
+        frame = pd.DataFrame(self.components, columns=self.features)
+        frame.insert(0, "component", self.component_names)
+        return frame
+
     def to_json(self) -> dict:
         """Everything needed to transform new rows: feature order, scaling, axes."""
         return {
             "features": list(self.features),
-            "mean": self.scaler.mean_.tolist(),
-            "scale": self.scaler.scale_.tolist(),
-            "components": self.pca.components_.tolist(),
-            "centre": self.pca.mean_.tolist(),
-            "explained_variance": self.pca.explained_variance_.tolist(),
-            "explained_variance_ratio": self.pca.explained_variance_ratio_.tolist(),
+            "mean": self.mean.tolist(),
+            "scale": self.scale.tolist(),
+            "centre": self.centre.tolist(),
+            "components": self.components.tolist(),
+            "explained_variance": self.explained_variance_.tolist(),
             "n_components": self.n_components,
         }
 
     @classmethod
     def from_json(cls, data: dict) -> PCAModel:
-        scaler = StandardScaler()
-        scaler.mean_ = np.asarray(data["mean"])
-        scaler.scale_ = np.asarray(data["scale"])
-        scaler.var_ = scaler.scale_**2
-        scaler.n_features_in_ = len(data["features"])
-        pca = PCA()
-        pca.components_ = np.asarray(data["components"])
-        pca.n_components_ = len(pca.components_)
-        pca.mean_ = np.asarray(data["centre"])
-        pca.explained_variance_ = np.asarray(data["explained_variance"])
-        pca.explained_variance_ratio_ = np.asarray(data["explained_variance_ratio"])
-        pca.whiten = False
-        pca.n_features_in_ = len(data["features"])
-        return cls(list(data["features"]), scaler, pca, int(data["n_components"]))
-
-    def loadings(self) -> pd.DataFrame:
-        frame = pd.DataFrame(self.pca.components_, columns=self.features)
-        frame.insert(0, "component", self.component_names)
-        return frame
+        arrays = {k: np.asarray(data[k], dtype=np.float64) for k in ("mean", "scale", "centre")}
+        return cls(
+            features=list(data["features"]),
+            components=np.asarray(data["components"], dtype=np.float64),
+            explained_variance_=np.asarray(data["explained_variance"], dtype=np.float64),
+            n_components=int(data["n_components"]),
+            **arrays,
+        )
 
 
 def fit_pca(train: pd.DataFrame, features: list[str], threshold: float) -> PCAModel:
     """Standardise and fit a full PCA on the training rows."""
+    from sklearn.decomposition import PCA
+    from sklearn.preprocessing import StandardScaler
+
     X = train[features].to_numpy(dtype=np.float64)
     scaler = StandardScaler().fit(X)
     # svd_solver="full" is deterministic; the sign convention is sklearn's svd_flip.
     pca = PCA(svd_solver="full").fit(scaler.transform(X))
     return PCAModel(
-        features, scaler, pca, components_for_threshold(pca.explained_variance_ratio_, threshold)
+        features=list(features),
+        mean=scaler.mean_,
+        scale=scaler.scale_,
+        centre=pca.mean_,
+        components=pca.components_,
+        explained_variance_=pca.explained_variance_,
+        n_components=components_for_threshold(pca.explained_variance_ratio_, threshold),
     )

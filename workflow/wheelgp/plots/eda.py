@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from scipy.stats import gaussian_kde
 
 from wheelgp.contract import AXES, HEIGHT_MAP_EXTENT_M, HEIGHT_MAP_SIDE, KINEMATIC_GROUPS
 from wheelgp.plots.common import plt
@@ -17,6 +16,8 @@ def _sample(frame: pd.DataFrame, n: int, seed: int) -> pd.DataFrame:
 
 
 def _kde_line(ax, values: np.ndarray, label: str) -> None:
+    from scipy.stats import gaussian_kde  # scipy.stats costs ~1 s to import; only two plots need it
+
     values = values[np.isfinite(values)]
     if values.size < 2 or np.ptp(values) == 0:
         ax.axvline(values[0] if values.size else 0.0, label=f"{label} (constant)", ls=":")
