@@ -2,8 +2,14 @@
 
 import re
 
-from wheelgp.config import ConfigError, method_settings, validate_config
+from wheelgp.config import (
+    DATASET_SOURCES,
+    ConfigError,
+    method_settings,
+    validate_config,
+)
 from wheelgp.ingest import discover_runs
+from wheelgp.split import SPLITS
 
 try:
     validate_config(config)
@@ -12,7 +18,6 @@ except ConfigError as error:
 
 DATASETS = sorted(config["datasets"])
 METHODS = sorted(config["search"]["methods"])
-SPLITS = ["train", "validation", "test"]
 EDA_FIGURES = [
     "density",
     "correlation",
@@ -35,9 +40,7 @@ def dataset_config(wildcards):
 
 def dataset_source(name):
     """simulate | runs | table: which kind of dataset entry ``name`` is."""
-    return next(
-        s for s in ("simulate", "runs", "table") if s in config["datasets"][name]
-    )
+    return next(s for s in DATASET_SOURCES if s in config["datasets"][name])
 
 
 def dataset_label(wildcards):
