@@ -245,3 +245,30 @@ def test_start_model_is_the_sum_of_all_base_kernels_plus_white():
     result = search("greedy_bic", X, y, Xv, yv, settings)
     start = parse_kernel(result.trace.iloc[0]["expression"])
     assert start == parse_kernel("Constant * RBF + Constant * DotProduct + Constant + White")
+
+
+def test_compositional_grammar_offers_ard_atoms_only_when_asked():
+    from wheelgp.search.compositional import expansions
+
+    start = parse_kernel("Constant × RBF(d0) + White")
+    plain = {str(e) for e in expansions(start, ["RBF"], [0, 1])}
+    with_ard = {str(e) for e in expansions(start, ["RBF"], [0, 1], ard_bases=["RBF"])}
+    assert not any("(ard)" in e for e in plain)
+    assert "Constant × RBF(d0) + Constant × RBF(ard) + White" in with_ard
+    assert "Constant × RBF(d0) × RBF(ard) + White" in with_ard
+    assert plain < with_ard
+
+
+def test_compositional_with_ard_atom_runs_and_records_it():
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(80, 3))
+    y = np.sin(X[:, 0]) + 0.5 * X[:, 1] ** 2 + 0.05 * rng.normal(size=80)
+    result = search(
+        "compositional",
+        X[:60],
+        y[:60],
+        X[60:],
+        y[60:],
+        settings={"ard_bases": ["RBF"], "max_depth": 1, "n_jobs": 1, "subsample": 60},
+    )
+    assert "Constant × RBF(ard) + White" in set(result.trace["expression"])

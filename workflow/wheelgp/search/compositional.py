@@ -48,6 +48,13 @@ DEFAULTS = {
     "dims": None,
     "criterion": "bic",
     "fresh_start": True,  # one more start per candidate from default values
+    # Base kernels also offered on all inputs with one length scale per input (ARD), an
+    # extension of CKS for multi-dimensional inputs: a smooth trend in every input is a
+    # product of D one-input SEs in CKS's grammar, out of reach at a small depth, while one
+    # SE-ARD atom is a depth-1 candidate. Off by default (CKS as published); on the default
+    # study ["RBF"] lowered TerRA-like validation RMSE from 6.0 to 4.6 but raised SCM-like
+    # from 5.7 to 6.6 (BIC on 250 rows then picks an over-structured product).
+    "ard_bases": [],
 }
 
 
@@ -67,22 +74,29 @@ def _replace_base(expr, index, new):
     return walk(expr)
 
 
-def expansions(expr, bases, dims):
+def atoms(bases, dims, ard_bases=()):
+    """The grammar's base kernels: each of ``bases`` on each input, plus ``ard_bases`` (ARD)."""
+    return [Base(b, d) for b in bases for d in dims] + [Base(b, None, ard=True) for b in ard_bases]
+
+
+def new_summands(bases, dims, ard_bases=()):
+    """Terms ``S → S + B`` may add, each with its own amplitude."""
+    return [summand(b, d) for b in bases for d in dims] + [
+        Base("Constant") * Base(b, None, ard=True) for b in ard_bases
+    ]
+
+
+def expansions(expr, bases, dims, ard_bases=()):
     """All grammar expansions of ``expr`` (fitted values kept, new bases unfitted)."""
     terms, white = _terms(expr), white_of(expr)
-    out = []
-    for b in bases:
-        for d in dims:
-            out.append(with_white([*terms, summand(b, d)], white))
+    grammar = atoms(bases, dims, ard_bases)
+    out = [with_white([*terms, t], white) for t in new_summands(bases, dims, ard_bases)]
     for i, term in enumerate(terms):
-        for b in bases:
-            for d in dims:
-                new_term = term * Base(b, d)
-                out.append(with_white([*terms[:i], new_term, *terms[i + 1 :]], white))
+        for atom in grammar:
+            out.append(with_white([*terms[:i], term * atom, *terms[i + 1 :]], white))
     if len(terms) > 1:
-        for b in bases:
-            for d in dims:
-                out.append(with_white([Product([Sum(terms), Base(b, d)])], white))
+        for atom in grammar:
+            out.append(with_white([Product([Sum(terms), atom])], white))
     sum_of_terms = Sum(terms) if len(terms) > 1 else terms[0] if terms else None
     if sum_of_terms is not None:
         for i, base in enumerate(sum_of_terms.bases()):
@@ -110,6 +124,7 @@ def run(data, settings, runner, random_state):
             f"but the inputs have {data.n_features} columns"
         )
     bases = settings["base_kernels"]
+    ard_bases = list(settings["ard_bases"])
     seen = set()
 
     def fresh(exprs):
@@ -121,14 +136,15 @@ def run(data, settings, runner, random_state):
                 out.append(e)
         return out
 
-    level = runner.fit(fresh([with_white([summand(b, d)]) for b in bases for d in dims]), step=1)
+    first = [with_white([t]) for t in new_summands(bases, dims, ard_bases)]
+    level = runner.fit(fresh(first), step=1)
     best = min(level, key=lambda r: (criterion_value(r.row, criterion), r.row["candidate"]))
     info = {"criterion": criterion, "depth_reached": 1}
     if best.row["status"] != "ok":
         return None, None, {**info, "fallback": "every depth-1 candidate failed"}
     runner.log(f"[compositional] depth 1 best: {best.row['expression']}")
     for depth in range(2, int(settings["max_depth"]) + 1):
-        candidates = fresh(expansions(best.expr, bases, dims))
+        candidates = fresh(expansions(best.expr, bases, dims, ard_bases))
         if not candidates:
             break
         level = runner.fit(candidates, step=depth)
