@@ -21,10 +21,8 @@ search:
     subsample: 150
     max_iter: 50
     n_jobs: 1                # at this size, starting worker processes costs more than it saves
-  methods:
-    halving:
-      settings: {base_kernels: [RBF, Matern52, DotProduct, Constant]}
-    greedy_bic:
+  methods:                   # one method keeps the job count (and start-up cost) down;
+    greedy_bic:              # every method has its own unit tests
       settings: {base_kernels: [RBF, Matern52, DotProduct]}
 
 evaluate:

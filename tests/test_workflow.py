@@ -103,7 +103,7 @@ def test_smoke_study_produces_sane_outputs(smoke):
         ):
             png = results / dataset / "figures" / f"{figure}.png"
             assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
-        for method in ("halving", "greedy_bic"):
+        for method in ("greedy_bic",):
             kernel = json.loads((results / dataset / "search" / method / "kernel.json").read_text())
             assert kernel, f"{dataset}/{method} chose no kernel"
             trace = pd.read_parquet(results / dataset / "search" / method / "trace.parquet")
