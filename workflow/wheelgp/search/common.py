@@ -516,6 +516,11 @@ def criterion_value(row: dict, criterion: str) -> float:
     return math.inf if row["status"] != "ok" or not np.isfinite(value) else float(value)
 
 
+def best_by_criterion(results, criterion: str):
+    """The fitted candidate with the lowest criterion; ties go to the earlier candidate."""
+    return min(results, key=lambda r: (criterion_value(r.row, criterion), r.row["candidate"]))
+
+
 def subsets_up_to(items: list, max_size: int):
     """Non-empty subsets of ``items`` of at most ``max_size`` elements, in a fixed order."""
     for size in range(1, max_size + 1):

@@ -28,6 +28,7 @@ from __future__ import annotations
 from wheelgp.kernels import Base, Product, Sum
 from wheelgp.search.common import (
     COMMON_SETTINGS,
+    best_by_criterion,
     criterion_value,
     is_white,
     summand,
@@ -138,7 +139,7 @@ def run(data, settings, runner, random_state):
 
     first = [with_white([t]) for t in new_summands(bases, dims, ard_bases)]
     level = runner.fit(fresh(first), step=1)
-    best = min(level, key=lambda r: (criterion_value(r.row, criterion), r.row["candidate"]))
+    best = best_by_criterion(level, criterion)
     info = {"criterion": criterion, "depth_reached": 1}
     if best.row["status"] != "ok":
         return None, None, {**info, "fallback": "every depth-1 candidate failed"}
@@ -148,7 +149,7 @@ def run(data, settings, runner, random_state):
         if not candidates:
             break
         level = runner.fit(candidates, step=depth)
-        top = min(level, key=lambda r: (criterion_value(r.row, criterion), r.row["candidate"]))
+        top = best_by_criterion(level, criterion)
         info["depth_reached"] = depth
         if criterion_value(top.row, criterion) < criterion_value(best.row, criterion):
             best = top

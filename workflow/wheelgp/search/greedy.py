@@ -27,6 +27,7 @@ from __future__ import annotations
 from wheelgp.search.common import (
     COMMON_SETTINGS,
     SEARCH_BASES,
+    best_by_criterion,
     criterion_value,
     is_white,
     subsets_up_to,
@@ -66,7 +67,7 @@ def run_backward(data, settings, runner, random_state, criterion, max_subset):
             candidates.append(with_white(kept, white_of(best_expr)))
             removed.append(" + ".join(str(terms[i].unfitted()) for i in subset))
         results = runner.fit(candidates, step=step, extra=[{"removed": r} for r in removed])
-        best = min(results, key=lambda r: (criterion_value(r.row, criterion), r.row["candidate"]))
+        best = best_by_criterion(results, criterion)
         if criterion_value(best.row, criterion) < criterion_value(best_row, criterion):
             best_row, best_expr = best.row, best.expr
             runner.log(f"[{runner.method}] round {step}: removed {best.row['removed']}")
@@ -87,7 +88,7 @@ def run_forward(data, settings, runner, random_state, criterion):
         noise = white_of(best_expr)
         candidates = [with_white([*_terms(best_expr), a], noise) for a in additions]
         results = runner.fit(candidates, step=step, extra=[{"added": str(a)} for a in additions])
-        best = min(results, key=lambda r: (criterion_value(r.row, criterion), r.row["candidate"]))
+        best = best_by_criterion(results, criterion)
         if criterion_value(best.row, criterion) < criterion_value(best_row, criterion):
             best_row, best_expr = best.row, best.expr
             runner.log(f"[{runner.method}] round {step}: added {best.row['added']}")
