@@ -17,7 +17,7 @@ def config(**overrides):
     return data
 
 
-@pytest.mark.parametrize("name", ["config.yaml", "smoke.yaml", "thesis.yaml"])
+@pytest.mark.parametrize("name", ["config.yaml", "smoke.yaml", "thesis.yaml", "repeated.yaml"])
 def test_shipped_configs_are_valid(name):
     loaded = load_config(REPO / "config" / name)
     assert set(loaded["datasets"]) == {"terra", "scm"}
@@ -25,7 +25,13 @@ def test_shipped_configs_are_valid(name):
 
 def test_defaults_are_filled_in():
     loaded = validate_config(config())
-    assert loaded["split"] == {"train": 0.7, "validation": 0.2, "test": 0.1, "seed": 42}
+    assert loaded["split"] == {
+        "train": 0.7,
+        "validation": 0.2,
+        "test": 0.1,
+        "seed": 42,
+        "repeats": 1,
+    }
     assert loaded["datasets"]["terra"]["simulate"]["runs"] == 100
     assert loaded["features"]["leak_columns"][-1] == "torque_z"
     assert "compositional" in loaded["search"]["methods"]
@@ -49,6 +55,11 @@ def test_mistyped_nested_key_is_named_with_its_path():
 def test_wrong_type_names_the_key():
     with pytest.raises(ConfigError, match=r"config: split.seed: 'abc' is not of type 'integer'"):
         validate_config(config(split={"seed": "abc"}))
+
+
+def test_zero_split_repeats_is_an_error():
+    with pytest.raises(ConfigError, match=r"config: split.repeats: 0 is less than the minimum"):
+        validate_config(config(split={"repeats": 0}))
 
 
 def test_dataset_needs_exactly_one_source():

@@ -64,7 +64,7 @@ def study(tmp_path_factory):
     splits_in = {k: data[k] for k in ("train", "validation", "test", "features")}
     jobs = []
     for method in methods:
-        wc = {"dataset": "scm", "method": method}
+        wc = {"dataset": "scm", "repeat": "0", "method": method}
         jobs.append(
             dict(
                 script="evaluate.py",
@@ -107,7 +107,7 @@ def study(tmp_path_factory):
     jobs += [
         dict(
             script="evaluate_peers.py",
-            wildcards={"dataset": "scm"},
+            wildcards={"dataset": "scm", "repeat": "0"},
             params={"settings": settings, "seed": seed},
             input=splits_in,
             output={
@@ -117,7 +117,7 @@ def study(tmp_path_factory):
         ),
         dict(
             script="table_kernels.py",
-            wildcards={"dataset": "scm"},
+            wildcards={"dataset": "scm", "repeat": "0"},
             params={"methods": methods, "label": "SCM"},
             input={
                 "kernels": [str(root / f"{m}.json") for m in methods],
@@ -128,23 +128,26 @@ def study(tmp_path_factory):
         dict(
             script="table_overall.py",
             wildcards={},
-            params={},
+            params={"repeats": [0], "links": ["repeat_0/overall.md"]},
             input={
                 "metrics": [str(root / f"{m}_metrics.parquet") for m in methods],
                 "peers": [str(root / "peers_metrics.parquet")],
             },
-            output=tables("overall"),
+            output={
+                **{k: [v] for k, v in tables("overall").items()},
+                **{f"summary_{k}": v for k, v in tables("summary").items()},
+            },
         ),
         dict(
             script="plot_learning_curves.py",
-            wildcards={"dataset": "scm"},
+            wildcards={"dataset": "scm", "repeat": "0"},
             params={"label": "SCM"},
             input={"curves": [str(root / f"{m}_curve.parquet") for m in methods]},
             output={"png": str(root / "curves.png"), "svg": str(root / "curves.svg")},
         ),
         dict(
             script="plot_comparison.py",
-            wildcards={"dataset": "scm"},
+            wildcards={"dataset": "scm", "repeat": "0"},
             params={"label": "SCM"},
             input={"overall": str(root / "overall.parquet")},
             output={"png": str(root / "comparison.png"), "svg": str(root / "comparison.svg")},
@@ -172,10 +175,11 @@ def study(tmp_path_factory):
     return root
 
 
-def test_evaluate_script_labels_rows_with_dataset_and_method(study):
+def test_evaluate_script_labels_rows_with_dataset_repeat_and_method(study):
     metrics = pd.read_parquet(study / "greedy_bic_metrics.parquet")
     assert list(metrics["model"]) == ["basic", "found", "final"]
     assert set(metrics["dataset"]) == {"scm"} and set(metrics["method"]) == {"greedy_bic"}
+    assert set(metrics["repeat"]) == {0}
     assert "train_seconds" in pd.read_parquet(study / "greedy_bic_timings.parquet")
 
 
@@ -186,7 +190,14 @@ def test_learning_curve_script_uses_the_final_model(study):
 
 
 def test_table_scripts_write_all_three_formats(study):
-    for stem in ("halving_table", "greedy_bic_table", "kernels", "overall", "benchmarks"):
+    for stem in (
+        "halving_table",
+        "greedy_bic_table",
+        "kernels",
+        "overall",
+        "summary",
+        "benchmarks",
+    ):
         for ext in ("parquet", "csv", "md"):
             assert (study / f"{stem}.{ext}").stat().st_size > 0, f"{stem}.{ext}"
     kernels_table = pd.read_parquet(study / "kernels.parquet")
@@ -207,3 +218,14 @@ def test_figure_scripts_write_png_and_svg(study):
     for stem in ("curves", "comparison"):
         assert (study / f"{stem}.png").read_bytes().startswith(b"\x89PNG")
         assert b"<svg" in (study / f"{stem}.svg").read_bytes()[:2000]
+
+
+def test_summary_over_one_repeat_is_that_repeat_with_no_spread_and_links_it(study):
+    overall = pd.read_parquet(study / "overall.parquet")
+    summary = pd.read_parquet(study / "summary.parquet")
+    assert list(summary["entry"]) == list(overall["entry"])
+    pd.testing.assert_series_equal(
+        summary["rmse_mean"], overall["rmse"], check_names=False, check_exact=True
+    )
+    assert summary["rmse_std"].isna().all() and (summary["repeats"] == 1).all()
+    assert "[repeat 0](repeat_0/overall.md)" in (study / "summary.md").read_text()

@@ -6,7 +6,7 @@ import pytest
 
 from wheelgp.features import positional_statistics, select_features
 from wheelgp.pca import PCAModel, components_for_threshold, fit_pca
-from wheelgp.split import SplitError, split_by_run, split_counts
+from wheelgp.split import SplitError, repeat_seed, split_by_run, split_counts
 
 THESIS = {"train": 0.7, "validation": 0.2, "test": 0.1}
 
@@ -43,6 +43,31 @@ def test_split_is_seeded_and_order_independent():
     c = split_by_run(ids, THESIS, seed=2)
     pd.testing.assert_frame_equal(a, b)
     assert not a["split"].equals(c["split"])
+
+
+def test_repeat_zero_is_the_configured_seed_so_one_repeat_is_the_single_split():
+    ids = [f"run_{i:04d}" for i in range(40)]
+    assert repeat_seed(42, 0) == 42
+    pd.testing.assert_frame_equal(
+        split_by_run(ids, THESIS, repeat_seed(42, 0)), split_by_run(ids, THESIS, seed=42)
+    )
+
+
+def test_later_repeats_get_distinct_seeds_and_distinct_test_runs():
+    seeds = [repeat_seed(42, r) for r in range(20)]
+    assert len(set(seeds)) == 20
+    assert seeds[1:3] == [4091952314, 233227757]  # fixed by numpy's SeedSequence, not by K
+    ids = [f"run_{i:04d}" for i in range(40)]
+    test_sets = {
+        frozenset(t.loc[t["split"] == "test", "run_id"])
+        for t in (split_by_run(ids, THESIS, s) for s in seeds[:5])
+    }
+    assert len(test_sets) == 5
+
+
+def test_a_negative_repeat_is_an_error():
+    with pytest.raises(SplitError, match="repeat must be >= 0"):
+        repeat_seed(42, -1)
 
 
 def test_components_for_threshold():

@@ -1,9 +1,9 @@
-"""Tables 3.3-3.8 (per method) and the overall comparison with the peers."""
+"""Tables 3.3-3.8 (per method), the overall comparison with the peers, its summary over repeats."""
 
 import pandas as pd
 import pytest
 
-from wheelgp.tables import method_table, overall_table, write_table_files
+from wheelgp.tables import method_table, overall_table, repeats_summary, write_table_files
 
 
 def gp_rows(dataset, method, basic, final, found=None):
@@ -113,3 +113,41 @@ def test_table_files_hold_the_same_rows(tmp_path, overall):
     markdown = (tmp_path / "t.md").read_text()
     assert markdown.startswith("# Overall\n")
     assert markdown.count("\n| ") == len(overall) + 2  # header, rule, one line per row
+
+
+def test_repeats_summary_gives_mean_and_sample_std_over_repeats_per_entry():
+    def repeat(final_rmse, trees_rmse):
+        gp = pd.DataFrame(gp_rows("scm", "good", (2.0, 2.0, 0.95), (final_rmse, 1.0, 0.95)))
+        return overall_table(gp, pd.DataFrame(peer_rows("scm", (trees_rmse, 1.8, 0.94), (3, 3, 1))))
+
+    summary = repeats_summary({0: repeat(1.0, 1.5), 1: repeat(1.4, 1.2), 2: repeat(1.6, 1.8)})
+    assert list(summary["entry"]) == ["basic", "good", "hgb", "linear"]
+    good = summary.set_index("entry").loc["good"]
+    assert good["repeats"] == 3
+    assert good["rmse_mean"] == pytest.approx(4.0 / 3)
+    assert good["rmse_std"] == pytest.approx(pd.Series([1.0, 1.4, 1.6]).std(ddof=1))
+    assert good["mae_mean"] == pytest.approx(4.0 / 6)
+    assert good["meets_goal_repeats"] == 2  # in repeat 1 the trees (1.2) beat it (1.4)
+    assert summary.set_index("entry").loc["basic", "rmse_std"] == 0.0
+
+
+def test_repeats_summary_counts_the_repeats_an_entry_appears_in():
+    one = overall_table(
+        pd.DataFrame(gp_rows("scm", "a", (2.0, 2.0, 0.95), (1.0, 1.0, 0.95))),
+        pd.DataFrame(peer_rows("scm", (1.5, 1.8, 0.94), (3, 3, 1))),
+    )
+    other = one[one["entry"] != "a"]
+    summary = repeats_summary({0: one, 1: other}).set_index("entry")
+    assert summary.loc["a", "repeats"] == 1 and summary.loc["hgb", "repeats"] == 2
+    assert pd.isna(summary.loc["a", "rmse_std"])
+
+
+def test_markdown_footer_follows_the_table(tmp_path, overall):
+    write_table_files(
+        overall,
+        tmp_path / "t.parquet",
+        tmp_path / "t.csv",
+        tmp_path / "t.md",
+        footer="See [r0](x).",
+    )
+    assert (tmp_path / "t.md").read_text().endswith("|\n\nSee [r0](x).\n")

@@ -1,4 +1,5 @@
-# Config validation, wildcard lists and every input function; rules never compute paths inline.
+# Config validation, wildcard lists, path helpers and every input function; rules never
+# compute paths inline.
 
 import re
 
@@ -9,7 +10,7 @@ from wheelgp.config import (
     validate_config,
 )
 from wheelgp.ingest import discover_runs
-from wheelgp.split import SPLITS
+from wheelgp.split import SPLITS, repeat_seed
 
 try:
     validate_config(config)
@@ -18,20 +19,18 @@ except ConfigError as error:
 
 DATASETS = sorted(config["datasets"])
 METHODS = sorted(config["search"]["methods"])
-EDA_FIGURES = [
-    "density",
-    "correlation",
-    "target_density",
-    "tsne_2d",
-    "tsne_3d",
-    "scree",
-]
+REPEATS = [str(r) for r in range(config["split"]["repeats"])]
+#: Exploratory figures of the whole dataset (all rows: descriptive, no decision made on them).
+DATASET_FIGURES = ["density"]
+#: Exploratory figures of one split repeat (they show the training/validation runs).
+REPEAT_FIGURES = ["correlation", "target_density", "tsne_2d", "tsne_3d", "scree"]
 
 
 wildcard_constraints:
     dataset="|".join(re.escape(d) for d in DATASETS),
     split="|".join(SPLITS),
     method="|".join(re.escape(m) for m in METHODS),
+    repeat="|".join(REPEATS),
 
 
 def dataset_config(wildcards):
@@ -81,60 +80,139 @@ def rows_per_run(name):
     return None
 
 
+# --- paths ------------------------------------------------------------------------------------
+# Everything from the split on depends on the split, so it lives under a folder per repeat:
+#   results/<dataset>/repeat_<r>/{split,features,pca,search/<m>,evaluate/<m>,peers,
+#                                 learning_curve,figures}/...
+#   results/tables/repeat_<r>/overall.*, results/tables/repeat_<r>/<dataset>/{models_<m>,kernels}.*
+#   logs/<rule>/<dataset>/repeat_<r>[/<name>].log, benchmarks/<rule>/<dataset>/repeat_<r>[/<name>].tsv
+# Before the split (ingest, describe, whole-dataset figures) paths have no repeat. Rules build
+# every repeat path with these helpers; called with the defaults they give wildcard patterns,
+# with dataset=/repeat= values they give concrete files (rule all, aggregates).
+
+
+def repeat_dir(repeat="{repeat}"):
+    """The folder name of one split repeat: ``repeat_<r>``."""
+    return f"repeat_{repeat}"
+
+
+def repeat_path(path, dataset="{dataset}", repeat="{repeat}"):
+    """``results/<dataset>/repeat_<r>/<path>``: a result of one dataset and split repeat."""
+    return f"results/{dataset}/{repeat_dir(repeat)}/{path}"
+
+
+def repeat_table(path, repeat="{repeat}"):
+    """``results/tables/repeat_<r>/<path>``: a table of one repeat (``<dataset>/...`` or overall)."""
+    return f"results/tables/{repeat_dir(repeat)}/{path}"
+
+
+def repeat_table_links(path):
+    """Each repeat's ``path`` relative to ``results/tables/`` (links from the summary page)."""
+    return [f"{repeat_dir(r)}/{path}" for r in REPEATS]
+
+
+def _job_file(root, suffix, rule_name, name, dataset, repeat):
+    parts = [root, rule_name, dataset, repeat_dir(repeat), name]
+    return "/".join(p for p in parts if p) + suffix
+
+
+def repeat_log(rule_name, name=None, dataset="{dataset}", repeat="{repeat}"):
+    """``logs/<rule>/<dataset>/repeat_<r>[/<name>].log`` (``dataset=None``: across datasets)."""
+    return _job_file("logs", ".log", rule_name, name, dataset, repeat)
+
+
+def repeat_benchmark(rule_name, name=None, dataset="{dataset}", repeat="{repeat}"):
+    """``benchmarks/<rule>/<dataset>/repeat_<r>[/<name>].tsv``, like :func:`repeat_log`."""
+    return _job_file("benchmarks", ".tsv", rule_name, name, dataset, repeat)
+
+
+def per_method(pattern):
+    """``pattern`` for every configured method, other wildcards left in place."""
+    return expand(pattern, method=METHODS, allow_missing=True)
+
+
+def per_repeat(pattern):
+    """``pattern`` for every configured split repeat, other wildcards left in place."""
+    return expand(pattern, repeat=REPEATS, allow_missing=True)
+
+
+def split_table(wildcards):
+    """The one table the split divides into runs: every candidate column, every row.
+
+    A stage between ingest and the split (derived inputs) changes only this function.
+    """
+    return f"results/{wildcards.dataset}/ingest/table.parquet"
+
+
+def split_seed(wildcards):
+    """The permutation seed of a repeat: ``split.seed`` for repeat 0, derived from it after."""
+    return repeat_seed(config["split"]["seed"], int(wildcards.repeat))
+
+
 def model_stage():
     """Where the GP inputs come from: the filtered features or their principal components."""
     return "pca" if config["model"]["inputs"] == "pca" else "split"
 
 
 def model_inputs(*splits):
-    """Named inputs {split: parquet, features: json} for the model-fitting rules."""
+    """Named inputs {split: parquet, features: json} of one repeat, for the model-fitting rules."""
     stage = model_stage()
-    inputs = {s: f"results/{{dataset}}/{stage}/{s}.parquet" for s in splits}
-    inputs["features"] = (
-        "results/{dataset}/pca/features.json"
-        if stage == "pca"
-        else "results/{dataset}/features/features.json"
+    inputs = {s: repeat_path(f"{stage}/{s}.parquet") for s in splits}
+    inputs["features"] = repeat_path(
+        "pca/features.json" if stage == "pca" else "features/features.json"
     )
     return inputs
 
 
-def eda_figures(name):
-    figures = [f"results/{name}/figures/{f}.png" for f in EDA_FIGURES]
+def dataset_figures(name):
+    figures = [f"results/{name}/figures/{f}.png" for f in DATASET_FIGURES]
     if has_height_maps(name):
         figures.append(f"results/{name}/figures/height_map.png")
     return figures
 
 
 def benchmark_files():
-    """The benchmark: files of every costly job of the study."""
+    """The benchmark: files of every costly job of the study (the jobs rule all asks for)."""
     files = []
     for name in DATASETS:
         if dataset_source(name) == "simulate":
             files.append(f"benchmarks/simulate/{name}.tsv")
         files.append(f"benchmarks/ingest/{name}.tsv")
-        files += [f"benchmarks/plot_tsne/{name}_{d}d.tsv" for d in (2, 3)]
-        files.append(f"benchmarks/evaluate_peers/{name}.tsv")
-        for rule_name in ("search", "evaluate", "learning_curve"):
-            files += [f"benchmarks/{rule_name}/{name}/{m}.tsv" for m in METHODS]
+        first = REPEATS[0]
+        files += [repeat_benchmark("plot_tsne", f"{d}d", name, first) for d in (2, 3)]
+        files += [repeat_benchmark("learning_curve", m, name, first) for m in METHODS]
+        for r in REPEATS:
+            files.append(repeat_benchmark("evaluate_peers", None, name, r))
+            for rule_name in ("search", "evaluate"):
+                files += [repeat_benchmark(rule_name, m, name, r) for m in METHODS]
     return files
 
 
 def get_final_output():
+    """Every dataset's front half; every repeat's tables; the figures of repeat 0.
+
+    The exploratory figures of the split and the learning curves (costly, and the thesis's
+    figures show one split) are drawn for repeat 0 only; ask for another repeat's by path.
+    """
     outputs = []
     for name in DATASETS:
         outputs += [
             f"results/{name}/ingest/report.md",
             f"results/{name}/describe/statistics.md",
-            f"results/{name}/features/selection.csv",
-            f"results/{name}/pca/explained_variance.csv",
         ]
-        outputs += [f"results/{name}/pca/{s}.parquet" for s in SPLITS]
-        outputs += eda_figures(name)
-        outputs += [f"results/tables/{name}/models_{m}.md" for m in METHODS]
+        outputs += dataset_figures(name)
+        first = REPEATS[0]
+        outputs += [repeat_path(f"pca/{s}.parquet", name, first) for s in SPLITS]
+        outputs.append(repeat_path("pca/explained_variance.csv", name, first))
         outputs += [
-            f"results/tables/{name}/kernels.md",
-            f"results/{name}/figures/learning_curves.png",
-            f"results/{name}/figures/comparison.png",
+            repeat_path(f"figures/{f}.png", name, first) for f in REPEAT_FIGURES
         ]
+        outputs.append(repeat_path("figures/learning_curves.png", name, first))
+        for r in REPEATS:
+            outputs.append(repeat_path("features/selection.csv", name, r))
+            outputs += [repeat_table(f"{name}/models_{m}.md", r) for m in METHODS]
+            outputs.append(repeat_table(f"{name}/kernels.md", r))
+            outputs.append(repeat_path("figures/comparison.png", name, r))
+    outputs += [repeat_table("overall.md", r) for r in REPEATS]
     outputs += ["results/tables/overall.md", "results/tables/benchmarks.md"]
     return outputs

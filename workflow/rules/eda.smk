@@ -1,4 +1,5 @@
-# Exploratory figures (thesis section 3.4), one rule each, PNG + SVG, in the report.
+# Exploratory figures (thesis section 3.4), one rule each, PNG + SVG, in the report. The density
+# and height-map figures describe the whole dataset; the others show one split repeat.
 
 
 rule plot_density:
@@ -26,17 +27,17 @@ rule plot_density:
 
 rule plot_correlation:
     input:
-        correlation="results/{dataset}/features/correlation.parquet",
+        correlation=repeat_path("features/correlation.parquet"),
     output:
         png=report(
-            "results/{dataset}/figures/correlation.png",
+            repeat_path("figures/correlation.png"),
             caption="../report/correlation.rst",
             category="2 Exploratory analysis",
-            subcategory="{dataset}",
+            subcategory="{dataset}, repeat {repeat}",
         ),
-        svg="results/{dataset}/figures/correlation.svg",
+        svg=repeat_path("figures/correlation.svg"),
     log:
-        "logs/plot_correlation/{dataset}.log",
+        repeat_log("plot_correlation"),
     conda:
         "../envs/wheelgp.yaml"
     params:
@@ -48,19 +49,19 @@ rule plot_correlation:
 rule plot_target_density:
     input:
         # The test split is deliberately not an input: it stays unseen until evaluation.
-        train="results/{dataset}/split/train.parquet",
-        validation="results/{dataset}/split/validation.parquet",
-        features="results/{dataset}/features/features.json",
+        train=repeat_path("split/train.parquet"),
+        validation=repeat_path("split/validation.parquet"),
+        features=repeat_path("features/features.json"),
     output:
         png=report(
-            "results/{dataset}/figures/target_density.png",
+            repeat_path("figures/target_density.png"),
             caption="../report/target_density.rst",
             category="2 Exploratory analysis",
-            subcategory="{dataset}",
+            subcategory="{dataset}, repeat {repeat}",
         ),
-        svg="results/{dataset}/figures/target_density.svg",
+        svg=repeat_path("figures/target_density.svg"),
     log:
-        "logs/plot_target_density/{dataset}.log",
+        repeat_log("plot_target_density"),
     conda:
         "../envs/wheelgp.yaml"
     params:
@@ -71,20 +72,20 @@ rule plot_target_density:
 
 rule plot_tsne:
     input:
-        train="results/{dataset}/split/train.parquet",
-        features="results/{dataset}/features/features.json",
+        train=repeat_path("split/train.parquet"),
+        features=repeat_path("features/features.json"),
     output:
         png=report(
-            "results/{dataset}/figures/tsne_{dims}d.png",
+            repeat_path("figures/tsne_{dims}d.png"),
             caption="../report/tsne.rst",
             category="2 Exploratory analysis",
-            subcategory="{dataset}",
+            subcategory="{dataset}, repeat {repeat}",
         ),
-        svg="results/{dataset}/figures/tsne_{dims}d.svg",
+        svg=repeat_path("figures/tsne_{dims}d.svg"),
     log:
-        "logs/plot_tsne/{dataset}_{dims}d.log",
+        repeat_log("plot_tsne", "{dims}d"),
     benchmark:
-        "benchmarks/plot_tsne/{dataset}_{dims}d.tsv"
+        repeat_benchmark("plot_tsne", "{dims}d")
     wildcard_constraints:
         dims="2|3",
     conda:
@@ -101,17 +102,17 @@ rule plot_tsne:
 
 rule plot_scree:
     input:
-        explained="results/{dataset}/pca/explained_variance.parquet",
+        explained=repeat_path("pca/explained_variance.parquet"),
     output:
         png=report(
-            "results/{dataset}/figures/scree.png",
+            repeat_path("figures/scree.png"),
             caption="../report/scree.rst",
             category="2 Exploratory analysis",
-            subcategory="{dataset}",
+            subcategory="{dataset}, repeat {repeat}",
         ),
-        svg="results/{dataset}/figures/scree.svg",
+        svg=repeat_path("figures/scree.svg"),
     log:
-        "logs/plot_scree/{dataset}.log",
+        repeat_log("plot_scree"),
     conda:
         "../envs/wheelgp.yaml"
     params:

@@ -1,18 +1,19 @@
-# Evaluation on the test set: the only rules that read it (with pca_scores, which only transforms).
+# Evaluation on the test set of each repeat: the only rules that read it (with pca_scores, which
+# only transforms).
 
 
 rule evaluate:
     input:
         **model_inputs("train", "validation", "test"),
-        kernel="results/{dataset}/search/{method}/kernel.json",
+        kernel=repeat_path("search/{method}/kernel.json"),
     output:
-        metrics="results/{dataset}/evaluate/{method}/metrics.parquet",
-        timings="results/{dataset}/evaluate/{method}/timings.parquet",
-        fitted="results/{dataset}/evaluate/{method}/fitted.json",
+        metrics=repeat_path("evaluate/{method}/metrics.parquet"),
+        timings=repeat_path("evaluate/{method}/timings.parquet"),
+        fitted=repeat_path("evaluate/{method}/fitted.json"),
     log:
-        "logs/evaluate/{dataset}/{method}.log",
+        repeat_log("evaluate", "{method}"),
     benchmark:
-        "benchmarks/evaluate/{dataset}/{method}.tsv"
+        repeat_benchmark("evaluate", "{method}")
     conda:
         "../envs/wheelgp.yaml"
     threads: 1
@@ -29,13 +30,13 @@ rule evaluate_peers:
     input:
         **model_inputs("train", "validation", "test"),
     output:
-        metrics="results/{dataset}/peers/metrics.parquet",
-        timings="results/{dataset}/peers/timings.parquet",
-        fitted="results/{dataset}/peers/fitted.json",
+        metrics=repeat_path("peers/metrics.parquet"),
+        timings=repeat_path("peers/timings.parquet"),
+        fitted=repeat_path("peers/fitted.json"),
     log:
-        "logs/evaluate_peers/{dataset}.log",
+        repeat_log("evaluate_peers"),
     benchmark:
-        "benchmarks/evaluate_peers/{dataset}.tsv"
+        repeat_benchmark("evaluate_peers")
     conda:
         "../envs/wheelgp.yaml"
     threads: 1
@@ -49,14 +50,14 @@ rule evaluate_peers:
 rule learning_curve:
     input:
         **model_inputs("train", "test"),
-        kernel="results/{dataset}/search/{method}/kernel.json",
-        fitted="results/{dataset}/evaluate/{method}/fitted.json",
+        kernel=repeat_path("search/{method}/kernel.json"),
+        fitted=repeat_path("evaluate/{method}/fitted.json"),
     output:
-        curve="results/{dataset}/learning_curve/{method}.parquet",
+        curve=repeat_path("learning_curve/{method}.parquet"),
     log:
-        "logs/learning_curve/{dataset}/{method}.log",
+        repeat_log("learning_curve", "{method}"),
     benchmark:
-        "benchmarks/learning_curve/{dataset}/{method}.tsv"
+        repeat_benchmark("learning_curve", "{method}")
     conda:
         "../envs/wheelgp.yaml"
     threads: 1
@@ -69,19 +70,17 @@ rule learning_curve:
 
 rule plot_learning_curves:
     input:
-        curves=expand(
-            "results/{{dataset}}/learning_curve/{method}.parquet", method=METHODS
-        ),
+        curves=per_method(repeat_path("learning_curve/{method}.parquet")),
     output:
         png=report(
-            "results/{dataset}/figures/learning_curves.png",
+            repeat_path("figures/learning_curves.png"),
             caption="../report/learning_curves.rst",
             category="4 Evaluation",
-            subcategory="{dataset}",
+            subcategory="{dataset}, repeat {repeat}",
         ),
-        svg="results/{dataset}/figures/learning_curves.svg",
+        svg=repeat_path("figures/learning_curves.svg"),
     log:
-        "logs/plot_learning_curves/{dataset}.log",
+        repeat_log("plot_learning_curves"),
     conda:
         "../envs/wheelgp.yaml"
     params:

@@ -1,3 +1,7 @@
+# Positional statistics of the whole dataset (descriptive) and the feature selection of one
+# split repeat, computed from its training runs only.
+
+
 rule describe:
     input:
         table="results/{dataset}/ingest/table.parquet",
@@ -22,18 +26,19 @@ rule describe:
 
 rule select_features:
     input:
-        table="results/{dataset}/ingest/table.parquet",
+        # The training runs alone: the validation and test runs make no decision.
+        train=repeat_path("split/train.parquet"),
     output:
-        features="results/{dataset}/features/features.json",
+        features=repeat_path("features/features.json"),
         selection=report(
-            "results/{dataset}/features/selection.csv",
+            repeat_path("features/selection.csv"),
             caption="../report/selection.rst",
             category="1 Data",
-            subcategory="{dataset}",
+            subcategory="{dataset}, repeat {repeat}",
         ),
-        correlation="results/{dataset}/features/correlation.parquet",
+        correlation=repeat_path("features/correlation.parquet"),
     log:
-        "logs/select_features/{dataset}.log",
+        repeat_log("select_features"),
     conda:
         "../envs/wheelgp.yaml"
     params:

@@ -1,21 +1,21 @@
 rule pca:
     input:
         # Fitted on the training runs alone; the other splits are only transformed (pca_scores).
-        train="results/{dataset}/split/train.parquet",
-        features="results/{dataset}/features/features.json",
+        train=repeat_path("split/train.parquet"),
+        features=repeat_path("features/features.json"),
     output:
-        model="results/{dataset}/pca/model.json",
-        explained="results/{dataset}/pca/explained_variance.parquet",
+        model=repeat_path("pca/model.json"),
+        explained=repeat_path("pca/explained_variance.parquet"),
         csv=report(
-            "results/{dataset}/pca/explained_variance.csv",
+            repeat_path("pca/explained_variance.csv"),
             caption="../report/pca_table.rst",
             category="2 Exploratory analysis",
-            subcategory="{dataset}",
+            subcategory="{dataset}, repeat {repeat}",
         ),
-        loadings="results/{dataset}/pca/loadings.csv",
-        features="results/{dataset}/pca/features.json",
+        loadings=repeat_path("pca/loadings.csv"),
+        features=repeat_path("pca/features.json"),
     log:
-        "logs/pca/{dataset}.log",
+        repeat_log("pca"),
     conda:
         "../envs/wheelgp.yaml"
     params:
@@ -26,13 +26,13 @@ rule pca:
 
 rule pca_scores:
     input:
-        split="results/{dataset}/split/{split}.parquet",
-        model="results/{dataset}/pca/model.json",
-        features="results/{dataset}/features/features.json",
+        split=repeat_path("split/{split}.parquet"),
+        model=repeat_path("pca/model.json"),
+        features=repeat_path("features/features.json"),
     output:
-        scores="results/{dataset}/pca/{split}.parquet",
+        scores=repeat_path("pca/{split}.parquet"),
     log:
-        "logs/pca_scores/{dataset}_{split}.log",
+        repeat_log("pca_scores", "{split}"),
     conda:
         "../envs/wheelgp.yaml"
     script:

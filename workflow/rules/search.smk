@@ -1,17 +1,17 @@
-# Kernel search per (dataset, method): reads the training and validation splits only.
+# Kernel search per (dataset, repeat, method): reads the training and validation splits only.
 
 
 rule search:
     input:
         **model_inputs("train", "validation"),
     output:
-        kernel="results/{dataset}/search/{method}/kernel.json",
-        trace="results/{dataset}/search/{method}/trace.parquet",
-        info="results/{dataset}/search/{method}/info.json",
+        kernel=repeat_path("search/{method}/kernel.json"),
+        trace=repeat_path("search/{method}/trace.parquet"),
+        info=repeat_path("search/{method}/info.json"),
     log:
-        "logs/search/{dataset}/{method}.log",
+        repeat_log("search", "{method}"),
     benchmark:
-        "benchmarks/search/{dataset}/{method}.tsv"
+        repeat_benchmark("search", "{method}")
     conda:
         "../envs/wheelgp.yaml"
     threads: lambda w: method_settings(config, w.method)[1].get("n_jobs", 1)

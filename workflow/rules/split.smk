@@ -1,19 +1,22 @@
+# Split by run, once per repeat, before any decision is made on the data: every candidate
+# column goes into each set, and feature selection, PCA, search and tuning read the sets.
+
+
 rule split:
     input:
-        table="results/{dataset}/ingest/table.parquet",
-        features="results/{dataset}/features/features.json",
+        table=split_table,
     output:
-        assignment="results/{dataset}/split/assignment.parquet",
-        train="results/{dataset}/split/train.parquet",
-        validation="results/{dataset}/split/validation.parquet",
-        test="results/{dataset}/split/test.parquet",
-        summary="results/{dataset}/split/summary.json",
+        assignment=repeat_path("split/assignment.parquet"),
+        train=repeat_path("split/train.parquet"),
+        validation=repeat_path("split/validation.parquet"),
+        test=repeat_path("split/test.parquet"),
+        summary=repeat_path("split/summary.json"),
     log:
-        "logs/split/{dataset}.log",
+        repeat_log("split"),
     conda:
         "../envs/wheelgp.yaml"
     params:
         fractions={s: config["split"][s] for s in SPLITS},
-        seed=config["split"]["seed"],
+        seed=split_seed,
     script:
         "../scripts/split.py"

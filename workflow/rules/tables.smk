@@ -1,21 +1,22 @@
-# The thesis's result tables (3.3-3.10), the overall comparison and where the time goes.
+# The thesis's result tables (3.3-3.10) and the overall comparison, per split repeat; the
+# summary over repeats; where the time goes.
 
 
 rule table_method:
     input:
-        metrics="results/{dataset}/evaluate/{method}/metrics.parquet",
-        timings="results/{dataset}/evaluate/{method}/timings.parquet",
+        metrics=repeat_path("evaluate/{method}/metrics.parquet"),
+        timings=repeat_path("evaluate/{method}/timings.parquet"),
     output:
-        parquet="results/tables/{dataset}/models_{method}.parquet",
-        csv="results/tables/{dataset}/models_{method}.csv",
+        parquet=repeat_table("{dataset}/models_{method}.parquet"),
+        csv=repeat_table("{dataset}/models_{method}.csv"),
         markdown=report(
-            "results/tables/{dataset}/models_{method}.md",
+            repeat_table("{dataset}/models_{method}.md"),
             caption="../report/table_method.rst",
             category="4 Evaluation",
-            subcategory="{dataset}",
+            subcategory="{dataset}, repeat {repeat}",
         ),
     log:
-        "logs/table_method/{dataset}/{method}.log",
+        repeat_log("table_method", "{method}"),
     conda:
         "../envs/wheelgp.yaml"
     params:
@@ -26,21 +27,19 @@ rule table_method:
 
 rule table_kernels:
     input:
-        kernels=expand(
-            "results/{{dataset}}/search/{method}/kernel.json", method=METHODS
-        ),
+        kernels=per_method(repeat_path("search/{method}/kernel.json")),
         features=model_inputs()["features"],
     output:
-        parquet="results/tables/{dataset}/kernels.parquet",
-        csv="results/tables/{dataset}/kernels.csv",
+        parquet=repeat_table("{dataset}/kernels.parquet"),
+        csv=repeat_table("{dataset}/kernels.csv"),
         markdown=report(
-            "results/tables/{dataset}/kernels.md",
+            repeat_table("{dataset}/kernels.md"),
             caption="../report/table_kernels.rst",
             category="3 Kernel search",
-            subcategory="{dataset}",
+            subcategory="{dataset}, repeat {repeat}",
         ),
     log:
-        "logs/table_kernels/{dataset}.log",
+        repeat_log("table_kernels"),
     conda:
         "../envs/wheelgp.yaml"
     params:
@@ -51,42 +50,56 @@ rule table_kernels:
 
 
 rule table_overall:
+    # One cheap job for every repeat (a job more per repeat would cost more start-up than work).
     input:
         metrics=expand(
-            "results/{dataset}/evaluate/{method}/metrics.parquet",
+            repeat_path("evaluate/{method}/metrics.parquet"),
             dataset=DATASETS,
             method=METHODS,
+            repeat=REPEATS,
         ),
-        peers=expand("results/{dataset}/peers/metrics.parquet", dataset=DATASETS),
+        peers=expand(
+            repeat_path("peers/metrics.parquet"), dataset=DATASETS, repeat=REPEATS
+        ),
     output:
-        parquet="results/tables/overall.parquet",
-        csv="results/tables/overall.csv",
+        parquet=per_repeat(repeat_table("overall.parquet")),
+        csv=per_repeat(repeat_table("overall.csv")),
         markdown=report(
-            "results/tables/overall.md",
+            per_repeat(repeat_table("overall.md")),
             caption="../report/table_overall.rst",
+            category="4 Evaluation",
+        ),
+        summary_parquet="results/tables/overall.parquet",
+        summary_csv="results/tables/overall.csv",
+        summary_markdown=report(
+            "results/tables/overall.md",
+            caption="../report/table_repeats.rst",
             category="4 Evaluation",
         ),
     log:
         "logs/table_overall.log",
     conda:
         "../envs/wheelgp.yaml"
+    params:
+        repeats=[int(r) for r in REPEATS],
+        links=repeat_table_links("overall.md"),
     script:
         "../scripts/table_overall.py"
 
 
 rule plot_comparison:
     input:
-        overall="results/tables/overall.parquet",
+        overall=repeat_table("overall.parquet"),
     output:
         png=report(
-            "results/{dataset}/figures/comparison.png",
+            repeat_path("figures/comparison.png"),
             caption="../report/comparison.rst",
             category="4 Evaluation",
-            subcategory="{dataset}",
+            subcategory="{dataset}, repeat {repeat}",
         ),
-        svg="results/{dataset}/figures/comparison.svg",
+        svg=repeat_path("figures/comparison.svg"),
     log:
-        "logs/plot_comparison/{dataset}.log",
+        repeat_log("plot_comparison"),
     conda:
         "../envs/wheelgp.yaml"
     params:

@@ -113,6 +113,12 @@ properties:
       validation: {$ref: "#/definitions/fraction", default: 0.2}
       test: {$ref: "#/definitions/fraction", default: 0.1}
       seed: {type: integer, minimum: 0, default: 42}
+      repeats:
+        $ref: "#/definitions/positive_int"
+        default: 1
+        description: >
+          number of seeded splits, each through feature selection, search, tuning and
+          evaluation; repeat 0 uses split.seed (the single split), repeat r a seed derived from it
   pca:
     type: object
     additionalProperties: false

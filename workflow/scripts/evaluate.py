@@ -1,13 +1,13 @@
 """Snakemake script: basic / found / final GP models of one method, scored on the test set.
 
-Expects (rule with wildcards ``dataset`` and ``method``):
+Expects (rule with wildcards ``dataset``, ``repeat`` and ``method``):
     input.train, input.validation, input.test   split Parquet files
     input.features   JSON {"features": [...], "target": "force_x"}
     input.kernel     the search's kernel.json (KernelExpr JSON)
     params.settings  config["evaluate"]["settings"] (dict)
     params.seed      config["evaluate"]["seed"] (int)
-    output.metrics   Parquet: dataset, method, model, status, n_train, n_test, rmse, ...
-    output.timings   Parquet: dataset, method, model, train/fit/predict seconds
+    output.metrics   Parquet: dataset, repeat, method, model, status, n_train, n_test, rmse, ...
+    output.timings   Parquet: dataset, repeat, method, model, train/fit/predict seconds
     output.fitted    JSON: fitted kernels, tuning trace and choice
     log[0]
 """
@@ -36,6 +36,7 @@ results, timings, fitted = evaluate_method(
 )
 for frame in (results, timings):
     frame.insert(0, "method", snakemake.wildcards.method)
+    frame.insert(0, "repeat", int(snakemake.wildcards.repeat))
     frame.insert(0, "dataset", snakemake.wildcards.dataset)
 write_parquet(results, snakemake.output.metrics)
 write_parquet(timings, snakemake.output.timings)

@@ -1,12 +1,12 @@
 """Snakemake script: gradient-boosted trees and ridge regression scored on the test set.
 
-Expects (rule with wildcard ``dataset``):
+Expects (rule with wildcards ``dataset`` and ``repeat``):
     input.train, input.validation, input.test   split Parquet files
     input.features   JSON {"features": [...], "target": "force_x"}
     params.settings  config["evaluate"]["settings"] (dict)
     params.seed      config["evaluate"]["seed"] (int)
-    output.metrics   Parquet: dataset, model, status, n_train, n_test, rmse, ...
-    output.timings   Parquet: dataset, model, train/fit/predict seconds
+    output.metrics   Parquet: dataset, repeat, model, status, n_train, n_test, rmse, ...
+    output.timings   Parquet: dataset, repeat, model, train/fit/predict seconds
     output.fitted    JSON: estimators and their validation residual std
     log[0]
 """
@@ -33,6 +33,7 @@ results, timings, fitted = evaluate_peers(
     snakemake.params.seed,
 )
 for frame in (results, timings):
+    frame.insert(0, "repeat", int(snakemake.wildcards.repeat))
     frame.insert(0, "dataset", snakemake.wildcards.dataset)
 write_parquet(results, snakemake.output.metrics)
 write_parquet(timings, snakemake.output.timings)

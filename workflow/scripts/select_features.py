@@ -1,4 +1,8 @@
-"""Snakemake script: choose the model inputs and say why each column went."""
+"""Snakemake script: choose the model inputs from the training runs and say why each column went.
+
+Only the training split is read: the standard deviations, the correlations and every threshold
+applied to them come from the training runs, so validation and test runs make no decision.
+"""
 
 import pandas as pd
 
@@ -9,10 +13,10 @@ from wheelgp.logs import log_to
 log = log_to(snakemake.log[0], "select_features")
 
 
-table = pd.read_parquet(snakemake.input.table)
-selection = select_features(table, snakemake.params.target, **snakemake.params.settings)
+train = pd.read_parquet(snakemake.input.train)
+selection = select_features(train, snakemake.params.target, **snakemake.params.settings)
 varying = selection.reasons.loc[selection.reasons["std"] > 0, "column"].tolist()
 write_json(selection.to_json(), snakemake.output.features)
 write_csv(selection.reasons, snakemake.output.selection)
-write_parquet(correlation_matrix(table, varying), snakemake.output.correlation)
-log.info("features: %s", ", ".join(selection.features))
+write_parquet(correlation_matrix(train, varying), snakemake.output.correlation)
+log.info("features (from %d training rows): %s", len(train), ", ".join(selection.features))

@@ -3,6 +3,10 @@
 Rows of one run are strongly autocorrelated (151 steps of one trajectory),
 so a row-wise split would leak the test set into training. The thesis takes
 70 % of runs for training, 20 % for validation and 10 % for the test set.
+
+Repeated splits (``split.repeats: K``) draw K such assignments: repeat 0 uses
+the configured seed itself, so a study with one repeat is the thesis's single
+split, and repeat r > 0 a seed derived from it by :func:`repeat_seed`.
 """
 
 from __future__ import annotations
@@ -37,6 +41,22 @@ def split_counts(n_runs: int, fractions: dict[str, float]) -> dict[str, int]:
         j = int(np.argmax(np.where(counts > 1, counts - quotas, -np.inf)))
         counts[j] -= 1
     return dict(zip(SPLITS, (int(c) for c in counts), strict=True))
+
+
+def repeat_seed(seed: int, repeat: int) -> int:
+    """The permutation seed of split repeat ``repeat``: ``seed`` itself for repeat 0.
+
+    Repeats r > 0 take the first 32-bit word of ``numpy.random.SeedSequence(seed,
+    spawn_key=(r,))``, which numpy documents as stable across versions; the seeds
+    of different repeats are therefore distinct and independent of how many
+    repeats a study asks for.
+    """
+    if repeat < 0:
+        raise SplitError(f"split: repeat must be >= 0, got {repeat}")
+    if repeat == 0:
+        return int(seed)
+    state = np.random.SeedSequence(int(seed), spawn_key=(int(repeat),)).generate_state(1)
+    return int(state[0])
 
 
 def split_by_run(run_ids, fractions: dict[str, float], seed: int) -> pd.DataFrame:

@@ -1,7 +1,8 @@
 """Tables a person reads, each written as Parquet + CSV + Markdown.
 
 * :mod:`.evaluation`: per method the basic/found/final RMSE, MAE and time
-  (thesis Tables 3.3-3.8) and the overall comparison with the peers;
+  (thesis Tables 3.3-3.8), the overall comparison with the peers (one per
+  split repeat) and its mean and spread over the repeats;
 * :mod:`.kernels`: the kernels found by every method with a one-line
   reading (Tables 3.9/3.10);
 * :mod:`.benchmarks`: per-rule wall time and memory from Snakemake's
@@ -10,7 +11,7 @@
 """
 
 from wheelgp.tables.benchmarks import benchmark_table, read_benchmarks
-from wheelgp.tables.evaluation import method_table, overall_table
+from wheelgp.tables.evaluation import method_table, overall_table, repeats_summary
 from wheelgp.tables.kernels import interpret_kernel, kernel_table
 from wheelgp.tables.writer import write_table_files
 
@@ -21,5 +22,6 @@ __all__ = [
     "method_table",
     "overall_table",
     "read_benchmarks",
+    "repeats_summary",
     "write_table_files",
 ]

@@ -1,6 +1,9 @@
-"""Result tables of the evaluation stage (thesis Tables 3.3-3.8, and the overall comparison)."""
+"""Result tables of the evaluation stage (thesis Tables 3.3-3.8, the overall comparison per
+split repeat, and its summary over repeats)."""
 
 from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -11,6 +14,8 @@ MODEL_LABELS = {"basic": "Basic model", "found": "Found model", "final": "Final 
 COVERAGE_TARGET = (0.92, 0.98)
 #: The peer every method is compared with in the overall table.
 REFERENCE_PEER = "hgb"
+#: Test metrics of the overall table that the summary over split repeats aggregates.
+SUMMARY_METRICS = ("rmse", "mae", "r2", "nlpd", "coverage95")
 
 
 def method_table(results: pd.DataFrame, timings: pd.DataFrame) -> pd.DataFrame:
@@ -105,3 +110,45 @@ def overall_table(gp_results: pd.DataFrame, peer_results: pd.DataFrame) -> pd.Da
     table = pd.concat(blocks, ignore_index=True)
     table["n_train"] = table["n_train"].astype("int64")
     return table
+
+
+def repeats_summary(
+    tables: Mapping[int, pd.DataFrame], metrics: Sequence[str] = SUMMARY_METRICS
+) -> pd.DataFrame:
+    """Mean and spread over split repeats of every row of the per-repeat overall tables.
+
+    Parameters
+    ----------
+    tables : mapping ``repeat -> DataFrame`` from :func:`overall_table`, one per split repeat.
+    metrics : the columns to aggregate.
+
+    Returns
+    -------
+    DataFrame, one row per (dataset, entry) in the order of their first appearance
+    (repeats in ascending order): ``dataset, entry, kind, repeats`` (how many repeats
+    have the row), then ``<metric>_mean`` and ``<metric>_std`` per metric (the sample
+    standard deviation over repeats, ddof=1: NaN with a single repeat), and
+    ``meets_goal_repeats``, in how many repeats the row met the goal.
+    """
+    if not tables:
+        raise ValueError("repeats summary: no per-repeat tables given")
+    frames = []
+    for repeat in sorted(tables):
+        frame = tables[repeat]
+        missing = [
+            c for c in ("dataset", "entry", "kind", "meets_goal", *metrics) if c not in frame
+        ]
+        if missing:
+            raise ValueError(f"repeats summary: repeat {repeat}'s table has no column(s) {missing}")
+        frames.append(frame.assign(repeat=repeat))
+    every = pd.concat(frames, ignore_index=True)
+    keys = ["dataset", "entry", "kind"]
+    grouped = every.groupby(keys, sort=False)
+    summary = grouped["repeat"].nunique().rename("repeats").reset_index()
+    for metric in metrics:
+        values = grouped[metric]
+        summary[f"{metric}_mean"] = values.mean().to_numpy(dtype=float)
+        summary[f"{metric}_std"] = values.std(ddof=1).to_numpy(dtype=float)
+    summary["meets_goal_repeats"] = grouped["meets_goal"].sum().to_numpy().astype("int64")
+    summary["repeats"] = summary["repeats"].astype("int64")
+    return summary

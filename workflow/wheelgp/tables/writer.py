@@ -18,11 +18,13 @@ def write_table_files(
     title: str | None = None,
     sort_by: Sequence[str] | None = None,
     floatfmt: str = ".4g",
+    footer: str | None = None,
 ) -> None:
     """Write ``table`` as Parquet (the cached value), CSV and a Markdown page.
 
-    ``title`` becomes the Markdown page's heading; the rows keep the builder's
-    order unless ``sort_by`` is given (builders already return a fixed order).
+    ``title`` becomes the Markdown page's heading and ``footer`` a paragraph
+    under the table; the rows keep the builder's order unless ``sort_by`` is
+    given (builders already return a fixed order).
     """
     if sort_by:
         table = table.sort_values(list(sort_by), kind="stable", ignore_index=True)
@@ -31,4 +33,6 @@ def write_table_files(
     text = markdown_table(table, floatfmt=floatfmt)
     if title:
         text = f"# {title}\n\n{text}"
+    if footer:
+        text = f"{text.rstrip()}\n\n{footer.strip()}\n"
     write_text(text, markdown)
