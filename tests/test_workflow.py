@@ -14,15 +14,20 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
 from conftest import REPO, run_frame, write_run
 
+from wheelgp.split import split_by_run
+
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 COPIED = ("Snakefile", "workflow", "config")
 # Columns that hold wall-clock measurements; everything else must be reproducible.
 TIMING = re.compile(r"(?i)(seconds|time)")
+
+THESIS_SPLIT = {"train": 0.7, "validation": 0.2, "test": 0.1}
 
 pytestmark = pytest.mark.slow
 
@@ -87,27 +92,29 @@ def test_smoke_study_produces_sane_outputs(smoke):
         stats = pd.read_csv(results / dataset / "describe" / "statistics.csv").set_index("column")
         assert stats.loc["angular_velocity_y", "max"] <= 2.0 + 1e-9
         assert stats.loc["velocity_y", "std"] == 0.0  # the contract's exact zeros survive ingest
-        features = json.loads((results / dataset / "features" / "features.json").read_text())
+        first = results / dataset / "repeat_0"
+        features = json.loads((first / "features" / "features.json").read_text())
         assert features["target"] == "force_x"
         assert not {"torque_y", "force_z", "velocity_y"} & set(features["features"])
-        summary = json.loads((results / dataset / "split" / "summary.json").read_text())
+        summary = json.loads((first / "split" / "summary.json").read_text())
         assert sum(s["runs"] for s in summary.values()) == fidelity_runs
         assert all(s["runs"] >= 1 for s in summary.values())
-        for figure in (
-            "density",
-            "correlation",
-            "target_density",
-            "tsne_2d",
-            "scree",
-            "height_map",
-        ):
-            png = results / dataset / "figures" / f"{figure}.png"
+        pngs = [results / dataset / "figures" / f"{f}.png" for f in ("density", "height_map")]
+        pngs += [
+            first / "figures" / f"{f}.png"
+            for f in ("correlation", "target_density", "tsne_2d", "scree", "comparison")
+        ]
+        for png in pngs:
             assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
         for method in ("greedy_bic",):
-            kernel = json.loads((results / dataset / "search" / method / "kernel.json").read_text())
+            kernel = json.loads((first / "search" / method / "kernel.json").read_text())
             assert kernel, f"{dataset}/{method} chose no kernel"
-            trace = pd.read_parquet(results / dataset / "search" / method / "trace.parquet")
+            trace = pd.read_parquet(first / "search" / method / "trace.parquet")
             assert len(trace) >= 2
+    per_repeat = pd.read_parquet(results / "tables" / "repeat_0" / "overall.parquet")
+    summary = pd.read_parquet(results / "tables" / "overall.parquet")
+    assert list(summary["entry"]) == list(per_repeat["entry"])
+    assert (summary["repeats"] == 1).all()
 
 
 def test_noop_rerun_plans_nothing_and_is_quick(smoke):
@@ -148,7 +155,7 @@ def test_bad_config_key_fails_before_anything_runs(tmp_path):
 
 # --- user run files: partial reruns -----------------------------------------------------------
 
-FRONT = ("ingest/report.md", "describe/statistics.md", "pca/explained_variance.csv")
+FRONT = ("ingest/report.md", "describe/statistics.md", "repeat_0/pca/explained_variance.csv")
 
 
 @pytest.fixture(scope="module")
@@ -192,9 +199,125 @@ def test_changing_one_raw_file_replans_only_its_dataset(user_runs):
 
 def test_table_dataset_runs_through_the_same_stages(user_runs):
     workdir, _ = user_runs
-    summary = json.loads((workdir / "results" / "plain" / "split" / "summary.json").read_text())
+    summary = json.loads(
+        (workdir / "results" / "plain" / "repeat_0" / "split" / "summary.json").read_text()
+    )
     assert {k: v["runs"] for k, v in summary.items()} == {"train": 7, "validation": 2, "test": 1}
     assert summary["train"]["rows"] == 42
+
+
+def test_raising_split_repeats_adds_repeats_and_keeps_repeat_zero(user_runs):
+    workdir, _ = user_runs
+    study = yaml.safe_load((workdir / "config" / "user.yaml").read_text())
+    study["split"] = {"repeats": 2}
+    (workdir / "config" / "user2.yaml").write_text(yaml.safe_dump(study))
+    targets = [f"results/plain/repeat_{r}/features/features.json" for r in (0, 1)]
+    planned = planned_jobs(workdir, *targets, "--configfile", "config/user2.yaml")
+    assert planned and all(p.startswith("results/plain/repeat_1/") for p in planned), planned
+    snakemake(workdir, *targets, "--configfile", "config/user2.yaml")
+    first, second = (
+        pd.read_parquet(workdir / f"results/plain/repeat_{r}/split/assignment.parquet")
+        for r in (0, 1)
+    )
+    ids = pd.read_parquet(workdir / "results/plain/ingest/table.parquet")["run_id"]
+    pd.testing.assert_frame_equal(first, split_by_run(ids, THESIS_SPLIT, seed=42))
+    assert list(first["run_id"]) == list(second["run_id"])
+    assert not first["split"].equals(second["split"])
+    assert second["split"].value_counts().to_dict() == first["split"].value_counts().to_dict()
+
+
+# --- decisions on training runs only -----------------------------------------------------------
+
+DECISIONS = (
+    "features/features.json",
+    "features/selection.csv",
+    "pca/loadings.csv",
+    "pca/model.json",
+    "search/greedy_bic/kernel.json",
+    "evaluate/greedy_bic/fitted.json",
+    "peers/fitted.json",
+)
+
+
+def without_timings(value):
+    """A JSON value with every key that names a wall-clock measurement left out."""
+    if isinstance(value, dict):
+        return {k: without_timings(v) for k, v in value.items() if not TIMING.search(k)}
+    if isinstance(value, list):
+        return [without_timings(v) for v in value]
+    return value
+
+
+def decision_files(root: Path) -> dict:
+    out = {}
+    for name in DECISIONS:
+        path = root / name
+        if path.suffix == ".json":
+            out[name] = without_timings(json.loads(path.read_text()))
+        else:
+            out[name] = pd.read_csv(path)
+    return out
+
+
+@pytest.fixture(scope="module")
+def test_runs_changed(tmp_path_factory):
+    """A table dataset through search and evaluation, then again with its test runs altered.
+
+    ``probe`` is constant, so feature selection drops it; the altered test runs make it vary
+    (over all rows its std is well above the threshold), a trap for a selection on all rows.
+    """
+    workdir = copy_repo(tmp_path_factory.mktemp("test_runs"))
+    rng = np.random.default_rng(5)
+    n_groups, rows = 20, 8
+    table = pd.DataFrame(rng.normal(size=(n_groups * rows, 3)), columns=["a", "b", "c"])
+    table["probe"] = 1.0
+    table["y"] = np.sin(2 * table["a"]) + table["b"] + 0.1 * rng.normal(size=len(table))
+    table["batch"] = np.repeat(np.arange(n_groups), rows)
+    raw = workdir / "data" / "raw" / "probe.csv"
+    raw.parent.mkdir(parents=True)
+    table.to_csv(raw, index=False)
+    entry = {"table": {"path": "data/raw/probe.csv", "target": "y", "group": "batch"}}
+    study = {
+        "datasets": {"probe": entry},
+        "search": {
+            "defaults": {"subsample": 100, "max_iter": 30},
+            "methods": {"greedy_bic": {"settings": {"base_kernels": ["RBF", "DotProduct"]}}},
+        },
+        "evaluate": {"settings": {"train_subsample": 100, "tuning": {"n_restarts": [0, 1]}}},
+    }
+    (workdir / "config" / "probe.yaml").write_text(yaml.safe_dump(study))
+    first = workdir / "results" / "probe" / "repeat_0"
+    targets = [str((first / name).relative_to(workdir)) for name in DECISIONS]
+    snakemake(workdir, *targets, "--configfile", "config/probe.yaml")
+    before = decision_files(first)
+    assignment = pd.read_parquet(first / "split" / "assignment.parquet")
+    test_runs = assignment.loc[assignment["split"] == "test", "run_id"].astype(int)
+    rows_of_test = table["batch"].isin(test_runs).to_numpy()
+    altered = table.copy()
+    for column in ("a", "b", "c", "probe", "y"):
+        altered.loc[rows_of_test, column] += rng.normal(scale=3.0, size=rows_of_test.sum())
+    altered.to_csv(raw, index=False)
+    snakemake(workdir, *targets, "--configfile", "config/probe.yaml")
+    test_after = pd.read_parquet(first / "split" / "test.parquet")
+    return before, decision_files(first), test_after, table, altered, rows_of_test
+
+
+def test_altered_test_runs_reach_the_test_split(test_runs_changed):
+    _, _, test_split, original, altered, rows = test_runs_changed
+    assert rows.sum() >= 8 and not np.allclose(altered.loc[rows, "y"], original.loc[rows, "y"])
+    np.testing.assert_allclose(np.sort(test_split["y"]), np.sort(altered.loc[rows, "y"]))
+    assert test_split["probe"].std() > 1.0  # varies there, constant in the training runs
+
+
+@pytest.mark.parametrize("name", DECISIONS)
+def test_changing_only_test_runs_changes_no_decision(test_runs_changed, name):
+    before, after, *_ = test_runs_changed
+    if isinstance(before[name], pd.DataFrame):
+        pd.testing.assert_frame_equal(before[name], after[name], check_exact=True, obj=name)
+    else:
+        assert before[name] == after[name], name
+    if name == "features/features.json":
+        assert "probe" not in after[name]["features"]
 
 
 # --- the DAG: the test split is read by the evaluation rules only ----------------------------
@@ -223,9 +346,15 @@ def test_only_evaluation_rules_read_the_test_split(inputs):
         "config/smoke.yaml",
         "--config",
         f"model={{inputs: {inputs}}}",
+        "split={repeats: 2}",
     )
     out = result.stdout
     assert jobs_reading(out, r"/split/test\.parquet") <= TEST_READERS | {"pca_scores"}
     assert jobs_reading(out, r"/(split|pca)/test\.parquet") >= TEST_READERS
     assert jobs_reading(out, r"/pca/test\.parquet") <= TEST_READERS
     assert "search" not in jobs_reading(out, r"test\.parquet")
+    # the decisions before the models see the training runs and nothing else
+    assert {"select_features", "pca"} <= jobs_reading(out, r"/split/train\.parquet")
+    assert not {"select_features", "pca"} & jobs_reading(out, r"(validation|test)\.parquet")
+    assert "split" not in jobs_reading(out, r"features\.json")
+    assert re.search(r"repeat_1/search/greedy_bic/kernel\.json", out)
