@@ -1,9 +1,10 @@
 """wheelgp: Gaussian-process surrogates of wheel-soil simulations.
 
 The library behind the Snakemake pipeline, organised by stage so that the
-folder tree reads like the DAG: ``simulate`` -> ``ingest`` -> ``features`` ->
-``split`` -> ``pca`` -> ``kernels``/``search`` -> ``evaluate`` -> ``plots``/
-``tables``. Nothing here imports Snakemake; the rule scripts are plumbing.
+folder tree reads like the DAG: ``simulate`` -> ``ingest`` -> ``split`` ->
+``features`` (statistics of all rows; selection on the training runs) ->
+``pca`` -> ``kernels``/``search`` -> ``evaluate`` -> ``plots``/``tables``.
+Nothing here imports Snakemake; the rule scripts are plumbing.
 """
 
 __version__ = "0.1.0"

@@ -1,4 +1,5 @@
-"""Stage 3, describe and filter: positional statistics, feature choice, correlation."""
+"""Describe and filter: positional statistics (all rows), and the feature choice and
+correlation computed by the pipeline on each split's training runs."""
 
 from wheelgp.features.describe import STATISTICS, positional_statistics
 from wheelgp.features.select import FeatureSelection, correlation_matrix, select_features

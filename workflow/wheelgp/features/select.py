@@ -5,6 +5,9 @@ went, so a reader can check the choice. The thesis dropped the torques
 because TerRA reports torque_y = -r * force_x exactly (the target leaks:
 the printed RMSE of ~1e-5 in Tables 3.3-3.8 is that leak), and the other
 two forces because a real rover does not observe them as inputs.
+
+The pipeline passes the training split only (every statistic and threshold
+below comes from the table given), so validation and test runs make no choice.
 """
 
 from __future__ import annotations
