@@ -337,16 +337,18 @@ def jobs_reading(dry_run: str, pattern: str) -> set[str]:
 
 
 @pytest.mark.parametrize("inputs", ["features", "pca"])
-def test_only_evaluation_rules_read_the_test_split(inputs):
+def test_only_evaluation_rules_read_the_test_split(inputs, tmp_path):
+    # --config would pass a nested number as a string: two repeats come from a second file
+    (tmp_path / "repeats.yaml").write_text(yaml.safe_dump({"split": {"repeats": 2}}))
     result = snakemake(
         REPO,
         "-n",
         "--forceall",
         "--configfile",
         "config/smoke.yaml",
+        str(tmp_path / "repeats.yaml"),
         "--config",
         f"model={{inputs: {inputs}}}",
-        "split={repeats: 2}",
     )
     out = result.stdout
     assert jobs_reading(out, r"/split/test\.parquet") <= TEST_READERS | {"pca_scores"}
