@@ -56,6 +56,7 @@ def test_final_model_spec_restores_the_tuned_hyperparameters():
     _, _, fitted = evaluate_method(
         kernel(), train, validation, test, FEATURES, TARGET, FAST_SETTINGS
     )
-    restored, config = final_model_spec(kernel(), fitted)
+    restored, config, alpha = final_model_spec(kernel(), fitted)
     np.testing.assert_allclose(restored.theta, fitted["models"]["final"]["theta"])
     assert config == FitConfig(**fitted["chosen"])
+    assert alpha == fitted["models"]["final"]["alpha"] == 1e-10

@@ -92,12 +92,24 @@ def test_grid_tuning_tries_the_full_product():
     assert FitConfig(n_restarts=1, noise_floor=1e-3, input_scaling="robust") in candidates
 
 
+def _rank_one_kernel():
+    return ConstantKernel(1e12, "fixed") * RBF(10.0, "fixed")  # rank one, no noise
+
+
 def test_a_numerically_singular_fit_is_recorded_not_raised():
     X = np.linspace(0, 1, 30)[:, None]
-    kernel = ConstantKernel(1e12, "fixed") * RBF(10.0, "fixed")  # rank one, no noise
-    model = fit_gp(kernel, X, np.sin(X[:, 0]), FitConfig(normalize_y=False))
+    config = FitConfig(normalize_y=False)
+    model = fit_gp(_rank_one_kernel(), X, np.sin(X[:, 0]), config, jitter=[1e-10])
     assert not model.ok
-    assert model.status.startswith("failed")
+    assert model.status.startswith("failed: alpha=1e-10: LinAlgError")
+
+
+def test_the_jitter_ladder_rescues_a_singular_fit_and_records_its_alpha():
+    X = np.linspace(0, 1, 30)[:, None]
+    model = fit_gp(_rank_one_kernel(), X, np.sin(X[:, 0]), FitConfig(normalize_y=False))
+    assert model.ok
+    assert model.alpha == 1e-3  # 1e-10 and 1e-6 both fail on a rank-one K scaled by 1e12
+    assert model.summary()["alpha"] == 1e-3
 
 
 def test_prediction_std_includes_the_white_noise():

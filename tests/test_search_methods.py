@@ -9,7 +9,7 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 
 from wheelgp.kernels import KernelExpr, parse_kernel
 from wheelgp.kernels.functions import kernel_function
-from wheelgp.search import DEFAULT_SETTINGS, METHODS, common, search, standardise_inputs
+from wheelgp.search import DEFAULT_SETTINGS, METHODS, candidates, runner, search, standardise_inputs
 from wheelgp.search.halving import halving_criterion
 from wheelgp.search.pc_compare import score_kernel_function, standardised_components
 
@@ -68,7 +68,7 @@ def test_trace_has_the_documented_columns_and_one_chosen_row():
     X, y, Xv, yv = linear_data()
     settings = {**FAST, "base_kernels": ["RBF", "DotProduct"]}
     result = search("forward_bic", X, y, Xv, yv, settings)
-    for column in common.TRACE_COLUMNS:
+    for column in runner.TRACE_COLUMNS:
         assert column in result.trace.columns
     assert result.trace.columns[-1] == "fit_seconds"
     assert result.trace["chosen"].sum() == 1
@@ -112,7 +112,7 @@ def test_bic_and_aic_in_the_trace_follow_the_formulas_on_sklearn_likelihood():
     assert row["aic"] == pytest.approx(-2 * lml + 2 * k, rel=1e-9)
 
 
-class _FailsOnDotProduct(common.FastGaussianProcessRegressor):
+class _FailsOnDotProduct(candidates.FastGaussianProcessRegressor):
     """A regressor whose fit fails numerically for DotProduct kernels below alpha 1e-3."""
 
     fail_below = np.inf
@@ -124,7 +124,7 @@ class _FailsOnDotProduct(common.FastGaussianProcessRegressor):
 
 
 def test_numerically_failing_candidate_is_recorded_and_the_search_goes_on(monkeypatch):
-    monkeypatch.setattr(common, "FastGaussianProcessRegressor", _FailsOnDotProduct)
+    monkeypatch.setattr(candidates, "FastGaussianProcessRegressor", _FailsOnDotProduct)
     X, y, Xv, yv = linear_data()
     result = search("halving", X, y, Xv, yv, {**FAST, "base_kernels": ["RBF", "DotProduct"]})
     failed = result.trace[result.trace["expression"] == "Constant × DotProduct + White"].iloc[0]
@@ -135,7 +135,7 @@ def test_numerically_failing_candidate_is_recorded_and_the_search_goes_on(monkey
 
 def test_larger_jitter_rescues_a_failing_fit(monkeypatch):
     monkeypatch.setattr(_FailsOnDotProduct, "fail_below", 1e-6)
-    monkeypatch.setattr(common, "FastGaussianProcessRegressor", _FailsOnDotProduct)
+    monkeypatch.setattr(candidates, "FastGaussianProcessRegressor", _FailsOnDotProduct)
     X, y, Xv, yv = linear_data()
     result = search("halving", X, y, Xv, yv, {**FAST, "base_kernels": ["DotProduct"]})
     row = result.trace.iloc[0]

@@ -1,7 +1,7 @@
 """Structure recovery: on data drawn from known composite kernels the searches find them.
 
 Each test runs three seeds and asks for at least two recoveries ("most seeds");
-``python -m wheelgp.search.bench --recovery`` reports the rates over more seeds.
+``python -m wheelgp.bench.search --recovery`` reports the rates over more seeds.
 """
 
 from wheelgp.kernels import parse_kernel

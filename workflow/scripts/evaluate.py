@@ -3,7 +3,7 @@
 Expects (rule with wildcards ``dataset``, ``repeat`` and ``method``):
     input.train, input.validation, input.test   split Parquet files
     input.features   JSON {"features": [...], "target": "force_x"}
-    input.kernel     the search's kernel.json (KernelExpr JSON)
+    input.kernel     the search's kernel.json (KernelExpr JSON and the ``alpha`` it needed)
     params.settings  config["evaluate"]["settings"] (dict)
     params.seed      config["evaluate"]["seed"] (int)
     output.metrics   Parquet: dataset, repeat, method, model, status, n_train, n_test, rmse, ...
@@ -24,8 +24,9 @@ chosen = read_json(snakemake.input.features)
 train, validation, test = (
     pd.read_parquet(getattr(snakemake.input, s)) for s in ("train", "validation", "test")
 )
+kernel = read_json(snakemake.input.kernel)
 results, timings, fitted = evaluate_method(
-    read_json(snakemake.input.kernel),
+    kernel,
     train,
     validation,
     test,
@@ -33,6 +34,7 @@ results, timings, fitted = evaluate_method(
     chosen["target"],
     snakemake.params.settings,
     snakemake.params.seed,
+    kernel.get("alpha"),
 )
 for frame in (results, timings):
     frame.insert(0, "method", snakemake.wildcards.method)

@@ -20,7 +20,7 @@ from wheelgp.logs import log_to
 log = log_to(snakemake.log[0], "learning_curve")
 
 chosen = read_json(snakemake.input.features)
-kernel, options = final_model_spec(
+kernel, options, alpha = final_model_spec(
     read_json(snakemake.input.kernel), read_json(snakemake.input.fitted)
 )
 curve = learning_curve(
@@ -32,6 +32,7 @@ curve = learning_curve(
     snakemake.params.settings,
     options,
     snakemake.params.seed,
+    alpha,
 )
 curve.insert(0, "method", snakemake.wildcards.method)
 curve.insert(0, "dataset", snakemake.wildcards.dataset)

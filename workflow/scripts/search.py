@@ -25,7 +25,9 @@ result = search(
     random_state=snakemake.params.seed,
     log=log.info,
 )
-write_json(result.kernel.to_json(), snakemake.output.kernel)
+# the diagonal jitter the chosen kernel needed travels with it: evaluation starts there
+kernel = {**result.kernel.to_json(), "alpha": result.info["chosen_alpha"]}
+write_json(kernel, snakemake.output.kernel)
 write_parquet(result.trace, snakemake.output.trace)
 info = dict(result.info)
 # Wall time is in the benchmark file; keeping it out of info.json keeps reruns identical.

@@ -37,6 +37,7 @@ from wheelgp.evaluate.models import (
     tune_final,
 )
 from wheelgp.evaluate.settings import resolve_settings
+from wheelgp.gp.fit import jitter_from
 
 #: The three GP models of every method, in table order.
 GP_MODELS = ("basic", "found", "final")
@@ -67,6 +68,7 @@ def fit_models(
     y_validation: np.ndarray,
     settings: Mapping,
     random_state=0,
+    alpha: float | None = None,
 ) -> tuple[dict[str, FittedGP], pd.DataFrame]:
     """Fit the basic, found and final GP models (no test set involved).
 
@@ -80,6 +82,9 @@ def fit_models(
         the rows the final model's tuning is chosen on.
     settings : resolved evaluation settings.
     random_state : int
+    alpha : float, optional
+        the diagonal jitter the search needed for this kernel: the first rung
+        of the found and final models' jitter ladder (``None``: the whole ladder).
 
     Returns
     -------
@@ -94,7 +99,8 @@ def fit_models(
         PROTOCOL,
         random_state,
     )
-    found = fit_gp(found_kernel, X_train, y_train, PROTOCOL, random_state)
+    jitter = jitter_from(alpha)
+    found = fit_gp(found_kernel, X_train, y_train, PROTOCOL, random_state, jitter)
     final, trace = tune_final(
         found_kernel,
         X_train,
@@ -104,6 +110,7 @@ def fit_models(
         settings,
         random_state,
         known_fits={PROTOCOL: found},
+        jitter=jitter,
     )
     return {"basic": basic, "found": found, "final": final}, trace
 
@@ -146,6 +153,7 @@ def evaluate_method(
     target: str,
     settings: Mapping | None = None,
     random_state=0,
+    alpha: float | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
     """Basic, found and final GP models of one method, scored on the test set.
 
@@ -162,6 +170,8 @@ def evaluate_method(
         the ``evaluation`` settings (see ``DEFAULT_EVALUATION_SETTINGS``).
     random_state : int
         seeds the training subsample and the optimizer restarts.
+    alpha : float, optional
+        the diagonal jitter the search needed (``kernel.json``'s ``alpha``).
 
     Returns
     -------
@@ -183,7 +193,9 @@ def evaluate_method(
     val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
     X_val, y_val = X_val[val_rows], y_val[val_rows]
 
-    models, trace = fit_models(kernel_expr, X_train, y_train, X_val, y_val, settings, random_state)
+    models, trace = fit_models(
+        kernel_expr, X_train, y_train, X_val, y_val, settings, random_state, alpha
+    )
 
     # the test split is read here and nowhere else, after every fit is done
     X_test, y_test = design_matrix(test, feature_columns, target, "test")

@@ -23,22 +23,25 @@ import numpy as np
 import pandas as pd
 
 from wheelgp.evaluate.metrics import r2, rmse
-from wheelgp.evaluate.models import (
+from wheelgp.evaluate.models import design_matrix
+from wheelgp.evaluate.settings import resolve_settings
+from wheelgp.gp.fit import (
+    DEFAULT_JITTER,
     PROTOCOL,
     FitConfig,
     as_sklearn_kernel,
-    design_matrix,
     fit_gp,
+    jitter_from,
+    subsample_rows,
     with_noise_floor,
 )
-from wheelgp.evaluate.settings import resolve_settings
 
 #: Columns of the tidy learning-curve table.
 CURVE_COLUMNS = ("size", "seed", "status", "r2", "rmse", "fraction_of_full")
 
 
-def final_model_spec(kernel_expr, fitted: Mapping) -> tuple[object, FitConfig]:
-    """The final model's kernel (tuned hyperparameters) and fit options.
+def final_model_spec(kernel_expr, fitted: Mapping) -> tuple[object, FitConfig, float]:
+    """The final model's kernel (tuned hyperparameters), fit options and diagonal jitter.
 
     Parameters
     ----------
@@ -53,7 +56,7 @@ def final_model_spec(kernel_expr, fitted: Mapping) -> tuple[object, FitConfig]:
     kernel = with_noise_floor(as_sklearn_kernel(kernel_expr, n_features), config.noise_floor)
     if final.get("status") == "ok":
         kernel = kernel.clone_with_theta(np.asarray(final["theta"], dtype=float))
-    return kernel, config
+    return kernel, config, float(final.get("alpha", DEFAULT_JITTER[0]))
 
 
 def curve_sizes(sizes: Sequence[int], n_rows: int) -> list[int]:
@@ -70,6 +73,7 @@ def learning_curve(
     settings: Mapping | None = None,
     config: FitConfig = PROTOCOL,
     random_state=0,
+    alpha: float | None = None,
 ) -> pd.DataFrame:
     """Test R^2 of the GP fitted on growing seeded subsets of the training split.
 
@@ -85,6 +89,8 @@ def learning_curve(
         fit options; ``n_restarts`` is set to 0.
     random_state : int
         seed ``i`` orders the rows with ``SeedSequence([random_state, i])``.
+    alpha : float, optional
+        the final model's diagonal jitter: the first rung of every fit's ladder.
 
     Returns
     -------
@@ -97,14 +103,15 @@ def learning_curve(
     sizes = curve_sizes(settings["learning_curve"]["sizes"], len(y_train))
     config = replace(config, n_restarts=0)
     kernel = as_sklearn_kernel(kernel, X_train.shape[1])
+    jitter = jitter_from(alpha)
     rows = []
     for seed in range(settings["learning_curve"]["seeds"]):
-        order = np.random.default_rng(np.random.SeedSequence([random_state, seed])).permutation(
-            len(y_train)
+        order = subsample_rows(
+            len(y_train), None, np.random.SeedSequence([random_state, seed]), nested=True
         )
         for size in sizes:
             subset = order[:size]
-            model = fit_gp(kernel, X_train[subset], y_train[subset], config, random_state)
+            model = fit_gp(kernel, X_train[subset], y_train[subset], config, random_state, jitter)
             row = {"size": size, "seed": seed, "status": model.status}
             if model.ok:
                 # only the mean is scored; chunking keeps the cross-covariance small

@@ -8,7 +8,10 @@ One protocol fits every GP of the evaluation stage:
    default: the search stage standardised with the training mean/std, so a
    found kernel's length scales mean the same thing here);
 3. ``FastGaussianProcessRegressor(normalize_y=True)`` fitted by maximum
-   marginal likelihood (ML-II), starting from the kernel's hyperparameters;
+   marginal likelihood (ML-II), starting from the kernel's hyperparameters,
+   with the diagonal jitter the search needed as the first rung of the
+   jitter ladder (:func:`wheelgp.gp.fit.fit_gp`, the project's one fitting
+   module; its names are re-exported here);
 4. predictions, with the predictive standard deviation of the *observed*
    target (the ``WhiteKernel`` noise included), in chunks.
 
@@ -20,94 +23,48 @@ after every model is fitted.
 
 from __future__ import annotations
 
-import copy
 import itertools
 import time
-import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
-from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Kernel, WhiteKernel
-from sklearn.pipeline import Pipeline
-from sklearn.preprocessing import FunctionTransformer, RobustScaler, StandardScaler
 
 from wheelgp.evaluate.metrics import nlpd, rmse
-from wheelgp.gp import FastGaussianProcessRegressor
 
+# the fitting itself lives in wheelgp.gp.fit; re-exported here for the evaluation stage
+from wheelgp.gp.fit import (
+    DEFAULT_JITTER,
+    PROTOCOL,
+    FitConfig,
+    FittedGP,
+    as_sklearn_kernel,
+    fit_gp,
+    has_white_noise,
+    make_scaler,
+    predict_gp,
+    subsample_rows,
+    with_noise_floor,
+)
 
-@dataclass(frozen=True)
-class FitConfig:
-    """Options of one GP fit (the axes of the final model's tuning).
-
-    Attributes
-    ----------
-    n_restarts : int
-        optimizer restarts from log-uniform draws inside the bounds.
-    noise_floor : float or None
-        lower bound of every ``WhiteKernel`` noise level (standardised target
-        variance units when ``normalize_y``); ``None`` keeps the kernel's own.
-    input_scaling : {"standard", "robust", "none"}
-    normalize_y : bool
-    """
-
-    n_restarts: int = 0
-    noise_floor: float | None = None
-    input_scaling: str = "standard"
-    normalize_y: bool = True
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    def label(self) -> str:
-        floor = "own" if self.noise_floor is None else f"{self.noise_floor:g}"
-        return (
-            f"restarts={self.n_restarts}, noise_floor={floor}, "
-            f"scaling={self.input_scaling}, normalize_y={self.normalize_y}"
-        )
-
-
-#: The protocol of the basic and found models (and the tuning's first candidate).
-PROTOCOL = FitConfig()
-
-
-@dataclass
-class FittedGP:
-    """A GP pipeline fitted by :func:`fit_gp`, or the record of a failed fit."""
-
-    pipeline: Pipeline | None
-    config: FitConfig
-    n_train: int
-    fit_seconds: float
-    convergence_warnings: int = 0
-    status: str = "ok"
-    info: dict = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        return self.status == "ok"
-
-    @property
-    def kernel_(self) -> Kernel | None:
-        return None if self.pipeline is None else self.pipeline[-1].kernel_
-
-    def summary(self) -> dict:
-        """JSON-ready description: fitted kernel, log-hyperparameters, LML, options."""
-        out = {
-            "status": self.status,
-            "config": self.config.to_dict(),
-            "n_train": self.n_train,
-            "convergence_warnings": self.convergence_warnings,
-        }
-        if self.ok:
-            gp = self.pipeline[-1]
-            out["kernel"] = str(gp.kernel_)
-            out["theta"] = [float(v) for v in gp.kernel_.theta]
-            out["n_hyperparameters"] = int(gp.kernel_.n_dims)
-            out["log_marginal_likelihood"] = float(gp.log_marginal_likelihood_value_)
-        return out
+__all__ = [
+    "PROTOCOL",
+    "FitConfig",
+    "FittedGP",
+    "as_sklearn_kernel",
+    "basic_kernel",
+    "design_matrix",
+    "fit_gp",
+    "has_white_noise",
+    "make_scaler",
+    "predict_gp",
+    "subsample_rows",
+    "tune_final",
+    "tuning_candidates",
+    "with_noise_floor",
+]
 
 
 def basic_kernel(n_features: int | None = None, ard: bool = False) -> Kernel:
@@ -126,74 +83,6 @@ def basic_kernel(n_features: int | None = None, ard: bool = False) -> Kernel:
     else:
         length_scale = 1.0
     return ConstantKernel() * RBF(length_scale=length_scale) + WhiteKernel()
-
-
-def as_sklearn_kernel(kernel, n_features: int | None = None) -> Kernel:
-    """A fresh sklearn kernel from a ``KernelExpr``, its JSON dict, or a kernel.
-
-    ``n_features`` resolves an unfitted ``(ard)`` kernel's length-scale vector.
-    """
-    if isinstance(kernel, Kernel):
-        return copy.deepcopy(kernel)
-    if hasattr(kernel, "to_sklearn"):
-        return kernel.to_sklearn(n_features)
-    if isinstance(kernel, Mapping):
-        from wheelgp.kernels import KernelExpr
-
-        return KernelExpr.from_json(kernel).to_sklearn(n_features)
-    raise TypeError(f"cannot make an sklearn kernel from {type(kernel).__name__}")
-
-
-def _kernel_parts(kernel: Kernel) -> list[Kernel]:
-    parts = [kernel]
-    parts.extend(v for v in kernel.get_params(deep=True).values() if isinstance(v, Kernel))
-    return parts
-
-
-def has_white_noise(kernel: Kernel) -> bool:
-    """Whether any part of ``kernel`` is a ``WhiteKernel``."""
-    return any(isinstance(part, WhiteKernel) for part in _kernel_parts(kernel))
-
-
-def with_noise_floor(kernel: Kernel, floor: float | None) -> Kernel:
-    """A copy of ``kernel`` whose ``WhiteKernel`` noise levels are bounded below by ``floor``.
-
-    The starting noise level is raised to the floor when below it; a fixed
-    noise level is left alone. ``floor=None`` returns an unchanged copy.
-    """
-    kernel = copy.deepcopy(kernel)
-    if floor is None:
-        return kernel
-    for part in _kernel_parts(kernel):
-        if not isinstance(part, WhiteKernel) or part.noise_level_bounds == "fixed":
-            continue
-        low, high = np.asarray(part.noise_level_bounds, dtype=float)
-        if floor >= high:
-            raise ValueError(
-                f"noise_floor {floor:g} is not below the WhiteKernel upper bound {high:g}"
-            )
-        part.noise_level_bounds = (max(float(low), float(floor)), float(high))
-        part.noise_level = float(np.clip(part.noise_level, part.noise_level_bounds[0], high))
-    return kernel
-
-
-def make_scaler(input_scaling: str):
-    """The input transformer of a fit: standard, robust (median/IQR) or identity."""
-    if input_scaling == "standard":
-        return StandardScaler()
-    if input_scaling == "robust":
-        return RobustScaler()
-    if input_scaling == "none":
-        return FunctionTransformer(None)
-    raise ValueError(f"unknown input_scaling {input_scaling!r} (standard, robust, none)")
-
-
-def subsample_rows(n_rows: int, size: int | None, random_state) -> np.ndarray:
-    """Sorted indices of ``size`` of ``n_rows`` rows drawn with ``random_state`` (all if fewer)."""
-    if size is None or size >= n_rows:
-        return np.arange(n_rows)
-    rng = np.random.default_rng(random_state)
-    return np.sort(rng.choice(n_rows, size=size, replace=False))
 
 
 def design_matrix(
@@ -218,60 +107,6 @@ def design_matrix(
             raise ValueError(f"evaluate: {split} row {bad} column {column!r} is NaN or infinite")
         out.append(values)
     return out[0], out[1][:, 0]
-
-
-def fit_gp(kernel, X: np.ndarray, y: np.ndarray, config: FitConfig = PROTOCOL, random_state=0):
-    """Fit one GP by ML-II under ``config``; a numerical failure is returned, not raised.
-
-    Parameters
-    ----------
-    kernel : sklearn kernel or KernelExpr
-        starting structure and hyperparameters (its bounds are the search box).
-    X : ndarray of shape (n, d)
-    y : ndarray of shape (n,)
-    config : FitConfig
-    random_state : int
-        seeds the optimizer restarts.
-
-    Returns
-    -------
-    FittedGP
-    """
-    kernel = with_noise_floor(as_sklearn_kernel(kernel, X.shape[1]), config.noise_floor)
-    gp = FastGaussianProcessRegressor(
-        kernel=kernel,
-        normalize_y=config.normalize_y,
-        n_restarts_optimizer=config.n_restarts,
-        random_state=random_state,
-    )
-    pipeline = Pipeline([("scale", make_scaler(config.input_scaling)), ("gp", gp)])
-    start = time.perf_counter()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", ConvergenceWarning)
-        try:
-            pipeline.fit(X, y)
-            status = "ok"
-        except (np.linalg.LinAlgError, ValueError, FloatingPointError) as error:
-            # a singular covariance at some hyperparameters is a property of the
-            # candidate, not a bug: record it so tuning and tables can say so
-            pipeline, status = None, f"failed: {type(error).__name__}: {error}"
-    seconds = time.perf_counter() - start
-    n_warnings = sum(issubclass(w.category, ConvergenceWarning) for w in caught)
-    return FittedGP(pipeline, config, len(y), seconds, n_warnings, status)
-
-
-def predict_gp(model: FittedGP, X: np.ndarray, chunk: int = 2000) -> tuple[np.ndarray, np.ndarray]:
-    """Predictive mean and std (observation noise included), ``chunk`` rows at a time."""
-    if not model.ok:
-        raise ValueError(f"cannot predict with a failed fit ({model.status})")
-    means, stds = [], []
-    for start in range(0, X.shape[0], chunk):
-        mean, std = model.pipeline.predict(X[start : start + chunk], return_std=True)
-        means.append(mean)
-        stds.append(std)
-    mean, std = np.concatenate(means), np.concatenate(stds)
-    # sklearn clips the predictive variance at 0; a zero std has no density
-    return mean, np.maximum(std, 1e-12)
 
 
 def tuning_candidates(tuning: Mapping) -> list[FitConfig]:
@@ -307,6 +142,7 @@ def tune_final(
     settings: Mapping,
     random_state=0,
     known_fits: Mapping[FitConfig, FittedGP] | None = None,
+    jitter: Sequence[float] = DEFAULT_JITTER,
 ) -> tuple[FittedGP, pd.DataFrame]:
     """Choose the final model's fit options on the validation split.
 
@@ -326,6 +162,8 @@ def tune_final(
     random_state : int
     known_fits : mapping FitConfig -> FittedGP, optional
         fits already made on the same rows (the found model), reused as is.
+    jitter : sequence of float
+        the alpha ladder of every fit (see :func:`wheelgp.gp.fit.jitter_from`).
 
     Returns
     -------
@@ -347,7 +185,7 @@ def tune_final(
             continue  # a noise floor without a noise term is the protocol again
         model = known_fits.get(config)
         if model is None:
-            model = fit_gp(kernel, X_train, y_train, config, random_state)
+            model = fit_gp(kernel, X_train, y_train, config, random_state, jitter)
         else:
             reused_seconds += model.fit_seconds
         row = {**config.to_dict(), "status": model.status}

@@ -1,4 +1,5 @@
-"""Kernel expressions (trees of base kernels with + and ×) and kernel functions.
+"""Kernel expressions (trees of base kernels with + and ×), the base-kernel registry,
+and kernel functions.
 
 >>> from wheelgp.kernels import parse_kernel
 >>> expr = parse_kernel("Constant * RBF(d0) + DotProduct(d1) + White")
@@ -16,9 +17,12 @@ from wheelgp.kernels.expr import (
     parse_kernel,
 )
 from wheelgp.kernels.on_dimension import OnDimension
+from wheelgp.kernels.registry import REGISTRY, BaseKernelSpec, get_spec, spec_of
 
 __all__ = [
     "BASE_KERNELS",
+    "REGISTRY",
+    "BaseKernelSpec",
     "DEFAULT_BOUNDS",
     "Base",
     "KernelExpr",
@@ -26,5 +30,7 @@ __all__ = [
     "Product",
     "Sum",
     "base_kernel_name",
+    "get_spec",
     "parse_kernel",
+    "spec_of",
 ]

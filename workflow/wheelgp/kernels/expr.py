@@ -13,19 +13,8 @@ RBF()``). The search methods put one ``Constant`` on every summand they
 build, because a sum of bare unit-variance kernels (as the thesis printed,
 ``RBF() + DotProduct() + WhiteKernel()``) cannot weight its terms.
 
-Base kernels (name → sklearn class, hyperparameters):
-
-==================  =========================  ===============================
-``RBF``             ``RBF``                    length_scale
-``Matern12``        ``Matern(nu=0.5)``         length_scale
-``Matern32``        ``Matern(nu=1.5)``         length_scale
-``Matern52``        ``Matern(nu=2.5)``         length_scale
-``RationalQuadratic`` ``RationalQuadratic``    length_scale, alpha
-``Periodic``        ``ExpSineSquared``         length_scale, periodicity
-``DotProduct``      ``DotProduct``             sigma_0
-``Constant``        ``ConstantKernel``         constant_value
-``White``           ``WhiteKernel``            noise_level
-==================  =========================  ===============================
+The base kernels (names, sklearn classes, hyperparameters, bounds and
+formulas) are the entries of :data:`wheelgp.kernels.registry.REGISTRY`.
 
 Each base kernel acts on all inputs (isotropic; ``RBF(ard)`` for one length
 scale per input) or on one input column (``RBF(d2)``, an
@@ -42,79 +31,27 @@ import numpy as np
 from sklearn.gaussian_process import kernels as sk
 
 from wheelgp.kernels.on_dimension import OnDimension
+from wheelgp.kernels.registry import (
+    BASE_KERNELS,
+    DEFAULT_BOUNDS,
+    REGISTRY,
+    base_kernel_name,
+    spec_of,
+)
+
+__all__ = [
+    "BASE_KERNELS",
+    "DEFAULT_BOUNDS",
+    "JSON_FORMAT",
+    "Base",
+    "KernelExpr",
+    "Product",
+    "Sum",
+    "base_kernel_name",
+    "parse_kernel",
+]
 
 JSON_FORMAT = "wheelgp.kernel/1"
-
-# name -> (sklearn factory, hyperparameter names in sklearn's theta order, default values)
-_BASE_SPECS: dict[str, tuple] = {
-    "RBF": (lambda **p: sk.RBF(**p), ("length_scale",), {"length_scale": 1.0}),
-    "Matern12": (lambda **p: sk.Matern(nu=0.5, **p), ("length_scale",), {"length_scale": 1.0}),
-    "Matern32": (lambda **p: sk.Matern(nu=1.5, **p), ("length_scale",), {"length_scale": 1.0}),
-    "Matern52": (lambda **p: sk.Matern(nu=2.5, **p), ("length_scale",), {"length_scale": 1.0}),
-    "RationalQuadratic": (
-        lambda **p: sk.RationalQuadratic(**p),
-        ("alpha", "length_scale"),
-        {"length_scale": 1.0, "alpha": 1.0},
-    ),
-    "Periodic": (
-        lambda **p: sk.ExpSineSquared(**p),
-        ("length_scale", "periodicity"),
-        {"length_scale": 1.0, "periodicity": 1.0},
-    ),
-    "DotProduct": (lambda **p: sk.DotProduct(**p), ("sigma_0",), {"sigma_0": 1.0}),
-    "Constant": (lambda **p: sk.ConstantKernel(**p), ("constant_value",), {"constant_value": 1.0}),
-    "White": (lambda **p: sk.WhiteKernel(**p), ("noise_level",), {"noise_level": 1.0}),
-}
-
-#: Names of the base kernels, in the order the thesis lists them.
-BASE_KERNELS: tuple[str, ...] = tuple(_BASE_SPECS)
-
-# Bounds (in the hyperparameters' own units) for inputs standardised to unit
-# variance and a target normalised by normalize_y=True. sklearn's 1e-5..1e5
-# everywhere lets length scales run to 1e5 (a "close to the bound" warning per
-# irrelevant input) and periodicities to 1e-5 (a numerically singular matrix);
-# these ranges cover every scale a unit-variance input can express.
-DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
-    "length_scale": (1e-3, 1e3),
-    "alpha": (1e-3, 1e3),
-    "periodicity": (1e-2, 1e2),
-    "sigma_0": (1e-5, 1e3),
-    "constant_value": (1e-5, 1e5),
-    "noise_level": (1e-8, 1e1),
-}
-
-_ALIASES = {
-    "rbf": "RBF",
-    "se": "RBF",
-    "squaredexponential": "RBF",
-    "matern12": "Matern12",
-    "matern32": "Matern32",
-    "matern": "Matern32",  # sklearn's Matern() default is nu=1.5, as the thesis used
-    "matern52": "Matern52",
-    "rationalquadratic": "RationalQuadratic",
-    "rq": "RationalQuadratic",
-    "periodic": "Periodic",
-    "per": "Periodic",
-    "expsinesquared": "Periodic",
-    "dotproduct": "DotProduct",
-    "linear": "DotProduct",
-    "lin": "DotProduct",
-    "constant": "Constant",
-    "constantkernel": "Constant",
-    "c": "Constant",
-    "white": "White",
-    "whitekernel": "White",
-    "wn": "White",
-    "noise": "White",
-}
-
-
-def base_kernel_name(name: str) -> str:
-    """Canonical base-kernel name for ``name`` or an alias (``Linear``, ``SE``, ...)."""
-    canonical = _ALIASES.get(name.replace("_", "").replace(" ", "").lower())
-    if canonical is None:
-        raise ValueError(f"unknown base kernel {name!r}; known: {', '.join(BASE_KERNELS)}")
-    return canonical
 
 
 def _jsonable(value):
@@ -268,20 +205,22 @@ class Base(KernelExpr):
         self.params = None if params is None else dict(params)
         self.bounds = {k: (v if v == "fixed" else tuple(v)) for k, v in (bounds or {}).items()}
         self.ard = bool(ard)
-        if self.ard and (self.dim is not None or self.name not in _ARD_CAPABLE):
+        if self.ard and (self.dim is not None or not REGISTRY[self.name].ard_capable):
             raise ValueError(f"{self.name}: (ard) needs RBF/Matern on all inputs")
-        names = _BASE_SPECS[self.name][1]
+        names = REGISTRY[self.name].parameter_names
         for k in list(self.params or {}) + list(self.bounds):
             if k not in names:
                 raise ValueError(f"{self.name} has no hyperparameter {k!r} (has {names})")
 
     def resolved_params(self) -> dict:
-        defaults = dict(_BASE_SPECS[self.name][2])
+        defaults = REGISTRY[self.name].defaults
         defaults.update(self.params or {})
         return defaults
 
     def resolved_bounds(self) -> dict:
-        return {n: self.bounds.get(n, DEFAULT_BOUNDS[n]) for n in _BASE_SPECS[self.name][1]}
+        return {
+            n: self.bounds.get(n, DEFAULT_BOUNDS[n]) for n in REGISTRY[self.name].parameter_names
+        }
 
     def _n_free(self) -> int:
         n = 0
@@ -295,18 +234,18 @@ class Base(KernelExpr):
         return n
 
     def to_sklearn(self, n_features=None):
-        factory, names, _ = _BASE_SPECS[self.name]
+        spec = REGISTRY[self.name]
         params = self.resolved_params()
         if self.ard and np.ndim(params["length_scale"]) == 0:
             if n_features is None:
                 raise ValueError(f"{self}: an unfitted (ard) kernel needs n_features")
             params["length_scale"] = np.full(n_features, float(params["length_scale"]))
         kwargs = {}
-        for name in names:
+        for name in spec.parameter_names:
             value = params[name]
             kwargs[name] = np.asarray(value, dtype=float) if np.ndim(value) else float(value)
             kwargs[name + "_bounds"] = self.resolved_bounds()[name]
-        kernel = factory(**kwargs)
+        kernel = spec.make(**kwargs)
         return kernel if self.dim is None else OnDimension(kernel, self.dim)
 
     def _label(self) -> str:
@@ -436,7 +375,6 @@ class Product(_Composite):
         return flat[0] if len(flat) == 1 else Product(flat)
 
 
-_ARD_CAPABLE = {"RBF", "Matern12", "Matern32", "Matern52"}
 _VARIANCE_PARAM = {"Constant": "constant_value", "White": "noise_level"}
 
 
@@ -477,26 +415,12 @@ def _from_sklearn(kernel, dim=None) -> KernelExpr:
         if dim is not None:
             raise ValueError("nested OnDimension kernels are not in the base set")
         return _from_sklearn(kernel.kernel, kernel.dim)
-    if isinstance(kernel, sk.Matern):
-        names = {0.5: "Matern12", 1.5: "Matern32", 2.5: "Matern52", np.inf: "RBF"}
-        if kernel.nu not in names:
+    spec = spec_of(kernel)
+    if spec is None:
+        if isinstance(kernel, sk.Matern):
             raise ValueError(f"Matern(nu={kernel.nu}) is not in the base set (nu=0.5, 1.5, 2.5)")
-        name = names[kernel.nu]
-    elif isinstance(kernel, sk.RBF):
-        name = "RBF"
-    elif isinstance(kernel, sk.RationalQuadratic):
-        name = "RationalQuadratic"
-    elif isinstance(kernel, sk.ExpSineSquared):
-        name = "Periodic"
-    elif isinstance(kernel, sk.DotProduct):
-        name = "DotProduct"
-    elif isinstance(kernel, sk.ConstantKernel):
-        name = "Constant"
-    elif isinstance(kernel, sk.WhiteKernel):
-        name = "White"
-    else:
         raise ValueError(f"{kernel!r} is not built from the base set {BASE_KERNELS}")
-    names = _BASE_SPECS[name][1]
+    name, names = spec.name, spec.parameter_names
     params, bounds = {}, {}
     for pname in names:
         value = getattr(kernel, pname)

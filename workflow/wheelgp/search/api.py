@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
 
@@ -11,42 +12,65 @@ import pandas as pd
 
 from wheelgp.kernels import KernelExpr
 from wheelgp.search import compositional, greedy, halving, pc_compare
-from wheelgp.search.common import CandidateRunner, prepare_data, resolve_settings
+from wheelgp.search.data import SearchData, prepare_data
+from wheelgp.search.runner import CandidateRunner
+from wheelgp.search.settings import resolve_settings
 
-_METHODS = {
-    "halving": (halving.DEFAULTS, halving.run, "bic"),
-    "pc_compare": (pc_compare.DEFAULTS, pc_compare.run, "bic"),
-    "greedy_bic": (
-        greedy.DEFAULTS,
-        lambda d, s, r, rs: greedy.run_backward(d, s, r, rs, "bic", s["max_subset"]),
-        "bic",
-    ),
-    "greedy_aic": (
-        greedy.DEFAULTS,
-        lambda d, s, r, rs: greedy.run_backward(d, s, r, rs, "aic", s["max_subset"]),
-        "aic",
-    ),
-    "subset_bic": (
+#: ``run(data, settings, runner, random_state) -> (chosen candidate, kernel, info)``
+RunMethod = Callable[[SearchData, dict, CandidateRunner, int], tuple]
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """A registered search method.
+
+    Attributes
+    ----------
+    name : str
+        the name :func:`search` and the config use.
+    defaults : dict
+        every setting the method accepts, with its default.
+    run : callable
+        ``run(data, settings, runner, random_state)`` returning the chosen
+        candidate's number, its fitted kernel and a dict of info entries; it
+        fits and traces every candidate through ``runner``'s public API.
+    criterion : str
+        the trace column the runner logs (``bic``/``aic``).
+    """
+
+    name: str
+    defaults: dict
+    run: RunMethod
+    criterion: str = "bic"
+
+
+_SPECS = (
+    MethodSpec("halving", halving.DEFAULTS, halving.run),
+    MethodSpec("pc_compare", pc_compare.DEFAULTS, pc_compare.run),
+    MethodSpec("greedy_bic", greedy.DEFAULTS, partial(greedy.run_backward, criterion="bic")),
+    MethodSpec("greedy_aic", greedy.DEFAULTS, partial(greedy.run_backward, criterion="aic"), "aic"),
+    MethodSpec(
+        "subset_bic",
         # pairs make a round about four times as many fits: fewer rows keep it in budget
         {**greedy.DEFAULTS, "max_subset": 2, "subsample": 300},
-        lambda d, s, r, rs: greedy.run_backward(d, s, r, rs, "bic", s["max_subset"]),
-        "bic",
+        partial(greedy.run_backward, criterion="bic"),
     ),
-    "forward_bic": (
+    MethodSpec(
+        "forward_bic",
         {k: v for k, v in greedy.DEFAULTS.items() if k not in ("start_restarts", "max_subset")}
         | {"restarts": 0},
         partial(greedy.run_forward, criterion="bic"),
-        "bic",
     ),
-    "compositional": (compositional.DEFAULTS, compositional.run, "bic"),
-}
+    MethodSpec("compositional", compositional.DEFAULTS, compositional.run),
+)
+_METHODS: dict[str, MethodSpec] = {spec.name: spec for spec in _SPECS}
 
 #: Method names accepted by :func:`search` (and the pipeline's config).
 METHODS: tuple[str, ...] = tuple(_METHODS)
 
 #: Every setting of every method with its default (a fresh copy per access is
 #: not needed: :func:`search` never mutates these).
-DEFAULT_SETTINGS: dict[str, dict] = {m: dict(spec[0]) for m, spec in _METHODS.items()}
+DEFAULT_SETTINGS: dict[str, dict] = {m: dict(spec.defaults) for m, spec in _METHODS.items()}
 
 
 @dataclass
@@ -59,7 +83,7 @@ class SearchResult:
         The chosen kernel with its fitted hyperparameters (inputs standardised
         by ``info["x_mean"]``/``info["x_scale"]``, target normalised).
     trace : pandas.DataFrame
-        One row per candidate (see ``wheelgp.search.common.TRACE_COLUMNS``);
+        One row per candidate (see ``wheelgp.search.runner.TRACE_COLUMNS``);
         all columns are deterministic except ``fit_seconds``.
     info : dict
         method, settings, subsample size and seed, criterion, chosen expression,
@@ -111,12 +135,12 @@ def search(
     """
     if method not in _METHODS:
         raise ValueError(f"unknown search method {method!r}; known: {', '.join(METHODS)}")
-    defaults, run, criterion = _METHODS[method]
-    cfg = resolve_settings(method, defaults, settings)
+    spec = _METHODS[method]
+    cfg = resolve_settings(method, spec.defaults, settings)
     t0 = time.perf_counter()
     data = prepare_data(X_train, y_train, X_val, y_val, int(cfg["subsample"]), random_state)
-    with CandidateRunner(method, data, cfg, random_state, log, criterion) as runner:
-        chosen, kernel, extra = run(data, cfg, runner, random_state)
+    with CandidateRunner(method, data, cfg, random_state, log, spec.criterion) as runner:
+        chosen, kernel, extra = spec.run(data, cfg, runner, random_state)
     if chosen is not None:
         runner.mark_chosen(chosen)
     trace = runner.trace()
@@ -145,6 +169,8 @@ def search(
         info["chosen_val_rmse"] = float(row["val_rmse"])
         info["chosen_bic"] = float(row["bic"])
         info["chosen_log_marginal_likelihood"] = float(row["log_marginal_likelihood"])
+        # the diagonal jitter the chosen kernel needed: evaluation starts from it
+        info["chosen_alpha"] = float(row["alpha"])
     runner.log(
         f"[{method}] chose {info['chosen_expression']} after {info['n_candidates']} candidates "
         f"({info['n_failed']} failed) in {info['wall_seconds']:.1f} s"

@@ -26,15 +26,9 @@ of inputs (``dims`` limits the dimensions if set).
 from __future__ import annotations
 
 from wheelgp.kernels import Base, Product, Sum
-from wheelgp.search.common import (
-    COMMON_SETTINGS,
-    best_by_criterion,
-    criterion_value,
-    is_white,
-    summand,
-    white_of,
-    with_white,
-)
+from wheelgp.search.selection import best_by_criterion, criterion_value
+from wheelgp.search.settings import COMMON_SETTINGS
+from wheelgp.search.terms import is_white, summand, white_of, with_white
 
 DEFAULTS = {
     **COMMON_SETTINGS,

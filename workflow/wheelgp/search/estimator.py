@@ -10,6 +10,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from wheelgp.gp import FastGaussianProcessRegressor
+from wheelgp.gp.fit import subsample_rows
 
 
 class KernelSearchRegressor(RegressorMixin, BaseEstimator):
@@ -85,9 +86,12 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.search_info_ = result.info
         rows = np.arange(len(X_tr))
         if not self.refit:
-            rows = rows[_subsample_rows(len(X_tr), result.info)]
+            # the search's own subsample: the same function, size and seed
+            rows = subsample_rows(
+                len(X_tr), result.info["n_train_used"], result.info["subsample_seed"]
+            )
         Xs = standardise_inputs(X_tr[rows], result.info)
-        alpha = float(result.trace.loc[result.info["chosen_candidate"], "alpha"])
+        alpha = result.info["chosen_alpha"]
         self.gpr_ = FastGaussianProcessRegressor(
             result.kernel.to_sklearn(),
             alpha=alpha,
@@ -108,12 +112,3 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         return self.gpr_.predict(
             standardise_inputs(X, self.search_info_), return_std=return_std, return_cov=return_cov
         )
-
-
-def _subsample_rows(n, info):
-    """The search's subsample rows (reproduced from its seed, as prepare_data drew them)."""
-    subsample = int(info["settings"]["subsample"])
-    if n <= subsample:
-        return np.arange(n)
-    rng = np.random.default_rng(info["subsample_seed"])
-    return np.sort(rng.choice(n, size=subsample, replace=False))

@@ -24,11 +24,10 @@ round (a warm start: fewer iterations, and the same optimum basin).
 
 from __future__ import annotations
 
-from wheelgp.search.common import (
-    COMMON_SETTINGS,
+from wheelgp.search.selection import best_by_criterion, criterion_value
+from wheelgp.search.settings import COMMON_SETTINGS
+from wheelgp.search.terms import (
     SEARCH_BASES,
-    best_by_criterion,
-    criterion_value,
     is_white,
     subsets_up_to,
     summand,
@@ -53,7 +52,7 @@ def _terms(expr):
     return [t for t in expr.summands() if not is_white(t)]
 
 
-def run_backward(data, settings, runner, random_state, criterion, max_subset):
+def run_backward(data, settings, runner, random_state, criterion):
     start = with_white([summand(b) for b in settings["base_kernels"]])
     (current,) = runner.fit([start], step=0, restarts=settings["start_restarts"])
     best_row, best_expr = current.row, current.expr
@@ -62,7 +61,7 @@ def run_backward(data, settings, runner, random_state, criterion, max_subset):
         if not terms:
             break
         candidates, removed = [], []
-        for subset in subsets_up_to(terms, int(max_subset)):
+        for subset in subsets_up_to(terms, int(settings["max_subset"])):
             kept = [t for i, t in enumerate(terms) if i not in subset]
             candidates.append(with_white(kept, white_of(best_expr)))
             removed.append(" + ".join(str(terms[i].unfitted()) for i in subset))

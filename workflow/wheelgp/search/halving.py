@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from wheelgp.search.common import COMMON_SETTINGS, SEARCH_BASES, summand, with_white
+from wheelgp.search.settings import COMMON_SETTINGS
+from wheelgp.search.terms import SEARCH_BASES, summand, with_white
 
 DEFAULTS = {
     **COMMON_SETTINGS,
@@ -79,10 +80,7 @@ def run(data, settings, runner, random_state):
                 f.residuals, h.row["val_rmse"], settings["confidence"], None, boot
             )
         row.update(ci_low=low, ci_high=high, valid=valid)
-        row["candidate"] = len(runner.rows)
-        row["chosen"] = False
-        runner.rows.append(row)
-        runner._log_row(row)
+        runner.record(row)
         runner.log(
             f"[halving]    half-data val_rmse={row['half_val_rmse']:.4g} "
             f"{100 * settings['confidence']:.0f}% CI=[{low:.4g}, {high:.4g}] "

@@ -29,7 +29,8 @@ import numpy as np
 
 from wheelgp.kernels import BASE_KERNELS
 from wheelgp.kernels.functions import kernel_function
-from wheelgp.search.common import COMMON_SETTINGS, summand, with_white
+from wheelgp.search.settings import COMMON_SETTINGS
+from wheelgp.search.terms import summand, with_white
 
 DEFAULTS = {
     **COMMON_SETTINGS,
@@ -95,7 +96,7 @@ def run(data, settings, runner, random_state):
                 kernel_function(name)(Z[:, j]), y_std, settings["comparison"]
             )
             scores.append(rmse)
-            runner.add_row(
+            runner.record(
                 {
                     "step": 0,
                     "expression": f"{name}(PC{j + 1})",
@@ -104,7 +105,8 @@ def run(data, settings, runner, random_state):
                     "pc_explained_variance": float(ratio[j]),
                     "kernel_function": name,
                     "pc_rmse": rmse,
-                }
+                },
+                log=False,
             )
         best = settings["base_kernels"][int(np.argmin(scores))]
         runner.log(f"[pc_compare] PC{j + 1} ({100 * ratio[j]:.1f} % var): best {best}")

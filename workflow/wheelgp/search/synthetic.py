@@ -1,6 +1,6 @@
 """Data drawn from known kernels, to check that a search recovers the structure.
 
-Used by the tests and by ``python -m wheelgp.search.bench --recovery``.
+Used by the tests and by ``python -m wheelgp.bench.search --recovery``.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Throughput of the simulator: runs per second and peak memory per fidelity.
 
-``python -m wheelgp.simulate.bench [--terra-runs 256] [--scm-runs 32]``
+``python -m wheelgp.bench.simulate [--terra-runs 256] [--scm-runs 32]``
 writes Parquet run files to a temporary folder with 1 and 2 workers and
 prints wall time, runs/s (simulation and writing included), runs per CPU
 second (what an idle core gives: the machine may be shared) and the peak
@@ -54,7 +54,7 @@ HEADER = (
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.simulate.bench", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.simulate", description=__doc__)
     parser.add_argument("--terra-runs", type=int, default=256)
     parser.add_argument("--scm-runs", type=int, default=32)
     parser.add_argument("--one", nargs=3, help=argparse.SUPPRESS)
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     print(HEADER)
     for fidelity, runs in (("terra", args.terra_runs), ("scm", args.scm_runs)):
         for workers in (1, 2):
-            module = "wheelgp.simulate.bench"
+            module = "wheelgp.bench.simulate"
             cmd = [sys.executable, "-m", module, "--one", fidelity, str(runs), str(workers)]
             out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
             r = json.loads(out.strip().splitlines()[-1])

@@ -1,4 +1,4 @@
-"""Time the evaluation stage on default-study-like data: ``python -m wheelgp.evaluate.bench``.
+"""Time the evaluation stage on default-study-like data: ``python -m wheelgp.bench.evaluate``.
 
 Simulates the default study's datasets (TerRA-like 200 runs, SCM-like 80
 runs; no height maps), keeps the features the default config keeps, splits
@@ -6,7 +6,7 @@ runs; no height maps), keeps the features the default config keeps, splits
 (fitted on the same seeded training subsample), then times
 ``evaluate_peers``, ``evaluate_method`` and ``learning_curve`` with the
 default settings. Run it with one BLAS/OpenMP thread, as the pipeline's jobs
-run: ``OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python -m wheelgp.evaluate.bench``.
+run: ``OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python -m wheelgp.bench.evaluate``.
 """
 
 from __future__ import annotations
@@ -91,9 +91,9 @@ def main(argv=None) -> None:
                 expr, train, validation, test, features, TARGET, settings
             )
             evaluate_seconds = time.perf_counter() - start
-            kernel, options = final_model_spec(expr, fitted)
+            kernel, options, alpha = final_model_spec(expr, fitted)
             start = time.perf_counter()
-            learning_curve(kernel, train, test, features, TARGET, settings, options)
+            learning_curve(kernel, train, test, features, TARGET, settings, options, 0, alpha)
             curve_seconds = time.perf_counter() - start
             by_model = results.set_index("model")
             rows.append(

@@ -1,6 +1,6 @@
 """Column statistics of simulated runs beside the thesis's Tables 3.1 and 3.2.
 
-``python -m wheelgp.simulate.stats --runs 200 --fidelity both --seed 1``
+``python -m wheelgp.bench.stats --runs 200 --fidelity both --seed 1``
 prints, per fidelity, mean / std / min / max of the 18 kinematic columns of
 the simulated runs next to the thesis's published values.
 """
@@ -97,7 +97,7 @@ def comparison_table(stats: pd.DataFrame, fidelity: str) -> pd.DataFrame:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.simulate.stats", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.stats", description=__doc__)
     parser.add_argument("--runs", type=int, default=200)
     parser.add_argument("--fidelity", choices=[*FIDELITIES, "both"], default="both")
     parser.add_argument("--seed", type=int, default=1)

@@ -1,6 +1,6 @@
 """Is the simulated force_x learnable from the thesis's features, but not trivially?
 
-``python -m wheelgp.simulate.learnability [--fidelity both] [--runs 200]``
+``python -m wheelgp.bench.learnability [--fidelity both] [--runs 200]``
 simulates runs, splits them 70/30 by run, and prints the test R^2 and RMSE of
 
 * the quasi-static baseline ``force_x = -M g gravity_x`` (slope load only),
@@ -92,7 +92,7 @@ def evaluate(
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m wheelgp.simulate.learnability", description=__doc__
+        prog="python -m wheelgp.bench.learnability", description=__doc__
     )
     parser.add_argument("--fidelity", choices=[*FIDELITIES, "both"], default="both")
     parser.add_argument("--runs", type=int, default=200)

@@ -2,16 +2,16 @@
 
 import numpy as np
 
-from wheelgp.contract import KINEMATIC_COLUMNS
-from wheelgp.simulate import simulate_runs
-from wheelgp.simulate.learnability import evaluate
-from wheelgp.simulate.stats import (
+from wheelgp.bench.learnability import evaluate
+from wheelgp.bench.stats import (
     THESIS_TABLE_3_1,
     THESIS_TABLE_3_2,
     column_statistics,
     comparison_table,
     main,
 )
+from wheelgp.contract import KINEMATIC_COLUMNS
+from wheelgp.simulate import simulate_runs
 
 
 def test_thesis_tables_cover_every_column_consistently():

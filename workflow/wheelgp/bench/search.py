@@ -1,4 +1,4 @@
-"""Benchmarks of the kernel search: ``python -m wheelgp.search.bench``.
+"""Benchmarks of the kernel search: ``python -m wheelgp.bench.search``.
 
 Parts (all by default, or pick with flags):
 
@@ -142,8 +142,10 @@ def load_split(train, val, target):
 
 def parallel_timing(n=600, n_candidates=4, repeats=1):
     """Wall seconds of one batch of fits: 2 workers × 1 BLAS thread vs 1 × 2 threads."""
-    from wheelgp.search.common import CandidateRunner, prepare_data, resolve_settings
+    from wheelgp.search.data import prepare_data
     from wheelgp.search.halving import DEFAULTS
+    from wheelgp.search.runner import CandidateRunner
+    from wheelgp.search.settings import resolve_settings
 
     X, y, Xv, yv = synthetic_study(n, 200)
     exprs = [
@@ -228,7 +230,7 @@ def recovery_rates(seeds=10, cases=None):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.search.bench", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.search", description=__doc__)
     parser.add_argument("--likelihood", action="store_true")
     parser.add_argument("--parallel", action="store_true")
     parser.add_argument("--methods", action="store_true")

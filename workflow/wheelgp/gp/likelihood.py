@@ -49,6 +49,11 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process import kernels as sk
 
 from wheelgp.kernels.on_dimension import OnDimension
+from wheelgp.kernels.registry import (
+    periodic_value,
+    rational_quadratic_terms,
+    spec_of,
+)
 
 __all__ = [
     "FastGaussianProcessRegressor",
@@ -296,68 +301,38 @@ class _DotProductNode(_Node):
 
 
 class _StationaryNode(_Node):
-    """RBF and Matern ν ∈ {1/2, 3/2, 5/2}, isotropic or ARD.
+    """A stationary base kernel (RBF, Matern ν ∈ {1/2, 3/2, 5/2}), isotropic or ARD.
 
-    With s the squared scaled distance and k(s) the kernel, the gradient weight
-    of a length scale is -2 k'(s) times the squared scaled coordinate difference;
-    for one isotropic scale that is ``-2 k'(s) s``, computed only when asked.
+    With s the squared scaled distance and k(s) the kernel (the registry
+    entry's ``value``), the gradient weight of a length scale is
+    φ = -2 k'(s) (``weight``) times the squared scaled coordinate difference;
+    for one isotropic scale that is φ s (``weight_times_s``), computed only
+    when asked.
     """
 
-    def __init__(self, kernel, dist, dim, nu):
+    def __init__(self, kernel, dist, dim, spec):
         ls = np.atleast_1d(np.asarray(kernel.length_scale, dtype=float))
         self.free = _free(kernel, "length_scale")
-        self.nu = nu
+        self.spec = spec
         self.ard = ls.size > 1
         if self.ard:
             self.Z = dist.inputs(dim) / ls
             self.s = squareform(pdist(self.Z, metric="sqeuclidean"))
-            r = np.sqrt(self.s) if nu != np.inf else None
+            r = np.sqrt(self.s) if spec.name != "RBF" else None
         else:
             self.s = dist.get(dim, "sqeuclidean") / ls[0] ** 2
-            r = dist.get(dim, "euclidean") / ls[0] if nu != np.inf else None
+            r = dist.get(dim, "euclidean") / ls[0] if spec.name != "RBF" else None
         self.r = r
-        if nu == np.inf:
-            K = np.exp(-0.5 * self.s)
-        elif nu == 0.5:
-            K = np.exp(-r)
-        elif nu == 1.5:
-            self.a = math.sqrt(3.0) * r
-            self.e = np.exp(-self.a)
-            K = (1.0 + self.a) * self.e
-        else:
-            self.a = math.sqrt(5.0) * r
-            self.e = np.exp(-self.a)
-            K = (1.0 + self.a + self.a * self.a / 3.0) * self.e
+        K, self.aux = spec.value(self.s, r)
         self.cov = _Cov(K)
-
-    def _phi(self):
-        """-2 k'(s), the weight of each squared scaled coordinate difference."""
-        K = self.cov.full
-        if self.nu == np.inf:
-            return K
-        if self.nu == 0.5:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                return np.where(self.r > 0, K / self.r, 0.0)
-        if self.nu == 1.5:
-            return 3.0 * self.e
-        return (5.0 / 3.0) * (1.0 + self.a) * self.e
-
-    def _phi_times_s(self):
-        K = self.cov.full
-        if self.nu == np.inf:
-            return K * self.s
-        if self.nu == 0.5:
-            return K * self.r
-        if self.nu == 1.5:
-            return (self.a * self.a) * self.e
-        return (self.a * self.a / 3.0) * (1.0 + self.a) * self.e
 
     def grad(self, w):
         if not self.free:
             return []
+        K = self.cov.full
         if not self.ard:
-            return [w.dot(self._phi_times_s())]
-        M = w.matrix() * self._phi()
+            return [w.dot(self.spec.weight_times_s(K, self.s, self.r, self.aux))]
+        M = w.matrix() * self.spec.weight(K, self.s, self.r, self.aux)
         Z2 = self.Z * self.Z
         quad = np.einsum("ik,ik->k", self.Z, M @ self.Z)
         return list(Z2.T @ M.sum(axis=1) + Z2.T @ M.sum(axis=0) - 2.0 * quad)
@@ -370,13 +345,11 @@ class _RationalQuadraticNode(_Node):
         self.free_a = _free(kernel, "alpha")
         self.free_l = _free(kernel, "length_scale")
         s = dist.get(dim, "sqeuclidean") / ls**2
-        base = 1.0 + s / (2.0 * self.a)
-        self.logbase = np.log(base)
-        K = np.exp(-self.a * self.logbase)
-        self.s_over_base = s / base
+        K, self.logbase, self.s_over_base = rational_quadratic_terms(s, self.a)
         self.cov = _Cov(K)
 
     def grad(self, w):
+        # rational_quadratic_gradient, summed term by term (one n×n pass fewer)
         K = self.cov.full
         out = []
         g_l = w.dot(K * self.s_over_base) if (self.free_l or self.free_a) else 0.0
@@ -412,13 +385,14 @@ class _ExpSineSquaredNode(_Node):
             sin = np.sin(arg)
             cos = np.cos(arg) if self.free_p else None
         self.sin2 = sin * sin
-        K = np.exp((-2.0 / ls**2) * self.sin2)
+        K = periodic_value(self.sin2, ls)
         self.c = 4.0 / ls**2
         # arg * sin * cos is even in the difference, so signed differences do
         self.arg_sincos = (arg * cos) * sin if self.free_p else None
         self.cov = _Cov(K)
 
     def grad(self, w):
+        # periodic_gradient, with the factor c outside the sum
         K = self.cov.full
         out = []
         if self.free_l:
@@ -456,6 +430,13 @@ class _ProductNode(_Node):
         return self.k1.grad(w.times(self.k2.cov)) + self.k2.grad(w.times(self.k1.cov))
 
 
+_LEAF_NODES = {
+    "rational_quadratic": _RationalQuadraticNode,
+    "periodic": _ExpSineSquaredNode,
+    "dot_product": _DotProductNode,
+}
+
+
 def _build(kernel, dist, dim, n) -> _Node:
     if isinstance(kernel, sk.Sum):
         return _SumNode(kernel, dist, dim, n)
@@ -465,25 +446,25 @@ def _build(kernel, dist, dim, n) -> _Node:
         if dim is not None:
             raise _Unsupported("nested OnDimension")
         return _build(kernel.kernel, dist, int(kernel.dim), n)
-    if isinstance(kernel, sk.Matern):
-        if kernel.nu not in (0.5, 1.5, 2.5, np.inf):
-            raise _Unsupported(f"Matern nu={kernel.nu}")
-        return _StationaryNode(kernel, dist, dim, kernel.nu)
-    if type(kernel) is sk.RBF:
-        return _StationaryNode(kernel, dist, dim, np.inf)
-    if type(kernel) is sk.RationalQuadratic:
-        if np.ndim(kernel.length_scale) and np.size(kernel.length_scale) > 1:
-            raise _Unsupported("anisotropic RationalQuadratic")
-        return _RationalQuadraticNode(kernel, dist, dim)
-    if type(kernel) is sk.ExpSineSquared:
-        return _ExpSineSquaredNode(kernel, dist, dim)
-    if type(kernel) is sk.DotProduct:
-        return _DotProductNode(kernel, dist, dim)
-    if type(kernel) is sk.ConstantKernel:
+    spec = _fast_spec(kernel)
+    if spec.family == "stationary":
+        return _StationaryNode(kernel, dist, dim, spec)
+    if spec.family == "constant":
         return _ConstantNode(kernel)
-    if type(kernel) is sk.WhiteKernel:
+    if spec.family == "white":
         return _WhiteNode(kernel)
-    raise _Unsupported(type(kernel).__name__)
+    return _LEAF_NODES[spec.family](kernel, dist, dim)
+
+
+def _fast_spec(kernel):
+    """The registry entry of a base kernel the fast path computes, or raise _Unsupported."""
+    spec = spec_of(kernel)
+    if spec is None:
+        detail = f"Matern nu={kernel.nu}" if isinstance(kernel, sk.Matern) else ""
+        raise _Unsupported(detail or type(kernel).__name__)
+    if not spec.ard_capable and np.size(getattr(kernel, "length_scale", 1.0)) > 1:
+        raise _Unsupported(f"anisotropic {type(kernel).__name__}")
+    return spec
 
 
 def supports_fast_path(kernel: sk.Kernel) -> bool:
@@ -503,20 +484,8 @@ def _check_supported(kernel):
         if isinstance(kernel.kernel, OnDimension):
             raise _Unsupported("nested OnDimension")
         _check_supported(kernel.kernel)
-    elif isinstance(kernel, sk.Matern):
-        if kernel.nu not in (0.5, 1.5, 2.5, np.inf):
-            raise _Unsupported(f"Matern nu={kernel.nu}")
-    elif type(kernel) is sk.RationalQuadratic:
-        if np.size(kernel.length_scale) > 1:
-            raise _Unsupported("anisotropic RationalQuadratic")
-    elif type(kernel) not in (
-        sk.RBF,
-        sk.ExpSineSquared,
-        sk.DotProduct,
-        sk.ConstantKernel,
-        sk.WhiteKernel,
-    ):
-        raise _Unsupported(type(kernel).__name__)
+    else:
+        _fast_spec(kernel)
 
 
 _TRIANGLE_WEIGHTS: dict[int, np.ndarray] = {}

@@ -1,0 +1,352 @@
+"""Fit a GP with this kernel on these rows: the one place that does it.
+
+Every GP of the project (search candidates, the evaluation's basic, found
+and final models, the learning curves, :class:`~wheelgp.search.KernelSearchRegressor`)
+is fitted through this module:
+
+* :func:`subsample_rows`: the seeded training subsample (exact GP regression
+  costs O(n^3), so every stage fits on a subsample of the training split);
+* :func:`fit_with_jitter`: the failure-tolerant fit. The diagonal jitter
+  ``alpha`` is tried rung by rung (:data:`DEFAULT_JITTER`, a larger jitter
+  rescues a numerically singular K, e.g. a periodic kernel on several
+  inputs); a numerical failure at every rung is returned, never raised. The
+  ``alpha`` a fit needed is recorded, carried from the search into
+  ``kernel.json``/``info.json`` and is the first rung downstream
+  (:func:`jitter_from`);
+* :class:`RestartingLBFGS`: the search's optimiser (inherited hyperparameters
+  reused, new ones restarted);
+* :func:`fit_gp` / :func:`predict_gp`: the evaluation protocol's fit
+  (scaler + GP pipeline, sklearn's L-BFGS-B with ``n_restarts`` random
+  restarts) and its chunked prediction.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import scipy.optimize
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.gaussian_process.kernels import Kernel, WhiteKernel
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import FunctionTransformer, RobustScaler, StandardScaler
+
+from wheelgp.gp.likelihood import FastGaussianProcessRegressor
+
+#: The jitter ladder: ``alpha`` values added to K's diagonal, tried in turn.
+DEFAULT_JITTER: tuple[float, ...] = (1e-10, 1e-6, 1e-3)
+
+#: Errors that mean "this kernel cannot be fitted on these rows", not a bug.
+NUMERICAL_ERRORS = (np.linalg.LinAlgError, ValueError, FloatingPointError)
+
+
+def subsample_rows(
+    n_rows: int, size: int | None, random_state, *, nested: bool = False
+) -> np.ndarray:
+    """Indices of ``size`` of ``n_rows`` rows drawn with ``random_state`` (all if fewer).
+
+    The default draw, ``default_rng(random_state).choice(n_rows, size)`` sorted,
+    is the one every stage uses: the search's subsample, the evaluation's
+    training and validation rows and the estimator's refit rows, so the same
+    seed and size give the same rows everywhere. ``nested=True`` returns the
+    first ``size`` entries of one seeded permutation instead (unsorted): the
+    subsets of one seed are nested, as the learning curves need.
+    """
+    if nested:
+        order = np.random.default_rng(random_state).permutation(n_rows)
+        return order if size is None else order[:size]
+    if size is None or size >= n_rows:
+        return np.arange(n_rows)
+    rng = np.random.default_rng(random_state)
+    return np.sort(rng.choice(n_rows, size=int(size), replace=False))
+
+
+def jitter_from(alpha: float | None, ladder: Sequence[float] = DEFAULT_JITTER) -> list[float]:
+    """The ladder starting at the ``alpha`` a fit already needed (``None``: the whole ladder)."""
+    if alpha is None or not np.isfinite(alpha):
+        return list(ladder)
+    return [float(alpha), *(float(a) for a in ladder if a > alpha)]
+
+
+def fit_with_jitter(
+    make: Callable[[float], object], X, y, jitter: Sequence[float], check=None
+) -> tuple[object | None, float, str]:
+    """Fit ``make(alpha)`` on (X, y) for each ``alpha`` in ``jitter`` until one works.
+
+    ``check(model)`` may raise one of :data:`NUMERICAL_ERRORS` to reject a fit
+    (e.g. a non-finite prediction). Returns ``(model, alpha, message)``: the
+    first model that fitted and its alpha, with the last failure's message (or
+    ``""``); ``(None, nan, message)`` when every rung failed.
+    """
+    message = ""
+    for alpha in jitter:
+        model = make(float(alpha))
+        try:
+            with np.errstate(all="ignore"):
+                model.fit(X, y)
+                if check is not None:
+                    check(model)
+        except NUMERICAL_ERRORS as err:
+            message = f"alpha={alpha:g}: {type(err).__name__}: {str(err)[:200]}"
+            continue
+        return model, float(alpha), message
+    return None, float("nan"), message
+
+
+class RestartingLBFGS:
+    """Optimiser for sklearn's GPR: L-BFGS-B from the initial θ, then further starts.
+
+    Following Duvenaud et al. (2013), hyperparameters a candidate inherits from its
+    parent are reused; new ones start at ``θ0 + N(0, 1)`` in log space (clipped to
+    the bounds), i.e. within about a factor e of the defaults, in ``restarts``
+    further starts. With no new hyperparameters every entry is perturbed. A new
+    periodic kernel also gets one start at its periodogram period
+    (``period_starts``: theta index -> log period).
+    """
+
+    def __init__(
+        self, restarts=0, seed=0, mask=None, max_iter=200, period_starts=None, extra_starts=()
+    ):
+        self.restarts, self.seed, self.mask, self.max_iter = restarts, seed, mask, max_iter
+        self.period_starts = period_starts or {}
+        self.extra_starts = list(extra_starts)
+
+    def __call__(self, obj_func, initial_theta, bounds):
+        rng = np.random.default_rng(self.seed)
+        mask = self.mask if self.mask is not None and self.mask.any() else None
+        starts = [np.asarray(initial_theta, float)]
+        if self.period_starts:
+            start = starts[0].copy()
+            for index, log_period in self.period_starts.items():
+                start[index] = np.clip(log_period, bounds[index, 0], bounds[index, 1])
+            starts.append(start)
+        starts.extend(np.clip(t, bounds[:, 0], bounds[:, 1]) for t in self.extra_starts)
+        for _ in range(int(self.restarts)):
+            step = rng.normal(size=len(initial_theta))
+            if mask is not None:
+                step = np.where(mask, step, 0.0)
+            starts.append(np.clip(initial_theta + step, bounds[:, 0], bounds[:, 1]))
+        best = None
+        for theta0 in starts:
+            f0 = obj_func(theta0)[0]
+            if not np.isfinite(f0):
+                continue
+            res = scipy.optimize.minimize(
+                obj_func,
+                theta0,
+                method="L-BFGS-B",
+                jac=True,
+                bounds=bounds,
+                options={"maxiter": int(self.max_iter)},
+            )
+            if np.isfinite(res.fun) and (best is None or res.fun < best.fun):
+                best = res
+        if best is None:
+            raise np.linalg.LinAlgError("no optimiser start gave a positive definite K")
+        return best.x, best.fun
+
+
+# --------------------------------------------------------------------------- evaluation protocol
+@dataclass(frozen=True)
+class FitConfig:
+    """Options of one evaluation GP fit (the axes of the final model's tuning).
+
+    Attributes
+    ----------
+    n_restarts : int
+        optimizer restarts from log-uniform draws inside the bounds.
+    noise_floor : float or None
+        lower bound of every ``WhiteKernel`` noise level (standardised target
+        variance units when ``normalize_y``); ``None`` keeps the kernel's own.
+    input_scaling : {"standard", "robust", "none"}
+    normalize_y : bool
+    """
+
+    n_restarts: int = 0
+    noise_floor: float | None = None
+    input_scaling: str = "standard"
+    normalize_y: bool = True
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def label(self) -> str:
+        floor = "own" if self.noise_floor is None else f"{self.noise_floor:g}"
+        return (
+            f"restarts={self.n_restarts}, noise_floor={floor}, "
+            f"scaling={self.input_scaling}, normalize_y={self.normalize_y}"
+        )
+
+
+#: The protocol of the basic and found models (and the tuning's first candidate).
+PROTOCOL = FitConfig()
+
+
+@dataclass
+class FittedGP:
+    """A GP pipeline fitted by :func:`fit_gp`, or the record of a failed fit."""
+
+    pipeline: Pipeline | None
+    config: FitConfig
+    n_train: int
+    fit_seconds: float
+    convergence_warnings: int = 0
+    status: str = "ok"
+    info: dict = field(default_factory=dict)
+    alpha: float = DEFAULT_JITTER[0]
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    @property
+    def kernel_(self) -> Kernel | None:
+        return None if self.pipeline is None else self.pipeline[-1].kernel_
+
+    def summary(self) -> dict:
+        """JSON-ready description: fitted kernel, log-hyperparameters, LML, options, alpha."""
+        out = {
+            "status": self.status,
+            "config": self.config.to_dict(),
+            "n_train": self.n_train,
+            "convergence_warnings": self.convergence_warnings,
+            "alpha": self.alpha,
+        }
+        if self.ok:
+            gp = self.pipeline[-1]
+            out["kernel"] = str(gp.kernel_)
+            out["theta"] = [float(v) for v in gp.kernel_.theta]
+            out["n_hyperparameters"] = int(gp.kernel_.n_dims)
+            out["log_marginal_likelihood"] = float(gp.log_marginal_likelihood_value_)
+        return out
+
+
+def as_sklearn_kernel(kernel, n_features: int | None = None) -> Kernel:
+    """A fresh sklearn kernel from a ``KernelExpr``, its JSON dict, or a kernel.
+
+    ``n_features`` resolves an unfitted ``(ard)`` kernel's length-scale vector.
+    """
+    if isinstance(kernel, Kernel):
+        return copy.deepcopy(kernel)
+    if hasattr(kernel, "to_sklearn"):
+        return kernel.to_sklearn(n_features)
+    if isinstance(kernel, Mapping):
+        from wheelgp.kernels import KernelExpr
+
+        return KernelExpr.from_json(kernel).to_sklearn(n_features)
+    raise TypeError(f"cannot make an sklearn kernel from {type(kernel).__name__}")
+
+
+def _kernel_parts(kernel: Kernel) -> list[Kernel]:
+    parts = [kernel]
+    parts.extend(v for v in kernel.get_params(deep=True).values() if isinstance(v, Kernel))
+    return parts
+
+
+def has_white_noise(kernel: Kernel) -> bool:
+    """Whether any part of ``kernel`` is a ``WhiteKernel``."""
+    return any(isinstance(part, WhiteKernel) for part in _kernel_parts(kernel))
+
+
+def with_noise_floor(kernel: Kernel, floor: float | None) -> Kernel:
+    """A copy of ``kernel`` whose ``WhiteKernel`` noise levels are bounded below by ``floor``.
+
+    The starting noise level is raised to the floor when below it; a fixed
+    noise level is left alone. ``floor=None`` returns an unchanged copy.
+    """
+    kernel = copy.deepcopy(kernel)
+    if floor is None:
+        return kernel
+    for part in _kernel_parts(kernel):
+        if not isinstance(part, WhiteKernel) or part.noise_level_bounds == "fixed":
+            continue
+        low, high = np.asarray(part.noise_level_bounds, dtype=float)
+        if floor >= high:
+            raise ValueError(
+                f"noise_floor {floor:g} is not below the WhiteKernel upper bound {high:g}"
+            )
+        part.noise_level_bounds = (max(float(low), float(floor)), float(high))
+        part.noise_level = float(np.clip(part.noise_level, part.noise_level_bounds[0], high))
+    return kernel
+
+
+def make_scaler(input_scaling: str):
+    """The input transformer of a fit: standard, robust (median/IQR) or identity."""
+    if input_scaling == "standard":
+        return StandardScaler()
+    if input_scaling == "robust":
+        return RobustScaler()
+    if input_scaling == "none":
+        return FunctionTransformer(None)
+    raise ValueError(f"unknown input_scaling {input_scaling!r} (standard, robust, none)")
+
+
+def fit_gp(
+    kernel,
+    X: np.ndarray,
+    y: np.ndarray,
+    config: FitConfig = PROTOCOL,
+    random_state=0,
+    jitter: Sequence[float] = DEFAULT_JITTER,
+) -> FittedGP:
+    """Fit one GP by ML-II under ``config``; a numerical failure is returned, not raised.
+
+    Parameters
+    ----------
+    kernel : sklearn kernel or KernelExpr
+        starting structure and hyperparameters (its bounds are the search box).
+    X : ndarray of shape (n, d)
+    y : ndarray of shape (n,)
+    config : FitConfig
+    random_state : int
+        seeds the optimizer restarts.
+    jitter : sequence of float
+        the ``alpha`` ladder (:func:`fit_with_jitter`); pass
+        ``jitter_from(alpha)`` to start at the alpha a search needed.
+
+    Returns
+    -------
+    FittedGP
+        ``alpha`` is the rung that worked.
+    """
+    kernel = with_noise_floor(as_sklearn_kernel(kernel, X.shape[1]), config.noise_floor)
+
+    def make(alpha):
+        gp = FastGaussianProcessRegressor(
+            kernel=kernel,
+            alpha=alpha,
+            normalize_y=config.normalize_y,
+            n_restarts_optimizer=config.n_restarts,
+            random_state=random_state,
+        )
+        return Pipeline([("scale", make_scaler(config.input_scaling)), ("gp", gp)])
+
+    start = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ConvergenceWarning)
+        # a singular covariance at some hyperparameters is a property of the
+        # candidate, not a bug: record it so tuning and tables can say so
+        pipeline, alpha, message = fit_with_jitter(make, X, y, jitter)
+    status = "ok" if pipeline is not None else f"failed: {message}"
+    seconds = time.perf_counter() - start
+    n_warnings = sum(issubclass(w.category, ConvergenceWarning) for w in caught)
+    used = alpha if pipeline is not None else float(jitter[-1])
+    return FittedGP(pipeline, config, len(y), seconds, n_warnings, status, alpha=used)
+
+
+def predict_gp(model: FittedGP, X: np.ndarray, chunk: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+    """Predictive mean and std (observation noise included), ``chunk`` rows at a time."""
+    if not model.ok:
+        raise ValueError(f"cannot predict with a failed fit ({model.status})")
+    means, stds = [], []
+    for start in range(0, X.shape[0], chunk):
+        mean, std = model.pipeline.predict(X[start : start + chunk], return_std=True)
+        means.append(mean)
+        stds.append(std)
+    mean, std = np.concatenate(means), np.concatenate(stds)
+    # sklearn clips the predictive variance at 0; a zero std has no density
+    return mean, np.maximum(std, 1e-12)

@@ -1,0 +1,179 @@
+"""The candidate runner: fits batches of candidates in parallel and keeps the trace.
+
+Candidates run in parallel worker processes, each pinned to ``blas_threads``
+BLAS threads (default 1): on two cores two one-thread fits finish sooner
+than the same fits one after the other with two BLAS threads each, and
+workers that inherited a multi-threaded BLAS would oversubscribe the cores.
+Every fit also runs under the same thread count when ``n_jobs=1``, so a
+trace does not depend on ``n_jobs`` (floating-point sums in BLAS depend on
+the thread count).
+
+Every method talks to the runner through its public API: :meth:`~CandidateRunner.fit`
+(fit and, by default, record), :meth:`~CandidateRunner.record` (add a row a
+method built itself, e.g. halving's full/half pair or a kernel-function
+score), :meth:`~CandidateRunner.log` and :meth:`~CandidateRunner.mark_chosen`.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import pandas as pd
+from joblib import Parallel, delayed
+
+from wheelgp.kernels import KernelExpr
+from wheelgp.search.candidates import FitResult, candidate_seed, fit_candidate
+from wheelgp.search.data import SearchData
+
+#: Columns of every trace, in order; methods may add their own after these.
+TRACE_COLUMNS = [
+    "step",
+    "candidate",
+    "expression",
+    "n_hyperparameters",
+    "log_marginal_likelihood",
+    "bic",
+    "aic",
+    "val_rmse",
+    "n_train",
+    "alpha",
+    "status",
+    "message",
+    "chosen",
+    "kernel_json",
+    "fit_seconds",
+]
+
+
+def make_logger(log):
+    """``log`` may be None (silent), a callable taking a line, or a ``logging.Logger``."""
+    if log is None:
+        return lambda line: None
+    if isinstance(log, logging.Logger):
+        return log.info
+    return log
+
+
+def _fit_task(args):
+    expr, data, kwargs = args
+    X, y, X_val, y_val = data
+    return fit_candidate(expr, X, y, X_val, y_val, **kwargs)
+
+
+class CandidateRunner:
+    """Fits batches of candidates (in parallel), numbers them and logs one line each."""
+
+    def __init__(self, method, data: SearchData, settings, random_state, log, criterion="bic"):
+        self.method = method
+        self.data = data
+        self.settings = settings
+        self.random_state = random_state
+        self.log = make_logger(log)
+        self.criterion = criterion
+        self.rows: list[dict] = []
+        self.n_jobs = max(1, int(settings["n_jobs"]))
+        self._parallel = None
+
+    def __enter__(self):
+        if self.n_jobs > 1:
+            self._parallel = Parallel(n_jobs=self.n_jobs, backend="loky", return_as="generator")
+            self._parallel.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        if self._parallel is not None:
+            self._parallel.__exit__(*exc)
+            self._parallel = None
+
+    def fit(
+        self,
+        exprs: list[KernelExpr],
+        step: int,
+        *,
+        restarts: int | None = None,
+        X=None,
+        y=None,
+        salt: str = "",
+        extra: list[dict] | None = None,
+        record: bool = True,
+        optimize: bool = True,
+    ) -> list[FitResult]:
+        """Fit ``exprs`` (on the search data, or on ``X, y`` if given) and trace them.
+
+        ``salt`` varies the restart seeds (a second fit of the same expression on
+        other rows); ``extra`` adds method-specific columns to each row;
+        ``record=False`` returns the fits without tracing them (the method then
+        calls :meth:`record` with rows it builds itself).
+        """
+        fresh_start = bool(self.settings.get("fresh_start", False))
+        d = self.data
+        X = d.X if X is None else X
+        y = d.y if y is None else y
+        restarts = self.settings["restarts"] if restarts is None else restarts
+        exprs = [e.canonical() for e in exprs]
+        tasks = []
+        for expr in exprs:
+            kwargs = dict(
+                restarts=int(restarts),
+                seed=candidate_seed(self.random_state, expr.key, salt),
+                max_iter=int(self.settings["max_iter"]),
+                jitter=list(self.settings["jitter"]),
+                blas_threads=int(self.settings["blas_threads"]),
+                optimize=optimize,
+                fresh_start=fresh_start,
+            )
+            tasks.append((expr, (X, y, d.X_val, d.y_val), kwargs))
+        if self._parallel is not None and len(tasks) > 1:
+            results_iter = self._parallel(delayed(_fit_task)(t) for t in tasks)
+        else:
+            results_iter = (_fit_task(t) for t in tasks)
+        results = []
+        for i, res in enumerate(results_iter):
+            res.row["step"] = step
+            if extra is not None:
+                res.row.update(extra[i])
+            if record:
+                self.record(res.row)
+            results.append(res)
+        return results
+
+    def record(self, row: dict, log: bool = True) -> dict:
+        """Add ``row`` to the trace as the next candidate (numbered, not chosen) and log it.
+
+        For rows that are not one :meth:`fit` (halving's full/half pair); a row
+        that is no GP fit at all (a kernel-function score) passes ``log=False``
+        and gets ``fit_seconds`` 0 unless it has its own.
+        """
+        row.setdefault("fit_seconds", 0.0)
+        row["candidate"] = len(self.rows)
+        row["chosen"] = False
+        self.rows.append(row)
+        if log:
+            self.log_row(row)
+        return row
+
+    def log_row(self, row):
+        """Log one line for a traced candidate."""
+        score = row.get(self.criterion, np.nan)
+        extra = "" if row["status"] == "ok" else f" [{row['message'][:80]}]"
+        self.log(
+            f"[{self.method}] step {row['step']} #{row['candidate']} {row['expression']}: "
+            f"{self.criterion.upper()}={score:.2f} val_rmse={row['val_rmse']:.4g} "
+            f"k={row['n_hyperparameters']} ({row['fit_seconds']:.1f} s) {row['status']}{extra}"
+        )
+
+    def mark_chosen(self, candidate: int):
+        self.rows[candidate]["chosen"] = True
+
+    def trace(self) -> pd.DataFrame:
+        df = pd.DataFrame(self.rows)
+        extra = [c for c in df.columns if c not in TRACE_COLUMNS]
+        for c in TRACE_COLUMNS:
+            if c not in df.columns:
+                df[c] = np.nan
+        # timing last, so result tables compare equal with it dropped
+        cols = [c for c in TRACE_COLUMNS if c != "fit_seconds"] + extra + ["fit_seconds"]
+        df = df[cols]
+        df["fit_seconds"] = df["fit_seconds"].astype(float)
+        return df.reset_index(drop=True)
