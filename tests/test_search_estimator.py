@@ -4,6 +4,7 @@ import numpy as np
 import pandas as pd
 from sklearn.base import clone
 from sklearn.gaussian_process.kernels import Kernel
+from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from wheelgp.search import KernelSearchRegressor
 
@@ -54,3 +55,28 @@ def test_same_random_state_gives_the_same_predictions():
     a = KernelSearchRegressor("forward_bic", SETTINGS, random_state=1).fit(X, y).predict(X)
     b = KernelSearchRegressor("forward_bic", SETTINGS, random_state=1).fit(X, y).predict(X)
     np.testing.assert_array_equal(a, b)
+
+
+# Tiny settings: every check fits a whole (one-kernel) search; with these the
+# 50-odd checks take a few seconds. No expected failures: all checks pass.
+_TINY = {
+    "base_kernels": ["RBF"],
+    "n_jobs": 1,
+    "restarts": 0,
+    "max_iter": 20,
+    "n_bootstrap": 20,
+    "subsample": 50,
+}
+
+
+@parametrize_with_checks([KernelSearchRegressor("halving", _TINY)])
+def test_sklearn_estimator_checks(estimator, check):
+    check(estimator)
+
+
+def test_refit_false_conditions_on_the_searchs_own_rows():
+    X, y = data(n=100)
+    model = KernelSearchRegressor("halving", {**_TINY, "subsample": 30}).fit(X, y)
+    # 80 training rows after the validation fifth; the search kept 30 of them
+    assert model.gpr_.X_train_.shape == (30, 2)
+    assert model.search_info_["n_train_used"] == 30

@@ -1,4 +1,4 @@
-"""Physical behaviour of the embedded simulator (SIMULATOR.md sections 1 and 3)."""
+"""Physical behaviour of the embedded simulator (docs/simulator.md sections 1 and 3)."""
 
 import numpy as np
 import pytest

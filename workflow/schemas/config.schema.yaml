@@ -22,7 +22,7 @@ definitions:
   run_files:
     type: object
     additionalProperties: false
-    description: One file per run in the data contract of DESIGN.md section 3.
+    description: One file per run in the data contract of docs/architecture.md section 3.
     properties:
       folder: {type: string}
       glob: {type: string, default: "*.parquet"}

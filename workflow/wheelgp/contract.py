@@ -1,4 +1,4 @@
-"""The raw-run data contract (DESIGN.md section 3): column names and shapes."""
+"""The raw-run data contract (docs/architecture.md section 3): column names and shapes."""
 
 AXES = ("x", "y", "z")
 KINEMATIC_GROUPS = (

@@ -21,9 +21,9 @@ import warnings
 
 import numpy as np
 
+from wheelgp.bench._simulated import add_simulation_arguments, simulated_batches
 from wheelgp.contract import KINEMATIC_COLUMNS
-from wheelgp.simulate.dataset import FIDELITIES, simulate_runs
-from wheelgp.simulate.scenario import SOIL_MODES, TESTBED
+from wheelgp.simulate.scenario import TESTBED
 
 FEATURES = (
     "coordinate_x",
@@ -94,24 +94,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m wheelgp.bench.learnability", description=__doc__
     )
-    parser.add_argument("--fidelity", choices=[*FIDELITIES, "both"], default="both")
-    parser.add_argument("--runs", type=int, default=200)
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--soil-mode", choices=SOIL_MODES, default="narrow")
+    add_simulation_arguments(parser)
     parser.add_argument("--gp-rows", type=int, default=1500)
     parser.add_argument("--no-gp", action="store_true")
-    parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
-    fidelities = FIDELITIES if args.fidelity == "both" else (args.fidelity,)
-    for fidelity in fidelities:
-        result = simulate_runs(
-            fidelity=fidelity,
-            n_runs=args.runs,
-            seed=args.seed,
-            soil_mode=args.soil_mode,
-            height_maps=False,
-            workers=args.workers,
-        )
+    for fidelity, result, _ in simulated_batches(args):
         std = result.kinematics[..., KINEMATIC_COLUMNS.index("force_x")].std()
         print(
             f"\n{fidelity}: {args.runs} runs, seed {args.seed}, soil {args.soil_mode}, "

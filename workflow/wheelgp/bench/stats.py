@@ -9,15 +9,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 
 import numpy as np
 import pandas as pd
 
+from wheelgp.bench._simulated import add_simulation_arguments, simulated_batches
 from wheelgp.contract import KINEMATIC_COLUMNS
 from wheelgp.io import markdown_table
-from wheelgp.simulate.dataset import FIDELITIES, simulate_runs
-from wheelgp.simulate.scenario import SOIL_MODES
 
 STATISTICS = ("mean", "std", "min", "max")
 
@@ -98,24 +96,9 @@ def comparison_table(stats: pd.DataFrame, fidelity: str) -> pd.DataFrame:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.stats", description=__doc__)
-    parser.add_argument("--runs", type=int, default=200)
-    parser.add_argument("--fidelity", choices=[*FIDELITIES, "both"], default="both")
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--soil-mode", choices=SOIL_MODES, default="narrow")
-    parser.add_argument("--workers", type=int, default=2)
+    add_simulation_arguments(parser)
     args = parser.parse_args(argv)
-    fidelities = FIDELITIES if args.fidelity == "both" else (args.fidelity,)
-    for fidelity in fidelities:
-        start = time.perf_counter()
-        result = simulate_runs(
-            fidelity=fidelity,
-            n_runs=args.runs,
-            seed=args.seed,
-            soil_mode=args.soil_mode,
-            height_maps=False,
-            workers=args.workers,
-        )
-        seconds = time.perf_counter() - start
+    for fidelity, result, seconds in simulated_batches(args):
         table = comparison_table(column_statistics(result.kinematics), fidelity)
         thesis = "Table 3.1 (TerRA)" if fidelity == "terra" else "Table 3.2 (SCM)"
         print(

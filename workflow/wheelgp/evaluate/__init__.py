@@ -1,4 +1,4 @@
-"""Evaluation on the test set (DESIGN.md section 6, thesis sections 3.7-3.8).
+"""Evaluation on the test set (docs/architecture.md section 4, thesis sections 3.7-3.8).
 
 * :func:`evaluate_method`: basic / found / final GP models of one method;
 * :func:`evaluate_peers`: gradient-boosted trees and ridge regression;

@@ -1,4 +1,4 @@
-"""Read and validate raw run files (the contract of DESIGN.md section 3).
+"""Read and validate raw run files (the contract of docs/architecture.md section 3).
 
 One file per simulation run, CSV or Parquet; the run id is the file stem.
 Every problem is reported as one line that names the file, and where it

@@ -71,7 +71,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             order = rng.permutation(len(X))
             n_val = max(1, int(round(self.validation_fraction * len(X))))
             if n_val >= len(X):
-                raise ValueError("validation_fraction leaves no training rows")
+                raise ValueError(f"n_samples={len(X)}: validation_fraction leaves no training rows")
             val, train = np.sort(order[:n_val]), np.sort(order[n_val:])
             X_tr, y_tr, X_val, y_val = X[train], y[train], X[val], y[val]
         else:

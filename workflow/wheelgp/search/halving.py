@@ -13,7 +13,7 @@ Where we differ from the printed Algorithm 1: its line 6 fits the "half"
 model on the full data (``create_and_fit_model(X, y, kernel)``), which makes
 the two scores identical; we fit it on the half, as §3.5.1 describes. The
 thesis does not say how "is close" is decided beyond "within the 80 %
-confidence interval"; DESIGN.md §5 fixes the bootstrap interval used here.
+confidence interval"; docs/search.md fixes the bootstrap interval used here.
 """
 
 from __future__ import annotations

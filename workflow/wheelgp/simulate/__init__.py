@@ -1,4 +1,4 @@
-"""The embedded wheel–soil simulator (SIMULATOR.md; DESIGN.md section 3).
+"""The embedded wheel–soil simulator (docs/simulator.md; docs/architecture.md section 3).
 
 Two fidelities driven by the same per-run scenario (paired runs):
 

@@ -1,4 +1,4 @@
-"""Batch simulation and raw-run files in the ingest contract (DESIGN.md section 3).
+"""Batch simulation and raw-run files in the ingest contract (docs/architecture.md section 3).
 
 ``simulate_runs`` returns results in memory; ``write_dataset`` writes one
 file per run, ``run_0000.parquet`` ..., each atomically. Runs are simulated

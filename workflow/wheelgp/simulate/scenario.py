@@ -1,4 +1,4 @@
-"""Per-run scenarios shared by both fidelities (SIMULATOR.md section 3).
+"""Per-run scenarios shared by both fidelities (docs/simulator.md section 3).
 
 A scenario is everything a run's physics depends on except the fidelity:
 slope, wheel angular-velocity profile, initial state, soil and terrain. Run
@@ -31,7 +31,7 @@ SOIL_MODES = ("narrow", "wide")
 
 @dataclass(frozen=True)
 class Testbed:
-    """Wheel and carriage constants (SIMULATOR.md section 2, Mars load case).
+    """Wheel and carriage constants (docs/simulator.md section 2, Mars load case).
 
     The carriage of mass ``mass`` is free in x and z (no pitch); gravity
     ``gravity * g_hat`` acts in the slope frame. ``mass * gravity`` ~ 39 N is

@@ -1,7 +1,7 @@
 """Medium fidelity, SCM-like: a grid of soil nodes under the wheel.
 
 After Krenn & Hirzinger's Soil Contact Model and Chrono's ``SCMTerrain``
-(SIMULATOR.md sections 1 and 3), on the terrain grid (spacing ``D`` = 2.34 mm)
+(docs/simulator.md sections 1 and 3), on the terrain grid (spacing ``D`` = 2.34 mm)
 and vectorised over runs. Each node keeps its initial level ``L0``, its
 plastic sinkage ``p`` (the surface is ``L0 - p``: ruts and rims persist behind
 the wheel) and its accumulated shear displacement ``k``. Per substep, in an
@@ -47,7 +47,7 @@ from wheelgp.simulate.trajectory import Trajectories, wheel_node, window_columns
 
 @dataclass(frozen=True)
 class ScmSettings:
-    """Model constants of the SCM-like grid (SIMULATOR.md section 3)."""
+    """Model constants of the SCM-like grid (docs/simulator.md section 3)."""
 
     elastic_stiffness: float = 4.0e7  # Pa/m
     damping: float = 3.0e4  # Pa s/m
@@ -315,13 +315,4 @@ def simulate_scm(
                 if k == n_steps - 1:
                     break
             x, z, vx, vz = accelerate(force, x, z, vx, vz)
-    return Trajectories(
-        force=force_rec,
-        torque=torque_rec,
-        x=rec["x"],
-        z=rec["z"],
-        velocity_x=rec["vx"],
-        velocity_z=rec["vz"],
-        omega=rec["w"],
-        height_maps=maps,
-    )
+    return Trajectories.from_record(force_rec, torque_rec, rec, height_maps=maps)

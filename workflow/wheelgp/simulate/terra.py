@@ -1,6 +1,6 @@
 """Low fidelity, TerRA-like: a one-point elasto-plastic wheel–soil contact.
 
-TerRA's own equations are not public (SIMULATOR.md section 1); this model has
+TerRA's own equations are not public (docs/simulator.md section 1); this model has
 the properties the thesis's Table 2.1 lists -- plastic sinkage, slip-sinkage,
 slip-dependent traction with a history, resistance, convergence after the
 transient -- from Bekker/Wong–Reece closed forms. Per substep of length
@@ -42,7 +42,7 @@ from wheelgp.simulate.wong_reece import bekker_sinkage, traction_ratio
 
 @dataclass(frozen=True)
 class TerraSettings:
-    """Model constants of the TerRA-like contact (SIMULATOR.md section 3)."""
+    """Model constants of the TerRA-like contact (docs/simulator.md section 3)."""
 
     #: Yield-curve stiffening, a deliberate fidelity bias: sinkage ~0.5-1 cm.
     stiffening: float = 6.0
@@ -216,12 +216,4 @@ def simulate_terra(
 
     force = np.stack([rec["fx"], rec["fy"], rec["fz"]], axis=-1)
     torque = np.stack([r * rec["fy"], -r * rec["fx"], np.zeros_like(rec["fx"])], axis=-1)
-    return Trajectories(
-        force=force,
-        torque=torque,
-        x=rec["x"],
-        z=rec["z"],
-        velocity_x=rec["vx"],
-        velocity_z=rec["vz"],
-        omega=rec["w"],
-    )
+    return Trajectories.from_record(force, torque, rec)

@@ -1,4 +1,4 @@
-"""Fractal terrain strips with ripples and pebbles (SIMULATOR.md section 3).
+"""Fractal terrain strips with ripples and pebbles (docs/simulator.md section 3).
 
 A strip is a regular grid of heights ``h[i, j]`` at ``x_i = i * spacing`` (along
 the travel direction) and ``y_j = (j - (ny - 1) / 2) * spacing`` (across), in

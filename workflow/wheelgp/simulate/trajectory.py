@@ -35,6 +35,20 @@ class Trajectories:
     omega: np.ndarray
     height_maps: np.ndarray | None = None
 
+    @classmethod
+    def from_record(cls, force, torque, rec: dict, height_maps=None) -> Trajectories:
+        """From a fidelity's recorded state ``rec`` (keys ``x z vx vz w``)."""
+        return cls(
+            force=force,
+            torque=torque,
+            x=rec["x"],
+            z=rec["z"],
+            velocity_x=rec["vx"],
+            velocity_z=rec["vz"],
+            omega=rec["w"],
+            height_maps=height_maps,
+        )
+
 
 def wheel_node(x: np.ndarray) -> np.ndarray:
     """Index of the terrain node nearest to wheel position ``x`` (m)."""
@@ -70,7 +84,7 @@ def kinematics_array(
     """The 18 contract columns, ``(n_runs, n_steps, 18)`` float64, Table 3.1 order.
 
     ``coordinate_x = x - x_ref`` with ``x_ref = x_0 + 0.45 r T mean(omega)``,
-    which centres it on the run (SIMULATOR.md section 3). y-components of
+    which centres it on the run (docs/simulator.md section 3). y-components of
     coordinate, velocity and gravity, and ``angular_velocity_x/z`` are exactly 0.
     """
     n_runs, n_steps = traj.x.shape

@@ -1,4 +1,4 @@
-"""Bekker and Wong–Reece closed forms for a rigid wheel (SIMULATOR.md section 1).
+"""Bekker and Wong–Reece closed forms for a rigid wheel (docs/simulator.md section 1).
 
 Angles are measured from the downward vertical, positive forward; the exit
 angle is 0 (sand). All functions are vectorised: parameters broadcast against
