@@ -194,6 +194,25 @@ def periodic_gradient(K, sin2, arg_sin_cos, length_scale):
 
 _LS = Hyperparameter("length_scale", 1.0, (1e-3, 1e3))
 
+
+def _stationary(name, formula, functions, nu=None, aliases=()):
+    """A stationary, ARD-capable entry: RBF (``nu=None``) or Matern with ``nu``."""
+    value, weight, weight_times_s = functions
+    return BaseKernelSpec(
+        name,
+        sk.RBF if nu is None else sk.Matern,
+        (_LS,),
+        "stationary",
+        formula,
+        fixed={} if nu is None else {"nu": nu},
+        ard_capable=True,
+        aliases=aliases,
+        value=value,
+        weight=weight,
+        weight_times_s=weight_times_s,
+    )
+
+
 #: Every base kernel, in the order the thesis lists them. Bounds are for inputs
 #: standardised to unit variance and a target normalised by ``normalize_y``:
 #: sklearn's 1e-5..1e5 everywhere lets length scales run to 1e5 (a "close to
@@ -203,55 +222,26 @@ _LS = Hyperparameter("length_scale", 1.0, (1e-3, 1e3))
 REGISTRY: dict[str, BaseKernelSpec] = {
     spec.name: spec
     for spec in (
-        BaseKernelSpec(
+        _stationary(
             "RBF",
-            sk.RBF,
-            (_LS,),
-            "stationary",
             r"k = \exp(-s/2)",
-            ard_capable=True,
+            (_rbf_value, _rbf_weight, _rbf_weight_s),
             aliases=("se", "squaredexponential"),
-            value=_rbf_value,
-            weight=_rbf_weight,
-            weight_times_s=_rbf_weight_s,
         ),
-        BaseKernelSpec(
-            "Matern12",
-            sk.Matern,
-            (_LS,),
-            "stationary",
-            r"k = \exp(-r)",
-            fixed={"nu": 0.5},
-            ard_capable=True,
-            value=_m12_value,
-            weight=_m12_weight,
-            weight_times_s=_m12_weight_s,
-        ),
-        BaseKernelSpec(
+        _stationary("Matern12", r"k = \exp(-r)", (_m12_value, _m12_weight, _m12_weight_s), 0.5),
+        _stationary(
             "Matern32",
-            sk.Matern,
-            (_LS,),
-            "stationary",
             r"k = (1 + \sqrt3 r)\exp(-\sqrt3 r)",
-            fixed={"nu": 1.5},
-            ard_capable=True,
+            (_m32_value, _m32_weight, _m32_weight_s),
+            1.5,
             # sklearn's Matern() default is nu=1.5, as the thesis used
             aliases=("matern",),
-            value=_m32_value,
-            weight=_m32_weight,
-            weight_times_s=_m32_weight_s,
         ),
-        BaseKernelSpec(
+        _stationary(
             "Matern52",
-            sk.Matern,
-            (_LS,),
-            "stationary",
             r"k = (1 + \sqrt5 r + 5r^2/3)\exp(-\sqrt5 r)",
-            fixed={"nu": 2.5},
-            ard_capable=True,
-            value=_m52_value,
-            weight=_m52_weight,
-            weight_times_s=_m52_weight_s,
+            (_m52_value, _m52_weight, _m52_weight_s),
+            2.5,
         ),
         BaseKernelSpec(
             "RationalQuadratic",

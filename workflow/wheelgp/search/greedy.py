@@ -55,44 +55,51 @@ def _terms(expr):
 def run_backward(data, settings, runner, random_state, criterion):
     start = with_white([summand(b) for b in settings["base_kernels"]])
     (current,) = runner.fit([start], step=0, restarts=settings["start_restarts"])
-    best_row, best_expr = current.row, current.expr
-    for step in range(1, int(settings["max_rounds"]) + 1):
-        terms = _terms(best_expr)
-        if not terms:
-            break
-        candidates, removed = [], []
+
+    def removals(expr):
+        terms, noise = _terms(expr), white_of(expr)
+        moves = []
         for subset in subsets_up_to(terms, int(settings["max_subset"])):
             kept = [t for i, t in enumerate(terms) if i not in subset]
-            candidates.append(with_white(kept, white_of(best_expr)))
-            removed.append(" + ".join(str(terms[i].unfitted()) for i in subset))
-        results = runner.fit(candidates, step=step, extra=[{"removed": r} for r in removed])
-        best = best_by_criterion(results, criterion)
-        if criterion_value(best.row, criterion) < criterion_value(best_row, criterion):
-            best_row, best_expr = best.row, best.expr
-            runner.log(f"[{runner.method}] round {step}: removed {best.row['removed']}")
-        else:
-            runner.log(f"[{runner.method}] round {step}: no removal improves {criterion.upper()}")
-            break
-    return _finish(best_row, best_expr, criterion)
+            label = " + ".join(str(terms[i].unfitted()) for i in subset)
+            moves.append((with_white(kept, noise), label))
+        return moves
+
+    return _rounds(runner, settings, criterion, current, removals, "removed", "removal")
 
 
 def run_forward(data, settings, runner, random_state, criterion):
     (current,) = runner.fit([with_white([])], step=0)
+
+    def additions(expr):
+        terms, noise = _terms(expr), white_of(expr)
+        have = {t.key for t in terms}
+        new = [summand(b) for b in settings["base_kernels"] if summand(b).key not in have]
+        return [(with_white([*terms, a], noise), str(a)) for a in new]
+
+    return _rounds(runner, settings, criterion, current, additions, "added", "addition")
+
+
+def _rounds(runner, settings, criterion, current, moves, column, noun):
+    """Greedy rounds from ``current``: fit every ``moves(best)`` candidate, keep the one
+    that lowers ``criterion`` most, stop when none does (or no move is left).
+
+    ``moves(expr)`` lists ``(candidate, label)``; the label goes to the trace
+    column ``column`` (``removed``/``added``).
+    """
     best_row, best_expr = current.row, current.expr
     for step in range(1, int(settings["max_rounds"]) + 1):
-        have = {t.key for t in _terms(best_expr)}
-        additions = [summand(b) for b in settings["base_kernels"] if summand(b).key not in have]
-        if not additions:
+        options = moves(best_expr)
+        if not options:
             break
-        noise = white_of(best_expr)
-        candidates = [with_white([*_terms(best_expr), a], noise) for a in additions]
-        results = runner.fit(candidates, step=step, extra=[{"added": str(a)} for a in additions])
+        extra = [{column: label} for _, label in options]
+        results = runner.fit([c for c, _ in options], step=step, extra=extra)
         best = best_by_criterion(results, criterion)
         if criterion_value(best.row, criterion) < criterion_value(best_row, criterion):
             best_row, best_expr = best.row, best.expr
-            runner.log(f"[{runner.method}] round {step}: added {best.row['added']}")
+            runner.log(f"[{runner.method}] round {step}: {column} {best.row[column]}")
         else:
-            runner.log(f"[{runner.method}] round {step}: no addition improves {criterion.upper()}")
+            runner.log(f"[{runner.method}] round {step}: no {noun} improves {criterion.upper()}")
             break
     return _finish(best_row, best_expr, criterion)
 
