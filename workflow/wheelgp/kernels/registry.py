@@ -195,6 +195,12 @@ def periodic_gradient(K, sin2, arg_sin_cos, length_scale):
 _LS = Hyperparameter("length_scale", 1.0, (1e-3, 1e3))
 
 
+def _one_parameter(name, sklearn_class, parameter, family, formula, aliases):
+    """An entry with one hyperparameter ``(name, bounds)``, default 1."""
+    hyper = Hyperparameter(parameter[0], 1.0, parameter[1])
+    return BaseKernelSpec(name, sklearn_class, (hyper,), family, formula, aliases=aliases)
+
+
 def _stationary(name, formula, functions, nu=None, aliases=()):
     """A stationary, ARD-capable entry: RBF (``nu=None``) or Matern with ``nu``."""
     value, weight, weight_times_s = functions
@@ -259,29 +265,29 @@ REGISTRY: dict[str, BaseKernelSpec] = {
             r"k = \exp(-2\sin^2(\pi\lVert d\rVert/p)/\ell^2)",
             aliases=("per", "expsinesquared"),
         ),
-        BaseKernelSpec(
+        _one_parameter(
             "DotProduct",
             sk.DotProduct,
-            (Hyperparameter("sigma_0", 1.0, (1e-5, 1e3)),),
+            ("sigma_0", (1e-5, 1e3)),
             "dot_product",
             r"k = \sigma_0^2 + x \cdot z",
-            aliases=("linear", "lin"),
+            ("linear", "lin"),
         ),
-        BaseKernelSpec(
+        _one_parameter(
             "Constant",
             sk.ConstantKernel,
-            (Hyperparameter("constant_value", 1.0, (1e-5, 1e5)),),
+            ("constant_value", (1e-5, 1e5)),
             "constant",
             r"k = c",
-            aliases=("constantkernel", "c"),
+            ("constantkernel", "c"),
         ),
-        BaseKernelSpec(
+        _one_parameter(
             "White",
             sk.WhiteKernel,
-            (Hyperparameter("noise_level", 1.0, (1e-8, 1e1)),),
+            ("noise_level", (1e-8, 1e1)),
             "white",
             r"k = v\,[x = z]\ (\text{only on the training covariance's diagonal})",
-            aliases=("whitekernel", "wn", "noise"),
+            ("whitekernel", "wn", "noise"),
         ),
     )
 }
