@@ -5,7 +5,7 @@ import pandas as pd
 from wheelgp.io import read_json
 from wheelgp.logs import log_to
 from wheelgp.plots.common import save_figure
-from wheelgp.plots.eda import tsne_embedding, tsne_figure
+from wheelgp.plots.eda import sample_rows, tsne_embedding, tsne_figure
 
 log = log_to(snakemake.log[0], "plot_tsne")
 
@@ -13,7 +13,7 @@ log = log_to(snakemake.log[0], "plot_tsne")
 params = snakemake.params
 chosen = read_json(snakemake.input.features)
 train = pd.read_parquet(snakemake.input.train)
-sample = train.sample(n=min(params.sample, len(train)), random_state=params.seed).sort_index()
+sample = sample_rows(train, params.sample, params.seed)
 dims = int(snakemake.wildcards.dims)
 embedding = tsne_embedding(
     sample[chosen["features"]].to_numpy(float),

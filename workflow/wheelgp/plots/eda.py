@@ -9,7 +9,8 @@ from wheelgp.contract import AXES, HEIGHT_MAP_EXTENT_M, HEIGHT_MAP_SIDE, KINEMAT
 from wheelgp.plots.common import plt
 
 
-def _sample(frame: pd.DataFrame, n: int, seed: int) -> pd.DataFrame:
+def sample_rows(frame: pd.DataFrame, n: int, seed: int) -> pd.DataFrame:
+    """At most ``n`` rows of ``frame``, drawn with ``seed``, in their original order."""
     if len(frame) <= n:
         return frame
     return frame.sample(n=n, random_state=seed).sort_index()
@@ -32,7 +33,7 @@ def density_figure(table: pd.DataFrame, columns: list[str], title: str, sample: 
     Columns of one physical quantity (force_x/y/z, ...) share a panel, as in
     the thesis; columns outside the wheel contract get a panel each.
     """
-    data = _sample(table, sample, seed)
+    data = sample_rows(table, sample, seed)
     groups: dict[str, list[str]] = {}
     for column in columns:
         family = next((g for g in KINEMATIC_GROUPS if column in {f"{g}_{a}" for a in AXES}), column)
