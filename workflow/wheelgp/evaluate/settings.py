@@ -16,10 +16,12 @@ from collections.abc import Mapping
 #: ``train_subsample``
 #:     rows of the training split each GP model (basic, found, final) is fitted
 #:     on, drawn once with the evaluation seed; GP cost is cubic in this number.
-#:     ``None`` uses every training row. The draw is the search's own
-#:     (``default_rng(seed).choice``, sorted), so with the search's default
-#:     ``subsample`` (600) and the same seed the models are fitted on exactly
-#:     the rows the kernel was found on.
+#:     ``None`` uses every training row. The draw is
+#:     :func:`wheelgp.gp.fit.subsample_rows`, the search's own, so with the same
+#:     size and seed both use the same rows: true for halving and pc_compare
+#:     (``subsample`` 600); the greedy methods search on 400 rows, subset_bic
+#:     on 300 and compositional on 250, and their kernels are refitted here on
+#:     a different, larger draw (docs/search.md, section 2).
 #: ``predict_chunk``
 #:     test/validation rows predicted per call (bounds the n_chunk x n_train
 #:     cross-covariance in memory).
