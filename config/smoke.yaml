@@ -29,4 +29,5 @@ evaluate:
   settings:
     train_subsample: 150
     tuning: {n_restarts: [0], input_scaling: [standard]}
-    learning_curve: {sizes: [20, 50, 100], seeds: 2}
+    learning_curve: {sizes: [20, 50, 100], seeds: 2, sparse_sizes: []}
+    sparse: {exact_row_limit: 500, inducing: 32}   # exercises the sparse path at little cost

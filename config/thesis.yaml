@@ -1,5 +1,8 @@
 # The thesis's scale: 500 simulated runs per fidelity (section 3.4.1). Expect tens of minutes.
 #   snakemake -j2 --configfile config/thesis.yaml
+# About 52,800 training rows per dataset: the basic/found/final GP models are sparse GPs on
+# every one of them (evaluate.settings.sparse, default exact_row_limit 2000), started from
+# the exact fits on the 600-row subsample.
 
 datasets:
   terra:

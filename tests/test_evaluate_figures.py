@@ -29,6 +29,33 @@ def test_learning_curves_have_one_visible_panel_per_method_on_a_log_axis():
     assert all(ax.get_xscale() == "log" for ax in visible)
 
 
+def test_sparse_points_continue_the_exact_curve_in_a_second_line_that_names_m():
+    exact = curves().assign(model_kind="exact", inducing=pd.NA)
+    sparse = pd.DataFrame(
+        [
+            dict(
+                method=m,
+                size=s,
+                seed=0,
+                r2=0.9,
+                fraction_of_full=f,
+                model_kind="sparse",
+                inducing=256,
+            )
+            for m in ("halving", "greedy_bic", "pc_compare", "compositional")
+            for s, f in ((2000, 0.95), (21140, 1.0))
+        ]
+    )
+    fig = learning_curve_figure(pd.concat([exact, sparse], ignore_index=True), "TerRA")
+    ax = next(ax for ax in fig.axes if ax.get_title() == "halving")
+    exact_line, sparse_line = ax.get_lines()[:2]
+    assert list(exact_line.get_xdata()) == [20, 50, 100]
+    # the sparse line starts at the last exact point and runs to every training row
+    assert list(sparse_line.get_xdata()) == [100, 2000, 21140]
+    assert list(sparse_line.get_ydata())[1:] == [0.95, 1.0]
+    assert "m = 256" in sparse_line.get_label()
+
+
 def test_learning_curve_rejects_an_unknown_score():
     with pytest.raises(ValueError, match="score"):
         learning_curve_figure(curves(), "SCM", score="accuracy")

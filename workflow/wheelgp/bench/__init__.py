@@ -11,5 +11,9 @@ imported by the pipeline:
 * ``python -m wheelgp.bench.stats``: simulated column statistics beside the
   thesis's Tables 3.1/3.2;
 * ``python -m wheelgp.bench.learnability``: is simulated ``force_x``
-  learnable from the thesis's features, but not trivially.
+  learnable from the thesis's features, but not trivially;
+* ``python -m wheelgp.bench.sparse``: our sparse GP (SGPR) against GPyTorch's
+  on the same rows, kernel and inducing points (needs ``workflow/envs/bench.txt``);
+* ``python -m wheelgp.bench.sparse_study``: sparse GPs on every training row
+  against the exact subsample models and HGB on default-study data.
 """

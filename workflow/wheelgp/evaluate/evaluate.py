@@ -17,9 +17,11 @@ gives an equal result table.
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -32,6 +34,7 @@ from wheelgp.evaluate.models import (
     basic_kernel,
     design_matrix,
     fit_gp,
+    fit_sparse,
     predict_gp,
     subsample_rows,
     tune_final,
@@ -41,8 +44,10 @@ from wheelgp.gp.fit import jitter_from
 
 #: The three GP models of every method, in table order.
 GP_MODELS = ("basic", "found", "final")
-#: Columns of the result table of :func:`evaluate_method` / ``evaluate_peers``.
-RESULT_COLUMNS = ("model", "status", "n_train", "n_test", *METRIC_COLUMNS)
+#: Columns of the result table of :func:`evaluate_method` / ``evaluate_peers``
+#: (``model_kind``: ``exact``/``sparse`` for a GP, ``peer`` otherwise; ``inducing``: m of a
+#: sparse GP).
+RESULT_COLUMNS = ("model", "model_kind", "inducing", "status", "n_train", "n_test", *METRIC_COLUMNS)
 #: Columns of the timing table.
 TIMING_COLUMNS = ("model", "train_seconds", "fit_seconds", "predict_seconds")
 
@@ -115,6 +120,52 @@ def fit_models(
     return {"basic": basic, "found": found, "final": final}, trace
 
 
+def on_all_rows(
+    models: Mapping[str, FittedGP],
+    X_all: np.ndarray,
+    y_all: np.ndarray,
+    settings: Mapping,
+    random_state=0,
+) -> dict[str, FittedGP]:
+    """The one place that chooses the model kind: exact on the subsample, or sparse on all rows.
+
+    With at most ``sparse.exact_row_limit`` training rows (or no limit) the
+    exact models are the result. With more, each of basic, found and final is
+    refitted as a sparse GP on every training row, started from its exact fit
+    (:func:`~wheelgp.evaluate.models.fit_sparse`; a final model that is the
+    found fit reuses the found model's sparse fit), and the exact fits stay
+    as ``basic_exact``, ``found_exact``, ``final_exact`` for the comparison.
+    No test set is involved.
+    """
+    limit = settings["sparse"]["exact_row_limit"]
+    if limit is None or len(y_all) <= limit:
+        return dict(models)
+    sparse: dict[str, FittedGP] = {}
+    for name in GP_MODELS:
+        start = models[name]
+        same = [
+            o for o in sparse if start.pipeline is not None and models[o].pipeline is start.pipeline
+        ]
+        if same:
+            sparse[name] = replace(sparse[same[0]], info=dict(sparse[same[0]].info))
+        elif start.ok:
+            # the start's scaler too: its hyperparameters were fitted on those inputs
+            scaler = copy.deepcopy(start.pipeline[0])
+            sparse[name] = fit_sparse(
+                start.kernel_, X_all, y_all, start.config, settings["sparse"], random_state, scaler
+            )
+        else:
+            m = min(settings["sparse"]["inducing"], len(y_all))
+            sparse[name] = FittedGP(
+                None, start.config, len(y_all), 0.0, status=start.status, kind="sparse", inducing=m
+            )
+        # the start is part of the cost of the sparse model
+        sparse[name].info["start_seconds"] = models[name].info.get(
+            "tuning_seconds", models[name].fit_seconds
+        )
+    return {**sparse, **{f"{name}_exact": models[name] for name in GP_MODELS}}
+
+
 def score_models(
     models: Mapping[str, object],
     X_test: np.ndarray,
@@ -130,7 +181,9 @@ def score_models(
     predict = predict or predict_gp
     rows, seconds = [], {}
     for name, model in models.items():
-        row = {"model": name, "status": model.status, "n_train": model.n_train}
+        row = {"model": name, "model_kind": getattr(model, "kind", "peer")}
+        row["inducing"] = getattr(model, "inducing", None)
+        row.update(status=model.status, n_train=model.n_train)
         row["n_test"] = len(y_test)
         if model.ok:
             start = time.perf_counter()
@@ -141,7 +194,9 @@ def score_models(
             seconds[name] = float("nan")
             row.update(dict.fromkeys(METRIC_COLUMNS, float("nan")))
         rows.append(row)
-    return pd.DataFrame(rows, columns=list(RESULT_COLUMNS)), pd.Series(seconds)
+    frame = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
+    frame["inducing"] = frame["inducing"].astype("Int64")
+    return frame, pd.Series(seconds)
 
 
 def evaluate_method(
@@ -176,11 +231,15 @@ def evaluate_method(
     Returns
     -------
     results : DataFrame
-        one row per model (basic, found, final): ``model, status, n_train,
-        n_test, rmse, mae, r2, nlpd, coverage95``. Deterministic.
+        one row per model (basic, found, final; with more training rows than
+        ``sparse.exact_row_limit`` these are sparse GPs on every row and the
+        exact subsample fits follow as basic_exact, found_exact, final_exact):
+        ``model, model_kind, inducing, status, n_train, n_test, rmse, mae, r2,
+        nlpd, coverage95``. Deterministic.
     timings : DataFrame
         ``model, train_seconds, fit_seconds, predict_seconds``; for ``final``,
-        ``train_seconds`` is the whole tuning, ``fit_seconds`` the kept fit.
+        ``train_seconds`` is the whole tuning, ``fit_seconds`` the kept fit;
+        a sparse model's ``train_seconds`` include its exact start's.
     fitted : dict
         JSON-ready: fitted kernels and log-hyperparameters per model, the
         tuning trace and choice, the subsample size.
@@ -193,24 +252,27 @@ def evaluate_method(
     val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
     X_val, y_val = X_val[val_rows], y_val[val_rows]
 
-    models, trace = fit_models(
+    exact, trace = fit_models(
         kernel_expr, X_train, y_train, X_val, y_val, settings, random_state, alpha
     )
+    models = on_all_rows(exact, X_all, y_all, settings, random_state)
 
     # the test split is read here and nowhere else, after every fit is done
     X_test, y_test = design_matrix(test, feature_columns, target, "test")
     results, predict_seconds = score_models(models, X_test, y_test, settings["predict_chunk"])
 
+    def train_seconds(name):
+        model = models[name]
+        if model.kind == "sparse":
+            return model.info["start_seconds"] + model.fit_seconds
+        return model.info["tuning_seconds"] if name.startswith("final") else model.fit_seconds
+
     timings = pd.DataFrame(
         {
-            "model": list(GP_MODELS),
-            "train_seconds": [
-                models["basic"].fit_seconds,
-                models["found"].fit_seconds,
-                models["final"].info["tuning_seconds"],
-            ],
-            "fit_seconds": [models[m].fit_seconds for m in GP_MODELS],
-            "predict_seconds": [predict_seconds[m] for m in GP_MODELS],
+            "model": list(models),
+            "train_seconds": [train_seconds(m) for m in models],
+            "fit_seconds": [models[m].fit_seconds for m in models],
+            "predict_seconds": [predict_seconds[m] for m in models],
         },
         columns=list(TIMING_COLUMNS),
     )
@@ -222,7 +284,7 @@ def evaluate_method(
         "validation_rows": int(len(y_val)),
         "random_state": random_state,
         "criterion": settings["criterion"],
-        "models": {name: models[name].summary() for name in GP_MODELS},
+        "models": {name: model.summary() for name, model in models.items()},
         "tuning": trace.drop(columns=["chosen"]).to_dict(orient="records"),
         "chosen": models["final"].config.to_dict(),
     }

@@ -9,9 +9,16 @@ fit starts from the final model's tuned hyperparameters and fit options
 multiply the cost by the number of sizes times seeds) and is scored on the
 whole test set.
 
+When the training split has more rows than ``sparse.exact_row_limit``, the
+curve goes on past the exact sizes with sparse GPs (:mod:`wheelgp.sparse`,
+same start and options) at ``learning_curve.sparse_sizes`` and at every
+training row, for the first seed only (each such point costs seconds); the
+``model_kind`` and ``inducing`` columns say which model gave each point.
+
 The thesis plots "what part of the performance can be recreated using the
 given size": here ``fraction_of_full`` = R^2 / R^2_full, with R^2_full the
-mean test R^2 over seeds at the largest size.
+mean test R^2 over seeds at the largest size (every training row when the
+sparse points are there).
 """
 
 from __future__ import annotations
@@ -31,13 +38,23 @@ from wheelgp.gp.fit import (
     FitConfig,
     as_sklearn_kernel,
     fit_gp,
+    fit_sparse,
     jitter_from,
     subsample_rows,
     with_noise_floor,
 )
 
 #: Columns of the tidy learning-curve table.
-CURVE_COLUMNS = ("size", "seed", "status", "r2", "rmse", "fraction_of_full")
+CURVE_COLUMNS = (
+    "size",
+    "seed",
+    "model_kind",
+    "inducing",
+    "status",
+    "r2",
+    "rmse",
+    "fraction_of_full",
+)
 
 
 def final_model_spec(kernel_expr, fitted: Mapping) -> tuple[object, FitConfig, float]:
@@ -62,6 +79,18 @@ def final_model_spec(kernel_expr, fitted: Mapping) -> tuple[object, FitConfig, f
 def curve_sizes(sizes: Sequence[int], n_rows: int) -> list[int]:
     """``sizes`` capped at ``n_rows``, sorted, duplicates removed."""
     return sorted({min(int(s), n_rows) for s in sizes})
+
+
+def sparse_curve_sizes(settings: Mapping, n_rows: int, exact_sizes: Sequence[int]) -> list[int]:
+    """Sizes of the sparse points: none unless ``n_rows`` exceeds ``sparse.exact_row_limit``;
+    then the ``learning_curve.sparse_sizes`` above the exact sizes and below ``n_rows``,
+    and ``n_rows`` itself."""
+    limit = settings["sparse"]["exact_row_limit"]
+    if limit is None or n_rows <= limit:
+        return []
+    largest = max(exact_sizes)
+    inner = {int(s) for s in settings["learning_curve"]["sparse_sizes"] if largest < s < n_rows}
+    return sorted(inner | {n_rows})
 
 
 def learning_curve(
@@ -94,8 +123,8 @@ def learning_curve(
 
     Returns
     -------
-    DataFrame with columns ``size, seed, status, r2, rmse, fraction_of_full``,
-    one row per (size, seed), sorted by size then seed.
+    DataFrame with columns ``size, seed, model_kind, inducing, status, r2, rmse,
+    fraction_of_full``, one row per (size, seed), sorted by size then seed.
     """
     settings = resolve_settings(settings)
     X_train, y_train = design_matrix(train, feature_columns, target, "train")
@@ -104,18 +133,35 @@ def learning_curve(
     config = replace(config, n_restarts=0)
     kernel = as_sklearn_kernel(kernel, X_train.shape[1])
     jitter = jitter_from(alpha)
+    sparse_sizes = sparse_curve_sizes(settings, len(y_train), sizes)
+    chunk = settings["predict_chunk"]
     rows = []
     for seed in range(settings["learning_curve"]["seeds"]):
         order = subsample_rows(
             len(y_train), None, np.random.SeedSequence([random_state, seed]), nested=True
         )
-        for size in sizes:
-            subset = order[:size]
-            model = fit_gp(kernel, X_train[subset], y_train[subset], config, random_state, jitter)
-            row = {"size": size, "seed": seed, "status": model.status}
+        points = [(size, "exact") for size in sizes]
+        if seed == 0:
+            points += [(size, "sparse") for size in sparse_sizes]
+        for size, kind in points:
+            subset = np.sort(order[:size]) if kind == "sparse" else order[:size]
+            if kind == "sparse":
+                model = fit_sparse(
+                    kernel,
+                    X_train[subset],
+                    y_train[subset],
+                    config,
+                    settings["sparse"],
+                    random_state,
+                )
+            else:
+                model = fit_gp(
+                    kernel, X_train[subset], y_train[subset], config, random_state, jitter
+                )
+            row = {"size": size, "seed": seed, "model_kind": kind, "inducing": model.inducing}
+            row["status"] = model.status
             if model.ok:
                 # only the mean is scored; chunking keeps the cross-covariance small
-                chunk = settings["predict_chunk"]
                 mean = np.concatenate(
                     [
                         model.pipeline.predict(X_test[i : i + chunk])
@@ -127,7 +173,8 @@ def learning_curve(
                 row.update(r2=float("nan"), rmse=float("nan"))
             rows.append(row)
     curve = pd.DataFrame(rows)
-    full = curve.loc[curve["size"] == sizes[-1], "r2"].mean()
+    curve["inducing"] = curve["inducing"].astype("Int64")
+    full = curve.loc[curve["size"] == max([*sizes, *sparse_sizes]), "r2"].mean()
     # a non-positive full-size R^2 makes the ratio meaningless (and sign-flipped)
     curve["fraction_of_full"] = curve["r2"] / full if full > 0 else float("nan")
     return curve[list(CURVE_COLUMNS)].sort_values(["size", "seed"], ignore_index=True)

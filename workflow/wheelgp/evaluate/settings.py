@@ -51,8 +51,31 @@ from collections.abc import Mapping
 #:       (median/IQR) or ``"none"``;
 #:     * ``normalize_y``: standardise the target before fitting.
 #: ``learning_curve``
-#:     ``sizes`` of the nested training subsets (capped at the training rows)
-#:     and the number of ``seeds`` (independent subset orders).
+#:     ``sizes`` of the nested training subsets fitted by exact GPs (capped at
+#:     the training rows) and the number of ``seeds`` (independent subset
+#:     orders). When the training split has more rows than
+#:     ``sparse.exact_row_limit``, the curve goes on with sparse GPs at
+#:     ``sparse_sizes`` (those below the training rows) and at every training
+#:     row, for the first seed (a sparse point costs seconds, not
+#:     milliseconds).
+#: ``sparse``
+#:     sparse GPs (SGPR, :mod:`wheelgp.sparse`) where exact ones cannot go.
+#:     ``exact_row_limit``: with more training rows than this, the basic,
+#:     found and final models are refitted on *every* training row as sparse
+#:     GPs, started from the exact fits on ``train_subsample`` rows (which
+#:     stay in the results as ``basic_exact`` ...); ``null`` never does.
+#:     ``inducing``: m, the number of inducing inputs; ``init``: how they are
+#:     chosen (``greedy_variance``, ``kmeans`` or ``random``, seeded);
+#:     ``optimize_inducing``: also optimise them (m x d more parameters);
+#:     ``max_iter``: L-BFGS-B iterations of the bound from that start (each
+#:     costs about 1.2 bound evaluations of O(n m^2)). The default 0 keeps the
+#:     exact fit's hyperparameters (and input scaling) and adds every row to
+#:     the posterior: rows of one run are strongly correlated, and on the
+#:     default study's TerRA-/SCM-like splits 10 iterations of ML-II on all
+#:     rows raised the bound but worsened test RMSE in 4 of 4 cases (e.g.
+#:     TerRA-like, C*RBF(ard)+DotProduct+White, m=256: RMSE 4.46 with 0
+#:     iterations, 6.34 with 10; exact on 600 rows 4.61) at 16 more bound
+#:     evaluations. ``jitter``: relative jitter on K_mm.
 #: ``peers``
 #:     the non-GP regressors of the comparison table: gradient-boosted trees
 #:     (``hgb_*`` are ``HistGradientBoostingRegressor`` arguments), a ridge
@@ -74,6 +97,15 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
     "learning_curve": {
         "sizes": [20, 50, 100, 200, 400],
         "seeds": 3,
+        "sparse_sizes": [2000, 5000],
+    },
+    "sparse": {
+        "exact_row_limit": 2000,
+        "inducing": 256,
+        "init": "greedy_variance",
+        "optimize_inducing": False,
+        "max_iter": 0,
+        "jitter": 1e-6,
     },
     "peers": {
         "hgb_max_iter": 200,
@@ -88,6 +120,8 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
 CRITERIA = ("validation_rmse", "validation_nlpd")
 TUNING_SEARCHES = ("one_at_a_time", "grid")
 INPUT_SCALINGS = ("standard", "robust", "none")
+#: ``wheelgp.sparse.INDUCING_INITS``, repeated so that config checks need no sklearn import.
+SPARSE_INITS = ("greedy_variance", "kmeans", "random")
 
 
 def _merge(defaults: Mapping, given: Mapping, where: str) -> dict:
@@ -172,6 +206,23 @@ def resolve_settings(settings: Mapping | None = None) -> dict:
         if not (_is_int(value) and value >= 2):
             _fail("learning_curve.sizes", "a list of integers >= 2", value)
     _positive_int(curve["seeds"], "learning_curve.seeds")
+    if not isinstance(curve["sparse_sizes"], list | tuple):
+        _fail("learning_curve.sparse_sizes", "a list of integers >= 2", curve["sparse_sizes"])
+    for value in curve["sparse_sizes"]:
+        if not (_is_int(value) and value >= 2):
+            _fail("learning_curve.sparse_sizes", "a list of integers >= 2", value)
+
+    sparse = s["sparse"]
+    _positive_int_or_none(sparse["exact_row_limit"], "sparse.exact_row_limit")
+    _positive_int(sparse["inducing"], "sparse.inducing")
+    if sparse["init"] not in SPARSE_INITS:
+        _fail("sparse.init", f"one of {SPARSE_INITS}", sparse["init"])
+    _boolean(sparse["optimize_inducing"], "sparse.optimize_inducing")
+    if not (_is_int(sparse["max_iter"]) and sparse["max_iter"] >= 0):
+        _fail("sparse.max_iter", "an integer >= 0", sparse["max_iter"])
+    jitter = sparse["jitter"]
+    if not (isinstance(jitter, int | float) and not isinstance(jitter, bool) and jitter >= 0):
+        _fail("sparse.jitter", "a number >= 0", jitter)
 
     peers = s["peers"]
     for key in ("hgb_max_iter", "hgb_max_leaf_nodes"):

@@ -198,6 +198,10 @@ class FittedGP:
     status: str = "ok"
     info: dict = field(default_factory=dict)
     alpha: float = DEFAULT_JITTER[0]
+    #: ``"exact"`` or ``"sparse"`` (SGPR on every training row, see :func:`fit_sparse`)
+    kind: str = "exact"
+    #: m, the number of inducing inputs of a sparse fit (None for an exact one)
+    inducing: int | None = None
 
     @property
     def ok(self) -> bool:
@@ -211,6 +215,8 @@ class FittedGP:
         """JSON-ready description: fitted kernel, log-hyperparameters, LML, options, alpha."""
         out = {
             "status": self.status,
+            "kind": self.kind,
+            "inducing": self.inducing,
             "config": self.config.to_dict(),
             "n_train": self.n_train,
             "convergence_warnings": self.convergence_warnings,
@@ -221,7 +227,9 @@ class FittedGP:
             out["kernel"] = str(gp.kernel_)
             out["theta"] = [float(v) for v in gp.kernel_.theta]
             out["n_hyperparameters"] = int(gp.kernel_.n_dims)
-            out["log_marginal_likelihood"] = float(gp.log_marginal_likelihood_value_)
+            # a sparse fit's value is the collapsed bound, a lower bound of the LML
+            key = "bound" if self.kind == "sparse" else "log_marginal_likelihood"
+            out[key] = float(gp.log_marginal_likelihood_value_)
         return out
 
 
@@ -336,6 +344,62 @@ def fit_gp(
     n_warnings = sum(issubclass(w.category, ConvergenceWarning) for w in caught)
     used = alpha if pipeline is not None else float(jitter[-1])
     return FittedGP(pipeline, config, len(y), seconds, n_warnings, status, alpha=used)
+
+
+def fit_sparse(
+    kernel,
+    X: np.ndarray,
+    y: np.ndarray,
+    config: FitConfig,
+    sparse: Mapping,
+    random_state=0,
+    scaler=None,
+) -> FittedGP:
+    """A sparse GP (SGPR, :mod:`wheelgp.sparse`) on every row of (X, y).
+
+    ``kernel`` (an sklearn kernel or ``KernelExpr``) is the start, typically an
+    exact fit on a subsample (its hyperparameters and bounds); ``config``
+    gives the input scaling and target normalisation (``noise_floor`` is
+    already in the start's bounds; restarts are not used). Inducing inputs,
+    their optimisation and the number of L-BFGS-B iterations come from the
+    ``sparse`` settings (see ``DEFAULT_EVALUATION_SETTINGS``). ``scaler``: an
+    input transformer already fitted with the start (its length scales then
+    mean what they meant there); None fits a new one on (X, y). A numerical
+    failure is returned as a failed fit, not raised.
+
+    Returns
+    -------
+    FittedGP with ``kind="sparse"`` and ``inducing`` = m.
+    """
+    from wheelgp.sparse import SparseGPRegressor
+
+    m = min(int(sparse["inducing"]), len(y))
+    gp = SparseGPRegressor(
+        kernel=as_sklearn_kernel(kernel, X.shape[1]),
+        n_inducing=m,
+        inducing_init=sparse["init"],
+        optimize_inducing=sparse["optimize_inducing"],
+        max_iter=sparse["max_iter"],
+        jitter=sparse["jitter"],
+        normalize_y=config.normalize_y,
+        random_state=random_state,
+    )
+    begin = time.perf_counter()
+    try:
+        if scaler is None:
+            pipeline = Pipeline([("scale", make_scaler(config.input_scaling)), ("gp", gp)])
+            pipeline.fit(X, y)
+        else:
+            # a fitted scaler and a fitted GP make a fitted pipeline (predict needs no fit)
+            pipeline = Pipeline([("scale", scaler), ("gp", gp.fit(scaler.transform(X), y))])
+        status = "ok"
+    except NUMERICAL_ERRORS as error:
+        pipeline, status = None, f"failed: {type(error).__name__}: {error}"
+    seconds = time.perf_counter() - begin
+    info = {} if pipeline is None else {"bound_evaluations": int(gp.n_evaluations_)}
+    return FittedGP(
+        pipeline, config, len(y), seconds, status=status, info=info, kind="sparse", inducing=m
+    )
 
 
 def predict_gp(model: FittedGP, X: np.ndarray, chunk: int = 2000) -> tuple[np.ndarray, np.ndarray]:

@@ -29,7 +29,10 @@ def learning_curve_figure(curves: pd.DataFrame, title: str, score: str = "fracti
     score : ``"fraction_of_full"`` (what the thesis plots) or ``"r2"``.
 
     The x axis is logarithmic (sizes grow geometrically); the band spans the
-    seeds' minimum to maximum, the line is their mean.
+    seeds' minimum to maximum, the line is their mean. Points of sparse GPs
+    (a ``model_kind`` column equal to ``"sparse"``: every training row, one seed)
+    continue the exact curve as a dashed line with square markers, labelled
+    with their number of inducing points.
     """
     if score not in SCORE_LABELS:
         raise ValueError(f"learning curve figure: score must be one of {list(SCORE_LABELS)}")
@@ -42,12 +45,34 @@ def learning_curve_figure(curves: pd.DataFrame, title: str, score: str = "fracti
     )
     for ax, method in zip(axes.flat, methods, strict=False):
         data = curves[curves["method"] == method]
-        stats = data.groupby("size")[score].agg(["mean", "min", "max"]).sort_index()
+        sparse = (
+            data["model_kind"] == "sparse" if "model_kind" in data else np.zeros(len(data), bool)
+        )
+        exact, data_sparse = data[~sparse], data[sparse]
+        stats = exact.groupby("size")[score].agg(["mean", "min", "max"]).sort_index()
         sizes = stats.index.to_numpy(dtype=float)
         ax.fill_between(sizes, stats["min"], stats["max"], alpha=0.25, label="min-max over seeds")
-        ax.plot(sizes, stats["mean"], marker="o", label="mean over seeds")
+        ax.plot(sizes, stats["mean"], marker="o", label="exact GP, mean over seeds")
+        ticks = list(sizes)
+        if len(data_sparse):
+            points = data_sparse.groupby("size")[score].mean().sort_index()
+            xs = np.concatenate([sizes[-1:], points.index.to_numpy(dtype=float)])
+            ys = np.concatenate([stats["mean"].to_numpy()[-1:], points.to_numpy()])
+            m = data_sparse["inducing"].dropna().astype(int).unique()
+            label = "sparse GP" + (
+                f", m = {', '.join(str(v) for v in sorted(m))}" if len(m) else ""
+            )
+            ax.plot(
+                xs[-len(points) - 1 :],
+                ys[-len(points) - 1 :],
+                ls="--",
+                marker="s",
+                color="tab:red",
+                label=label,
+            )
+            ticks += list(points.index.to_numpy(dtype=float))
         ax.set_xscale("log")
-        ax.set_xticks(sizes, [f"{int(v)}" for v in sizes])
+        ax.set_xticks(ticks, [f"{int(v)}" for v in ticks])
         ax.xaxis.set_minor_locator(NullLocator())
         ax.set_title(method)
         ax.set_xlabel("training-set size")

@@ -1,0 +1,114 @@
+"""Sparse GPs in the evaluation stage: the model-kind switch, results and learning curves."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, one_blas_thread, splits  # noqa: F401
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, DotProduct, WhiteKernel
+
+from wheelgp.evaluate import evaluate_method, learning_curve, resolve_settings
+from wheelgp.evaluate.settings import SPARSE_INITS
+from wheelgp.sparse import INDUCING_INITS
+
+SPARSE = {"exact_row_limit": 100, "inducing": 16, "max_iter": 5}
+SETTINGS = {**FAST_SETTINGS, "sparse": SPARSE}
+
+
+def found_kernel():
+    return ConstantKernel() * RBF(np.ones(len(FEATURES))) + DotProduct() + WhiteKernel()
+
+
+@pytest.fixture(scope="module")
+def evaluated():
+    train, validation, test = splits()  # 120 training rows, above the limit of 100
+    return evaluate_method(found_kernel(), train, validation, test, FEATURES, TARGET, SETTINGS)
+
+
+def test_above_the_row_limit_the_models_are_sparse_on_every_training_row(evaluated):
+    results, _, fitted = evaluated
+    by_model = results.set_index("model")
+    for name in ("basic", "found", "final"):
+        assert by_model.loc[name, "model_kind"] == "sparse"
+        assert by_model.loc[name, "inducing"] == 16
+        assert by_model.loc[name, "n_train"] == 120
+        assert fitted["models"][name]["kind"] == "sparse"
+    assert np.isfinite(by_model.loc[["basic", "found", "final"], "nlpd"]).all()
+
+
+def test_the_exact_subsample_models_stay_in_the_results_for_the_comparison(evaluated):
+    results, timings, _ = evaluated
+    exact = results[results["model"].str.endswith("_exact")].set_index("model")
+    assert list(exact.index) == ["basic_exact", "found_exact", "final_exact"]
+    assert (exact["model_kind"] == "exact").all() and exact["inducing"].isna().all()
+    assert (exact["n_train"] == 60).all()
+    assert list(timings["model"]) == list(results["model"])
+
+
+def test_a_sparse_model_costs_its_exact_start_plus_its_own_fit(evaluated):
+    _, timings, _ = evaluated
+    t = timings.set_index("model")
+    assert t.loc["found", "train_seconds"] > t.loc["found_exact", "fit_seconds"]
+    assert t.loc["found", "train_seconds"] > t.loc["found", "fit_seconds"]
+
+
+def test_at_or_below_the_row_limit_only_exact_models_are_fitted():
+    train, validation, test = splits()
+    settings = {**FAST_SETTINGS, "sparse": {**SPARSE, "exact_row_limit": 120}}
+    results, _, _ = evaluate_method(
+        found_kernel(), train, validation, test, FEATURES, TARGET, settings
+    )
+    assert list(results["model"]) == ["basic", "found", "final"]
+    assert (results["model_kind"] == "exact").all() and results["inducing"].isna().all()
+
+
+def test_sparse_results_are_deterministic(evaluated):
+    train, validation, test = splits()
+    again, _, _ = evaluate_method(
+        found_kernel(), train, validation, test, FEATURES, TARGET, SETTINGS
+    )
+    pd.testing.assert_frame_equal(evaluated[0], again)
+
+
+def test_learning_curve_goes_on_to_every_training_row_with_a_sparse_point():
+    train, _, test = splits()
+    settings = {
+        **SETTINGS,
+        "learning_curve": {"sizes": [10, 30], "seeds": 2, "sparse_sizes": [20, 90, 500]},
+    }
+    curve = learning_curve(found_kernel(), train, test, FEATURES, TARGET, settings)
+    sparse = curve[curve["model_kind"] == "sparse"]
+    # sparse sizes above the exact ones and below the rows, then every row; first seed only
+    assert list(sparse["size"]) == [90, 120] and (sparse["seed"] == 0).all()
+    assert (sparse["inducing"] == 16).all()
+    assert list(curve.loc[curve["model_kind"] == "exact", "size"]) == [10, 10, 30, 30]
+    full = curve.loc[curve["size"] == 120, "fraction_of_full"]
+    assert full.iloc[0] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("override", "key"),
+    [
+        ({"sparse": {"init": "farthest"}}, "sparse.init"),
+        ({"sparse": {"inducing": 0}}, "sparse.inducing"),
+        ({"sparse": {"max_iter": -1}}, "sparse.max_iter"),
+        ({"sparse": {"exact_row_limit": 1.5}}, "sparse.exact_row_limit"),
+        ({"learning_curve": {"sparse_sizes": [1]}}, "learning_curve.sparse_sizes"),
+    ],
+)
+def test_bad_sparse_settings_name_the_key(override, key):
+    with pytest.raises(ValueError, match=key.replace(".", r"\.")):
+        resolve_settings(override)
+
+
+def test_settings_know_the_same_inducing_initialisations_as_the_library():
+    assert SPARSE_INITS == INDUCING_INITS
+
+
+def test_without_iterations_a_sparse_model_keeps_its_exact_start_and_its_input_scaling():
+    train, validation, test = splits()
+    settings = {**FAST_SETTINGS, "sparse": {**SPARSE, "max_iter": 0}}
+    _, _, fitted = evaluate_method(
+        found_kernel(), train, validation, test, FEATURES, TARGET, settings
+    )
+    for name in ("basic", "found", "final"):
+        assert fitted["models"][name]["theta"] == fitted["models"][f"{name}_exact"]["theta"]
