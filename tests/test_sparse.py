@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from wheelgp.gp import FastGaussianProcessRegressor, fast_log_marginal_likelihood
+from wheelgp.gp import cross_covariance as registry_cross
 from wheelgp.kernels import parse_kernel
 from wheelgp.sparse import INDUCING_INITS, SparseGPRegressor, initial_inducing, sgpr_bound
 from wheelgp.sparse.covariance import cross_covariance
@@ -49,6 +50,19 @@ def test_cross_covariance_equals_sklearn_kernel_and_splits_off_the_noise(text):
     np.testing.assert_allclose(node.K, kernel(X, Z), rtol=1e-12, atol=1e-12)
     # k(x, x) = noise-free variance + white noise
     np.testing.assert_allclose(node.D + node.N, kernel.diag(X), rtol=1e-12)
+
+
+@pytest.mark.parametrize("text", KERNELS)
+def test_contractions_equal_the_registry_cross_covariance_derivatives(text):
+    # the sparse GP contracts the registry's derivatives instead of storing the n×m×θ tensor
+    X, _, rng = _data()
+    Z = rng.normal(size=(7, 3))
+    kernel = _kernel(text, rng)
+    K, dK = registry_cross(kernel, X, Z, eval_gradient=True)
+    W = rng.normal(size=K.shape)
+    node = cross_covariance(kernel, X, Z)
+    np.testing.assert_allclose(node.K, K, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(node.grad(W, None, 0.0), np.einsum("ij,ijk->k", W, dK), rtol=1e-10)
 
 
 @pytest.mark.parametrize("text", KERNELS)
