@@ -27,6 +27,7 @@ include: "workflow/rules/eda.smk"
 include: "workflow/rules/search.smk"
 include: "workflow/rules/evaluate.smk"
 include: "workflow/rules/tables.smk"
+include: "workflow/rules/multifidelity.smk"
 
 
 rule all:

@@ -57,3 +57,11 @@ search:
 evaluate:
   seed: 0
   settings: {}
+
+multifidelity:               # TerRA-like runs inform the SCM-like model (config/README.md)
+  pairs:
+    - {low: terra, high: scm}  # same scenario seed: run i of both is one scenario
+  high_runs: [5, 10, 20]     # reduced curve (time budget); config/multifidelity.yaml has the full one
+  seeds: 2                   # subset draws per size
+  train_subsample: 300       # GP rows per fit (exact GPs are cubic in it)
+  nargp_samples: 16          # Monte Carlo draws of the low-fidelity posterior per NARGP prediction

@@ -31,3 +31,12 @@ evaluate:
     tuning: {n_restarts: [0], input_scaling: [standard]}
     learning_curve: {sizes: [20, 50, 100], seeds: 2, sparse_sizes: []}
     sparse: {exact_row_limit: 500, inducing: 32}   # exercises the sparse path at little cost
+
+multifidelity:               # one tiny curve: checks the stage's wiring
+  pairs: [{low: terra, high: scm}]
+  high_runs: [2, all]
+  seeds: 1
+  train_subsample: 100
+  nargp_samples: 4
+  hgb_max_iter: 30
+  n_bootstrap: 200

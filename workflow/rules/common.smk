@@ -20,6 +20,8 @@ except ConfigError as error:
 DATASETS = sorted(config["datasets"])
 METHODS = sorted(config["search"]["methods"])
 REPEATS = [str(r) for r in range(config["split"]["repeats"])]
+MULTIFIDELITY_PAIRS = config["multifidelity"]["pairs"]
+MULTIFIDELITY_LOW = {pair["high"]: pair["low"] for pair in MULTIFIDELITY_PAIRS}
 #: Exploratory figures of the whole dataset (all rows: descriptive, no decision made on them).
 DATASET_FIGURES = ["density"]
 #: Exploratory figures of one split repeat (they show the training/validation runs).
@@ -181,11 +183,68 @@ def benchmark_files():
         first = REPEATS[0]
         files += [repeat_benchmark("plot_tsne", f"{d}d", name, first) for d in (2, 3)]
         files += [repeat_benchmark("learning_curve", m, name, first) for m in METHODS]
+        if name in MULTIFIDELITY_LOW:
+            files.append(repeat_benchmark("multifidelity", None, name, first))
         for r in REPEATS:
             files.append(repeat_benchmark("evaluate_peers", None, name, r))
             for rule_name in ("search", "evaluate"):
                 files += [repeat_benchmark(rule_name, m, name, r) for m in METHODS]
     return files
+
+
+def multifidelity_kernel_methods():
+    """The search methods whose kernels the multi-fidelity stage chooses from."""
+    kernel = config["multifidelity"]["kernel"]
+    return METHODS if kernel == "best" else [kernel]
+
+
+def multifidelity_inputs(wildcards):
+    """Named inputs of one pair and repeat: both fidelities' splits, features and kernels."""
+    high, low = wildcards.dataset, MULTIFIDELITY_LOW[wildcards.dataset]
+    r = wildcards.repeat
+    inputs = {}
+    for prefix, name, splits in (
+        ("high", high, ("train", "validation", "test")),
+        ("low", low, ("train",)),
+    ):
+        for s in splits:
+            inputs[f"{prefix}_{s}"] = repeat_path(f"split/{s}.parquet", name, r)
+        inputs[f"{prefix}_assignment"] = repeat_path("split/assignment.parquet", name, r)
+        inputs[f"{prefix}_features"] = repeat_path("features/features.json", name, r)
+        methods = multifidelity_kernel_methods()
+        inputs[f"{prefix}_kernels"] = [
+            repeat_path(f"search/{m}/kernel.json", name, r) for m in methods
+        ]
+        inputs[f"{prefix}_infos"] = [
+            repeat_path(f"search/{m}/info.json", name, r) for m in methods
+        ]
+    return inputs
+
+
+def multifidelity_cost_datasets():
+    """The simulated datasets of the pairs whose measured cost.json is needed."""
+    names = {n for pair in MULTIFIDELITY_PAIRS for n in (pair["low"], pair["high"])}
+    given = config["multifidelity"]["cost_per_run"]
+    return sorted(
+        n for n in names if dataset_source(n) == "simulate" and n not in given
+    )
+
+
+def multifidelity_figure(name, repeat="{repeat}"):
+    """``results/multifidelity/repeat_<r>/<name>``: a cross-pair output of one repeat."""
+    return f"results/multifidelity/{repeat_dir(repeat)}/{name}"
+
+
+def multifidelity_report_inputs(wildcards):
+    return {
+        "per_run": [
+            repeat_path("multifidelity/per_run.parquet", pair["high"], wildcards.repeat)
+            for pair in MULTIFIDELITY_PAIRS
+        ],
+        "costs": [
+            f"results/{n}/simulate/cost.json" for n in multifidelity_cost_datasets()
+        ],
+    }
 
 
 def get_final_output():
@@ -215,4 +274,11 @@ def get_final_output():
             outputs.append(repeat_path("figures/comparison.png", name, r))
     outputs += [repeat_table("overall.md", r) for r in REPEATS]
     outputs += ["results/tables/overall.md", "results/tables/benchmarks.md"]
+    if MULTIFIDELITY_PAIRS:
+        # repeat 0 only: the curve refits every model at every size and seed
+        outputs += [
+            repeat_table("multifidelity.md", REPEATS[0]),
+            multifidelity_figure("figures/runs.png", REPEATS[0]),
+            multifidelity_figure("figures/cost.png", REPEATS[0]),
+        ]
     return outputs

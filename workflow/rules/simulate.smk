@@ -1,6 +1,7 @@
 rule simulate:
     output:
         runs=directory("data/simulated/{dataset}"),
+        cost="results/{dataset}/simulate/cost.json",
     log:
         "logs/simulate/{dataset}.log",
     benchmark:

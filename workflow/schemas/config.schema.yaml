@@ -177,4 +177,53 @@ properties:
         type: object
         default: {}
         description: settings checked against wheelgp.evaluate.DEFAULT_EVALUATION_SETTINGS
+  multifidelity:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: multi-fidelity surrogates (wheelgp.multifidelity); see config/README.md
+    properties:
+      pairs:
+        type: array
+        default: []
+        description: "[{low: <dataset>, high: <dataset>}]: low-fidelity runs inform the high-fidelity model; empty = no stage"
+        items:
+          type: object
+          additionalProperties: false
+          properties:
+            low: {type: string}
+            high: {type: string}
+          required: [low, high]
+      models:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [single_gp, ar1, nargp, hgb, hgb_with_low]}
+        default: [single_gp, ar1, nargp, hgb, hgb_with_low]
+      high_runs:
+        type: array
+        minItems: 1
+        items:
+          oneOf:
+            - {type: integer, minimum: 2}
+            - {const: all}
+        default: [5, 10, 20, 40, all]
+        description: sizes of the nested subsets of high-fidelity training runs ("all" = every one)
+      seeds: {$ref: "#/definitions/positive_int", default: 3}
+      seed: {type: integer, minimum: 0, default: 0}
+      kernel:
+        type: string
+        default: best
+        description: "search method whose kernels are used: best = lowest validation RMSE of its chosen kernel, per dataset"
+      train_subsample: {$ref: "#/definitions/positive_int", default: 600}
+      nargp_samples: {$ref: "#/definitions/positive_int", default: 32}
+      rho: {enum: [constant, linear], default: constant}
+      n_restarts: {type: integer, minimum: 0, default: 0}
+      hgb_max_iter: {$ref: "#/definitions/positive_int", default: 200}
+      n_bootstrap: {$ref: "#/definitions/positive_int", default: 2000}
+      cost_per_run:
+        type: object
+        default: {}
+        additionalProperties: {type: number, exclusiveMinimum: 0}
+        description: "simulator seconds per run by dataset; required for datasets that are not simulated"
 required: [datasets]

@@ -2,6 +2,7 @@
 
 Expects:
     output.runs      the dataset folder (``directory()``), or the list of its run files
+    output.cost      JSON: seconds per run measured in this job (wheelgp.multifidelity.cost)
     params.fidelity, params.n_runs, params.seed, params.soil_mode, params.fmt, params.n_steps
     threads          worker processes
     log[0]
@@ -9,7 +10,9 @@ Expects:
 
 from pathlib import Path
 
+from wheelgp.io import write_json
 from wheelgp.logs import log_to
+from wheelgp.multifidelity.cost import SimulationClock
 from wheelgp.simulate import run_file_name, write_dataset
 
 log = log_to(snakemake.log[0], "simulate")
@@ -26,6 +29,7 @@ else:
         raise ValueError(f"simulate: declared run files span several folders: {sorted(folders)}")
     (out_dir,) = folders
 
+clock = SimulationClock()
 written = write_dataset(
     out_dir,
     fidelity=p.fidelity,
@@ -44,3 +48,4 @@ if sorted(written) != sorted(declared):
         f"simulate: written files differ from the declared outputs: "
         f"missing {missing[:5]}, unexpected {extra[:5]}"
     )
+write_json(clock.cost(p.fidelity, int(p.n_runs), snakemake.threads), snakemake.output.cost)

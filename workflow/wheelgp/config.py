@@ -77,7 +77,48 @@ def validate_config(config: dict, schema_path: str | Path = SCHEMA_PATH) -> dict
         raise ConfigError(_describe(error))
     _check_split(config["split"])
     _check_method_settings(config)
+    _check_multifidelity(config)
     return config
+
+
+def _check_multifidelity(config: dict) -> None:
+    """Pairs name existing, paired datasets; every paired dataset has a cost per run."""
+    from wheelgp.multifidelity.pairing import PairingError, check_pair_config
+
+    block = config["multifidelity"]
+    datasets = config["datasets"]
+    if block["pairs"] and config["model"]["inputs"] != "features":
+        raise ConfigError(
+            "config: multifidelity.pairs needs model.inputs: features (each fidelity's "
+            "principal components are different inputs, so one GP cannot feed the other)"
+        )
+    seen = set()
+    for i, pair in enumerate(block["pairs"]):
+        try:
+            check_pair_config(pair["low"], pair["high"], datasets)
+        except PairingError as error:
+            raise ConfigError(f"config: multifidelity.pairs.{i}: {error}") from None
+        if pair["high"] in seen:
+            raise ConfigError(
+                f"config: multifidelity.pairs.{i}: {pair['high']!r} is the high fidelity of "
+                "two pairs (one low fidelity per high-fidelity dataset)"
+            )
+        seen.add(pair["high"])
+        for name in (pair["low"], pair["high"]):
+            if "simulate" not in datasets[name] and name not in block["cost_per_run"]:
+                raise ConfigError(
+                    f"config: multifidelity.cost_per_run.{name} is required: {name} is not "
+                    "simulated, so its seconds per run cannot be measured"
+                )
+    methods = config["search"]["methods"]
+    if block["kernel"] != "best" and block["kernel"] not in methods:
+        raise ConfigError(
+            f"config: multifidelity.kernel: {block['kernel']!r} is not 'best' or a search "
+            f"method (search.methods: {', '.join(sorted(methods))})"
+        )
+    unknown = sorted(set(block["cost_per_run"]) - set(datasets))
+    if unknown:
+        raise ConfigError(f"config: multifidelity.cost_per_run.{unknown[0]}: no such dataset")
 
 
 def _check_split(split: dict) -> None:

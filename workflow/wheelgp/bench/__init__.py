@@ -15,5 +15,7 @@ imported by the pipeline:
 * ``python -m wheelgp.bench.sparse``: our sparse GP (SGPR) against GPyTorch's
   on the same rows, kernel and inducing points (needs ``workflow/envs/bench.txt``);
 * ``python -m wheelgp.bench.sparse_study``: sparse GPs on every training row
-  against the exact subsample models and HGB on default-study data.
+  against the exact subsample models and HGB on default-study data;
+* ``python -m wheelgp.bench.multifidelity``: the multi-fidelity stage's AR1
+  beside emukit's linear multi-fidelity model on the same split.
 """

@@ -33,7 +33,7 @@ with :math:`\hat W = \alpha\alpha^\top - (2\,\mathrm{triu}(K^{-1}) - \mathrm{dia
 Supported kernels: sums and products of ``RBF``, ``Matern`` (ν = 1/2, 3/2,
 5/2, ∞; isotropic or ARD), ``RationalQuadratic``, ``ExpSineSquared``,
 ``DotProduct``, ``ConstantKernel``, ``WhiteKernel`` and
-:class:`~wheelgp.kernels.OnDimension` wrappers of them. Anything else (and
+:class:`~wheelgp.kernels.OnDimension` / :class:`~wheelgp.kernels.OnColumns` wrappers of them. Anything else (and
 multi-output targets) falls back to sklearn's own computation, so
 :class:`FastGaussianProcessRegressor` is a drop-in replacement.
 """
@@ -254,12 +254,14 @@ class _Distances:
             if metric == "euclidean":
                 self._cache[key] = np.sqrt(self.get(dim, "sqeuclidean"))
             else:
-                Xd = self.X if dim is None else self.X[:, [dim]]
-                self._cache[key] = squareform(pdist(Xd, metric="sqeuclidean"))
+                self._cache[key] = squareform(pdist(self.inputs(dim), metric="sqeuclidean"))
         return self._cache[key]
 
     def inputs(self, dim):
-        return self.X if dim is None else self.X[:, [dim]]
+        """X, one column ``dim`` of it, or the columns of a tuple ``dim`` (``OnColumns``)."""
+        if dim is None:
+            return self.X
+        return self.X[:, list(dim) if isinstance(dim, tuple) else [dim]]
 
 
 class _Node:
@@ -445,7 +447,8 @@ def _build(kernel, dist, dim, n) -> _Node:
     if isinstance(kernel, OnDimension):
         if dim is not None:
             raise _Unsupported("nested OnDimension")
-        return _build(kernel.kernel, dist, int(kernel.dim), n)
+        dim = kernel.dim if isinstance(kernel.dim, tuple) else int(kernel.dim)
+        return _build(kernel.kernel, dist, dim, n)
     spec = _fast_spec(kernel)
     if spec.family == "stationary":
         return _StationaryNode(kernel, dist, dim, spec)

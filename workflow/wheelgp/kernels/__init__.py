@@ -16,7 +16,7 @@ from wheelgp.kernels.expr import (
     base_kernel_name,
     parse_kernel,
 )
-from wheelgp.kernels.on_dimension import OnDimension
+from wheelgp.kernels.on_dimension import OnColumns, OnDimension
 from wheelgp.kernels.registry import REGISTRY, BaseKernelSpec, get_spec, spec_of
 
 __all__ = [
@@ -26,6 +26,7 @@ __all__ = [
     "DEFAULT_BOUNDS",
     "Base",
     "KernelExpr",
+    "OnColumns",
     "OnDimension",
     "Product",
     "Sum",

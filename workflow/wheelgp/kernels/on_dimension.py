@@ -90,3 +90,53 @@ class OnDimension(Kernel):
 
     def __repr__(self):
         return f"OnDimension({self.kernel!r}, dim={self.dim})"
+
+
+class OnColumns(OnDimension):
+    r"""The kernel ``kernel`` evaluated on the input columns ``columns`` only.
+
+    .. math::
+        k(x, x') = k_\text{inner}(x_C, x'_C), \qquad C = \text{columns}
+
+    A multi-fidelity GP works on inputs augmented with the low-fidelity
+    prediction, ``z = (x, f_low(x))``; a kernel found on ``x`` (isotropic or
+    ARD over all of ``x``) is put back on the ``x`` columns of ``z`` with this
+    wrapper. The fast likelihood of :mod:`wheelgp.gp` handles it like
+    :class:`OnDimension` (``dim`` is the tuple of columns).
+
+    Parameters
+    ----------
+    kernel : Kernel
+        The wrapped kernel; it sees inputs of shape (n_samples, len(columns)).
+    columns : sequence of int
+        Zero-based column indices of ``X``, in the order the kernel sees them.
+    """
+
+    def __init__(self, kernel, columns):
+        # stored as given: sklearn's clone checks that __init__ keeps its arguments
+        self.kernel = kernel
+        self.columns = columns
+        if len(columns) == 0:
+            raise ValueError("OnColumns needs at least one column")
+
+    @property
+    def dim(self):
+        return tuple(int(c) for c in self.columns)
+
+    def get_params(self, deep=True):
+        params = dict(kernel=self.kernel, columns=self.columns)
+        if deep:
+            params.update(("kernel__" + k, v) for k, v in self.kernel.get_params().items())
+        return params
+
+    def _column(self, X):
+        X = np.asarray(X)
+        if X.ndim != 2 or max(self.dim) >= X.shape[1]:
+            raise ValueError(
+                f"OnColumns(columns={self.dim}) needs X with more than {max(self.dim)}"
+                f" columns, got shape {X.shape}"
+            )
+        return X[:, list(self.dim)]
+
+    def __repr__(self):
+        return f"OnColumns({self.kernel!r}, columns={self.dim})"

@@ -1,0 +1,277 @@
+"""The multi-fidelity curve of one (low, high) dataset pair.
+
+For each seed, the high-fidelity training runs are put in a seeded order and
+the first ``n`` of them (``n`` in ``high_runs``) train every model: nested
+subsets. The low fidelity always gets all of its training runs except the
+scenarios of the high-fidelity test runs. Every model is scored on every
+high-fidelity test run; the result is a per-run table that
+:func:`wheelgp.multifidelity.intervals.curve_table` turns into the curve with
+by-run bootstrap intervals.
+
+Models (:data:`MODELS`):
+
+* ``single_gp``: the high-fidelity GP alone, with the high-fidelity search
+  kernel (the reference of every difference);
+* ``ar1``, ``nargp``: :mod:`wheelgp.multifidelity.models`;
+* ``hgb``: tuned gradient-boosted trees on the same high-fidelity runs;
+* ``hgb_with_low``: the same, with the low-fidelity GP's prediction as an
+  extra input (a tree-based multi-fidelity peer).
+
+GP models are fitted on a seeded subsample of ``train_subsample`` rows of the
+chosen runs (exact GPs are cubic in the rows); the trees see every row. No
+function here reads a test run before every model of a point is fitted.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy.stats import norm
+
+from wheelgp.contract import RUN_ID
+from wheelgp.evaluate.metrics import INTERVAL_PROBABILITY
+from wheelgp.evaluate.models import (
+    PROTOCOL,
+    design_matrix,
+    fit_gp,
+    predict_gp,
+    subsample_rows,
+)
+from wheelgp.evaluate.peers import predict_peer
+from wheelgp.multifidelity.intervals import PER_RUN_COLUMNS
+from wheelgp.multifidelity.models import AR1, NARGP, LowFidelityGP, as_expr, augment
+from wheelgp.multifidelity.pairing import (
+    PairingError,
+    check_paired_runs,
+    low_fidelity_runs,
+    nested_run_subsets,
+    pair_label,
+    resolve_sizes,
+)
+from wheelgp.multifidelity.peers import fit_tuned_hgb
+
+#: Models of the curve, in table order; ``single_gp`` is the reference.
+MODELS = ("single_gp", "ar1", "nargp", "hgb", "hgb_with_low")
+REFERENCE = "single_gp"
+#: Models that use the low-fidelity runs (their cost includes them).
+USES_LOW = ("ar1", "nargp", "hgb_with_low")
+#: Defaults of the curve settings (the config's ``multifidelity`` block).
+DEFAULT_CURVE_SETTINGS = {
+    "models": list(MODELS),
+    "high_runs": [5, 10, 20, 40, "all"],
+    "seeds": 3,
+    "seed": 0,
+    "train_subsample": 600,
+    "nargp_samples": 32,
+    "rho": "constant",
+    "n_restarts": 0,
+    "hgb_max_iter": 200,
+}
+
+
+@dataclass
+class Fidelity:
+    """One dataset of the pair: its splits (the low fidelity needs ``train`` only),
+    feature columns, target, search kernel and the ids of all its runs."""
+
+    name: str
+    train: pd.DataFrame
+    features: Sequence[str]
+    target: str
+    kernel: object
+    run_ids: Sequence
+    validation: pd.DataFrame | None = None
+    test: pd.DataFrame | None = None
+
+
+def per_run_scores(
+    run_ids: np.ndarray, y: np.ndarray, mean: np.ndarray, std: np.ndarray
+) -> pd.DataFrame:
+    """Per test run: rows, sum of squared errors, sum of NLPD terms, rows in the 95 % interval."""
+    z = norm.ppf(0.5 + INTERVAL_PROBABILITY / 2.0)
+    frame = pd.DataFrame(
+        {
+            RUN_ID: run_ids,
+            "n_rows": 1,
+            "sse": (y - mean) ** 2,
+            "nlpd_sum": 0.5 * np.log(2.0 * np.pi * std**2) + 0.5 * (y - mean) ** 2 / std**2,
+            "inside95": (np.abs(y - mean) <= z * std).astype(float),
+        }
+    )
+    return frame.groupby(RUN_ID, sort=True).sum().reset_index()
+
+
+def _low_features_of(high_table: pd.DataFrame, low: Fidelity, high: Fidelity, split: str):
+    missing = [c for c in low.features if c not in high_table.columns]
+    if missing:
+        raise PairingError(
+            f"{pair_label(low.name, high.name)}: the low-fidelity GP's input(s) {missing} are "
+            f"not columns of the {high.name} {split} split (its features: {list(high.features)})"
+        )
+    return high_table[list(low.features)].to_numpy(dtype=float)
+
+
+def multifidelity_curve(
+    low: Fidelity,
+    high: Fidelity,
+    settings: Mapping | None = None,
+    random_state: int = 0,
+    log=None,
+) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, dict]:
+    """Fit and score every model at every (seed, number of high-fidelity runs).
+
+    Returns
+    -------
+    per_run : DataFrame with :data:`~wheelgp.multifidelity.intervals.PER_RUN_COLUMNS`
+        plus ``n_low_runs``; deterministic.
+    rho : DataFrame ``seed, n_high_runs, rho, rho_std`` of every AR1 fit.
+    timings : DataFrame ``model, n_high_runs, seed, fit_seconds, predict_seconds``.
+    fitted : dict, JSON-ready: low-fidelity GP, kernels, run counts.
+    """
+    s = {**DEFAULT_CURVE_SETTINGS, **(settings or {})}
+    unknown = [m for m in s["models"] if m not in MODELS]
+    if unknown:
+        raise ValueError(f"multifidelity: unknown model(s) {unknown} (known: {', '.join(MODELS)})")
+    info = log or (lambda message: None)
+    check_paired_runs(low.name, high.name, low.run_ids, high.run_ids)
+    config = PROTOCOL if not s["n_restarts"] else PROTOCOL.__class__(n_restarts=s["n_restarts"])
+
+    # low fidelity: every training run but the high-fidelity test scenarios
+    test_runs = sorted(high.test[RUN_ID].unique())
+    low_runs = low_fidelity_runs(low.train[RUN_ID].unique(), test_runs)
+    low_rows = low.train[low.train[RUN_ID].isin(low_runs)].reset_index(drop=True)
+    X_low, y_low = design_matrix(low_rows, low.features, low.target, f"{low.name} train")
+    picked = subsample_rows(len(y_low), s["train_subsample"], random_state)
+    start = time.perf_counter()
+    low_gp = LowFidelityGP.fit(low.kernel, X_low[picked], y_low[picked], config, random_state)
+    info(f"low fidelity {low.name}: {len(low_runs)} runs, GP on {len(picked)} rows")
+    low_seconds = time.perf_counter() - start
+
+    splits = {}
+    for split in ("train", "validation", "test"):
+        table = getattr(high, split)
+        X, y = design_matrix(table, high.features, high.target, f"{high.name} {split}")
+        mean, var = low_gp.predict(_low_features_of(table, low, high, split))
+        splits[split] = (table[RUN_ID].to_numpy(), X, y, mean, var)
+    train_runs, X_tr, y_tr, m_tr, _ = splits["train"]
+    _, X_val, y_val, m_val, _ = splits["validation"]
+    test_ids, X_te, y_te, m_te, v_te = splits["test"]
+    sizes = resolve_sizes(s["high_runs"], len(set(train_runs)))
+
+    scores, rho_rows, timing_rows = [], [], []
+    for seed in range(int(s["seeds"])):
+        subsets = nested_run_subsets(train_runs, sizes, seed, random_state)
+        for size, runs in subsets.items():
+            rows = np.flatnonzero(np.isin(train_runs, runs))
+            gp_rows = rows[subsample_rows(len(rows), s["train_subsample"], [random_state, seed])]
+            X, y, m = X_tr[gp_rows], y_tr[gp_rows], m_tr[gp_rows]
+            fitters = {
+                "single_gp": lambda: fit_gp(as_expr(high.kernel), X, y, config, random_state),
+                "ar1": lambda: AR1(high.kernel, s["rho"], config, random_state).fit(X, y, m),
+                "nargp": lambda: NARGP(
+                    high.kernel, s["nargp_samples"], config, random_state
+                ).fit(X, y, m),
+                "hgb": lambda: fit_tuned_hgb(
+                    X_tr[rows], y_tr[rows], X_val, y_val, random_state, s["hgb_max_iter"]
+                ),
+                "hgb_with_low": lambda: fit_tuned_hgb(
+                    augment(X_tr[rows], m_tr[rows]),
+                    y_tr[rows],
+                    augment(X_val, m_val),
+                    y_val,
+                    random_state,
+                    s["hgb_max_iter"],
+                ),
+            }
+            for name in s["models"]:
+                start = time.perf_counter()
+                try:
+                    model = fitters[name]()
+                    status = "ok"
+                    if name == "single_gp" and not model.ok:
+                        status = model.status
+                except (RuntimeError, np.linalg.LinAlgError, ValueError) as error:
+                    model, status = None, f"failed: {error}"
+                fit_seconds = time.perf_counter() - start
+                # the test runs are read only here, after the point's model is fitted
+                start = time.perf_counter()
+                if status != "ok":
+                    nan = np.full(len(y_te), np.nan)
+                    mean, std = nan, nan
+                elif name == "single_gp":
+                    mean, std = predict_gp(model, X_te)
+                elif name in ("ar1", "nargp"):
+                    mean, std = model.predict(X_te, m_te, v_te)
+                elif name == "hgb":
+                    mean, std = predict_peer(model, X_te)
+                else:
+                    mean, std = predict_peer(model, augment(X_te, m_te))
+                frame = per_run_scores(test_ids, y_te, mean, std)
+                frame.insert(0, "model", name)
+                frame.insert(1, "n_high_runs", size)
+                frame.insert(2, "seed", seed)
+                frame.insert(4, "status", status)
+                scores.append(frame)
+                timing_rows.append(
+                    {
+                        "model": name,
+                        "n_high_runs": size,
+                        "seed": seed,
+                        "fit_seconds": fit_seconds,
+                        "predict_seconds": time.perf_counter() - start,
+                    }
+                )
+                if name == "ar1" and status == "ok":
+                    rho, rho_std = model.rho_posterior()
+                    rho_rows.append(
+                        {
+                            "seed": seed,
+                            "n_high_runs": size,
+                            "rho": float(rho[0]),
+                            "rho_std": float(rho_std[0]),
+                        }
+                    )
+            info(f"seed {seed}, {size} {high.name} runs: done")
+
+    per_run = pd.concat(scores, ignore_index=True)[list(PER_RUN_COLUMNS)]
+    per_run["n_low_runs"] = np.where(per_run["model"].isin(USES_LOW), len(low_runs), 0)
+    order = {m: i for i, m in enumerate(MODELS)}
+    per_run = per_run.sort_values(
+        ["model", "n_high_runs", "seed", RUN_ID], key=lambda c: c.map(order) if c.name == "model" else c
+    ).reset_index(drop=True)
+    rho = pd.DataFrame(rho_rows, columns=["seed", "n_high_runs", "rho", "rho_std"])
+    timings = pd.DataFrame(timing_rows)
+    timings.loc[len(timings)] = {
+        "model": "low_fidelity_gp",
+        "n_high_runs": 0,
+        "seed": -1,
+        "fit_seconds": low_seconds,
+        "predict_seconds": float("nan"),
+    }
+    fitted = {
+        "low": low.name,
+        "high": high.name,
+        "low_kernel": str(low_gp.model.kernel_),
+        "high_kernel": str(as_expr(high.kernel)),
+        "low_gp": low_gp.model.summary(),
+        "n_low_runs": len(low_runs),
+        "n_low_rows": int(len(picked)),
+        "n_high_train_runs": len(set(train_runs)),
+        "high_test_runs": [str(r) for r in test_runs],
+        "sizes": sizes,
+        "settings": s,
+    }
+    return per_run, rho, timings, fitted
+
+
+def choose_kernel_method(val_rmse: Mapping[str, float]) -> str:
+    """The search method whose chosen kernel has the lowest validation RMSE
+    (``info.json``'s ``chosen_val_rmse``); ties go to the first name in order."""
+    scored = {m: float(v) for m, v in val_rmse.items() if v is not None and np.isfinite(v)}
+    if not scored:
+        raise ValueError(f"multifidelity: no search method has a validation RMSE ({val_rmse})")
+    return min(sorted(scored), key=lambda m: scored[m])
