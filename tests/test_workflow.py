@@ -322,7 +322,7 @@ def test_changing_only_test_runs_changes_no_decision(test_runs_changed, name):
 
 # --- the DAG: the test split is read by the evaluation rules only ----------------------------
 
-TEST_READERS = {"evaluate", "evaluate_peers", "learning_curve"}
+TEST_READERS = {"evaluate", "evaluate_peers", "learning_curve", "multifidelity"}
 
 
 def jobs_reading(dry_run: str, pattern: str) -> set[str]:
@@ -349,10 +349,13 @@ def test_only_evaluation_rules_read_the_test_split(inputs, tmp_path):
         str(tmp_path / "repeats.yaml"),
         "--config",
         f"model={{inputs: {inputs}}}",
+        # multi-fidelity needs the features (a config error with pca inputs)
+        *(["multifidelity={pairs: []}"] if inputs == "pca" else []),
     )
     out = result.stdout
     assert jobs_reading(out, r"/split/test\.parquet") <= TEST_READERS | {"pca_scores"}
-    assert jobs_reading(out, r"/(split|pca)/test\.parquet") >= TEST_READERS
+    expected = TEST_READERS if inputs == "features" else TEST_READERS - {"multifidelity"}
+    assert jobs_reading(out, r"/(split|pca)/test\.parquet") >= expected
     assert jobs_reading(out, r"/pca/test\.parquet") <= TEST_READERS
     assert "search" not in jobs_reading(out, r"test\.parquet")
     # the decisions before the models see the training runs and nothing else

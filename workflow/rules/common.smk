@@ -209,7 +209,9 @@ def multifidelity_inputs(wildcards):
     ):
         for s in splits:
             inputs[f"{prefix}_{s}"] = repeat_path(f"split/{s}.parquet", name, r)
-        inputs[f"{prefix}_assignment"] = repeat_path("split/assignment.parquet", name, r)
+        inputs[f"{prefix}_assignment"] = repeat_path(
+            "split/assignment.parquet", name, r
+        )
         inputs[f"{prefix}_features"] = repeat_path("features/features.json", name, r)
         methods = multifidelity_kernel_methods()
         inputs[f"{prefix}_kernels"] = [

@@ -62,7 +62,9 @@ def _scores(y, mean, std):
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.multifidelity", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m wheelgp.bench.multifidelity", description=__doc__
+    )
     parser.add_argument("--results", type=Path, default=Path("results"))
     parser.add_argument("--low", default="terra")
     parser.add_argument("--high", default="scm")
@@ -114,33 +116,54 @@ def main(argv: list[str] | None = None) -> int:
     Xh, yh = high_rows[high_features].to_numpy(float), high_rows[target].to_numpy(float)
     single = fit_gp(high_kernel, Xh, yh)
     seconds = time.perf_counter() - start
-    rows.append(("wheelgp single GP", *_scores(y_test, *predict_gp(single, test[high_features].to_numpy(float))), seconds))
+    rows.append(
+        (
+            "wheelgp single GP",
+            *_scores(y_test, *predict_gp(single, test[high_features].to_numpy(float))),
+            seconds,
+        )
+    )
 
     start = time.perf_counter()
-    low_gp = LowFidelityGP.fit(low_kernel, low_rows[low_features].to_numpy(float), low_rows[target].to_numpy(float))
+    low_gp = LowFidelityGP.fit(
+        low_kernel, low_rows[low_features].to_numpy(float), low_rows[target].to_numpy(float)
+    )
     m_high = low_gp.predict(high_rows[low_features].to_numpy(float))[0]
     ar1 = AR1(high_kernel).fit(Xh, yh, m_high)
     seconds = time.perf_counter() - start
     mt, vt = low_gp.predict(test[low_features].to_numpy(float))
     rho, rho_std = ar1.rho_posterior()
-    rows.append(("wheelgp AR1", *_scores(y_test, *ar1.predict(test[high_features].to_numpy(float), mt, vt)), seconds))
+    rows.append(
+        (
+            "wheelgp AR1",
+            *_scores(y_test, *ar1.predict(test[high_features].to_numpy(float), mt, vt)),
+            seconds,
+        )
+    )
 
     shared = [c for c in high_features if c in low_features]
     scaler = StandardScaler().fit(np.vstack([low_rows[shared], high_rows[shared]]))
     y_all = np.concatenate([low_rows[target], high_rows[target]])
     y_mean, y_std = float(y_all.mean()), float(y_all.std())
-    X_list = [scaler.transform(low_rows[shared].to_numpy(float)), scaler.transform(high_rows[shared].to_numpy(float))]
-    Y_list = [((r[target].to_numpy(float) - y_mean) / y_std)[:, None] for r in (low_rows, high_rows)]
+    X_list = [
+        scaler.transform(low_rows[shared].to_numpy(float)),
+        scaler.transform(high_rows[shared].to_numpy(float)),
+    ]
+    Y_list = [
+        ((r[target].to_numpy(float) - y_mean) / y_std)[:, None] for r in (low_rows, high_rows)
+    ]
     start = time.perf_counter()
     X_train, Y_train = convert_xy_lists_to_arrays(X_list, Y_list)
     d = len(shared)
     kernel = LinearMultiFidelityKernel([GPy.kern.RBF(d, ARD=True), GPy.kern.RBF(d, ARD=True)])
     gpy_model = GPyLinearMultiFidelityModel(X_train, Y_train, kernel, n_fidelities=2)
-    model = GPyMultiOutputWrapper(gpy_model, 2, n_optimization_restarts=1, verbose_optimization=False)
+    model = GPyMultiOutputWrapper(
+        gpy_model, 2, n_optimization_restarts=1, verbose_optimization=False
+    )
     model.optimize()
     seconds = time.perf_counter() - start
     X_test = scaler.transform(test[shared].to_numpy(float))
-    X_test = convert_x_list_to_array([X_test, X_test])[len(X_test):]
+    X_test = convert_x_list_to_array([X_test, X_test])[len(X_test) :]
     mean, var = model.predict(X_test)
     mean = mean[:, 0] * y_std + y_mean
     std = np.sqrt(np.maximum(var[:, 0], 0)) * y_std
@@ -150,7 +173,10 @@ def main(argv: list[str] | None = None) -> int:
     print("| model | test RMSE | test NLPD | fit seconds |\n| --- | --- | --- | --- |")
     for name, r, n, s in rows:
         print(f"| {name} | {r:.3f} | {n:.3f} | {s:.1f} |")
-    print(f"rho: wheelgp AR1 {rho[0]:.3f} +- {rho_std[0]:.3f}; emukit {emukit_rho:.3f} (standardised target)")
+    print(
+        f"rho: wheelgp AR1 {rho[0]:.3f} +- {rho_std[0]:.3f}; "
+        f"emukit {emukit_rho:.3f} (standardised target)"
+    )
     return 0
 
 

@@ -33,8 +33,8 @@ with :math:`\hat W = \alpha\alpha^\top - (2\,\mathrm{triu}(K^{-1}) - \mathrm{dia
 Supported kernels: sums and products of ``RBF``, ``Matern`` (ν = 1/2, 3/2,
 5/2, ∞; isotropic or ARD), ``RationalQuadratic``, ``ExpSineSquared``,
 ``DotProduct``, ``ConstantKernel``, ``WhiteKernel`` and
-:class:`~wheelgp.kernels.OnDimension` / :class:`~wheelgp.kernels.OnColumns` wrappers of them. Anything else (and
-multi-output targets) falls back to sklearn's own computation, so
+:class:`~wheelgp.kernels.OnDimension` / :class:`~wheelgp.kernels.OnColumns` wrappers of
+them. Anything else (and multi-output targets) falls back to sklearn's own computation, so
 :class:`FastGaussianProcessRegressor` is a drop-in replacement.
 """
 

@@ -61,9 +61,7 @@ def seconds_per_run(name: str, measured: Mapping | None, configured: Mapping) ->
     return float(measured["seconds_per_run"])
 
 
-def point_costs(
-    per_run: pd.DataFrame, low_seconds: float, high_seconds: float
-) -> pd.DataFrame:
+def point_costs(per_run: pd.DataFrame, low_seconds: float, high_seconds: float) -> pd.DataFrame:
     """Total simulation seconds of every (model, n_high_runs) point of a curve."""
     points = per_run.groupby(["model", "n_high_runs"], sort=True)["n_low_runs"].first()
     out = points.reset_index()

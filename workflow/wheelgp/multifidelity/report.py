@@ -28,15 +28,16 @@ def goal_verdict(
             continue
         best = mf.loc[mf["rmse"].idxmin()]
         peers = group[group["model"].isin(TREE_PEERS)]
-        beaten_by_peer = [m for m, r in zip(peers["model"], peers["rmse"], strict=True) if r < best["rmse"]]
-        met = (
-            best["rmse_ratio"] <= ratio and best["rmse_diff_high"] < 0 and not beaten_by_peer
-        )
+        beaten_by_peer = [
+            m for m, r in zip(peers["model"], peers["rmse"], strict=True) if r < best["rmse"]
+        ]
+        met = best["rmse_ratio"] <= ratio and best["rmse_diff_high"] < 0 and not beaten_by_peer
+        ratio_text = _interval(*best[["rmse_ratio", "rmse_ratio_low", "rmse_ratio_high"]])
+        diff_text = _interval(*best[["rmse_diff", "rmse_diff_low", "rmse_diff_high"]])
+        peers_text = f"; lower RMSE: {', '.join(beaten_by_peer)}" if beaten_by_peer else ""
         lines.append(
             f"- {int(size)} high-fidelity runs: best multi-fidelity model {best['model']}, "
-            f"RMSE ratio to {reference} {_interval(best['rmse_ratio'], best['rmse_ratio_low'], best['rmse_ratio_high'])}, "
-            f"difference {_interval(best['rmse_diff'], best['rmse_diff_low'], best['rmse_diff_high'])}"
-            f"{'; lower RMSE: ' + ', '.join(beaten_by_peer) if beaten_by_peer else ''}"
+            f"RMSE ratio to {reference} {ratio_text}, difference {diff_text}{peers_text}"
             f" -> goal {'met' if met else 'not met'}"
         )
     return lines

@@ -115,6 +115,24 @@ def _low_features_of(high_table: pd.DataFrame, low: Fidelity, high: Fidelity, sp
     return high_table[list(low.features)].to_numpy(dtype=float)
 
 
+def _fit_model(name, kernel, s, config, random_state, gp_data, tree_data, validation):
+    """Fit model ``name`` of one point: GPs on ``gp_data`` (subsampled rows), trees on
+    ``tree_data`` (every row of the runs) tuned on ``validation``; each is ``(X, y, m)``."""
+    X, y, m = gp_data
+    if name == "single_gp":
+        return fit_gp(as_expr(kernel), X, y, config, random_state)
+    if name == "ar1":
+        return AR1(kernel, s["rho"], config, random_state).fit(X, y, m)
+    if name == "nargp":
+        return NARGP(kernel, s["nargp_samples"], config, random_state).fit(X, y, m)
+    (X_all, y_all, m_all), (X_val, y_val, m_val) = tree_data, validation
+    if name == "hgb":
+        return fit_tuned_hgb(X_all, y_all, X_val, y_val, random_state, s["hgb_max_iter"])
+    return fit_tuned_hgb(
+        augment(X_all, m_all), y_all, augment(X_val, m_val), y_val, random_state, s["hgb_max_iter"]
+    )
+
+
 def multifidelity_curve(
     low: Fidelity,
     high: Fidelity,
@@ -169,28 +187,19 @@ def multifidelity_curve(
             rows = np.flatnonzero(np.isin(train_runs, runs))
             gp_rows = rows[subsample_rows(len(rows), s["train_subsample"], [random_state, seed])]
             X, y, m = X_tr[gp_rows], y_tr[gp_rows], m_tr[gp_rows]
-            fitters = {
-                "single_gp": lambda: fit_gp(as_expr(high.kernel), X, y, config, random_state),
-                "ar1": lambda: AR1(high.kernel, s["rho"], config, random_state).fit(X, y, m),
-                "nargp": lambda: NARGP(
-                    high.kernel, s["nargp_samples"], config, random_state
-                ).fit(X, y, m),
-                "hgb": lambda: fit_tuned_hgb(
-                    X_tr[rows], y_tr[rows], X_val, y_val, random_state, s["hgb_max_iter"]
-                ),
-                "hgb_with_low": lambda: fit_tuned_hgb(
-                    augment(X_tr[rows], m_tr[rows]),
-                    y_tr[rows],
-                    augment(X_val, m_val),
-                    y_val,
-                    random_state,
-                    s["hgb_max_iter"],
-                ),
-            }
             for name in s["models"]:
                 start = time.perf_counter()
                 try:
-                    model = fitters[name]()
+                    model = _fit_model(
+                        name,
+                        high.kernel,
+                        s,
+                        config,
+                        random_state,
+                        (X, y, m),
+                        (X_tr[rows], y_tr[rows], m_tr[rows]),
+                        (X_val, y_val, m_val),
+                    )
                     status = "ok"
                     if name == "single_gp" and not model.ok:
                         status = model.status
@@ -241,7 +250,8 @@ def multifidelity_curve(
     per_run["n_low_runs"] = np.where(per_run["model"].isin(USES_LOW), len(low_runs), 0)
     order = {m: i for i, m in enumerate(MODELS)}
     per_run = per_run.sort_values(
-        ["model", "n_high_runs", "seed", RUN_ID], key=lambda c: c.map(order) if c.name == "model" else c
+        ["model", "n_high_runs", "seed", RUN_ID],
+        key=lambda c: c.map(order) if c.name == "model" else c,
     ).reset_index(drop=True)
     rho = pd.DataFrame(rho_rows, columns=["seed", "n_high_runs", "rho", "rho_std"])
     timings = pd.DataFrame(timing_rows)
