@@ -214,6 +214,13 @@ def test_reference_against_itself_has_a_zero_interval():
     assert not row["beats_reference"]
 
 
+def test_one_test_run_gives_no_interval_and_no_claim():
+    per_run = per_run_table({"single_gp": [[4.0]], "ar1": [[1.0]]})
+    ar1 = curve_table(per_run, "single_gp", 100).set_index("model").loc["ar1"]
+    assert ar1["rmse_ratio"] == pytest.approx(0.5)
+    assert np.isnan(ar1["rmse_diff_high"]) and not ar1["beats_reference"]
+
+
 def test_rmse_is_mean_over_seeds_of_per_seed_rmse():
     per_run = per_run_table({"single_gp": [[10.0, 10.0], [40.0, 40.0]]})
     rmse = curve_table(per_run, "single_gp", 100)["rmse"].iloc[0]

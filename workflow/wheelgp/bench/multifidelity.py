@@ -1,8 +1,8 @@
 """AR1 of the multi-fidelity stage beside emukit's linear multi-fidelity model.
 
 ``python -m wheelgp.bench.multifidelity [--results results] [--low terra]
-[--high scm] [--high-runs 10] [--seed 0] [--rows 300]`` reads a finished
-study's split tables, feature lists and search kernels (the multi-fidelity
+[--high scm] [--high-runs 10] [--seed 0] [--rows 300] [--repeat 0]`` reads a
+finished study's split tables, feature lists and search kernels (the multi-fidelity
 rule's inputs) and fits, on the same rows:
 
 * ``wheelgp AR1``: :class:`wheelgp.multifidelity.models.AR1` on the
@@ -36,21 +36,21 @@ import numpy as np
 import pandas as pd
 
 
-def _load(results: Path, name: str, method: str | None):
-    features = json.loads((results / name / "features" / "features.json").read_text())
+def _load(results: Path, name: str, repeat: int, method: str | None):
+    root = results / name / f"repeat_{repeat}"
+    features = json.loads((root / "features" / "features.json").read_text())
     infos = {
         p.parent.name: json.loads(p.read_text())
-        for p in sorted((results / name / "search").glob("*/info.json"))
+        for p in sorted((root / "search").glob("*/info.json"))
     }
     if not infos:
-        raise SystemExit(f"bench: no search results under {results / name / 'search'}")
+        raise SystemExit(f"bench: no search results under {root / 'search'}")
     from wheelgp.multifidelity.study import choose_kernel_method
 
     method = method or choose_kernel_method({m: i.get("chosen_val_rmse") for m, i in infos.items()})
-    kernel = json.loads((results / name / "search" / method / "kernel.json").read_text())
+    kernel = json.loads((root / "search" / method / "kernel.json").read_text())
     splits = {
-        s: pd.read_parquet(results / name / "split" / f"{s}.parquet")
-        for s in ("train", "validation", "test")
+        s: pd.read_parquet(root / "split" / f"{s}.parquet") for s in ("train", "validation", "test")
     }
     return features["features"], features["target"], kernel, method, splits
 
@@ -71,6 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--high-runs", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--rows", type=int, default=300, help="GP rows per fidelity")
+    parser.add_argument("--repeat", type=int, default=0, help="split repeat")
     parser.add_argument("--method", default=None, help="search method (default: best)")
     args = parser.parse_args(argv)
     warnings.filterwarnings("ignore")
@@ -94,8 +95,12 @@ def main(argv: list[str] | None = None) -> int:
     from wheelgp.multifidelity.models import AR1, LowFidelityGP
     from wheelgp.multifidelity.pairing import low_fidelity_runs, nested_run_subsets
 
-    low_features, target, low_kernel, low_method, low = _load(args.results, args.low, args.method)
-    high_features, _, high_kernel, high_method, high = _load(args.results, args.high, args.method)
+    low_features, target, low_kernel, low_method, low = _load(
+        args.results, args.low, args.repeat, args.method
+    )
+    high_features, _, high_kernel, high_method, high = _load(
+        args.results, args.high, args.repeat, args.method
+    )
     test = high["test"]
     low_runs = low_fidelity_runs(low["train"]["run_id"].unique(), test["run_id"].unique())
     low_rows = low["train"][low["train"]["run_id"].isin(low_runs)].reset_index(drop=True)

@@ -89,7 +89,8 @@ def curve_table(
     (point values), their intervals (``*_low``, ``*_high``), ``rmse_ratio``
     and ``rmse_diff`` / ``nlpd_diff`` against ``reference`` with intervals,
     ``beats_reference`` (the RMSE difference interval is below zero) and
-    ``rmse_seed_sd`` (spread of the per-seed RMSE over subset draws).
+    ``rmse_seed_sd`` (spread of the per-seed RMSE over subset draws). With a
+    single test run there is no interval (NaN) and no model beats another.
     """
     runs = sorted(per_run["run_id"].unique())
     seeds = sorted(per_run["seed"].unique())
@@ -142,6 +143,11 @@ def curve_table(
             row["nlpd_diff_low"], row["nlpd_diff_high"] = _interval(
                 s["boot_nlpd"] - ref["boot_nlpd"], level
             )
+        if len(runs) < 2:
+            # one test run: every resample is that run, a zero-width interval that
+            # would claim certainty it does not have
+            for key in [k for k in row if k.endswith(("_low", "_high"))]:
+                row[key] = float("nan")
         row["beats_reference"] = bool(model != reference and row["rmse_diff_high"] < 0)
         out.append(row)
     return pd.DataFrame(out)

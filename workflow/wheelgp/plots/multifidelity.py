@@ -57,7 +57,7 @@ def curve_figure(curve: pd.DataFrame, x: str, labels: dict[str, str]):
                 ax.xaxis.set_minor_locator(NullLocator())
             ax.set_xlabel(X_AXES[x])
             ax.set_ylabel(label)
-            ax.set_title(f"{labels.get(pair, pair)}: {label}")
+        row[0].set_title(labels.get(pair, pair), fontsize=10, loc="left")
         row[0].legend(fontsize=8)
     if not pairs:
         axes[0, 0].text(0.5, 0.5, "no multi-fidelity pair", ha="center", va="center")
