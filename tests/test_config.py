@@ -6,7 +6,13 @@ import pytest
 import yaml
 from conftest import REPO
 
-from wheelgp.config import ConfigError, load_config, method_settings, validate_config
+from wheelgp.config import (
+    ConfigError,
+    check_data_sources,
+    load_config,
+    method_settings,
+    validate_config,
+)
 
 MINIMAL = {"datasets": {"terra": {"simulate": {"fidelity": "terra"}}}}
 
@@ -118,3 +124,46 @@ def test_invalid_yaml_names_the_file(tmp_path):
 def test_nested_evaluation_setting_typo_is_named():
     with pytest.raises(ConfigError, match=r"unknown key 'evaluate.settings.tuning.restarts'"):
         validate_config(config(evaluate={"settings": {"tuning": {"restarts": [0]}}}))
+
+
+def test_run_data_target_must_be_a_contract_column():
+    with pytest.raises(
+        ConfigError, match=r"target: 'forcex' is not a column .* \(did you mean 'force_x'\?\)"
+    ):
+        validate_config(config(target="forcex"))
+    table_only = {"datasets": {"t": {"table": {"path": "t.csv", "target": "strength"}}}}
+    assert validate_config({**table_only, "target": "forcex"})["target"] == "forcex"
+
+
+def test_too_few_simulated_runs_for_the_split_name_the_key():
+    data = config()
+    data["datasets"]["terra"]["simulate"]["runs"] = 2
+    with pytest.raises(ConfigError, match=r"datasets.terra.simulate.runs: 2 run\(s\); a 70%"):
+        validate_config(data)
+
+
+def test_table_group_cannot_be_the_target():
+    data = {"datasets": {"t": {"table": {"path": "t.csv", "target": "y", "group": "y"}}}}
+    with pytest.raises(ConfigError, match=r"datasets.t.table.group: 'y' is the target"):
+        validate_config(data)
+
+
+def test_data_sources_are_checked_before_any_job(tmp_path):
+    folder = tmp_path / "runs"
+    folder.mkdir()
+    for i in range(2):
+        (folder / f"run_{i}.parquet").write_bytes(b"")
+    runs = validate_config({"datasets": {"mine": {"runs": {"folder": str(folder)}}}})
+    with pytest.raises(ConfigError, match=r"datasets.mine.runs.folder: 2 run\(s\)"):
+        check_data_sources(runs)
+    (folder / "run_2.parquet").write_bytes(b"")
+    check_data_sources(runs)  # three files: enough for the split (contents are ingest's job)
+    table = validate_config({"datasets": {"t": {"table": {"path": "nothing.csv", "target": "y"}}}})
+    with pytest.raises(ConfigError, match=r"datasets.t.table.path: nothing.csv does not exist"):
+        check_data_sources(table)
+
+
+def test_bounds_have_defaults_and_must_be_positive():
+    assert validate_config(config())["ingest"]["bounds"]["force"] == 1e5
+    with pytest.raises(ConfigError, match=r"ingest.bounds.force: -1 is less than or equal"):
+        validate_config(config(ingest={"bounds": {"force": -1}}))

@@ -8,7 +8,14 @@ import pytest
 from conftest import run_frame, write_run
 
 from wheelgp.contract import HEIGHT_MAP_COLUMNS
-from wheelgp.ingest import IngestError, discover_runs, ingest_runs, ingest_table, read_run
+from wheelgp.ingest import (
+    IngestError,
+    discover_runs,
+    ingest_runs,
+    ingest_table,
+    quarantine_summary,
+    read_run,
+)
 
 
 def csv_run(tmp_path, name="run_0001.csv", rows=20, edit=None):
@@ -169,3 +176,78 @@ def test_table_dataset_groups_become_runs(tmp_path):
     assert result.table["run_id"].tolist() == ["b", "a", "b"]
     assert result.table["step"].tolist() == [0, 0, 1]
     assert list(result.table.columns) == ["run_id", "step", "x", "y"]
+
+
+def test_a_ragged_csv_row_is_named_by_row_and_line(tmp_path):
+    path = csv_run(tmp_path)
+    lines = path.read_text().splitlines()
+    lines[7] += ",0.5"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(
+        IngestError, match=r"run_0001.csv row 7 \(line 8\): 4115 fields, expected 4114"
+    ):
+        read_run(path)
+
+
+def test_an_empty_file_is_named(tmp_path):
+    path = tmp_path / "run_0001.csv"
+    path.write_text("")
+    with pytest.raises(IngestError, match=r"run_0001.csv: cannot read the file \(empty file\)"):
+        read_run(path)
+
+
+def test_a_value_beyond_its_group_bound_names_the_config_key(tmp_path):
+    kinematics, hm = run_frame(rows=20)
+    kinematics.loc[11, "force_y"] = -2e5
+    path = write_run(tmp_path / "run_0002.parquet", kinematics, hm)
+    read_run(path, 20, bounds={"force": 1e6})  # within a looser bound: accepted
+    with pytest.raises(
+        IngestError,
+        match=r"run_0002.parquet row 12 column force_y: -200000 is beyond the plausible"
+        r" magnitude 100000 \(ingest.bounds.force\)",
+    ):
+        read_run(path, 20, bounds={"force": 1e5})
+
+
+def test_a_height_beyond_its_bound_names_the_map_cell(tmp_path):
+    kinematics, hm = run_frame(rows=20)
+    hm[3, 77] = 50.0
+    path = write_run(tmp_path / "run_0002.parquet", kinematics, hm)
+    with pytest.raises(IngestError, match=r"row 4 column height_map\[77\]: 50 .*height_map"):
+        read_run(path, 20, bounds={"height_map": 10.0})
+
+
+def test_values_that_overflow_arithmetic_are_rejected_without_a_bound(tmp_path):
+    path = tmp_path / "plain.csv"
+    pd.DataFrame({"a": [1.0, 1e300, 2.0], "y": [1.0, 2.0, 3.0]}).to_csv(path, index=False)
+    with pytest.raises(IngestError, match=r"row 2 \(line 3\) column a: 1e\+300 is too large"):
+        ingest_table(path, "y")
+    quarantined = ingest_table(path, "y", on_error="quarantine")
+    assert [q["run_id"] for q in quarantined.quarantined] == ["row_000001"]
+
+
+def test_bad_runs_are_quarantined_with_a_one_line_summary(run_folder, tmp_path):
+    kinematics, hm = run_frame()
+    kinematics.loc[0, "velocity_x"] = 1e9
+    write_run(run_folder / "run_0002.parquet", kinematics, hm)
+    result = ingest_runs(
+        discover_runs(run_folder),
+        tmp_path / "hm.parquet",
+        151,
+        "quarantine",
+        bounds={"velocity": 1e3},
+    )
+    assert [q["run_id"] for q in result.quarantined] == ["run_0002"]
+    assert quarantine_summary("mine", result, "results/mine/ingest/report.md") == (
+        "ingest: datasets.mine: 1 of 6 runs quarantined (run_0002);"
+        " reasons in results/mine/ingest/report.md"
+    )
+
+
+def test_a_missing_table_column_names_its_config_key(tmp_path):
+    path = tmp_path / "plain.csv"
+    pd.DataFrame({"a": [1.0], "y": [1.0]}).to_csv(path, index=False)
+    with pytest.raises(
+        IngestError, match=r"column g: missing \(the group column, datasets.p.table.group\)"
+    ):
+        ingest_table(path, "y", group="g", key="datasets.p.table")

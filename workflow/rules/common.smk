@@ -5,16 +5,20 @@ import re
 
 from wheelgp.config import (
     DATASET_SOURCES,
-    ConfigError,
+    check_data_sources,
     method_settings,
     validate_config,
 )
+from wheelgp.errors import WheelgpError
 from wheelgp.ingest import discover_runs
+from wheelgp.simulate import run_file_name
 from wheelgp.split import SPLITS, repeat_seed
 
+# Everything the config (and a look at the raw folders) decides fails here, before any job.
 try:
     validate_config(config)
-except ConfigError as error:
+    check_data_sources(config)
+except WheelgpError as error:
     raise WorkflowError(str(error)) from None
 
 DATASETS = sorted(config["datasets"])
@@ -26,6 +30,7 @@ MULTIFIDELITY_LOW = {pair["high"]: pair["low"] for pair in MULTIFIDELITY_PAIRS}
 DATASET_FIGURES = ["density"]
 #: Exploratory figures of one split repeat (they show the training/validation runs).
 REPEAT_FIGURES = ["correlation", "target_density", "tsne_2d", "tsne_3d", "scree"]
+SIMULATED = [d for d in DATASETS if "simulate" in config["datasets"][d]]
 
 
 wildcard_constraints:
@@ -57,12 +62,33 @@ def has_height_maps(name):
     return dataset_source(name) != "table"
 
 
+def simulated_run_files(name):
+    """The declared run files of simulated dataset ``name`` (their count is in the config)."""
+    entry = config["datasets"][name]["simulate"]
+    return [
+        f"data/simulated/{name}/{run_file_name(i, entry['format'])}"
+        for i in range(entry["runs"])
+    ]
+
+
+def simulate_params(name):
+    entry = config["datasets"][name]["simulate"]
+    return {
+        "fidelity": entry["fidelity"],
+        "n_runs": entry["runs"],
+        "seed": entry["seed"],
+        "soil_mode": entry["soil_mode"],
+        "fmt": entry["format"],
+        "n_steps": entry["steps"],
+    }
+
+
 def raw_input(wildcards):
     """The raw data of a dataset: the simulator's folder, the user's run files, or a table."""
     entry = dataset_config(wildcards)
     source = dataset_source(wildcards.dataset)
     if source == "simulate":
-        return {"runs": f"data/simulated/{wildcards.dataset}"}
+        return {"runs": simulated_run_files(wildcards.dataset)}
     if source == "runs":
         files = discover_runs(
             entry["runs"]["folder"],

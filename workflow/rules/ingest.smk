@@ -22,5 +22,6 @@ rule ingest:
         entry=dataset_config,
         rows_per_run=lambda w: rows_per_run(w.dataset),
         on_error=config["ingest"]["on_error"],
+        bounds=config["ingest"]["bounds"],
     script:
         "../scripts/ingest.py"

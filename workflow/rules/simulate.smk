@@ -1,20 +1,24 @@
-rule simulate:
-    output:
-        runs=directory("data/simulated/{dataset}"),
-        cost="results/{dataset}/simulate/cost.json",
-    log:
-        "logs/simulate/{dataset}.log",
-    benchmark:
-        "benchmarks/simulate/{dataset}.tsv"
-    conda:
-        "../envs/wheelgp.yaml"
-    threads: 2
-    params:
-        fidelity=lambda w: dataset_config(w)["simulate"]["fidelity"],
-        n_runs=lambda w: dataset_config(w)["simulate"]["runs"],
-        seed=lambda w: dataset_config(w)["simulate"]["seed"],
-        soil_mode=lambda w: dataset_config(w)["simulate"]["soil_mode"],
-        fmt=lambda w: dataset_config(w)["simulate"]["format"],
-        n_steps=lambda w: dataset_config(w)["simulate"]["steps"],
-    script:
-        "../scripts/simulate.py"
+# One simulate rule per simulated dataset (simulate_<dataset>): the run count differs per
+# dataset, and every run file is a declared output, so editing or deleting one reruns that
+# dataset's chain. Add an output here and write it in scripts/simulate.py to extend it.
+
+
+for name in SIMULATED:
+
+    rule:
+        name:
+            f"simulate_{name}"
+        output:
+            runs=simulated_run_files(name),
+            cost=f"results/{name}/simulate/cost.json",
+        log:
+            f"logs/simulate/{name}.log",
+        benchmark:
+            f"benchmarks/simulate/{name}.tsv"
+        conda:
+            "../envs/wheelgp.yaml"
+        threads: 2
+        params:
+            **simulate_params(name),
+        script:
+            "../scripts/simulate.py"

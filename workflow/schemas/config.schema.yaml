@@ -7,6 +7,7 @@ additionalProperties: false
 definitions:
   positive_int: {type: integer, minimum: 1}
   fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+  bound: {type: number, exclusiveMinimum: 0}
   simulated:
     type: object
     additionalProperties: false
@@ -77,6 +78,22 @@ properties:
     default: {}
     properties:
       on_error: {enum: [fail, quarantine], default: fail}
+      bounds:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: >
+          largest plausible magnitude per column group of run files (SI units); a value
+          beyond it is bad input, like NaN. Far beyond any wheel: a rover wheel carries
+          tens to hundreds of newtons.
+        properties:
+          force: {$ref: "#/definitions/bound", default: 1.0e+5}
+          torque: {$ref: "#/definitions/bound", default: 1.0e+4}
+          coordinate: {$ref: "#/definitions/bound", default: 1.0e+7}
+          velocity: {$ref: "#/definitions/bound", default: 1.0e+3}
+          angular_velocity: {$ref: "#/definitions/bound", default: 1.0e+4}
+          gravity: {$ref: "#/definitions/bound", default: 1.0e+3}
+          height_map: {$ref: "#/definitions/bound", default: 1.0e+4}
   features:
     type: object
     additionalProperties: false

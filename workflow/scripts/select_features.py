@@ -14,7 +14,12 @@ log = log_to(snakemake.log[0], "select_features")
 
 
 train = pd.read_parquet(snakemake.input.train)
-selection = select_features(train, snakemake.params.target, **snakemake.params.settings)
+selection = select_features(
+    train,
+    snakemake.params.target,
+    **snakemake.params.settings,
+    where=f"datasets.{snakemake.wildcards.dataset}",
+)
 varying = selection.reasons.loc[selection.reasons["std"] > 0, "column"].tolist()
 write_json(selection.to_json(), snakemake.output.features)
 write_csv(selection.reasons, snakemake.output.selection)

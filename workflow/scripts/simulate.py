@@ -1,7 +1,7 @@
 """Snakemake script: one simulated dataset of raw run files (the ingest contract).
 
 Expects:
-    output.runs      the dataset folder (``directory()``), or the list of its run files
+    output.runs      the list of its run files (one folder), or the folder itself
     output.cost      JSON: seconds per run measured in this job (wheelgp.multifidelity.cost)
     params.fidelity, params.n_runs, params.seed, params.soil_mode, params.fmt, params.n_steps
     threads          worker processes

@@ -16,7 +16,12 @@ log = log_to(snakemake.log[0], "split")
 
 table = pd.read_parquet(snakemake.input.table)
 columns = list(table.columns)
-assignment = split_by_run(table[RUN_ID], snakemake.params.fractions, snakemake.params.seed)
+assignment = split_by_run(
+    table[RUN_ID],
+    snakemake.params.fractions,
+    snakemake.params.seed,
+    where=f"datasets.{snakemake.wildcards.dataset}",
+)
 write_parquet(assignment, snakemake.output.assignment, sort_by=[RUN_ID])
 labelled = table.merge(assignment, on=RUN_ID, validate="many_to_one")
 summary = {}

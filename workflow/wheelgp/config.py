@@ -10,16 +10,19 @@ keys lives next to the code that reads them.
 from __future__ import annotations
 
 import copy
+import difflib
 from pathlib import Path
 
 import jsonschema
 import yaml
 
+from wheelgp.errors import WheelgpError
+
 SCHEMA_PATH = Path(__file__).resolve().parents[1] / "schemas" / "config.schema.yaml"
 DATASET_SOURCES = ("simulate", "runs", "table")
 
 
-class ConfigError(ValueError):
+class ConfigError(WheelgpError):
     """A configuration problem, with the dotted key path in the message."""
 
 
@@ -76,6 +79,7 @@ def validate_config(config: dict, schema_path: str | Path = SCHEMA_PATH) -> dict
             error = next(e for e in errors if e.validator == "additionalProperties")
         raise ConfigError(_describe(error))
     _check_split(config["split"])
+    _check_datasets(config)
     _check_method_settings(config)
     _check_multifidelity(config)
     return config
@@ -127,6 +131,57 @@ def _check_split(split: dict) -> None:
         raise ConfigError(
             f"config: split.train + split.validation + split.test must be 1, got {total:g}"
         )
+
+
+def _check_run_count(n_runs: int, config: dict, key: str) -> None:
+    from wheelgp.split import SPLITS, SplitError, split_counts
+
+    try:
+        split_counts(n_runs, {s: config["split"][s] for s in SPLITS})
+    except SplitError as exc:
+        raise ConfigError(str(exc).replace("split:", f"config: {key}:", 1)) from None
+
+
+def _check_datasets(config: dict) -> None:
+    """What the config alone decides: the target of run data, run counts, table keys."""
+    from wheelgp.contract import KINEMATIC_COLUMNS
+
+    datasets = config["datasets"]
+    target = config["target"]
+    if any("table" not in entry for entry in datasets.values()) and (
+        target not in KINEMATIC_COLUMNS
+    ):
+        close = difflib.get_close_matches(target, KINEMATIC_COLUMNS, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ConfigError(f"config: target: {target!r} is not a column of the run contract{hint}")
+    for name, entry in datasets.items():
+        if "simulate" in entry:
+            key = f"datasets.{name}.simulate.runs"
+            _check_run_count(entry["simulate"]["runs"], config, key)
+        if "table" in entry and entry["table"]["group"] == entry["table"]["target"]:
+            raise ConfigError(
+                f"config: datasets.{name}.table.group: {entry['table']['group']!r} is the"
+                " target; groups must be another column (or null: one group per row)"
+            )
+
+
+def check_data_sources(config: dict) -> None:
+    """Checks that need the file system but no job: folders, run counts, table paths.
+
+    Run before any job so that a missing folder or too few run files for the split
+    fails at once, naming the key (``validate_config`` must have run).
+    """
+    from wheelgp.ingest import discover_runs
+
+    for name, entry in config["datasets"].items():
+        if "runs" in entry:
+            key = f"datasets.{name}.runs.folder"
+            runs = discover_runs(entry["runs"]["folder"], entry["runs"]["glob"], key=key)
+            _check_run_count(len(runs), config, key)
+        if "table" in entry and not Path(entry["table"]["path"]).is_file():
+            raise ConfigError(
+                f"config: datasets.{name}.table.path: {entry['table']['path']} does not exist"
+            )
 
 
 def _unknown_settings(given: dict, defaults: dict, where: str) -> None:

@@ -3,11 +3,14 @@
 Every table the pipeline caches is written sorted, without an index, to a
 temporary file in the destination folder and renamed into place, so a killed
 job never leaves a file that looks complete and equal inputs give equal
-contents.
+contents. Files get the permissions the umask gives (0644 under umask 022), not
+the 0600 of a bare ``mkstemp``; a temporary file left by a killed job is
+removed the next time that output is written.
 """
 
 from __future__ import annotations
 
+import glob
 import json
 import os
 import tempfile
@@ -20,12 +23,32 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 
+def _file_mode() -> int:
+    """0o666 less the process umask: what ``open()`` would give a new file."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def temporary_files(path: str | os.PathLike) -> list[Path]:
+    """The temporary files :func:`atomic_path` uses (or left behind) for ``path``."""
+    path = Path(path)
+    return sorted(path.parent.glob(f".{glob.escape(path.name)}.*.tmp"))
+
+
 @contextmanager
 def atomic_path(path: str | os.PathLike):
-    """Yield a temporary path beside ``path``; rename it onto ``path`` on success."""
+    """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
+
+    Leftovers of an earlier, killed write of ``path`` are removed first (one
+    job writes one output, so no live writer owns them).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    for stale in temporary_files(path):
+        stale.unlink(missing_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.fchmod(fd, _file_mode())
     os.close(fd)
     try:
         yield Path(tmp)

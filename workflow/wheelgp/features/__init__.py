@@ -2,10 +2,16 @@
 correlation computed by the pipeline on each split's training runs."""
 
 from wheelgp.features.describe import STATISTICS, positional_statistics
-from wheelgp.features.select import FeatureSelection, correlation_matrix, select_features
+from wheelgp.features.select import (
+    FeatureError,
+    FeatureSelection,
+    correlation_matrix,
+    select_features,
+)
 
 __all__ = [
     "STATISTICS",
+    "FeatureError",
     "FeatureSelection",
     "correlation_matrix",
     "positional_statistics",

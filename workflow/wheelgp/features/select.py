@@ -17,6 +17,11 @@ from dataclasses import dataclass
 import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
+from wheelgp.errors import WheelgpError
+
+
+class FeatureError(WheelgpError):
+    """No usable feature, or a features key naming a column the data lacks."""
 
 
 @dataclass
@@ -37,6 +42,7 @@ def select_features(
     include: list[str] | None = None,
     exclude: list[str] | tuple[str, ...] = (),
     max_abs_correlation: float | None = None,
+    where: str = "",
 ) -> FeatureSelection:
     """Choose the model inputs for ``target``.
 
@@ -45,15 +51,17 @@ def select_features(
     leak columns; standard deviation <= ``near_zero_std`` (the thesis dropped
     columns whose std rounds to 0.00, i.e. std < 0.005); then, if
     ``max_abs_correlation`` is set, the later column of any pair of kept
-    features correlated above it.
+    features correlated above it. ``where`` (the dataset's config key) is
+    named in errors.
     """
+    at = f" {where}:" if where else ""
     columns = [c for c in table.columns if c not in (RUN_ID, STEP)]
     if target not in columns:
-        raise ValueError(f"features: target column {target!r} is not in the table")
+        raise FeatureError(f"features:{at} target column {target!r} is not in the table")
     for key, names in (("include", include or []), ("exclude", exclude)):
         unknown = [c for c in names if c not in columns]
         if unknown:
-            raise ValueError(f"features: features.{key} names {unknown[0]!r}, not a column")
+            raise FeatureError(f"features:{at} features.{key} names {unknown[0]!r}, not a column")
     std = table[columns].std(ddof=1)
     reasons, kept = {}, []
     for column in columns:
@@ -82,7 +90,9 @@ def select_features(
                     f" > {max_abs_correlation:g}"
                 )
     if not kept:
-        raise ValueError("features: no column survives the filters; relax features.near_zero_std")
+        raise FeatureError(
+            f"features:{at} no column survives the filters; relax features.near_zero_std"
+        )
     frame = pd.DataFrame(
         {
             "column": columns,

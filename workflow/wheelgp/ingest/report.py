@@ -9,6 +9,18 @@ from wheelgp.ingest.runs import IngestResult
 from wheelgp.io import markdown_table
 
 
+def quarantine_summary(dataset: str, result: IngestResult, report: str, shown: int = 3) -> str:
+    """One line for the terminal: how many runs (rows) were set aside, the first few, where."""
+    ids = [q[RUN_ID] for q in result.quarantined]
+    first = ", ".join(ids[:shown]) + (", ..." if len(ids) > shown else "")
+    unit = "rows" if result.layouts.get("table") else "runs"
+    total = len(ids) + (len(result.table) if unit == "rows" else len(result.accepted))
+    return (
+        f"ingest: datasets.{dataset}: {len(ids)} of {total} {unit} quarantined ({first});"
+        f" reasons in {report}"
+    )
+
+
 def ingest_report(dataset: str, source: str, result: IngestResult) -> tuple[dict, str]:
     """A JSON-able summary and its Markdown rendering."""
     rows = result.table.groupby(RUN_ID).size()

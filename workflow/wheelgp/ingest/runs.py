@@ -12,6 +12,7 @@ of the header). Raw files are only ever opened for reading.
 
 from __future__ import annotations
 
+import csv
 import difflib
 import glob as globlib
 from collections.abc import Callable, Iterable
@@ -32,16 +33,20 @@ from wheelgp.contract import (
     RUN_ID,
     STEP,
 )
+from wheelgp.errors import WheelgpError
 from wheelgp.io import atomic_path
 
 RUN_SUFFIXES = (".csv", ".parquet", ".pq")
+#: Beyond this magnitude a value's square overflows float64 (variances, distances, kernels
+#: turn infinite), so no column may hold it whatever its units.
+MAX_MAGNITUDE = 1e150
 HEIGHT_MAP_TYPE = pa.list_(pa.float32(), HEIGHT_MAP_SIZE)
 HEIGHT_MAP_SCHEMA = pa.schema(
     [(RUN_ID, pa.string()), (STEP, pa.int32()), (HEIGHT_MAP_LIST_COLUMN, HEIGHT_MAP_TYPE)]
 )
 
 
-class IngestError(ValueError):
+class IngestError(WheelgpError):
     """Bad input: the message names the file, row and column."""
 
 
@@ -81,14 +86,42 @@ def discover_runs(folder: str | Path, pattern: str = "*.parquet", key: str = "")
 # one file
 
 
-def _read_arrow(path: Path) -> pa.Table:
+def read_arrow(path: str | Path) -> pa.Table:
+    """A CSV or Parquet file as an Arrow table; a malformed CSV row is named by its line."""
+    path = Path(path)
     try:
+        if path.stat().st_size == 0:
+            raise IngestError(f"ingest: {path}: cannot read the file (empty file)")
         if path.suffix.lower() == ".csv":
-            return pacsv.read_csv(path)
+            return _read_csv(path)
         return pq.read_table(path)
     except (pa.ArrowException, OSError) as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise IngestError(f"ingest: {path}: cannot read the file ({reason})") from None
+        raise IngestError(f"ingest: {path}: cannot read the file ({reason[:200]})") from None
+
+
+def _read_csv(path: Path) -> pa.Table:
+    try:
+        return pacsv.read_csv(path)
+    except pa.ArrowInvalid as exc:
+        if "CSV parse error" not in str(exc):
+            raise
+        error = exc
+    # Only on error: find the first row whose field count differs from the header's.
+    try:
+        with open(path, newline="", encoding="utf-8", errors="replace") as handle:
+            reader = csv.reader(handle)
+            header = next(reader, [])
+            for row in reader:
+                if row and len(row) != len(header):
+                    line = reader.line_num
+                    raise IngestError(
+                        f"ingest: {path} row {line - 1} (line {line}): {len(row)} fields,"
+                        f" expected {len(header)} (the header's)"
+                    )
+    except csv.Error:
+        pass
+    raise error
 
 
 def _row(path: Path, index: int) -> str:
@@ -129,8 +162,14 @@ def _check_columns(path: Path, names: list[str], expected: Iterable[str]) -> Non
             )
 
 
-def numeric_column(path: Path, name: str, column: pa.ChunkedArray) -> np.ndarray:
-    """``column`` as float64, or an error naming the first cell that is not a finite number."""
+def numeric_column(
+    path: Path, name: str, column: pa.ChunkedArray, bound: tuple[float, str] | None = None
+) -> np.ndarray:
+    """``column`` as float64, or an error naming the first cell that is not a finite number.
+
+    A magnitude beyond :data:`MAX_MAGNITUDE`, or beyond ``bound = (limit, config key)``,
+    is an error too.
+    """
     if pa.types.is_integer(column.type) or pa.types.is_floating(column.type):
         values = column.to_numpy(zero_copy_only=False).astype(np.float64)
     elif pa.types.is_null(column.type):
@@ -149,16 +188,42 @@ def numeric_column(path: Path, name: str, column: pa.ChunkedArray) -> np.ndarray
         i = int(bad[0])
         what = "empty or NaN value" if np.isnan(values[i]) else f"{values[i]} is not finite"
         raise IngestError(f"ingest: {path} {_row(path, i)} column {name}: {what}")
+    _check_magnitude(path, name, values, bound)
     return values
 
 
-def _height_map(path: Path, table: pa.Table) -> np.ndarray:
+def _check_magnitude(path: Path, name: str, values: np.ndarray, bound) -> None:
+    limit, key = bound if bound is not None else (MAX_MAGNITUDE, None)
+    limit = min(limit, MAX_MAGNITUDE, float(np.finfo(values.dtype).max))
+    big = np.flatnonzero(np.abs(values) > limit)
+    if not big.size:
+        return
+    i = np.unravel_index(int(big[0]), values.shape)
+    value = float(values[i])
+    if limit < MAX_MAGNITUDE:
+        why = f"is beyond the plausible magnitude {limit:g} ({key})"
+    else:
+        why = f"is too large to stay finite after arithmetic (|value| > {MAX_MAGNITUDE:g})"
+    column = name if values.ndim == 1 else f"{name}[{int(i[1])}]"
+    raise IngestError(f"ingest: {path} {_row(path, int(i[0]))} column {column}: {value:g} {why}")
+
+
+def _height_map(path: Path, table: pa.Table, bound=None) -> np.ndarray:
     if HEIGHT_MAP_LIST_COLUMN in table.column_names:
         column = table.column(HEIGHT_MAP_LIST_COLUMN).combine_chunks()
-        if not (pa.types.is_list(column.type) or pa.types.is_fixed_size_list(column.type)):
+        is_list = pa.types.is_list(column.type) or pa.types.is_fixed_size_list(column.type)
+        if not is_list or not (
+            pa.types.is_floating(column.type.value_type)
+            or pa.types.is_integer(column.type.value_type)
+        ):
             raise IngestError(
                 f"ingest: {path} column {HEIGHT_MAP_LIST_COLUMN}: expected a list of"
                 f" {HEIGHT_MAP_SIZE} numbers per row, got {column.type}"
+            )
+        if column.null_count:
+            i = int(np.flatnonzero(column.is_null().to_numpy(zero_copy_only=False))[0])
+            raise IngestError(
+                f"ingest: {path} {_row(path, i)} column {HEIGHT_MAP_LIST_COLUMN}: empty"
             )
         lengths = (
             np.full(len(column), HEIGHT_MAP_SIZE)
@@ -172,11 +237,6 @@ def _height_map(path: Path, table: pa.Table) -> np.ndarray:
                 f"ingest: {path} {_row(path, i)} column {HEIGHT_MAP_LIST_COLUMN}:"
                 f" {lengths[i]} values, expected {HEIGHT_MAP_SIZE}"
             )
-        if column.null_count:
-            i = int(np.flatnonzero(column.is_null().to_numpy(zero_copy_only=False))[0])
-            raise IngestError(
-                f"ingest: {path} {_row(path, i)} column {HEIGHT_MAP_LIST_COLUMN}: empty"
-            )
         flat = column.flatten().to_numpy(zero_copy_only=False).astype(np.float32, copy=False)
         maps = flat.reshape(len(column), HEIGHT_MAP_SIZE)
         bad = np.argwhere(~np.isfinite(maps))
@@ -186,9 +246,10 @@ def _height_map(path: Path, table: pa.Table) -> np.ndarray:
                 f"ingest: {path} {_row(path, i)} column {HEIGHT_MAP_LIST_COLUMN}[{j}]:"
                 " NaN or infinite height"
             )
+        _check_magnitude(path, HEIGHT_MAP_LIST_COLUMN, maps, bound)
         return maps
     return np.column_stack(
-        [numeric_column(path, c, table.column(c)) for c in HEIGHT_MAP_COLUMNS]
+        [numeric_column(path, c, table.column(c), bound) for c in HEIGHT_MAP_COLUMNS]
     ).astype(np.float32)
 
 
@@ -200,10 +261,27 @@ class Run:
     layout: str  # "list" or "columns"
 
 
-def read_run(path: str | Path, rows_per_run: int | None = None) -> Run:
-    """Read one run file and validate it against the contract."""
+def _group(column: str) -> str:
+    """The column group of a contract column: force_x -> force, hm_0007 -> height_map."""
+    return HEIGHT_MAP_LIST_COLUMN if column.startswith("hm_") else column.rsplit("_", 1)[0]
+
+
+def read_run(
+    path: str | Path, rows_per_run: int | None = None, bounds: dict[str, float] | None = None
+) -> Run:
+    """Read one run file and validate it against the contract.
+
+    ``bounds`` maps a column group (``force``, ``velocity``, ..., ``height_map``) to
+    the largest plausible magnitude; a value beyond it is an error naming
+    ``ingest.bounds.<group>``.
+    """
+    bounds = bounds or {}
+
+    def bound(group):
+        return (bounds[group], f"ingest.bounds.{group}") if group in bounds else None
+
     path = Path(path)
-    table = _read_arrow(path)
+    table = read_arrow(path)
     _check_columns(path, table.column_names, KINEMATIC_COLUMNS)
     if rows_per_run is not None and table.num_rows != rows_per_run:
         raise IngestError(
@@ -212,10 +290,11 @@ def read_run(path: str | Path, rows_per_run: int | None = None) -> Run:
     if table.num_rows == 0:
         raise IngestError(f"ingest: {path}: no rows")
     kinematics = pd.DataFrame(
-        {c: numeric_column(path, c, table.column(c)) for c in KINEMATIC_COLUMNS}
+        {c: numeric_column(path, c, table.column(c), bound(_group(c))) for c in KINEMATIC_COLUMNS}
     )
     layout = "list" if HEIGHT_MAP_LIST_COLUMN in table.column_names else "columns"
-    return Run(path.stem, kinematics, _height_map(path, table), layout)
+    maps = _height_map(path, table, bound(HEIGHT_MAP_LIST_COLUMN))
+    return Run(path.stem, kinematics, maps, layout)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -236,6 +315,7 @@ def ingest_runs(
     rows_per_run: int | None = None,
     on_error: str = "fail",
     log: Callable[[str], None] | None = None,
+    bounds: dict[str, float] | None = None,
 ) -> IngestResult:
     """Validate every run; write the height maps to ``height_maps_path`` as they are read.
 
@@ -250,7 +330,7 @@ def ingest_runs(
         for run_id in sorted(runs):
             path = runs[run_id]
             try:
-                run = read_run(path, rows_per_run)
+                run = read_run(path, rows_per_run, bounds)
             except IngestError as exc:
                 if on_error == "fail":
                     raise

@@ -12,12 +12,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
-import pyarrow.csv as pacsv
-import pyarrow.parquet as pq
 
 from wheelgp.contract import RUN_ID, STEP
-from wheelgp.ingest.runs import IngestError, IngestResult, numeric_column
+from wheelgp.ingest.runs import MAX_MAGNITUDE, IngestError, IngestResult, numeric_column, read_arrow
 
 
 def ingest_table(
@@ -29,20 +26,20 @@ def ingest_table(
 ) -> IngestResult:
     """Read a table dataset; every other column must be numeric.
 
-    With ``on_error="quarantine"`` a row holding a missing or non-numeric
-    value is dropped and listed (as ``row N``) instead of failing.
+    With ``on_error="quarantine"`` a row holding a missing, non-numeric or
+    too large value is dropped and listed (as ``row N``) instead of failing.
+    ``key`` is the config entry of the table (``datasets.<name>.table``):
+    errors name ``<key>.path``, ``<key>.target`` or ``<key>.group``.
     """
     path = Path(path)
-    where = f" ({key})" if key else ""
     if not path.is_file():
+        where = f" ({key}.path)" if key else ""
         raise IngestError(f"ingest: table {path} does not exist{where}")
-    try:
-        table = pacsv.read_csv(path) if path.suffix.lower() == ".csv" else pq.read_table(path)
-    except (pa.ArrowException, OSError) as exc:
-        raise IngestError(f"ingest: {path}: cannot read the file ({exc})") from None
+    table = read_arrow(path)
     names = table.column_names
     for role, name in (("target", target), ("group", group)):
         if name is not None and name not in names:
+            where = f", {key}.{role}" if key else ""
             raise IngestError(f"ingest: {path} column {name}: missing (the {role} column{where})")
     reserved = [c for c in (RUN_ID, STEP) if c in names and c != group]
     if reserved:
@@ -65,7 +62,8 @@ def ingest_table(
     frame.insert(0, RUN_ID, ids.to_numpy())
 
     result = IngestResult(table=frame)
-    finite = np.isfinite(frame[columns].to_numpy())
+    values = frame[columns].to_numpy()
+    finite = np.isfinite(values) & (np.abs(values) <= MAX_MAGNITUDE)
     bad = np.flatnonzero(~finite.all(axis=1))
     if bad.size:
         result.quarantined = [
@@ -73,7 +71,7 @@ def ingest_table(
                 RUN_ID: frame[RUN_ID].iat[i],
                 "file": str(path),
                 "reason": f"row {i + 1} column {columns[int(np.argmin(finite[i]))]}:"
-                " missing or not a finite number",
+                " missing, not a number or too large to stay finite",
             }
             for i in bad
         ]

@@ -15,19 +15,24 @@ import numpy as np
 import pandas as pd
 
 from wheelgp.contract import RUN_ID
+from wheelgp.errors import WheelgpError
 
 SPLITS = ("train", "validation", "test")
 
 
-class SplitError(ValueError):
-    pass
+class SplitError(WheelgpError):
+    """Too few runs for the split (the message names the dataset where it is known)."""
 
 
-def split_counts(n_runs: int, fractions: dict[str, float]) -> dict[str, int]:
-    """Runs per set, exact to the run: largest-remainder rounding, each set >= 1 run."""
+def split_counts(n_runs: int, fractions: dict[str, float], where: str = "") -> dict[str, int]:
+    """Runs per set, exact to the run: largest-remainder rounding, each set >= 1 run.
+
+    ``where`` (a dataset or config key) is named in the error.
+    """
     if n_runs < len(SPLITS):
+        at = f" {where}:" if where else ""
         raise SplitError(
-            f"split: {n_runs} run(s); a {'/'.join(f'{fractions[s]:.0%}' for s in SPLITS)}"
+            f"split:{at} {n_runs} run(s); a {'/'.join(f'{fractions[s]:.0%}' for s in SPLITS)}"
             f" split by run needs at least {len(SPLITS)}"
         )
     quotas = np.array([fractions[s] * n_runs for s in SPLITS])
@@ -59,13 +64,13 @@ def repeat_seed(seed: int, repeat: int) -> int:
     return int(state[0])
 
 
-def split_by_run(run_ids, fractions: dict[str, float], seed: int) -> pd.DataFrame:
+def split_by_run(run_ids, fractions: dict[str, float], seed: int, where: str = "") -> pd.DataFrame:
     """Table ``run_id -> split`` sorted by run id; a seeded permutation of the sorted ids.
 
     Sorting first makes the assignment independent of file-discovery order.
     """
     ids = np.array(sorted(set(run_ids)), dtype=object)
-    counts = split_counts(len(ids), fractions)
+    counts = split_counts(len(ids), fractions, where)
     permuted = ids[np.random.default_rng(seed).permutation(len(ids))]
     labels = np.repeat(SPLITS, [counts[s] for s in SPLITS])
     table = pd.DataFrame({RUN_ID: permuted, "split": labels})

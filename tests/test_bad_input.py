@@ -1,0 +1,649 @@
+"""The bad-input matrix through the DAG: every expected failure is one line, no traceback.
+
+Each data case is one dataset of a single `snakemake -k` run (so the matrix costs one
+Snakemake start-up plus one short job per case); each config case is one `snakemake -n`
+(it must fail before any job runs). A case passes when the terminal output holds its
+one-line message (naming the file, row, column or config key) outside any Python
+traceback.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+import subprocess
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+import yaml
+from conftest import run_frame, write_run
+from test_workflow import SNAKEMAKE, copy_repo
+
+from wheelgp.contract import HEIGHT_MAP_COLUMNS, HEIGHT_MAP_LIST_COLUMN
+
+pytestmark = pytest.mark.slow
+
+ROWS = 5  # rows per run: small files keep the matrix quick
+BAD = "run_0000"  # the bad file of a case (three good runs beside it)
+
+
+@dataclass
+class Case:
+    name: str
+    expected: str  # regex the one-line message must match
+    build: object  # callable(folder: Path) -> dataset entry (data) or study dict (config)
+
+
+def csv_frame(seed=0, rows=ROWS):
+    kinematics, hm = run_frame(rows, seed)
+    return pd.concat([kinematics, pd.DataFrame(hm, columns=HEIGHT_MAP_COLUMNS)], axis=1)
+
+
+def good_runs(folder: Path, n: int = 3) -> None:
+    for i in range(1, n + 1):
+        write_run(folder / f"run_{i:04d}.parquet", *run_frame(ROWS, seed=i))
+
+
+def runs_entry(folder: Path) -> dict:
+    return {"runs": {"folder": str(folder), "glob": "*", "rows_per_run": ROWS}}
+
+
+def csv_case(edit):
+    """A run dataset whose run_0000.csv is ``edit(frame)`` (or raw text if edit returns str)."""
+
+    def build(folder: Path) -> dict:
+        good_runs(folder)
+        result = edit(csv_frame())
+        path = folder / f"{BAD}.csv"
+        if isinstance(result, bytes):
+            path.write_bytes(result)
+        else:
+            result.to_csv(path, index=False)
+        return runs_entry(folder)
+
+    return build
+
+
+def parquet_case(make_table):
+    """A run dataset whose run_0000.parquet holds ``make_table()`` (an Arrow table or bytes)."""
+
+    def build(folder: Path) -> dict:
+        good_runs(folder)
+        result = make_table()
+        path = folder / f"{BAD}.parquet"
+        if isinstance(result, bytes):
+            path.write_bytes(result)
+        else:
+            pq.write_table(result, path)
+        return runs_entry(folder)
+
+    return build
+
+
+def arrow_run(edit_kinematics=None, height_map=None, seed=0):
+    kinematics, hm = run_frame(ROWS, seed)
+    if edit_kinematics:
+        kinematics = edit_kinematics(kinematics)
+    table = pa.Table.from_pandas(kinematics, preserve_index=False)
+    column = height_map if height_map is not None else pa.array(list(hm.astype(np.float32)))
+    return table.append_column(HEIGHT_MAP_LIST_COLUMN, column)
+
+
+def good_parquet_bytes() -> bytes:
+    buffer = io.BytesIO()
+    pq.write_table(arrow_run(), buffer)
+    return buffer.getvalue()
+
+
+def set_cell(column, value, row=2):
+    def edit(frame):
+        frame[column] = frame[column].astype(object)
+        frame.loc[row, column] = value
+        return frame
+
+    return edit
+
+
+def csv_text(frame: pd.DataFrame) -> str:
+    return frame.to_csv(index=False)
+
+
+def ragged(extra: bool):
+    def edit(frame):
+        lines = csv_text(frame).splitlines()
+        lines[3] = lines[3] + ",1.0" if extra else lines[3].rsplit(",", 1)[0]
+        return ("\n".join(lines) + "\n").encode()
+
+    return edit
+
+
+def truncated_csv(frame):
+    text = csv_text(frame).encode()
+    return text[: len(text) - len(text.splitlines()[-1]) // 2 - 1]
+
+
+def duplicate_header(frame):
+    lines = csv_text(frame).splitlines()
+    lines[0] = lines[0].replace("velocity_y", "velocity_x")
+    return ("\n".join(lines) + "\n").encode()
+
+
+def kin(column, value, row=2):
+    def edit(k):
+        k = k.copy()
+        k[column] = k[column].astype(str if isinstance(value, str) else float)
+        k.loc[row, column] = value
+        return k
+
+    return edit
+
+
+def list_maps(length=4096, nan_at=None, null_row=None, as_strings=False):
+    rows = []
+    for i in range(ROWS):
+        values = list(np.zeros(length, dtype=np.float32))
+        if nan_at is not None and i == 1:
+            values[nan_at] = np.nan
+        rows.append(None if i == null_row else values)
+    if as_strings:
+        return pa.array([[str(v) for v in r] for r in rows])
+    return pa.array(rows, pa.list_(pa.float32()))
+
+
+# --- table datasets --------------------------------------------------------------------------
+
+
+def table_case(frame_or_bytes, target="y", group=None, suffix=".csv"):
+    def build(folder: Path) -> dict:
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"table{suffix}"
+        content = frame_or_bytes() if callable(frame_or_bytes) else frame_or_bytes
+        if isinstance(content, bytes):
+            path.write_bytes(content)
+        elif suffix == ".csv":
+            content.to_csv(path, index=False)
+        else:
+            content.to_parquet(path, index=False)
+        return {"table": {"path": str(path), "target": target, "group": group}}
+
+    return build
+
+
+def plain(n=30, groups=10, **columns):
+    rng = np.random.default_rng(0)
+    frame = pd.DataFrame(
+        {"a": rng.normal(size=n), "b": rng.normal(size=n), "g": np.arange(n) % groups}
+    )
+    frame["y"] = frame["a"] + rng.normal(scale=0.1, size=n)
+    for name, value in columns.items():
+        frame[name] = value
+    return frame
+
+
+def plain_with(column, value, row=4):
+    frame = plain()
+    frame[column] = frame[column].astype(object)
+    frame.loc[row, column] = value
+    return frame
+
+
+def f(folder):  # file path as the message prints it
+    return re.escape(str(folder))
+
+
+# name, message regex (the folder of the case is data/raw/<name>), builder
+DATA_CASES = [
+    # run files, CSV
+    Case(
+        "csv_missing_column",
+        r"run_0000.csv column gravity_z: missing",
+        csv_case(lambda fr: fr.drop(columns=["gravity_z"])),
+    ),
+    Case(
+        "csv_misnamed_column",
+        r"run_0000.csv column velocty_x: not a column of the contract",
+        csv_case(lambda fr: fr.rename(columns={"velocity_x": "velocty_x"})),
+    ),
+    Case(
+        "csv_extra_column",
+        r"run_0000.csv column temperature: not a column of the contract",
+        csv_case(lambda fr: fr.assign(temperature=1.0)),
+    ),
+    Case(
+        "csv_duplicate_column",
+        r"run_0000.csv column velocity_x: appears twice",
+        csv_case(duplicate_header),
+    ),
+    Case(
+        "csv_non_numeric",
+        r"run_0000.csv row 3 \(line 4\) column velocity_x: 'abc' is not",
+        csv_case(set_cell("velocity_x", "abc")),
+    ),
+    Case(
+        "csv_nan",
+        r"run_0000.csv row 3 \(line 4\) column force_z: empty or NaN",
+        csv_case(set_cell("force_z", "nan")),
+    ),
+    Case(
+        "csv_empty_cell",
+        r"run_0000.csv row 3 \(line 4\) column force_z: empty or NaN",
+        csv_case(set_cell("force_z", "")),
+    ),
+    Case(
+        "csv_inf",
+        r"run_0000.csv row 3 \(line 4\) column force_y: inf is not finite",
+        csv_case(set_cell("force_y", "inf")),
+    ),
+    Case(
+        "csv_minus_inf",
+        r"run_0000.csv row 3 \(line 4\) column force_y: -inf is not finite",
+        csv_case(set_cell("force_y", "-inf")),
+    ),
+    Case("csv_too_few_rows", r"run_0000.csv: 4 rows, expected 5", csv_case(lambda fr: fr.iloc[:4])),
+    Case(
+        "csv_too_many_rows",
+        r"run_0000.csv: 6 rows, expected 5",
+        csv_case(lambda fr: pd.concat([fr, fr.iloc[:1]])),
+    ),
+    Case(
+        "csv_truncated",
+        r"run_0000.csv row 5 \(line 6\): \d+ fields, expected 4114",
+        csv_case(truncated_csv),
+    ),
+    Case(
+        "csv_ragged_long_row",
+        r"run_0000.csv row 3 \(line 4\): 4115 fields, expected 4114",
+        csv_case(ragged(extra=True)),
+    ),
+    Case(
+        "csv_ragged_short_row",
+        r"run_0000.csv row 3 \(line 4\): 4113 fields, expected 4114",
+        csv_case(ragged(extra=False)),
+    ),
+    Case("csv_empty_file", r"run_0000.csv: cannot read the file \(empty", csv_case(lambda fr: b"")),
+    Case("csv_header_only", r"run_0000.csv: 0 rows, expected 5", csv_case(lambda fr: fr.iloc[:0])),
+    Case(
+        "csv_binary_garbage",
+        r"run_0000.csv( row \d+ \(line \d+\): \d+ fields|: cannot read)",
+        csv_case(lambda fr: bytes(range(256)) * 8),
+    ),
+    Case(
+        "csv_height_map_column_missing",
+        r"run_0000.csv column hm_4095: missing",
+        csv_case(lambda fr: fr.drop(columns=["hm_4095"])),
+    ),
+    Case(
+        "csv_height_nan",
+        r"run_0000.csv row 3 \(line 4\) column hm_0007: empty or NaN",
+        csv_case(set_cell("hm_0007", "nan")),
+    ),
+    Case(
+        "csv_huge_force",
+        r"run_0000.csv row 3 \(line 4\) column force_x: 1e\+300 .*ingest.bounds.force",
+        csv_case(set_cell("force_x", "1e300")),
+    ),
+    Case(
+        "csv_huge_velocity",
+        r"run_0000.csv row 3 \(line 4\) column velocity_x: .*ingest.bounds.velocity",
+        csv_case(set_cell("velocity_x", "5e6")),
+    ),
+    Case(
+        "csv_huge_height",
+        r"run_0000.csv row 3 \(line 4\) column hm_0010: .*ingest.bounds.height_map",
+        csv_case(set_cell("hm_0010", "1e7")),
+    ),
+    # run files, Parquet
+    Case(
+        "pq_missing_column",
+        r"run_0000.parquet column torque_z: missing",
+        parquet_case(lambda: arrow_run(lambda k: k.drop(columns=["torque_z"]))),
+    ),
+    Case(
+        "pq_misnamed_column",
+        r"run_0000.parquet column Force_x: not a column of the contract",
+        parquet_case(lambda: arrow_run(lambda k: k.rename(columns={"force_x": "Force_x"}))),
+    ),
+    Case(
+        "pq_string_cell",
+        r"run_0000.parquet row 3 column velocity_z: 'fast' is not a number",
+        parquet_case(lambda: arrow_run(kin("velocity_z", "fast"))),
+    ),
+    Case(
+        "pq_nan",
+        r"run_0000.parquet row 3 column gravity_x: empty or NaN",
+        parquet_case(lambda: arrow_run(kin("gravity_x", np.nan))),
+    ),
+    Case(
+        "pq_inf",
+        r"run_0000.parquet row 3 column gravity_z: inf is not finite",
+        parquet_case(lambda: arrow_run(kin("gravity_z", np.inf))),
+    ),
+    Case(
+        "pq_minus_inf",
+        r"run_0000.parquet row 3 column torque_x: -inf is not finite",
+        parquet_case(lambda: arrow_run(kin("torque_x", -np.inf))),
+    ),
+    Case(
+        "pq_huge_torque",
+        r"run_0000.parquet row 3 column torque_y: .*ingest.bounds.torque",
+        parquet_case(lambda: arrow_run(kin("torque_y", -1e300))),
+    ),
+    Case(
+        "pq_too_few_rows",
+        r"run_0000.parquet: 3 rows, expected 5",
+        parquet_case(lambda: arrow_run().slice(0, 3)),
+    ),
+    Case(
+        "pq_garbage",
+        r"run_0000.parquet: cannot read the file",
+        parquet_case(lambda: b"this is not parquet at all"),
+    ),
+    Case("pq_empty_file", r"run_0000.parquet: cannot read the file", parquet_case(lambda: b"")),
+    Case(
+        "pq_truncated",
+        r"run_0000.parquet: cannot read the file",
+        parquet_case(lambda: good_parquet_bytes()[:-200]),
+    ),
+    Case(
+        "pq_height_map_short",
+        r"run_0000.parquet row 1 column height_map: 4095 values, expected 4096",
+        parquet_case(lambda: arrow_run(height_map=list_maps(4095))),
+    ),
+    Case(
+        "pq_height_map_nan",
+        r"run_0000.parquet row 2 column height_map\[9\]: NaN or infinite",
+        parquet_case(lambda: arrow_run(height_map=list_maps(nan_at=9))),
+    ),
+    Case(
+        "pq_height_map_null_row",
+        r"run_0000.parquet row 3 column height_map: empty",
+        parquet_case(lambda: arrow_run(height_map=list_maps(null_row=2))),
+    ),
+    Case(
+        "pq_height_map_strings",
+        r"run_0000.parquet column height_map: .*numbers",
+        parquet_case(lambda: arrow_run(height_map=list_maps(as_strings=True))),
+    ),
+    Case(
+        "pq_both_layouts",
+        r"run_0000.parquet: both a 'height_map' column and hm_ columns",
+        parquet_case(lambda: arrow_run().append_column("hm_0000", pa.array([0.0] * ROWS))),
+    ),
+    # plain tables
+    Case(
+        "table_missing_target",
+        r"table.csv column y: missing \(the target column,"
+        r" datasets.table_missing_target.table.target\)",
+        table_case(plain().drop(columns=["y"])),
+    ),
+    Case(
+        "table_missing_group",
+        r"table.csv column batch: missing \(the group column,"
+        r" datasets.table_missing_group.table.group\)",
+        table_case(plain(), group="batch"),
+    ),
+    Case(
+        "table_non_numeric",
+        r"table.csv row 5 \(line 6\) column b: 'abc' is not a number",
+        table_case(plain_with("b", "abc")),
+    ),
+    Case(
+        "table_nan",
+        r"table.csv row 5 \(line 6\) column a: empty or NaN value",
+        table_case(plain_with("a", "")),
+    ),
+    Case(
+        "table_inf",
+        r"table.parquet row 5 column y: inf is not finite",
+        table_case(plain_with("y", np.inf).astype({"y": float}), suffix=".parquet"),
+    ),
+    Case(
+        "table_huge",
+        r"table.csv row 5 \(line 6\) column b: 1e\+300 .*finite after arithmetic",
+        table_case(plain_with("b", 1e300).astype({"b": float})),
+    ),
+    Case(
+        "table_reserved_column",
+        r"table.csv column run_id: name reserved by the pipeline",
+        table_case(plain(run_id=1.0)),
+    ),
+    Case("table_header_only", r"table.csv: no rows", table_case(plain().iloc[:0])),
+    Case("table_empty_file", r"table.csv: cannot read the file \(empty", table_case(b"")),
+    Case(
+        "table_ragged_row",
+        r"table.csv row 2 \(line 3\): 5 fields, expected 4",
+        table_case(b"a,b,g,y\n1,2,0,3\n4,5,1,6,7\n7,8,2,9\n"),
+    ),
+    Case(
+        "table_garbage_parquet",
+        r"table.parquet: cannot read the file",
+        table_case(b"PAR1 nonsense", suffix=".parquet"),
+    ),
+    # later stages, decided by the data
+    Case(
+        "split_two_groups",
+        r"split: datasets.split_two_groups: 2 run\(s\)",
+        table_case(plain(groups=2), group="g"),
+    ),
+    Case(
+        "features_all_constant",
+        r"features: datasets.features_all_constant: no column survives",
+        table_case(plain(a=1.0, b=2.0, g=0)),
+    ),
+]
+# fmt: on
+
+
+def write_data_cases(workdir: Path, cases) -> dict:
+    datasets = {}
+    for case in cases:
+        folder = Path("data") / "raw" / case.name
+        (workdir / folder).mkdir(parents=True, exist_ok=True)
+        # builders write relative to the work folder: run them there
+        entry = case.build(workdir / folder)
+        text = yaml.safe_dump(entry).replace(str(workdir) + "/", "")
+        datasets[case.name] = yaml.safe_load(text)
+    return datasets
+
+
+def in_traceback(lines: list[str], i: int) -> bool:
+    """Whether line ``i`` is part of a Python traceback (its last line or inside it)."""
+    if re.match(r"^[\w.]+(Error|Exception|Warning)\b.*: ", lines[i]):
+        return True
+    j = i - 1
+    while j >= 0 and (lines[j].startswith((" ", "\t")) or not lines[j].strip()):
+        j -= 1
+    return j >= 0 and lines[j].startswith("Traceback (most recent call last)")
+
+
+def one_line_cases(output: str, cases) -> dict[str, bool]:
+    lines = output.splitlines()
+    verdict = {}
+    for case in cases:
+        hits = [i for i, line in enumerate(lines) if re.search(case.expected, line)]
+        verdict[case.name] = bool(hits) and not all(in_traceback(lines, i) for i in hits)
+    return verdict
+
+
+@pytest.fixture(scope="module")
+def data_matrix(tmp_path_factory):
+    workdir = copy_repo(tmp_path_factory.mktemp("bad_input"))
+    study = {
+        "datasets": write_data_cases(workdir, DATA_CASES),
+        "features": {"leak_columns": []},
+    }
+    (workdir / "config" / "matrix.yaml").write_text(yaml.safe_dump(study))
+    targets = [f"results/{c.name}/split/summary.json" for c in DATA_CASES]
+    result = subprocess.run(
+        [*SNAKEMAKE, *targets, "--cores", "2", "-k", "--configfile", "config/matrix.yaml"],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+    )
+    (workdir / "matrix.out").write_text(result.stdout + result.stderr)
+    return workdir, result
+
+
+def test_every_bad_data_case_fails_with_its_one_line_message(data_matrix):
+    workdir, result = data_matrix
+    output = result.stdout + result.stderr
+    verdict = one_line_cases(output, DATA_CASES)
+    print(
+        f"data cases with a one-line message and no traceback: {sum(verdict.values())}"
+        f" of {len(verdict)}"
+    )
+    assert result.returncode != 0
+    print("failing:", [name for name, ok in verdict.items() if not ok])
+    assert [name for name, ok in verdict.items() if not ok] == []
+    assert "Traceback" not in output
+
+
+def test_bad_data_writes_no_results_for_the_bad_dataset(data_matrix):
+    workdir, _ = data_matrix
+    finished = [c.name for c in DATA_CASES if (workdir / "results" / c.name / "split").exists()]
+    assert finished == []
+
+
+# --- config cases: each must fail before any job runs ----------------------------------------
+
+
+def smoke_study(**changes) -> dict:
+    study = {"datasets": {"sim": {"simulate": {"fidelity": "terra", "runs": 4}}}}
+    study.update(changes)
+    return study
+
+
+def run_folder_study(n_files, duplicate=False, make=True):
+    def build(folder: Path) -> dict:
+        if make:
+            folder.mkdir(parents=True, exist_ok=True)
+        for i in range(n_files):
+            write_run(folder / f"run_{i:04d}.parquet", *run_frame(ROWS, seed=i))
+        if duplicate:
+            write_run(folder / "run_0000.csv", *run_frame(ROWS))
+        return {"datasets": {"mine": runs_entry(folder)}}
+
+    return build
+
+
+def table_study(**entry):
+    def build(folder: Path) -> dict:
+        folder.mkdir(parents=True, exist_ok=True)
+        plain().to_csv(folder / "t.csv", index=False)
+        return {"datasets": {"tab": {"table": {"path": str(folder / "t.csv"), **entry}}}}
+
+    return build
+
+
+CONFIG_CASES = [
+    Case(
+        "config_unknown_key",
+        r"config: unknown key 'split.sed'",
+        lambda folder: smoke_study(split={"sed": 1}),
+    ),
+    Case(
+        "config_misspelt_target",
+        r"config: target: 'forcex' is not a column of the run contract",
+        lambda folder: smoke_study(target="forcex"),
+    ),
+    Case(
+        "config_two_simulated_runs",
+        r"config: datasets.sim.simulate.runs: 2 run\(s\)",
+        lambda folder: {"datasets": {"sim": {"simulate": {"fidelity": "scm", "runs": 2}}}},
+    ),
+    Case(
+        "config_two_run_files",
+        r"config: datasets.mine.runs.folder: 2 run\(s\)",
+        run_folder_study(2),
+    ),
+    Case(
+        "config_missing_folder",
+        r"folder .*nowhere does not exist \(datasets.mine.runs.folder\)",
+        lambda folder: run_folder_study(0, make=False)(folder.parent / "nowhere"),
+    ),
+    Case(
+        "config_empty_folder",
+        r"no run files .* match '\*' in .* \(datasets.mine.runs.folder\)",
+        run_folder_study(0),
+    ),
+    Case(
+        "config_duplicate_run_id",
+        r"duplicate run id 'run_0000'",
+        run_folder_study(3, duplicate=True),
+    ),
+    Case(
+        "config_missing_table",
+        r"config: datasets.tab.table.path: .*nothing.csv does not exist",
+        lambda folder: {
+            "datasets": {"tab": {"table": {"path": "data/nothing.csv", "target": "y"}}}
+        },
+    ),
+    Case(
+        "config_target_is_group",
+        r"config: datasets.tab.table.group: .*the target",
+        table_study(target="y", group="y"),
+    ),
+    Case(
+        "config_split_sum",
+        r"config: split.train \+ split.validation \+ split.test must be 1",
+        lambda folder: smoke_study(split={"train": 0.5, "validation": 0.2, "test": 0.1}),
+    ),
+    Case(
+        "config_unknown_method",
+        r"config: search.methods.fancy: unknown algorithm 'fancy'",
+        lambda folder: smoke_study(search={"methods": {"fancy": {}}}),
+    ),
+    Case(
+        "config_bad_bound",
+        r"config: ingest.bounds.force: ",
+        lambda folder: smoke_study(ingest={"bounds": {"force": -1}}),
+    ),
+]
+# fmt: on
+
+
+@pytest.fixture(scope="module")
+def config_matrix(tmp_path_factory):
+    workdir = copy_repo(tmp_path_factory.mktemp("bad_config"))
+
+    def run(case):
+        study = case.build(workdir / "data" / "raw" / case.name)
+        text = yaml.safe_dump(study).replace(str(workdir) + "/", "")
+        (workdir / "config" / f"{case.name}.yaml").write_text(text)
+        result = subprocess.run(
+            [*SNAKEMAKE, "-n", "--configfile", f"config/{case.name}.yaml"],
+            cwd=workdir,
+            capture_output=True,
+            text=True,
+        )
+        return case.name, result
+
+    with ThreadPoolExecutor(2) as pool:
+        results = dict(pool.map(run, CONFIG_CASES))
+    return workdir, results
+
+
+def test_every_bad_config_fails_before_any_job_with_one_line(config_matrix):
+    workdir, results = config_matrix
+    verdict = {}
+    for case in CONFIG_CASES:
+        result = results[case.name]
+        output = result.stdout + result.stderr
+        verdict[case.name] = (
+            result.returncode != 0
+            and one_line_cases(output, [case])[case.name]
+            and "Traceback" not in output
+        )
+    print(
+        f"config cases with a one-line message and no traceback: {sum(verdict.values())}"
+        f" of {len(verdict)}"
+    )
+    print("failing:", [name for name, ok in verdict.items() if not ok])
+    assert [name for name, ok in verdict.items() if not ok] == []
+    assert not (workdir / "results").exists()
