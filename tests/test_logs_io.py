@@ -38,10 +38,7 @@ def test_expected_error_is_one_line_on_stderr_and_a_traceback_in_the_log(tmp_pat
         """,
     )
     assert result.returncode == 1
-    assert (
-        result.stderr
-        == "ingest: data/raw/a/run_1.csv row 3 column force_x: 'abc' is not a number\n"
-    )
+    assert result.stderr == "ingest: run_1.csv row 3 column force_x: 'abc' is not a number\n"
     log = (tmp_path / "job.log").read_text()
     assert "Traceback" in log and "IngestError" in log
 
