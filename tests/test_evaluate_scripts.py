@@ -47,6 +47,8 @@ def study(tmp_path_factory):
     }
     for method, text in found.items():
         (root / f"{method}.json").write_text(json.dumps(kernels.parse_kernel(text).to_json()))
+        info = {"fell_back": method == "halving", "fallback": "every candidate failed; ..."}
+        (root / f"{method}_info.json").write_text(json.dumps(info))
     bench = root / "benchmarks" / "evaluate" / "scm"
     bench.mkdir(parents=True)
     (bench / "halving.tsv").write_text(
@@ -101,7 +103,11 @@ def study(tmp_path_factory):
                     "metrics": str(root / f"{method}_metrics.parquet"),
                     "timings": str(root / f"{method}_timings.parquet"),
                 },
-                output=tables(f"{method}_table"),
+                output={
+                    **tables(f"{method}_table"),
+                    "times_csv": str(root / f"{method}_times.csv"),
+                    "times_markdown": str(root / f"{method}_times.md"),
+                },
             )
         )
     jobs += [
@@ -121,6 +127,7 @@ def study(tmp_path_factory):
             params={"methods": methods, "label": "SCM"},
             input={
                 "kernels": [str(root / f"{m}.json") for m in methods],
+                "infos": [str(root / f"{m}_info.json") for m in methods],
                 "features": data["features"],
             },
             output=tables("kernels"),
@@ -202,6 +209,9 @@ def test_table_scripts_write_all_three_formats(study):
             assert (study / f"{stem}.{ext}").stat().st_size > 0, f"{stem}.{ext}"
     kernels_table = pd.read_parquet(study / "kernels.parquet")
     assert list(kernels_table["Method"]) == ["greedy_bic", "halving"]
+    assert list(kernels_table["Fallback"]) == ["", "every candidate failed; ..."]
+    assert "Training time" not in pd.read_csv(study / "halving_table.csv").columns
+    assert list(pd.read_csv(study / "halving_times.csv").columns) == ["Model", "Training time [s]"]
     overall = pd.read_parquet(study / "overall.parquet")
     assert list(overall["entry"]) == [
         "basic",

@@ -272,3 +272,49 @@ def test_compositional_with_ard_atom_runs_and_records_it():
         settings={"ard_bases": ["RBF"], "max_depth": 1, "n_jobs": 1, "subsample": 60},
     )
     assert "Constant × RBF(ard) + White" in set(result.trace["expression"])
+
+
+def failing_fits(monkeypatch, keep=()):
+    """Make every candidate fit fail, except the expressions in ``keep``."""
+    real = common.fit_candidate
+
+    def fit(expr, *args, **kwargs):
+        result = real(expr, *args, **kwargs)
+        if str(expr) not in keep:
+            result.row.update(status="failed", message="forced failure", val_rmse=np.nan)
+            result.row.update(log_marginal_likelihood=np.nan, bic=np.nan, aic=np.nan)
+        return result
+
+    monkeypatch.setattr(common, "fit_candidate", fit)
+
+
+@pytest.mark.parametrize("method", ["pc_compare", "greedy_bic", "halving"])
+def test_a_search_whose_candidates_all_fail_falls_back_to_the_basic_kernel(monkeypatch, method):
+    from wheelgp.search.api import BASIC_KERNEL
+
+    failing_fits(monkeypatch, keep={str(BASIC_KERNEL.canonical())})
+    X, y, Xv, yv = linear_data()
+    result = search(method, X, y, Xv, yv, {**FAST, "base_kernels": ["DotProduct", "Matern52"]})
+    assert result.info["fell_back"] is True
+    assert "chose the basic kernel" in result.info["fallback"]
+    chosen = result.trace[result.trace["chosen"]]
+    assert len(chosen) == 1 and chosen.iloc[0]["status"] == "ok"
+    assert str(result.kernel.unfitted()) == str(BASIC_KERNEL.canonical().unfitted())
+    assert result.info["chosen_val_rmse"] < np.std(yv)  # a fitted kernel, not a placeholder
+
+
+def test_a_search_where_even_the_basic_kernel_fails_still_returns_it(monkeypatch):
+    from wheelgp.search.api import BASIC_KERNEL
+
+    failing_fits(monkeypatch)
+    X, y, Xv, yv = linear_data()
+    result = search("pc_compare", X, y, Xv, yv, FAST)
+    assert result.info["fell_back"] is True
+    assert "did not fit either" in result.info["fallback"]
+    assert str(result.kernel) == str(BASIC_KERNEL.canonical())
+
+
+def test_a_search_that_chooses_marks_no_fallback():
+    X, y, Xv, yv = linear_data()
+    result = search("pc_compare", X, y, Xv, yv, FAST)
+    assert result.info["fell_back"] is False

@@ -3,7 +3,13 @@
 import pandas as pd
 import pytest
 
-from wheelgp.tables import method_table, overall_table, repeats_summary, write_table_files
+from wheelgp.tables import (
+    method_table,
+    method_timings,
+    overall_table,
+    repeats_summary,
+    write_table_files,
+)
 
 
 def gp_rows(dataset, method, basic, final, found=None):
@@ -51,11 +57,13 @@ def test_method_table_has_the_thesis_rows_and_columns():
     timings = pd.DataFrame(
         {"model": ["final", "basic", "found"], "train_seconds": [30.0, 1.0, 2.0]}
     )
-    table = method_table(results, timings)
-    assert list(table.columns) == ["Model", "RMSE", "MAE", "Training time [s]"]
+    table = method_table(results)
+    assert list(table.columns) == ["Model", "RMSE", "MAE"]
     assert list(table["Model"]) == ["Basic model", "Found model", "Final model"]
     assert list(table["RMSE"]) == [2.0, 1.0, 1.0]
-    assert list(table["Training time [s]"]) == [1.0, 2.0, 30.0]
+    times = method_timings(timings)
+    assert list(times.columns) == ["Model", "Training time [s]"]
+    assert list(times["Training time [s]"]) == [1.0, 2.0, 30.0]
 
 
 def test_method_table_names_a_missing_model():
@@ -63,7 +71,9 @@ def test_method_table_names_a_missing_model():
     results = results[results["model"] != "found"]
     timings = pd.DataFrame({"model": ["basic", "final"], "train_seconds": [1.0, 3.0]})
     with pytest.raises(ValueError, match="found"):
-        method_table(results, timings)
+        method_table(results)
+    with pytest.raises(ValueError, match=r"timings have no row for model\(s\) \['found'\]"):
+        method_timings(timings)
 
 
 @pytest.fixture

@@ -54,3 +54,13 @@ def test_kernel_table_has_one_row_per_method_in_name_order():
     ]
     assert table["Interpretation"].iloc[1] == "a linear term on all inputs plus noise"
     assert list(table["Hyperparameters"]) == [1 + 3 + 1 + 1, 2]
+
+
+def test_kernel_table_marks_a_method_whose_search_fell_back():
+    found = {
+        "halving": kernels.parse_kernel("DotProduct + White"),
+        "pc_compare": kernels.parse_kernel("Constant * RBF + White"),
+    }
+    reason = "the combined kernel failed to fit; no candidate fitted; chose the basic kernel"
+    table = kernel_table(found, FEATURES, {"halving": None, "pc_compare": reason})
+    assert list(table["Fallback"]) == ["", reason]

@@ -15,6 +15,8 @@ rule table_method:
             category="4 Evaluation",
             subcategory="{dataset}, repeat {repeat}",
         ),
+        times_csv=repeat_table("{dataset}/times_{method}.csv"),
+        times_markdown=repeat_table("{dataset}/times_{method}.md"),
     log:
         repeat_log("table_method", "{method}"),
     conda:
@@ -28,6 +30,7 @@ rule table_method:
 rule table_kernels:
     input:
         kernels=per_method(repeat_path("search/{method}/kernel.json")),
+        infos=per_method(repeat_path("search/{method}/info.json")),
         features=model_inputs()["features"],
     output:
         parquet=repeat_table("{dataset}/kernels.parquet"),

@@ -3,7 +3,7 @@
 import pandas as pd
 
 from wheelgp.io import read_json, write_json, write_parquet
-from wheelgp.logs import log_to
+from wheelgp.logs import log_to, notice
 from wheelgp.search import search
 
 log = log_to(snakemake.log[0], "search")
@@ -35,3 +35,9 @@ seconds = info.pop("wall_seconds", None)
 info.update(features=features, target=target, expression=str(result.kernel))
 write_json(info, snakemake.output.info)
 log.info("chosen kernel: %s (%.1f s)", result.kernel, seconds or float("nan"))
+if info["fell_back"]:
+    notice(
+        log,
+        f"search: datasets.{snakemake.wildcards.dataset} {snakemake.wildcards.method}"
+        f" fell back: {info['fallback']}",
+    )

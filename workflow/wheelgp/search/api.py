@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -14,7 +15,9 @@ from wheelgp.kernels import KernelExpr
 from wheelgp.search import compositional, greedy, halving, pc_compare
 from wheelgp.search.data import SearchData, prepare_data
 from wheelgp.search.runner import CandidateRunner
+from wheelgp.search.selection import criterion_value
 from wheelgp.search.settings import resolve_settings
+from wheelgp.search.terms import summand, with_white
 
 #: ``run(data, settings, runner, random_state) -> (chosen candidate, kernel, info)``
 RunMethod = Callable[[SearchData, dict, CandidateRunner, int], tuple]
@@ -65,6 +68,9 @@ _SPECS = (
 )
 _METHODS: dict[str, MethodSpec] = {spec.name: spec for spec in _SPECS}
 
+#: What a search falls back to when no candidate fits: the kernel without a search.
+BASIC_KERNEL = with_white([summand("RBF")])
+
 #: Method names accepted by :func:`search` (and the pipeline's config).
 METHODS: tuple[str, ...] = tuple(_METHODS)
 
@@ -87,7 +93,10 @@ class SearchResult:
         all columns are deterministic except ``fit_seconds``.
     info : dict
         method, settings, subsample size and seed, criterion, chosen expression,
-        fallback notes, wall seconds.
+        fallback notes, wall seconds. ``fell_back`` is True when the method chose
+        nothing and the search took the best candidate that did fit or, failing
+        that, the basic kernel (``fallback`` says which and why); the kernel is
+        never None.
     """
 
     kernel: KernelExpr | None
@@ -141,8 +150,12 @@ def search(
     data = prepare_data(X_train, y_train, X_val, y_val, int(cfg["subsample"]), random_state)
     with CandidateRunner(method, data, cfg, random_state, log, spec.criterion) as runner:
         chosen, kernel, extra = spec.run(data, cfg, runner, random_state)
-    if chosen is not None:
-        runner.mark_chosen(chosen)
+        fell_back = chosen is None
+        if fell_back:
+            chosen, kernel, note = _fall_back(runner, spec.criterion)
+            extra = {**extra, "fallback": f"{extra.get('fallback') or 'no kernel chosen'}; {note}"}
+            runner.log(f"[{method}] fallback: {extra['fallback']}")
+    runner.mark_chosen(chosen)
     trace = runner.trace()
     info = {
         "method": method,
@@ -162,9 +175,10 @@ def search(
         "chosen_candidate": None if chosen is None else int(chosen),
         "fallback": None,
         **extra,
+        "fell_back": fell_back,
         "wall_seconds": time.perf_counter() - t0,
     }
-    if chosen is not None:
+    if chosen is not None:  # always: a failed search falls back (see _fall_back)
         row = trace.loc[chosen]
         info["chosen_val_rmse"] = float(row["val_rmse"])
         info["chosen_bic"] = float(row["bic"])
@@ -176,6 +190,26 @@ def search(
         f"({info['n_failed']} failed) in {info['wall_seconds']:.1f} s"
     )
     return SearchResult(kernel, trace, info)
+
+
+def _fall_back(runner: CandidateRunner, criterion: str) -> tuple[int, KernelExpr, str]:
+    """When a method chose nothing: the best candidate that did fit, else the basic kernel.
+
+    A search never aborts the study: if no candidate fitted, the basic kernel
+    ``C * RBF + White`` is fitted as one more candidate (and returned with its
+    starting hyperparameters if even that fails; evaluation refits it anyway).
+    """
+    fitted = [row for row in runner.rows if row["status"] == "ok"]
+    if fitted:
+        row = min(fitted, key=lambda r: (criterion_value(r, criterion), r["candidate"]))
+        kernel = KernelExpr.from_json(json.loads(row["kernel_json"]))
+        return row["candidate"], kernel, f"chose the best candidate that did fit (by {criterion})"
+    step = max((int(row["step"]) for row in runner.rows), default=0) + 1
+    (result,) = runner.fit([BASIC_KERNEL], step=step)
+    note = "no candidate fitted; chose the basic kernel C * RBF + White"
+    if result.row["status"] != "ok":
+        note += " with its starting hyperparameters (it did not fit either)"
+    return result.row["candidate"], result.expr, note
 
 
 def standardise_inputs(X, info: dict) -> np.ndarray:

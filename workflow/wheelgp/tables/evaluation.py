@@ -18,33 +18,46 @@ REFERENCE_PEER = "hgb"
 SUMMARY_METRICS = ("rmse", "mae", "r2", "nlpd", "coverage95")
 
 
-def method_table(results: pd.DataFrame, timings: pd.DataFrame) -> pd.DataFrame:
-    """One method on one dataset as the thesis prints it (Tables 3.3-3.8).
+def _by_model(frame: pd.DataFrame, what: str) -> pd.DataFrame:
+    missing = sorted(set(MODEL_LABELS) - set(frame["model"]))
+    if missing:
+        raise ValueError(f"method table: {what} have no row for model(s) {missing}")
+    return frame.set_index("model").loc[list(MODEL_LABELS)].reset_index()
+
+
+def method_table(results: pd.DataFrame) -> pd.DataFrame:
+    """One method on one dataset as the thesis prints it (Tables 3.3-3.8), times aside.
 
     Parameters
     ----------
     results : DataFrame from ``evaluate_method`` (``model, rmse, mae, ...``).
-    timings : DataFrame from ``evaluate_method`` (``model, train_seconds, ...``).
 
     Returns
     -------
     DataFrame with rows Basic/Found/Final model and columns ``Model, RMSE,
-    MAE, Training time [s]``, where the final model's time includes its
-    tuning (as the thesis's final times include theirs). The time column
-    changes between reruns; the metric columns do not.
+    MAE``: reruns give equal contents. The thesis's training-time column is
+    :func:`method_timings`, a table of its own.
     """
-    frame = results[["model", "rmse", "mae"]].merge(
-        timings[["model", "train_seconds"]], on="model", how="left", validate="one_to_one"
-    )
-    missing = sorted(set(MODEL_LABELS) - set(frame["model"]))
-    if missing:
-        raise ValueError(f"method table: results have no row for model(s) {missing}")
-    frame = frame.set_index("model").loc[list(MODEL_LABELS)].reset_index()
+    frame = _by_model(results[["model", "rmse", "mae"]], "results")
     return pd.DataFrame(
         {
             "Model": frame["model"].map(MODEL_LABELS),
             "RMSE": frame["rmse"].to_numpy(dtype=float),
             "MAE": frame["mae"].to_numpy(dtype=float),
+        }
+    )
+
+
+def method_timings(timings: pd.DataFrame) -> pd.DataFrame:
+    """The training times of the three models (the time column of Tables 3.3-3.8).
+
+    ``Model, Training time [s]``; the final model's time includes its tuning (as
+    the thesis's final times include theirs). Wall-clock: differs between reruns.
+    """
+    frame = _by_model(timings[["model", "train_seconds"]], "timings")
+    return pd.DataFrame(
+        {
+            "Model": frame["model"].map(MODEL_LABELS),
             "Training time [s]": frame["train_seconds"].to_numpy(dtype=float),
         }
     )

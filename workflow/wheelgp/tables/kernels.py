@@ -108,20 +108,28 @@ def interpret_kernel(kernel, feature_names: Sequence[str] = (), n_relevant: int 
     return _reading(_as_expr(kernel), list(feature_names), n_relevant)
 
 
-def kernel_table(kernels: Mapping[str, object], feature_names: Sequence[str]) -> pd.DataFrame:
+def kernel_table(
+    kernels: Mapping[str, object],
+    feature_names: Sequence[str],
+    fallbacks: Mapping[str, str | None] | None = None,
+) -> pd.DataFrame:
     """The kernels found by each method of one dataset (Tables 3.9/3.10).
 
     Parameters
     ----------
     kernels : mapping method -> KernelExpr or its JSON dict (``kernel.json``)
     feature_names : the dataset's GP input columns
+    fallbacks : mapping method -> why its search fell back (``info.json``'s
+        ``fallback`` where ``fell_back``), or None where it chose normally
 
     Returns
     -------
     DataFrame with columns ``Method, Result, Interpretation, Hyperparameters,
-    sklearn`` (the kernel as sklearn prints it, with the values found), one
-    row per method in name order.
+    sklearn`` (the kernel as sklearn prints it, with the values found) and
+    ``Fallback`` (empty unless the method chose nothing and the search fell
+    back), one row per method in name order.
     """
+    fallbacks = fallbacks or {}
     rows = []
     for method in sorted(kernels):
         expr = _as_expr(kernels[method])
@@ -136,8 +144,10 @@ def kernel_table(kernels: Mapping[str, object], feature_names: Sequence[str]) ->
                 "Interpretation": interpret_kernel(expr, feature_names),
                 "Hyperparameters": n_hyper,
                 "sklearn": str(expr.to_sklearn(len(feature_names) or None)),
+                "Fallback": fallbacks.get(method) or "",
             }
         )
     return pd.DataFrame(
-        rows, columns=["Method", "Result", "Interpretation", "Hyperparameters", "sklearn"]
+        rows,
+        columns=["Method", "Result", "Interpretation", "Hyperparameters", "sklearn", "Fallback"],
     )
