@@ -142,6 +142,69 @@ def test_same_config_and_seed_give_equal_parquet_contents(smoke, tmp_path):
         pd.testing.assert_frame_equal(a[name], b[name], check_exact=False, rtol=1e-9, obj=name)
 
 
+def copy_study(source: Path, dest: Path) -> Path:
+    """A finished study folder, mtimes and Snakemake metadata included."""
+    shutil.copytree(source, dest, symlinks=True)
+    return dest
+
+
+def test_editing_or_deleting_a_simulated_run_replans_only_its_dataset(smoke, tmp_path):
+    workdir = copy_study(smoke[0], tmp_path / "edited")
+    smoke_study = ("--configfile", "config/smoke.yaml")
+    assert planned_jobs(workdir, *smoke_study) == []
+    run = workdir / "data" / "simulated" / "terra" / "run_0003.parquet"
+    frame = pd.read_parquet(run)
+    frame["force_x"] += 50.0
+    frame.to_parquet(run, index=False)
+    planned = planned_jobs(workdir, *smoke_study)
+    assert "results/terra/ingest/table.parquet" in planned
+    assert not [p for p in planned if "scm" in p or p.startswith("data/")], planned
+
+    (workdir / "data" / "simulated" / "terra" / "run_0009.parquet").unlink()
+    planned = planned_jobs(workdir, *smoke_study)
+    assert "data/simulated/terra/run_0009.parquet" in planned
+    assert "results/terra/ingest/table.parquet" in planned
+    assert not [p for p in planned if "scm" in p], planned
+
+
+def test_jobs_run_as_separate_processes_give_the_local_results(smoke, tmp_path):
+    """The cluster-generic executor with a submit script that starts each job on its own."""
+    local, _ = smoke
+    workdir = copy_repo(tmp_path / "cluster")
+    submit = f"bash {REPO / 'tests' / 'local_submit.sh'}"
+    snakemake(
+        workdir,
+        "--executor",
+        "cluster-generic",
+        "--cluster-generic-submit-cmd",
+        submit,
+        "--jobs",
+        "2",
+        "--configfile",
+        "config/smoke.yaml",
+    )
+    a, b = parquet_contents(local), parquet_contents(workdir)
+    assert a.keys() == b.keys() and len(a) > 20
+    for name in a:
+        pd.testing.assert_frame_equal(a[name], b[name], check_exact=False, rtol=1e-9, obj=name)
+
+
+def test_slurm_profile_plans_the_study_with_its_resources():
+    result = snakemake(
+        REPO,
+        "-n",
+        "--forceall",
+        "--workflow-profile",
+        "workflow/profiles/slurm",
+        "--configfile",
+        "config/smoke.yaml",
+    )
+    profile = yaml.safe_load((REPO / "workflow" / "profiles" / "slurm" / "config.yaml").read_text())
+    search = profile["set-resources"]["search"]
+    assert f"mem_mb={search['mem_mb']}" in result.stdout
+    assert f"runtime={search['runtime']}" in result.stdout
+
+
 def test_bad_config_key_fails_before_anything_runs(tmp_path):
     workdir = copy_repo(tmp_path / "badcfg")
     study = yaml.safe_load((workdir / "config" / "smoke.yaml").read_text())
