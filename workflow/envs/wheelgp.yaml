@@ -9,6 +9,8 @@ dependencies:
   - pip
   - pip:
       - snakemake==9.27.1
+      - snakemake-executor-plugin-slurm==2.8.0
+      - snakemake-executor-plugin-cluster-generic==1.0.9
       - scikit-learn==1.9.1
       - scipy==1.17.1
       - numpy==2.4.6
