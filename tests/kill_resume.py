@@ -1,18 +1,19 @@
 """Kill -9 the smoke study at several points, resume it as the README says, compare.
 
-    python tests/kill_resume.py [--points 2 12 30]
+    python tests/kill_resume.py [--kills 3 10 15]
 
-For each point N: a fresh copy of the repository runs the smoke study, the whole
-process group (Snakemake and its jobs) gets SIGKILL half a second after the N-th
-finished job, then
+A fresh copy of the repository runs the smoke study; the whole process group
+(Snakemake and its running jobs) gets SIGKILL half a second after the 3rd finished
+job; it is resumed with
 
     snakemake --unlock --configfile config/smoke.yaml
     snakemake -j2 --rerun-incomplete --configfile config/smoke.yaml
 
-resume it. The resumed results must equal an uninterrupted run's (contents of every
-Parquet, JSON, CSV and Markdown result, timing files and columns left out) and no
-temporary file of an interrupted write may be left anywhere. Prints one line per point
-and exits non-zero on any difference. Costs about (1 + points) smoke runs.
+and killed again after 10 more finished jobs, resumed, killed after 15 more, and
+resumed to the end. The results must then equal an uninterrupted run's (contents of
+every Parquet, JSON, CSV and Markdown result, timing files and columns left out), and
+no temporary file of an interrupted write or incomplete marker may be left. Exits
+non-zero on any difference. Costs about two smoke runs.
 """
 
 from __future__ import annotations
@@ -84,11 +85,11 @@ def leftovers(root: Path) -> list[str]:
     return sorted(found)
 
 
-def run_and_kill(workdir: Path, after_jobs: int) -> tuple[int, float]:
-    """Start the smoke study; SIGKILL its process group after ``after_jobs`` finished jobs."""
+def run_and_kill(workdir: Path, command: list[str], after_jobs: int) -> tuple[int, float]:
+    """Run ``command``; SIGKILL its process group after ``after_jobs`` finished jobs."""
     start = time.perf_counter()
     process = subprocess.Popen(
-        [*SNAKEMAKE, "-j2", *SMOKE],
+        [*SNAKEMAKE, *command],
         cwd=workdir,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
@@ -100,7 +101,7 @@ def run_and_kill(workdir: Path, after_jobs: int) -> tuple[int, float]:
         if line.startswith("Finished jobid"):
             finished += 1
             if finished >= after_jobs:
-                time.sleep(0.5)
+                time.sleep(0.5)  # into the next job's writes
                 break
     os.killpg(process.pid, signal.SIGKILL)
     process.wait()
@@ -111,39 +112,50 @@ def snakemake(workdir: Path, *args: str) -> None:
     subprocess.run([*SNAKEMAKE, *args], cwd=workdir, check=True, capture_output=True)
 
 
+RESUME = ["-j2", "--rerun-incomplete", *SMOKE]
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--points", type=int, nargs="+", default=[2, 12, 30])
+    parser.add_argument(
+        "--kills",
+        type=int,
+        nargs="+",
+        default=[3, 10, 15],
+        help="jobs each (resumed) run finishes before it is killed",
+    )
     args = parser.parse_args(argv)
-    failures = 0
     with tempfile.TemporaryDirectory(prefix="kill_resume_") as tmp:
         reference = copy_repo(Path(tmp) / "reference")
         start = time.perf_counter()
         snakemake(reference, "-j2", *SMOKE)
         print(f"uninterrupted smoke run: {time.perf_counter() - start:.0f} s", flush=True)
         expected = result_contents(reference)
-        for point in args.points:
-            workdir = copy_repo(Path(tmp) / f"killed_{point}")
-            finished, seconds = run_and_kill(workdir, point)
-            before = leftovers(workdir)
-            start = time.perf_counter()
-            snakemake(workdir, "--unlock", *SMOKE)
-            snakemake(workdir, "-j2", "--rerun-incomplete", *SMOKE)
-            resumed = time.perf_counter() - start
-            diffs = differences(expected, result_contents(workdir))
-            left = leftovers(workdir)
-            ok = not diffs and not left
-            failures += not ok
+
+        workdir = copy_repo(Path(tmp) / "killed")
+        start = time.perf_counter()
+        for i, after in enumerate(args.kills):
+            if i:
+                snakemake(workdir, "--unlock", *SMOKE)
+            command = RESUME if i else ["-j2", *SMOKE]
+            finished, seconds = run_and_kill(workdir, command, after)
             print(
-                f"kill -9 after {finished} finished jobs ({seconds:.0f} s):"
-                f" {len(before)} temporary/incomplete file(s) at the kill;"
-                f" resumed in {resumed:.0f} s; {len(expected)} result files compared,"
-                f" {len(diffs)} differ; {len(left)} left over -> {'ok' if ok else 'FAIL'}",
+                f"kill -9 #{i + 1} after {finished} more finished jobs ({seconds:.0f} s):"
+                f" {len(leftovers(workdir))} temporary or incomplete file(s) left by it",
                 flush=True,
             )
-            for line in diffs[:10] + left[:10]:
-                print(f"    {line}")
-    return 1 if failures else 0
+        snakemake(workdir, "--unlock", *SMOKE)
+        snakemake(workdir, *RESUME)
+        print(f"killed {len(args.kills)} times and resumed: {time.perf_counter() - start:.0f} s")
+        diffs = differences(expected, result_contents(workdir))
+        left = leftovers(workdir)
+        print(
+            f"{len(expected)} result files compared: {len(diffs)} differ;"
+            f" {len(left)} temporary or incomplete file(s) left over"
+        )
+        for line in diffs[:10] + left[:10]:
+            print(f"    {line}")
+    return 1 if diffs or left else 0
 
 
 if __name__ == "__main__":

@@ -27,8 +27,6 @@ from test_workflow import SNAKEMAKE, copy_repo
 
 from wheelgp.contract import HEIGHT_MAP_COLUMNS, HEIGHT_MAP_LIST_COLUMN
 
-pytestmark = pytest.mark.slow
-
 ROWS = 5  # rows per run: small files keep the matrix quick
 BAD = "run_0000"  # the bad file of a case (three good runs beside it)
 
@@ -191,10 +189,6 @@ def plain_with(column, value, row=4):
     frame[column] = frame[column].astype(object)
     frame.loc[row, column] = value
     return frame
-
-
-def f(folder):  # file path as the message prints it
-    return re.escape(str(folder))
 
 
 # name, message regex (the folder of the case is data/raw/<name>), builder
@@ -437,7 +431,6 @@ DATA_CASES = [
         table_case(plain(a=1.0, b=2.0, g=0)),
     ),
 ]
-# fmt: on
 
 
 def write_data_cases(workdir: Path, cases) -> dict:
@@ -471,6 +464,19 @@ def one_line_cases(output: str, cases) -> dict[str, bool]:
     return verdict
 
 
+def test_a_message_counts_only_outside_a_traceback():
+    case = Case("c", r"row 3 column x: bad", None)
+    plain = "Select jobs...\ningest: a.csv row 3 column x: bad\nRuleException:\n"
+    inside = (
+        'Traceback (most recent call last):\n  File "s.py", line 3, in <module>\n'
+        "    raise IngestError(msg)\nwheelgp.ingest.runs.IngestError: ingest: a.csv row 3"
+        " column x: bad\n"
+    )
+    assert one_line_cases(plain, [case]) == {"c": True}
+    assert one_line_cases(inside, [case]) == {"c": False}
+    assert one_line_cases("nothing here\n", [case]) == {"c": False}
+
+
 @pytest.fixture(scope="module")
 def data_matrix(tmp_path_factory):
     workdir = copy_repo(tmp_path_factory.mktemp("bad_input"))
@@ -490,6 +496,7 @@ def data_matrix(tmp_path_factory):
     return workdir, result
 
 
+@pytest.mark.slow
 def test_every_bad_data_case_fails_with_its_one_line_message(data_matrix):
     workdir, result = data_matrix
     output = result.stdout + result.stderr
@@ -504,6 +511,7 @@ def test_every_bad_data_case_fails_with_its_one_line_message(data_matrix):
     assert "Traceback" not in output
 
 
+@pytest.mark.slow
 def test_bad_data_writes_no_results_for_the_bad_dataset(data_matrix):
     workdir, _ = data_matrix
     finished = [c.name for c in DATA_CASES if (workdir / "results" / c.name / "split").exists()]
@@ -605,7 +613,6 @@ CONFIG_CASES = [
         lambda folder: smoke_study(ingest={"bounds": {"force": -1}}),
     ),
 ]
-# fmt: on
 
 
 @pytest.fixture(scope="module")
@@ -629,6 +636,7 @@ def config_matrix(tmp_path_factory):
     return workdir, results
 
 
+@pytest.mark.slow
 def test_every_bad_config_fails_before_any_job_with_one_line(config_matrix):
     workdir, results = config_matrix
     verdict = {}

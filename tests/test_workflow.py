@@ -168,9 +168,17 @@ def test_editing_or_deleting_a_simulated_run_replans_only_its_dataset(smoke, tmp
 
 
 def test_jobs_run_as_separate_processes_give_the_local_results(smoke, tmp_path):
-    """The cluster-generic executor with a submit script that starts each job on its own."""
+    """The cluster-generic executor with a submit script that starts each job on its own.
+
+    One dataset of the smoke study (its scm half: every job starts a Snakemake of its
+    own, so the whole study would cost twice the local run); its results must equal
+    the local run's.
+    """
     local, _ = smoke
     workdir = copy_repo(tmp_path / "cluster")
+    study = yaml.safe_load((workdir / "config" / "smoke.yaml").read_text())
+    study["datasets"] = {"scm": study["datasets"]["scm"]}
+    (workdir / "config" / "cluster.yaml").write_text(yaml.safe_dump(study))
     submit = f"bash {REPO / 'tests' / 'local_submit.sh'}"
     snakemake(
         workdir,
@@ -181,10 +189,11 @@ def test_jobs_run_as_separate_processes_give_the_local_results(smoke, tmp_path):
         "--jobs",
         "2",
         "--configfile",
-        "config/smoke.yaml",
+        "config/cluster.yaml",
     )
-    a, b = parquet_contents(local), parquet_contents(workdir)
-    assert a.keys() == b.keys() and len(a) > 20
+    a = {k: v for k, v in parquet_contents(local).items() if "/scm/" in k}
+    b = {k: v for k, v in parquet_contents(workdir).items() if "/scm/" in k}
+    assert a.keys() == b.keys() and len(a) > 10
     for name in a:
         pd.testing.assert_frame_equal(a[name], b[name], check_exact=False, rtol=1e-9, obj=name)
 
