@@ -209,9 +209,13 @@ def test_slurm_profile_plans_the_study_with_its_resources():
         "config/smoke.yaml",
     )
     profile = yaml.safe_load((REPO / "workflow" / "profiles" / "slurm" / "config.yaml").read_text())
-    search = profile["set-resources"]["search"]
-    assert f"mem_mb={search['mem_mb']}" in result.stdout
-    assert f"runtime={search['runtime']}" in result.stdout
+    expected = profile["set-resources"]["search"]
+    block = result.stdout.split("rule search:", 1)[1].split("\n[", 1)[0]
+    resources = dict(
+        item.split("=", 1) for item in re.search(r"resources: (.*)", block)[1].split(", ")
+    )
+    assert int(resources["mem_mb"]) == expected["mem_mb"]  # not the rule's own 4000
+    assert int(resources["runtime"]) == expected["runtime"]
 
 
 def test_bad_config_key_fails_before_anything_runs(tmp_path):
