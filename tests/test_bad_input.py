@@ -485,7 +485,7 @@ def data_matrix(tmp_path_factory):
         "features": {"leak_columns": []},
     }
     (workdir / "config" / "matrix.yaml").write_text(yaml.safe_dump(study))
-    targets = [f"results/{c.name}/split/summary.json" for c in DATA_CASES]
+    targets = [f"results/{c.name}/repeat_0/features/features.json" for c in DATA_CASES]
     result = subprocess.run(
         [*SNAKEMAKE, *targets, "--cores", "2", "-k", "--configfile", "config/matrix.yaml"],
         cwd=workdir,
@@ -514,7 +514,7 @@ def test_every_bad_data_case_fails_with_its_one_line_message(data_matrix):
 @pytest.mark.slow
 def test_bad_data_writes_no_results_for_the_bad_dataset(data_matrix):
     workdir, _ = data_matrix
-    finished = [c.name for c in DATA_CASES if (workdir / "results" / c.name / "split").exists()]
+    finished = [c.name for c in DATA_CASES if (workdir / "results" / c.name / "repeat_0").exists()]
     assert finished == []
 
 

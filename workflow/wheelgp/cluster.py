@@ -5,8 +5,9 @@ every Snakemake ``benchmark:`` TSV under ``benchmarks/`` (of a finished study) a
 writes a profile for ``snakemake-executor-plugin-slurm``. Per rule, over all its jobs
 (datasets, methods):
 
-* ``threads``: the CPU time over the wall time of the busiest job, rounded up (what
-  the job really used; at least 1);
+* ``threads``: the CPU time over the wall time of the busiest job, rounded (what the
+  job really used); written only where that is more than 1, otherwise the rule's own
+  ``threads`` stay (a benchmark on a loaded machine under-counts parallel CPU use);
 * ``mem_mb``: the largest resident set size times ``mem_margin`` (default 1.5),
   rounded up to 256 MB, at least ``min_mem_mb``;
 * ``runtime`` (minutes): the longest wall time times ``time_scale`` (default 3: a

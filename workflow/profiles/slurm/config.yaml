@@ -1,10 +1,10 @@
 # SLURM workflow profile for snakemake-executor-plugin-slurm (see README, "On a cluster").
 # Generated from measured benchmarks by
-#   python -m wheelgp.cluster /work/wt/issue9b/benchmarks --mem-margin 1.5 --time-scale 3
+#   python -m wheelgp.cluster workflow/profiles/slurm/benchmarks --mem-margin 1.5 --time-scale 3
 # Do not edit the numbers by hand: rerun the command on your own benchmarks/.
 # Account and partition are site-specific: regenerate with --account/--partition (a
 # --default-resources on the command line would replace the defaults below, not add to them).
-# from 17 benchmark files
+# from 38 benchmark files
 executor: slurm
 jobs: 100
 latency-wait: 60
@@ -14,10 +14,10 @@ default-resources:
 set-resources:
   evaluate:
     mem_mb: 1024
-    runtime: 5
+    runtime: 6
   evaluate_peers:
     mem_mb: 1024
-    runtime: 5
+    runtime: 8
   ingest:
     mem_mb: 1024
     runtime: 5
@@ -26,16 +26,13 @@ set-resources:
     runtime: 5
   plot_tsne:
     mem_mb: 1024
-    runtime: 5
+    runtime: 9
   search:
-    mem_mb: 1024
-    runtime: 5
+    mem_mb: 1536
+    runtime: 15
   simulate_scm:
     mem_mb: 1024
     runtime: 5
   simulate_terra:
-    mem_mb: 1024
-    runtime: 5
-  table_overall:
     mem_mb: 1024
     runtime: 5
