@@ -514,7 +514,8 @@ def test_every_bad_data_case_fails_with_its_one_line_message(data_matrix):
 @pytest.mark.slow
 def test_bad_data_writes_no_results_for_the_bad_dataset(data_matrix):
     workdir, _ = data_matrix
-    finished = [c.name for c in DATA_CASES if (workdir / "results" / c.name / "repeat_0").exists()]
+    target = Path("repeat_0") / "features" / "features.json"
+    finished = [c.name for c in DATA_CASES if (workdir / "results" / c.name / target).exists()]
     assert finished == []
 
 

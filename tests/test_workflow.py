@@ -148,6 +148,11 @@ def copy_study(source: Path, dest: Path) -> Path:
     return dest
 
 
+def aggregate(path: str) -> bool:
+    """Outputs downstream of the cross-dataset comparison (they follow any dataset)."""
+    return "/figures/comparison." in path
+
+
 def test_editing_or_deleting_a_simulated_run_replans_only_its_dataset(smoke, tmp_path):
     workdir = copy_study(smoke[0], tmp_path / "edited")
     smoke_study = ("--configfile", "config/smoke.yaml")
@@ -158,13 +163,14 @@ def test_editing_or_deleting_a_simulated_run_replans_only_its_dataset(smoke, tmp
     frame.to_parquet(run, index=False)
     planned = planned_jobs(workdir, *smoke_study)
     assert "results/terra/ingest/table.parquet" in planned
-    assert not [p for p in planned if "scm" in p or p.startswith("data/")], planned
+    assert not [p for p in planned if p.startswith("data/")], planned  # not re-simulated
+    assert not [p for p in planned if "scm" in p and not aggregate(p)], planned
 
     (workdir / "data" / "simulated" / "terra" / "run_0009.parquet").unlink()
     planned = planned_jobs(workdir, *smoke_study)
     assert "data/simulated/terra/run_0009.parquet" in planned
     assert "results/terra/ingest/table.parquet" in planned
-    assert not [p for p in planned if "scm" in p], planned
+    assert not [p for p in planned if "scm" in p and not aggregate(p)], planned
 
 
 def test_jobs_run_as_separate_processes_give_the_local_results(smoke, tmp_path):
