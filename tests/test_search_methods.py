@@ -276,7 +276,7 @@ def test_compositional_with_ard_atom_runs_and_records_it():
 
 def failing_fits(monkeypatch, keep=()):
     """Make every candidate fit fail, except the expressions in ``keep``."""
-    real = common.fit_candidate
+    real = runner.fit_candidate
 
     def fit(expr, *args, **kwargs):
         result = real(expr, *args, **kwargs)
@@ -285,7 +285,7 @@ def failing_fits(monkeypatch, keep=()):
             result.row.update(log_marginal_likelihood=np.nan, bic=np.nan, aic=np.nan)
         return result
 
-    monkeypatch.setattr(common, "fit_candidate", fit)
+    monkeypatch.setattr(runner, "fit_candidate", fit)
 
 
 @pytest.mark.parametrize("method", ["pc_compare", "greedy_bic", "halving"])
