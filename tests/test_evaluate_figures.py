@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 from wheelgp.plots.common import save_figure
-from wheelgp.plots.evaluation import comparison_figure, learning_curve_figure
+from wheelgp.plots.evaluation import calibration_figure, comparison_figure, learning_curve_figure
 
 
 def curves():
@@ -87,6 +87,54 @@ def test_comparison_figure_draws_one_bar_per_entry():
     rmse_axis = fig.axes[0]
     assert [t.get_text() for t in rmse_axis.get_xticklabels()] == ["basic", "greedy_bic", "hgb"]
     assert [p.get_height() for p in rmse_axis.patches] == [2.0, 1.0, 1.5]
+
+
+def test_comparison_figure_draws_each_interval_as_an_error_bar():
+    overall = pd.DataFrame(
+        dict(
+            dataset="scm",
+            entry=["basic", "greedy_bic", "hgb"],
+            kind=["basic", "final", "peer"],
+            best_peer="hgb",
+            rmse=[2.0, 1.0, 1.5],
+            rmse_low=[1.5, 0.75, 1.0],
+            rmse_high=[2.5, 1.5, 2.5],
+            nlpd=[2.0, 1.0, 1.8],
+            nlpd_low=[1.0, 0.5, 1.0],
+            nlpd_high=[3.0, 1.5, 2.0],
+            meets_goal=[False, True, False],
+        )
+    )
+    rmse_axis = comparison_figure(overall, "scm").axes[0]
+    (bars,) = [c for c in rmse_axis.containers if hasattr(c, "errorbar") and c.errorbar]
+    segments = bars.errorbar.lines[2][0].get_segments()
+    assert [(s[0][1], s[1][1]) for s in segments] == [(1.5, 2.5), (0.75, 1.5), (1.0, 2.5)]
+
+
+def test_calibration_figure_has_one_line_per_model_in_its_panel():
+    rows = [
+        dict(
+            dataset="scm",
+            entry=e,
+            kind=k,
+            nominal=p,
+            coverage=p * f,
+            low=p * f - 0.05,
+            high=min(p * f + 0.05, 1.0),
+        )
+        for e, k, f in (("basic", "basic", 1.0), ("greedy_bic", "final", 0.9), ("hgb", "peer", 0.8))
+        for p in (0.5, 0.8, 0.9, 0.95, 0.99)
+    ]
+    fig = calibration_figure(pd.DataFrame(rows), "scm")
+    gp_axis, peer_axis = fig.axes[:2]
+    assert [t.get_text() for t in gp_axis.get_legend().get_texts()] == [
+        "nominal",
+        "basic",
+        "greedy_bic",
+    ]
+    assert [t.get_text() for t in peer_axis.get_legend().get_texts()] == ["nominal", "hgb"]
+    hgb_line = peer_axis.lines[1]
+    assert list(hgb_line.get_ydata()) == pytest.approx([0.4, 0.64, 0.72, 0.76, 0.792])
 
 
 def test_comparison_figure_names_a_missing_dataset():

@@ -75,7 +75,12 @@ def study(tmp_path_factory):
                 input={**splits_in, "kernel": str(root / f"{method}.json")},
                 output={
                     k: str(root / f"{method}_{k}.{e}")
-                    for k, e in (("metrics", "parquet"), ("timings", "parquet"), ("fitted", "json"))
+                    for k, e in (
+                        ("metrics", "parquet"),
+                        ("timings", "parquet"),
+                        ("fitted", "json"),
+                        ("predictions", "parquet"),
+                    )
                 },
             )
         )
@@ -98,10 +103,11 @@ def study(tmp_path_factory):
             dict(
                 script="table_method.py",
                 wildcards=wc,
-                params={"label": "SCM"},
+                params={"label": "SCM", "intervals": {"resamples": 500}},
                 input={
                     "metrics": str(root / f"{method}_metrics.parquet"),
                     "timings": str(root / f"{method}_timings.parquet"),
+                    "predictions": str(root / f"{method}_predictions.parquet"),
                 },
                 output={
                     **tables(f"{method}_table"),
@@ -118,7 +124,13 @@ def study(tmp_path_factory):
             input=splits_in,
             output={
                 k: str(root / f"peers_{k}.{e}")
-                for k, e in (("metrics", "parquet"), ("timings", "parquet"), ("fitted", "json"))
+                for k, e in (
+                    ("metrics", "parquet"),
+                    ("timings", "parquet"),
+                    ("fitted", "json"),
+                    ("predictions", "parquet"),
+                    ("runs", "parquet"),
+                )
             },
         ),
         dict(
@@ -135,14 +147,25 @@ def study(tmp_path_factory):
         dict(
             script="table_overall.py",
             wildcards={},
-            params={"repeats": [0], "links": ["repeat_0/overall.md"]},
+            params={
+                "repeats": [0],
+                "links": ["repeat_0/overall.md"],
+                "intervals": {"resamples": 500, "seed": 0, "level": 0.95},
+                "labels": {"scm": "SCM"},
+                "runs_keys": [["scm", 0]],
+            },
             input={
                 "metrics": [str(root / f"{m}_metrics.parquet") for m in methods],
                 "peers": [str(root / "peers_metrics.parquet")],
+                "predictions": [str(root / f"{m}_predictions.parquet") for m in methods],
+                "peer_predictions": [str(root / "peers_predictions.parquet")],
+                "runs": [str(root / "peers_runs.parquet")],
             },
             output={
                 **{k: [v] for k, v in tables("overall").items()},
                 **{f"summary_{k}": v for k, v in tables("summary").items()},
+                "calibration": [str(root / "calibration.parquet")],
+                **{f"runs_{k}": [v] for k, v in tables("runs").items()},
             },
         ),
         dict(
@@ -156,8 +179,16 @@ def study(tmp_path_factory):
             script="plot_comparison.py",
             wildcards={"dataset": "scm", "repeat": "0"},
             params={"label": "SCM"},
-            input={"overall": str(root / "overall.parquet")},
-            output={"png": str(root / "comparison.png"), "svg": str(root / "comparison.svg")},
+            input={
+                "overall": str(root / "overall.parquet"),
+                "calibration": str(root / "calibration.parquet"),
+            },
+            output={
+                "png": str(root / "comparison.png"),
+                "svg": str(root / "comparison.svg"),
+                "calibration_png": str(root / "calibration.png"),
+                "calibration_svg": str(root / "calibration.svg"),
+            },
         ),
         dict(
             script="benchmark_table.py",
@@ -219,13 +250,28 @@ def test_table_scripts_write_all_three_formats(study):
         "halving",
         "hgb",
         "linear",
+        "se_ard",
         "hgb_subsample",
         "linear_subsample",
     ]
+    assert {"rmse_low", "rmse_high", "rmse_vs_se_ard_high", "meets_goal"} <= set(overall.columns)
+    assert "**Verdict:**" in (study / "overall.md").read_text()
+
+
+def test_per_run_table_has_one_row_per_test_run_and_its_regime(study):
+    runs = pd.read_parquet(study / "runs.parquet")
+    assert sorted(runs["run_id"]) == [f"run_{i:04d}" for i in range(5)]
+    assert {"rows", "force_x_std", "rmse_basic", "coverage95_basic"} <= set(runs.columns)
+
+
+def test_evaluate_scripts_write_predictions_of_every_test_row(study):
+    predictions = pd.read_parquet(study / "peers_predictions.parquet")
+    assert len(predictions) == 5 * 50
+    assert list(predictions.columns[:3]) == ["dataset", "repeat", "model"]
 
 
 def test_figure_scripts_write_png_and_svg(study):
-    for stem in ("curves", "comparison"):
+    for stem in ("curves", "comparison", "calibration"):
         assert (study / f"{stem}.png").read_bytes().startswith(b"\x89PNG")
         assert b"<svg" in (study / f"{stem}.svg").read_bytes()[:2000]
 

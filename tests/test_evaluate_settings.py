@@ -46,3 +46,14 @@ def test_train_subsample_may_be_null_but_not_zero():
     assert resolve_settings({"train_subsample": None})["train_subsample"] is None
     with pytest.raises(ValueError, match="'train_subsample'"):
         resolve_settings({"train_subsample": 0})
+
+
+def test_a_given_hgb_grid_replaces_the_default_grid():
+    settings = resolve_settings({"peers": {"hgb_grid": {"max_depth": [3, None]}}})
+    assert settings["peers"]["hgb_grid"] == {"max_depth": [3, None]}
+    assert settings["peers"]["ridge_alphas"] == DEFAULT_EVALUATION_SETTINGS["peers"]["ridge_alphas"]
+
+
+def test_an_hgb_grid_axis_that_is_no_tree_setting_is_an_error():
+    with pytest.raises(ValueError, match="peers.hgb_grid"):
+        resolve_settings({"peers": {"hgb_grid": {"loss": ["absolute_error"]}}})

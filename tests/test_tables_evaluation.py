@@ -1,14 +1,23 @@
-"""Tables 3.3-3.8 (per method), the overall comparison with the peers, its summary over repeats."""
+"""Tables 3.3-3.8 (per method), the overall comparison with intervals, per run, calibration, and
+its summary over repeats."""
 
+import numpy as np
 import pandas as pd
 import pytest
 
+from wheelgp.evaluate.runs import run_regimes
 from wheelgp.tables import (
     method_table,
     method_timings,
     overall_table,
     repeats_summary,
     write_table_files,
+)
+from wheelgp.tables.evaluation import (
+    calibration_table,
+    dataset_verdict,
+    overall_markdown,
+    per_run_table,
 )
 
 
@@ -76,61 +85,202 @@ def test_method_table_names_a_missing_model():
         method_timings(timings)
 
 
-@pytest.fixture
-def overall():
-    gp = pd.DataFrame(
-        gp_rows("scm", "good", (2.0, 2.0, 0.95), (1.0, 1.0, 0.95))
-        + gp_rows("scm", "overconfident", (2.0, 2.0, 0.95), (1.0, 1.0, 0.80))
-        + gp_rows("scm", "worse_than_trees", (2.0, 2.0, 0.95), (1.6, 1.2, 0.95))
+N_RUNS, ROWS = 10, 6
+_rng = np.random.default_rng(0)
+Y = _rng.normal(size=N_RUNS * ROWS)
+#: one shared standard-normal error per row: the models' errors are its multiples (paired)
+ERROR = _rng.normal(size=N_RUNS * ROWS)
+RUN_ID = np.repeat([f"run_{i:02d}" for i in range(N_RUNS)], ROWS)
+
+
+def prediction(model, scale, std=None, **labels):
+    """Error ``scale * ERROR`` (``scale`` a number or one per run), calibrated std by default."""
+    scale = np.repeat(scale, ROWS) if np.ndim(scale) else np.full(len(Y), scale)
+    std = scale if std is None else np.full(len(Y), std)
+    frame = pd.DataFrame(
+        dict(model=model, run_id=RUN_ID, step=np.tile(np.arange(ROWS), N_RUNS), y=Y)
     )
+    frame["mean"], frame["std"] = Y + scale * ERROR, std
+    return frame.assign(**labels)
+
+
+FINALS = {
+    "good": (1.0, None),
+    "overconfident": (1.0, 0.2),
+    "worse_than_trees": (1.6, None),
+    # better than basic on one run only: a lower point RMSE the bootstrap cannot confirm
+    "one_lucky_run": ([0.3] + [2.0] * (N_RUNS - 1), None),
+}
+PEERS = {"hgb": 1.5, "linear": 3.0, "se_ard": 1.8}
+
+
+@pytest.fixture(scope="module")
+def overall():
+    gp, gp_pred = [], []
+    for method, (scale, std) in FINALS.items():
+        gp += gp_rows("scm", method, (2.0, 2.0, 0.95), (1.0, 1.0, 0.95))
+        labels = dict(dataset="scm", method=method)
+        gp_pred += [prediction(m, 2.0, **labels) for m in ("basic", "found")]
+        gp_pred.append(prediction("final", scale, std, **labels))
     peers = pd.DataFrame(peer_rows("scm", (1.5, 1.8, 0.94), (3.0, 2.5, 0.95)))
-    return overall_table(gp, peers)
+    peers = pd.concat([peers, peers.iloc[:1].assign(model="se_ard", n_train=800)])
+    peer_pred = [prediction(m, s, dataset="scm") for m, s in PEERS.items()]
+    table, boots = overall_table(
+        pd.DataFrame(gp), peers, pd.concat(gp_pred), pd.concat(peer_pred), {"resamples": 1000}
+    )
+    return table.set_index("entry"), boots
 
 
 def test_overall_table_has_basic_once_then_finals_then_peers(overall):
-    assert list(overall["entry"]) == [
-        "basic",
-        "good",
-        "overconfident",
-        "worse_than_trees",
-        "hgb",
-        "linear",
-    ]
-    assert list(overall["kind"]) == ["basic", "final", "final", "final", "peer", "peer"]
+    table, _ = overall
+    assert list(table.index) == ["basic", *sorted(FINALS), "hgb", "linear", "se_ard"]
+    assert list(table["kind"]) == ["basic"] + ["final"] * len(FINALS) + ["peer"] * 3
 
 
-def test_overall_table_deltas_are_differences_to_basic_and_hgb(overall):
-    good = overall.set_index("entry").loc["good"]
-    assert good["rmse_vs_basic"] == pytest.approx(1.0 - 2.0)
-    assert good["nlpd_vs_hgb"] == pytest.approx(1.0 - 1.8)
-    assert overall.set_index("entry").loc["hgb", "rmse_vs_hgb"] == 0.0
+def test_every_metric_has_an_interval_around_its_value(overall):
+    table, _ = overall
+    for metric in ("rmse", "mae", "r2", "nlpd", "coverage95"):
+        assert (table[f"{metric}_low"] <= table[metric]).all()
+        assert (table[metric] <= table[f"{metric}_high"]).all()
+        assert (table[f"{metric}_low"] < table[f"{metric}_high"]).all()
+    assert table.loc["good", "rmse"] == pytest.approx(np.sqrt(np.mean(ERROR**2)))
 
 
-def test_meets_goal_needs_both_references_beaten_and_calibrated_coverage(overall):
-    goal = overall.set_index("entry")["meets_goal"]
+def test_best_peer_is_the_peer_with_the_lowest_test_rmse(overall):
+    table, _ = overall
+    assert set(table["best_peer"]) == {"hgb"}
+
+
+def test_differences_are_paired_and_a_model_against_itself_is_zero(overall):
+    table, _ = overall
+    good = table.loc["good"]
+    assert good["rmse_vs_basic"] == pytest.approx(good["rmse"] - table.loc["basic", "rmse"])
+    # errors proportional on every row: the paired difference has no spread in sign
+    assert good["rmse_vs_basic_high"] < 0
+    for column in ("rmse_vs_best_peer", "rmse_vs_best_peer_low", "nlpd_vs_best_peer_high"):
+        assert table.loc["hgb", column] == 0.0
+    assert not table.loc["hgb", "beats_best_peer"] and not table.loc["basic", "beats_basic"]
+
+
+def test_a_lower_point_rmse_carried_by_one_run_does_not_beat_the_basic_model(overall):
+    lucky = overall[0].loc["one_lucky_run"]
+    assert lucky["rmse_vs_basic"] < 0
+    assert lucky["rmse_vs_basic_high"] >= 0 and not lucky["beats_basic"]
+
+
+def test_meets_goal_needs_every_reference_beaten_and_a_calibrated_coverage(overall):
+    table, _ = overall
+    goal = table["meets_goal"]
     assert goal["good"]
-    assert not goal["overconfident"]  # coverage 0.80 outside [0.92, 0.98]
-    assert not goal["worse_than_trees"]  # RMSE 1.6 > hgb 1.5
-    assert not goal["basic"] and not goal["hgb"]
+    assert table.loc["overconfident", "coverage95_high"] < 0.92 and not goal["overconfident"]
+    assert not table.loc["worse_than_trees", "beats_best_peer"] and not goal["worse_than_trees"]
+    assert table.loc["worse_than_trees", "beats_basic"]
+    assert not goal["one_lucky_run"] and not goal["basic"] and not goal["hgb"]
+
+
+def test_verdict_names_the_models_that_meet_the_goal(overall):
+    table, _ = overall
+    assert dataset_verdict(table.reset_index()).startswith("good meet(s) the goal")
+    without_good = table.drop(index="good").reset_index()
+    verdict = dataset_verdict(without_good)
+    assert verdict.startswith("No final model meets the goal (10 test runs)")
+    assert "overconfident" in verdict and "misses [0.92, 0.98]" in verdict
+
+
+def test_per_run_table_lists_each_run_worst_first(overall):
+    table, boots = overall
+    regimes = pd.DataFrame({"run_id": [f"run_{i:02d}" for i in range(N_RUNS)], "rows": ROWS})
+    runs = per_run_table(table.reset_index(), boots["scm"], regimes)
+    assert len(runs) == N_RUNS
+    assert [c for c in runs.columns if c.startswith("rmse_")] == [
+        "rmse_good",
+        "rmse_basic",
+        "rmse_hgb",
+    ]
+    assert runs["rmse_good"].is_monotonic_decreasing
+    run = runs.iloc[0]
+    mask = RUN_ID == run["run_id"]
+    assert run["rmse_basic"] == pytest.approx(2.0 * np.sqrt(np.mean(ERROR[mask] ** 2)))
+
+
+def test_calibration_table_has_every_nominal_level_for_every_entry(overall):
+    table, boots = overall
+    kinds = table["kind"].to_dict()
+    calibration = calibration_table("scm", boots["scm"], kinds)
+    assert len(calibration) == len(kinds) * 5
+    assert sorted(set(calibration["nominal"])) == [0.5, 0.8, 0.9, 0.95, 0.99]
+    over = calibration[calibration["entry"] == "overconfident"]
+    assert (over["coverage"] < over["nominal"]).all()
+
+
+def test_overall_page_prints_values_with_intervals_and_a_verdict(overall):
+    text = overall_markdown(overall[0].reset_index(), {"scm": "SCM-like"})
+    assert "## SCM-like" in text and "**Verdict:** good meet(s) the goal" in text
+    good = overall[0].loc["good"]
+    assert f"| good | final | 800 | {good['rmse']:.3g} [{good['rmse_low']:.3g}, " in text
 
 
 def test_table_files_hold_the_same_rows(tmp_path, overall):
+    table = overall[0].reset_index()
     write_table_files(
-        overall, tmp_path / "t.parquet", tmp_path / "t.csv", tmp_path / "t.md", title="Overall"
+        table, tmp_path / "t.parquet", tmp_path / "t.csv", tmp_path / "t.md", title="Overall"
     )
-    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "t.parquet"), overall)
-    assert len(pd.read_csv(tmp_path / "t.csv")) == len(overall)
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "t.parquet"), table)
+    assert len(pd.read_csv(tmp_path / "t.csv")) == len(table)
     markdown = (tmp_path / "t.md").read_text()
     assert markdown.startswith("# Overall\n")
-    assert markdown.count("\n| ") == len(overall) + 2  # header, rule, one line per row
+    assert markdown.count("\n| ") == len(table) + 2  # header, rule, one line per row
+
+
+def test_run_regimes_give_each_runs_spread_of_target_and_angular_velocity():
+    frame = pd.DataFrame(
+        {
+            "run_id": ["b", "b", "a", "a"],
+            "force_x": [1.0, 3.0, 5.0, 5.0],
+            "angular_velocity_y": [0.0, 2.0, 1.0, 1.0],
+            "velocity_x": [9.0, 0.0, 1.0, 2.0],
+        }
+    )
+    regimes = run_regimes(frame, "force_x", ["velocity_x", "angular_velocity_y"])
+    assert list(regimes.columns) == [
+        "run_id",
+        "rows",
+        "force_x_mean",
+        "force_x_std",
+        "angular_velocity_y_std",
+    ]
+    assert list(regimes["run_id"]) == ["a", "b"]
+    assert list(regimes["force_x_std"]) == [0.0, 1.0]
+    assert list(regimes["angular_velocity_y_std"]) == [0.0, 1.0]
+
+
+def repeat_table(final_rmse, trees_rmse, entries=("basic", "good", "hgb", "linear")):
+    """A per-repeat overall table: RMSE per entry, MAE half of it; "good" meets the goal
+    where it beats the trees."""
+    rmse = {"basic": 2.0, "good": final_rmse, "hgb": trees_rmse, "linear": 3.0}
+    kind = {"basic": "basic", "good": "final", "a": "final", "hgb": "peer", "linear": "peer"}
+    rmse["a"] = final_rmse
+    rows = [
+        dict(
+            dataset="scm",
+            entry=e,
+            kind=kind[e],
+            rmse=rmse[e],
+            mae=rmse[e] / 2,
+            r2=0.9,
+            nlpd=1.0,
+            coverage95=0.95,
+            meets_goal=kind[e] == "final" and rmse[e] < trees_rmse,
+        )
+        for e in entries
+    ]
+    return pd.DataFrame(rows)
 
 
 def test_repeats_summary_gives_mean_and_sample_std_over_repeats_per_entry():
-    def repeat(final_rmse, trees_rmse):
-        gp = pd.DataFrame(gp_rows("scm", "good", (2.0, 2.0, 0.95), (final_rmse, 1.0, 0.95)))
-        return overall_table(gp, pd.DataFrame(peer_rows("scm", (trees_rmse, 1.8, 0.94), (3, 3, 1))))
-
-    summary = repeats_summary({0: repeat(1.0, 1.5), 1: repeat(1.4, 1.2), 2: repeat(1.6, 1.8)})
+    summary = repeats_summary(
+        {0: repeat_table(1.0, 1.5), 1: repeat_table(1.4, 1.2), 2: repeat_table(1.6, 1.8)}
+    )
     assert list(summary["entry"]) == ["basic", "good", "hgb", "linear"]
     good = summary.set_index("entry").loc["good"]
     assert good["repeats"] == 3
@@ -141,20 +291,26 @@ def test_repeats_summary_gives_mean_and_sample_std_over_repeats_per_entry():
     assert summary.set_index("entry").loc["basic", "rmse_std"] == 0.0
 
 
+def test_repeats_summary_counts_the_repeats_a_comparison_held_in():
+    tables = {
+        r: repeat_table(1.0, 1.5).assign(beats_basic=[False, r > 0, False, False]) for r in range(3)
+    }
+    summary = repeats_summary(tables).set_index("entry")
+    assert summary.loc["good", "beats_basic_repeats"] == 2
+    assert summary.loc["basic", "beats_basic_repeats"] == 0
+
+
 def test_repeats_summary_counts_the_repeats_an_entry_appears_in():
-    one = overall_table(
-        pd.DataFrame(gp_rows("scm", "a", (2.0, 2.0, 0.95), (1.0, 1.0, 0.95))),
-        pd.DataFrame(peer_rows("scm", (1.5, 1.8, 0.94), (3, 3, 1))),
-    )
+    one = repeat_table(1.0, 1.5, entries=("basic", "a", "hgb", "linear"))
     other = one[one["entry"] != "a"]
     summary = repeats_summary({0: one, 1: other}).set_index("entry")
     assert summary.loc["a", "repeats"] == 1 and summary.loc["hgb", "repeats"] == 2
     assert pd.isna(summary.loc["a", "rmse_std"])
 
 
-def test_markdown_footer_follows_the_table(tmp_path, overall):
+def test_markdown_footer_follows_the_table(tmp_path):
     write_table_files(
-        overall,
+        repeat_table(1.0, 1.5),
         tmp_path / "t.parquet",
         tmp_path / "t.csv",
         tmp_path / "t.md",

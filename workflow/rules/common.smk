@@ -164,6 +164,16 @@ def per_repeat(pattern):
     return expand(pattern, repeat=REPEATS, allow_missing=True)
 
 
+def dataset_repeats():
+    """Every ``(dataset, repeat)`` pair, repeats outer: the order of per-dataset table lists."""
+    return [(d, r) for r in REPEATS for d in DATASETS]
+
+
+def per_dataset_repeat(path):
+    """``results/tables/repeat_<r>/<dataset>/<path>`` for every pair of :func:`dataset_repeats`."""
+    return [repeat_table(f"{d}/{path}", r) for d, r in dataset_repeats()]
+
+
 def split_table(wildcards):
     """The one table the split divides into runs: every candidate column, every row.
 
@@ -215,6 +225,7 @@ def benchmark_files():
             files.append(repeat_benchmark("evaluate_peers", None, name, r))
             for rule_name in ("search", "evaluate"):
                 files += [repeat_benchmark(rule_name, m, name, r) for m in METHODS]
+    files.append("benchmarks/table_overall.tsv")
     return files
 
 
@@ -300,6 +311,8 @@ def get_final_output():
             outputs += [repeat_table(f"{name}/models_{m}.md", r) for m in METHODS]
             outputs.append(repeat_table(f"{name}/kernels.md", r))
             outputs.append(repeat_path("figures/comparison.png", name, r))
+            outputs.append(repeat_path("figures/calibration.png", name, r))
+            outputs.append(repeat_table(f"{name}/runs.md", r))
     outputs += [repeat_table("overall.md", r) for r in REPEATS]
     outputs += ["results/tables/overall.md", "results/tables/benchmarks.md"]
     if MULTIFIDELITY_PAIRS:

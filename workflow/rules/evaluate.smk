@@ -10,6 +10,7 @@ rule evaluate:
         metrics=repeat_path("evaluate/{method}/metrics.parquet"),
         timings=repeat_path("evaluate/{method}/timings.parquet"),
         fitted=repeat_path("evaluate/{method}/fitted.json"),
+        predictions=repeat_path("evaluate/{method}/predictions.parquet"),
     log:
         repeat_log("evaluate", "{method}"),
     benchmark:
@@ -33,6 +34,8 @@ rule evaluate_peers:
         metrics=repeat_path("peers/metrics.parquet"),
         timings=repeat_path("peers/timings.parquet"),
         fitted=repeat_path("peers/fitted.json"),
+        predictions=repeat_path("peers/predictions.parquet"),
+        runs=repeat_path("peers/test_runs.parquet"),
     log:
         repeat_log("evaluate_peers"),
     benchmark:

@@ -64,12 +64,32 @@ rule table_overall:
         peers=expand(
             repeat_path("peers/metrics.parquet"), dataset=DATASETS, repeat=REPEATS
         ),
+        predictions=expand(
+            repeat_path("evaluate/{method}/predictions.parquet"),
+            dataset=DATASETS,
+            method=METHODS,
+            repeat=REPEATS,
+        ),
+        peer_predictions=expand(
+            repeat_path("peers/predictions.parquet"), dataset=DATASETS, repeat=REPEATS
+        ),
+        runs=expand(
+            repeat_path("peers/test_runs.parquet"), dataset=DATASETS, repeat=REPEATS
+        ),
     output:
         parquet=per_repeat(repeat_table("overall.parquet")),
         csv=per_repeat(repeat_table("overall.csv")),
         markdown=report(
             per_repeat(repeat_table("overall.md")),
             caption="../report/table_overall.rst",
+            category="4 Evaluation",
+        ),
+        calibration=per_repeat(repeat_table("calibration.parquet")),
+        runs_parquet=per_dataset_repeat("runs.parquet"),
+        runs_csv=per_dataset_repeat("runs.csv"),
+        runs_markdown=report(
+            per_dataset_repeat("runs.md"),
+            caption="../report/table_runs.rst",
             category="4 Evaluation",
         ),
         summary_parquet="results/tables/overall.parquet",
@@ -81,11 +101,16 @@ rule table_overall:
         ),
     log:
         "logs/table_overall.log",
+    benchmark:
+        "benchmarks/table_overall.tsv"
     conda:
         "../envs/wheelgp.yaml"
     params:
         repeats=[int(r) for r in REPEATS],
         links=repeat_table_links("overall.md"),
+        intervals=config["evaluate"]["intervals"],
+        labels={d: config["datasets"][d].get("label", d) for d in DATASETS},
+        runs_keys=[[d, int(r)] for d, r in dataset_repeats()],
     script:
         "../scripts/table_overall.py"
 
@@ -93,6 +118,7 @@ rule table_overall:
 rule plot_comparison:
     input:
         overall=repeat_table("overall.parquet"),
+        calibration=repeat_table("calibration.parquet"),
     output:
         png=report(
             repeat_path("figures/comparison.png"),
@@ -101,6 +127,13 @@ rule plot_comparison:
             subcategory="{dataset}, repeat {repeat}",
         ),
         svg=repeat_path("figures/comparison.svg"),
+        calibration_png=report(
+            repeat_path("figures/calibration.png"),
+            caption="../report/calibration.rst",
+            category="4 Evaluation",
+            subcategory="{dataset}, repeat {repeat}",
+        ),
+        calibration_svg=repeat_path("figures/calibration.svg"),
     log:
         repeat_log("plot_comparison"),
     conda:

@@ -194,6 +194,15 @@ properties:
         type: object
         default: {}
         description: settings checked against wheelgp.evaluate.DEFAULT_EVALUATION_SETTINGS
+      intervals:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: by-run bootstrap of every test metric and paired difference
+        properties:
+          resamples: {type: integer, minimum: 100, default: 2000}
+          seed: {type: integer, minimum: 0, default: 0}
+          level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95}
   multifidelity:
     type: object
     additionalProperties: false

@@ -9,12 +9,14 @@ Expects (rule with wildcards ``dataset``, ``repeat`` and ``method``):
     output.metrics   Parquet: dataset, repeat, method, model, status, n_train, n_test, rmse, ...
     output.timings   Parquet: dataset, repeat, method, model, train/fit/predict seconds
     output.fitted    JSON: fitted kernels, tuning trace and choice
+    output.predictions  Parquet: dataset, repeat, method, model, run_id, step, y, mean, std
     log[0]
 """
 
 import pandas as pd
 
 from wheelgp.evaluate import evaluate_method
+from wheelgp.evaluate.intervals import predictions_frame
 from wheelgp.io import read_json, write_json, write_parquet
 from wheelgp.logs import log_to
 
@@ -25,7 +27,7 @@ train, validation, test = (
     pd.read_parquet(getattr(snakemake.input, s)) for s in ("train", "validation", "test")
 )
 kernel = read_json(snakemake.input.kernel)
-results, timings, fitted = evaluate_method(
+results, timings, fitted, predictions = evaluate_method(
     kernel,
     train,
     validation,
@@ -35,6 +37,16 @@ results, timings, fitted = evaluate_method(
     snakemake.params.settings,
     snakemake.params.seed,
     kernel.get("alpha"),
+    return_predictions=True,
+)
+wildcards = {
+    "dataset": snakemake.wildcards.dataset,
+    "repeat": int(snakemake.wildcards.repeat),
+    "method": snakemake.wildcards.method,
+}
+predicted = pd.concat(
+    [predictions_frame(m, test, chosen["target"], *p, wildcards) for m, p in predictions.items()],
+    ignore_index=True,
 )
 for frame in (results, timings):
     frame.insert(0, "method", snakemake.wildcards.method)
@@ -43,5 +55,6 @@ for frame in (results, timings):
 write_parquet(results, snakemake.output.metrics)
 write_parquet(timings, snakemake.output.timings)
 write_json(fitted, snakemake.output.fitted)
+write_parquet(predicted, snakemake.output.predictions)
 log.info("chosen fit options %s\n%s", fitted["chosen"], results.to_string(index=False))
 log.info("timings\n%s", timings.to_string(index=False))

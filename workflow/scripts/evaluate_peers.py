@@ -1,4 +1,4 @@
-"""Snakemake script: gradient-boosted trees and ridge regression scored on the test set.
+"""Snakemake script: the peers (trees, ridge, plain SE-ARD GP) scored on the test set.
 
 Expects (rule with wildcards ``dataset`` and ``repeat``):
     input.train, input.validation, input.test   split Parquet files
@@ -7,13 +7,17 @@ Expects (rule with wildcards ``dataset`` and ``repeat``):
     params.seed      config["evaluate"]["seed"] (int)
     output.metrics   Parquet: dataset, repeat, model, status, n_train, n_test, rmse, ...
     output.timings   Parquet: dataset, repeat, model, train/fit/predict seconds
-    output.fitted    JSON: estimators and their validation residual std
+    output.fitted    JSON: estimators, their chosen settings and validation residual std
+    output.predictions  Parquet: dataset, repeat, model, run_id, step, y, mean, std
+    output.runs      Parquet: each test run's regime (rows, target spread, angular velocity spread)
     log[0]
 """
 
 import pandas as pd
 
 from wheelgp.evaluate import evaluate_peers
+from wheelgp.evaluate.intervals import predictions_frame
+from wheelgp.evaluate.runs import run_regimes
 from wheelgp.io import read_json, write_json, write_parquet
 from wheelgp.logs import log_to
 
@@ -23,7 +27,7 @@ chosen = read_json(snakemake.input.features)
 train, validation, test = (
     pd.read_parquet(getattr(snakemake.input, s)) for s in ("train", "validation", "test")
 )
-results, timings, fitted = evaluate_peers(
+results, timings, fitted, predictions = evaluate_peers(
     train,
     validation,
     test,
@@ -31,11 +35,22 @@ results, timings, fitted = evaluate_peers(
     chosen["target"],
     snakemake.params.settings,
     snakemake.params.seed,
+    return_predictions=True,
 )
+wildcards = {"dataset": snakemake.wildcards.dataset, "repeat": int(snakemake.wildcards.repeat)}
+predicted = pd.concat(
+    [predictions_frame(m, test, chosen["target"], *p, wildcards) for m, p in predictions.items()],
+    ignore_index=True,
+)
+regimes = run_regimes(test, chosen["target"], chosen["features"])
+regimes.insert(0, "repeat", int(snakemake.wildcards.repeat))
+regimes.insert(0, "dataset", snakemake.wildcards.dataset)
 for frame in (results, timings):
     frame.insert(0, "repeat", int(snakemake.wildcards.repeat))
     frame.insert(0, "dataset", snakemake.wildcards.dataset)
 write_parquet(results, snakemake.output.metrics)
 write_parquet(timings, snakemake.output.timings)
 write_json(fitted, snakemake.output.fitted)
+write_parquet(predicted, snakemake.output.predictions)
+write_parquet(regimes, snakemake.output.runs)
 log.info("\n%s", results.to_string(index=False))

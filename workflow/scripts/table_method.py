@@ -1,7 +1,7 @@
 """Snakemake script: one method's basic/found/final RMSE, MAE and time (Tables 3.3-3.8).
 
 Expects (rule with wildcards ``dataset`` and ``method``):
-    input.metrics, input.timings   evaluate's Parquet outputs
+    input.metrics, input.timings, input.predictions   evaluate's Parquet outputs
     params.label     the dataset's display name
     output.parquet, output.csv, output.markdown    the metrics (reproducible)
     output.times_csv, output.times_markdown        the training times (wall clock)

@@ -1,42 +1,114 @@
 """Snakemake script: the overall comparison of every split repeat, and its summary over repeats.
 
 Per repeat: every method's final model, the basic model and the peers on that repeat's test
-runs, all datasets. Then the mean and spread of each row over the repeats, on a page that links
-the per-repeat tables.
+runs, all datasets, each metric with its by-run bootstrap interval and the paired differences
+to the references; each dataset's per-run table and the calibration table. Then the mean and
+spread of each row over the repeats, on a page that links the per-repeat tables.
 
 Expects:
-    input.metrics    evaluate's metrics Parquet files (every dataset, method and repeat)
-    input.peers      evaluate_peers' metrics Parquet files (every dataset and repeat)
-    params.repeats   the repeat numbers, in the order of the per-repeat outputs
-    params.links     each repeat's overall.md relative to the summary page
+    input.metrics      evaluate's metrics Parquet files (every dataset, method and repeat)
+    input.peers        evaluate_peers' metrics Parquet files (every dataset and repeat)
+    input.predictions  evaluate's test predictions (every dataset, method and repeat)
+    input.peer_predictions  evaluate_peers' test predictions (every dataset and repeat)
+    input.runs         evaluate_peers' per-test-run regimes (every dataset and repeat)
+    params.repeats     the repeat numbers, in the order of the per-repeat outputs
+    params.links       each repeat's overall.md relative to the summary page
+    params.intervals   config["evaluate"]["intervals"]: resamples, seed, level
+    params.labels      {dataset: display name}
+    params.runs_keys   [dataset, repeat] of each per-run output, in their order
     output.parquet, output.csv, output.markdown   lists, one file per repeat
+    output.calibration           list, one Parquet per repeat
+    output.runs_parquet, output.runs_csv, output.runs_markdown   lists, per runs_keys
     output.summary_parquet, output.summary_csv, output.summary_markdown
     log[0]
 """
 
+import time
+
 import pandas as pd
 
+from wheelgp.io import write_csv, write_parquet, write_text
 from wheelgp.logs import log_to
-from wheelgp.tables import overall_table, repeats_summary, write_table_files
+from wheelgp.tables import repeats_summary, write_table_files
+from wheelgp.tables.evaluation import (
+    calibration_table,
+    interval_settings,
+    overall_markdown,
+    overall_table,
+    per_run_table,
+)
 
 log = log_to(snakemake.log[0], "table_overall")
 
+
+def read_all(paths):
+    return pd.concat([pd.read_parquet(p) for p in paths], ignore_index=True)
+
+
+def of_repeat(frame, repeat):
+    return frame[frame["repeat"] == repeat].drop(columns="repeat")
+
+
 repeats = list(snakemake.params.repeats)
-gp = pd.concat([pd.read_parquet(p) for p in snakemake.input.metrics], ignore_index=True)
-peers = pd.concat([pd.read_parquet(p) for p in snakemake.input.peers], ignore_index=True)
+labels = snakemake.params.labels
+intervals = interval_settings(snakemake.params.intervals)
+gp, peers = read_all(snakemake.input.metrics), read_all(snakemake.input.peers)
+gp_predictions = read_all(snakemake.input.predictions)
+peer_predictions = read_all(snakemake.input.peer_predictions)
+regimes = read_all(snakemake.input.runs)
+runs_outputs = {
+    (dataset, repeat): files
+    for (dataset, repeat), *files in zip(
+        snakemake.params.runs_keys,
+        snakemake.output.runs_parquet,
+        snakemake.output.runs_csv,
+        snakemake.output.runs_markdown,
+        strict=True,
+    )
+}
 tables = {}
 for i, repeat in enumerate(repeats):
-    table = overall_table(gp[gp["repeat"] == repeat], peers[peers["repeat"] == repeat])
-    write_table_files(
-        table,
-        snakemake.output.parquet[i],
-        snakemake.output.csv[i],
-        snakemake.output.markdown[i],
-        title=(
-            "Test-set comparison: final GP models, the basic GP and the peers"
-            f" (split repeat {repeat})"
-        ),
+    start = time.perf_counter()
+    table, bootstraps = overall_table(
+        of_repeat(gp, repeat),
+        of_repeat(peers, repeat),
+        of_repeat(gp_predictions, repeat),
+        of_repeat(peer_predictions, repeat),
+        intervals,
     )
+    log.info(
+        "repeat %d: bootstrap of %d datasets, %.2f s",
+        repeat,
+        len(bootstraps),
+        time.perf_counter() - start,
+    )
+    table.insert(1, "repeat", repeat)
+    write_parquet(table, snakemake.output.parquet[i])
+    write_csv(table, snakemake.output.csv[i])
+    write_text(
+        overall_markdown(table, labels, intervals["level"], repeat=repeat),
+        snakemake.output.markdown[i],
+    )
+    calibration = []
+    for dataset, boot in bootstraps.items():
+        block = table[table["dataset"] == dataset]
+        calibration.append(
+            calibration_table(dataset, boot, dict(zip(block["entry"], block["kind"], strict=True)))
+        )
+        runs = per_run_table(
+            block,
+            boot,
+            of_repeat(regimes, repeat).query("dataset == @dataset").drop(columns="dataset"),
+        )
+        write_table_files(
+            runs,
+            *runs_outputs[(dataset, repeat)],
+            title=(
+                f"{labels.get(dataset, dataset)}, split repeat {repeat}: "
+                "each test run's RMSE and 95 % coverage"
+            ),
+        )
+    write_parquet(pd.concat(calibration, ignore_index=True), snakemake.output.calibration[i])
     missed = table[(table["kind"] == "final") & ~table["meets_goal"]]
     finals = int((table["kind"] == "final").sum())
     log.info("repeat %d: %d of %d final models miss the goal", repeat, len(missed), finals)

@@ -173,13 +173,15 @@ def score_models(
     predict_chunk: int,
     predict=None,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Score fitted models on the test rows: (results, prediction seconds per model).
+    """Score fitted models on the test rows: (results, prediction seconds, predictions).
 
     ``predict(model, X, chunk) -> (mean, std)`` defaults to :func:`predict_gp`;
-    a model whose fit failed gets NaN metrics and its failure as status.
+    a model whose fit failed gets NaN metrics, NaN predictions and its
+    failure as status. ``predictions`` maps each model to its ``(mean, std)``
+    arrays of the test rows (what the by-run bootstrap intervals resample).
     """
     predict = predict or predict_gp
-    rows, seconds = [], {}
+    rows, seconds, predictions = [], {}, {}
     for name, model in models.items():
         row = {"model": name, "model_kind": getattr(model, "kind", "peer")}
         row["inducing"] = getattr(model, "inducing", None)
@@ -192,11 +194,13 @@ def score_models(
             row.update(regression_metrics(y_test, mean, std))
         else:
             seconds[name] = float("nan")
+            mean = std = np.full(len(y_test), np.nan)
             row.update(dict.fromkeys(METRIC_COLUMNS, float("nan")))
+        predictions[name] = (mean, std)
         rows.append(row)
     frame = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
     frame["inducing"] = frame["inducing"].astype("Int64")
-    return frame, pd.Series(seconds)
+    return frame, pd.Series(seconds), predictions
 
 
 def evaluate_method(
@@ -209,7 +213,8 @@ def evaluate_method(
     settings: Mapping | None = None,
     random_state=0,
     alpha: float | None = None,
-) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    return_predictions: bool = False,
+):
     """Basic, found and final GP models of one method, scored on the test set.
 
     Parameters
@@ -227,6 +232,8 @@ def evaluate_method(
         seeds the training subsample and the optimizer restarts.
     alpha : float, optional
         the diagonal jitter the search needed (``kernel.json``'s ``alpha``).
+    return_predictions : bool
+        also return each model's test predictions.
 
     Returns
     -------
@@ -243,6 +250,8 @@ def evaluate_method(
     fitted : dict
         JSON-ready: fitted kernels and log-hyperparameters per model, the
         tuning trace and choice, the subsample size.
+    predictions : dict ``model -> (mean, std)``, only with ``return_predictions``
+        arrays of the test rows in ``test``'s order.
     """
     settings = resolve_settings(settings)
     X_all, y_all = design_matrix(train, feature_columns, target, "train")
@@ -259,7 +268,9 @@ def evaluate_method(
 
     # the test split is read here and nowhere else, after every fit is done
     X_test, y_test = design_matrix(test, feature_columns, target, "test")
-    results, predict_seconds = score_models(models, X_test, y_test, settings["predict_chunk"])
+    results, predict_seconds, predictions = score_models(
+        models, X_test, y_test, settings["predict_chunk"]
+    )
 
     def train_seconds(name):
         model = models[name]
@@ -288,4 +299,6 @@ def evaluate_method(
         "tuning": trace.drop(columns=["chosen"]).to_dict(orient="records"),
         "chosen": models["final"].config.to_dict(),
     }
+    if return_predictions:
+        return results, timings, json_ready(fitted), predictions
     return results, timings, json_ready(fitted)

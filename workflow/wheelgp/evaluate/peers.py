@@ -1,26 +1,43 @@
-"""Peers of the GP models: what a user would fit instead of a GP.
+"""Peers of the GP models: what a user would fit instead of a searched kernel.
 
-* ``hgb``: gradient-boosted trees, sklearn's ``HistGradientBoostingRegressor``
-  (seeded; early stopping on its own internal split of the training rows);
-* ``linear``: ridge regression on standardised inputs.
+Every peer gets the information the final GP gets: the training rows to fit
+on and the validation runs to choose its settings on; none sees the test set.
 
-Both are trained on the full training split (they are cheap) and, when
-``peers.on_subsample`` is set, also on the GP's seeded training subsample
-(``hgb_subsample``, ``linear_subsample``) for a comparison at equal size.
+* ``hgb``: gradient-boosted trees (sklearn ``HistGradientBoostingRegressor``,
+  seeded). Early stopping monitors the loss on the *validation runs*
+  (``fit(X, y, X_val=..., y_val=...)``): sklearn's own early stopping would
+  hold out random rows of the training runs, which are near copies of their
+  neighbours, so it would never stop. The tree settings are a small grid
+  (``peers.hgb_grid``) chosen by validation RMSE, as the final GP's fit
+  options are.
+* ``linear``: ridge regression on standardised inputs, its ``alpha`` chosen
+  from ``peers.ridge_alphas`` by validation RMSE.
+* ``se_ard``: the plain GP a user would try first, ``C * RBF(ARD) + White``
+  (one length scale per input), fitted by ML-II with
+  ``peers.se_ard_restarts`` optimizer restarts on exactly the GP models'
+  training subsample, with the same fitting protocol otherwise.
 
-Neither gives a predictive distribution, yet NLPD and coverage need one. The
-peers get the simplest honest one: a homoscedastic Gaussian
-``N(f(x), s^2)`` with ``s`` the RMSE of the fitted model on the validation
+``hgb`` and ``linear`` are trained on the full training split (they are
+cheap) and, when ``peers.on_subsample`` is set, also on the GP's seeded
+training subsample (``hgb_subsample``, ``linear_subsample``) for a
+comparison at equal size.
+
+Trees and ridge give no predictive distribution, yet NLPD and coverage need
+one. They get the simplest honest one: a homoscedastic Gaussian
+``N(f(x), s^2)`` with ``s`` the RMSE of the chosen model on the validation
 split (held-out residuals: training residuals would make boosted trees look
-far more certain than they are). The same validation rows play the role
-they play for the GP's final model, so the comparison stays fair.
+far more certain than they are). Those validation rows also chose the
+settings, so ``s`` is as slightly optimistic as the final GP's validation
+score; the test coverage shows how much. ``se_ard`` uses its own GP
+predictive standard deviation.
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -31,41 +48,68 @@ from sklearn.preprocessing import StandardScaler
 
 from wheelgp.evaluate.evaluate import TIMING_COLUMNS, json_ready, score_models
 from wheelgp.evaluate.metrics import rmse
-from wheelgp.evaluate.models import design_matrix, subsample_rows
+from wheelgp.evaluate.models import (
+    PROTOCOL,
+    FittedGP,
+    basic_kernel,
+    design_matrix,
+    fit_gp,
+    predict_gp,
+    subsample_rows,
+)
 from wheelgp.evaluate.settings import resolve_settings
 
 #: Peer models, in table order.
-PEER_MODELS = ("hgb", "linear", "hgb_subsample", "linear_subsample")
+PEER_MODELS = ("hgb", "linear", "se_ard", "hgb_subsample", "linear_subsample")
+#: Peers that are Gaussian processes (scored with their own predictive std).
+GP_PEERS = ("se_ard",)
 
 
 @dataclass
 class FittedPeer:
-    """A fitted peer regressor with its homoscedastic predictive std."""
+    """A fitted peer regressor: its estimator, predictive std and how it was chosen.
+
+    ``residual_std`` is the homoscedastic predictive std (the validation RMSE)
+    of a non-GP peer; a GP peer (``estimator`` a ``FittedGP``) predicts its own.
+    ``choice`` holds the chosen settings, ``trace`` one row per candidate.
+    """
 
     estimator: object
     residual_std: float
     n_train: int
     fit_seconds: float
     status: str = "ok"
+    choice: dict = field(default_factory=dict)
+    trace: list = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
         return self.status == "ok"
 
 
-def make_peer(name: str, settings: Mapping, random_state=0):
-    """An unfitted peer estimator (``hgb`` or ``linear``) from the ``peers`` settings."""
+def hgb_candidates(peers: Mapping) -> list[dict]:
+    """Every combination of the ``peers.hgb_grid`` lists, in grid order."""
+    grid = peers["hgb_grid"]
+    keys = sorted(grid)
+    return [
+        dict(zip(keys, values, strict=True))
+        for values in itertools.product(*(grid[k] for k in keys))
+    ]
+
+
+def make_peer(name: str, settings: Mapping, random_state=0, **options):
+    """An unfitted ``hgb`` or ``linear`` estimator with the given grid ``options``."""
     peers = settings["peers"]
     if name.startswith("hgb"):
         return HistGradientBoostingRegressor(
             max_iter=peers["hgb_max_iter"],
-            learning_rate=peers["hgb_learning_rate"],
-            max_leaf_nodes=peers["hgb_max_leaf_nodes"],
-            early_stopping=peers["hgb_early_stopping"],
+            early_stopping=True,
+            n_iter_no_change=peers["hgb_n_iter_no_change"],
             random_state=random_state,
+            **options,
         )
     if name.startswith("linear"):
-        return Pipeline([("scale", StandardScaler()), ("ridge", Ridge(alpha=peers["ridge_alpha"]))])
+        return Pipeline([("scale", StandardScaler()), ("ridge", Ridge(**options))])
     raise ValueError(f"unknown peer {name!r} (known: {PEER_MODELS})")
 
 
@@ -78,19 +122,93 @@ def fit_peer(
     settings: Mapping,
     random_state=0,
 ) -> FittedPeer:
-    """Fit one peer on the training rows; its std is its RMSE on the validation rows."""
-    estimator = make_peer(name, settings, random_state)
+    """Fit one non-GP peer, its settings chosen by validation RMSE; std = that RMSE.
+
+    ``hgb*`` tries every point of ``peers.hgb_grid``, each early-stopped on
+    the validation rows; ``linear*`` tries every ``peers.ridge_alphas``. Ties
+    go to the earlier candidate.
+    """
+    peers = settings["peers"]
+    if name.startswith("hgb"):
+        candidates = hgb_candidates(peers)
+    elif name.startswith("linear"):
+        candidates = [{"alpha": float(a)} for a in peers["ridge_alphas"]]
+    else:
+        raise ValueError(f"unknown peer {name!r} (known: {PEER_MODELS})")
     start = time.perf_counter()
-    estimator.fit(X_train, y_train)
+    best, best_score, trace = None, np.inf, []
+    for options in candidates:
+        estimator = make_peer(name, settings, random_state, **options)
+        if name.startswith("hgb"):
+            estimator.fit(X_train, y_train, X_val=X_validation, y_val=y_validation)
+        else:
+            estimator.fit(X_train, y_train)
+        score = rmse(y_validation, estimator.predict(X_validation))
+        row = {**options, "validation_rmse": score}
+        if name.startswith("hgb"):
+            row["n_iter"] = int(estimator.n_iter_)
+        trace.append(row)
+        if score < best_score:
+            best, best_score, choice = estimator, score, row
     seconds = time.perf_counter() - start
-    residual_std = rmse(y_validation, estimator.predict(X_validation))
-    return FittedPeer(estimator, max(residual_std, 1e-12), len(y_train), seconds)
+    return FittedPeer(
+        best, max(best_score, 1e-12), len(y_train), seconds, choice=choice, trace=trace
+    )
 
 
-def predict_peer(model: FittedPeer, X: np.ndarray, chunk: int = 0):
-    """Mean and (constant) std of a peer; ``chunk`` is unused (peers predict cheaply)."""
+def fit_se_ard(
+    X_train: np.ndarray,
+    y_train: np.ndarray,
+    X_validation: np.ndarray,
+    y_validation: np.ndarray,
+    settings: Mapping,
+    random_state=0,
+) -> FittedPeer:
+    """The plain SE-ARD GP ``C * RBF(ARD) + White``, with restarts, on the GP rows given."""
+    config = replace(PROTOCOL, n_restarts=settings["peers"]["se_ard_restarts"])
+    model = fit_gp(basic_kernel(X_train.shape[1], ard=True), X_train, y_train, config, random_state)
+    choice = {"config": config.to_dict()}
+    if model.ok:
+        mean, _ = predict_gp(model, X_validation, settings["predict_chunk"])
+        choice["validation_rmse"] = rmse(y_validation, mean)
+        choice.update(model.summary())
+    return FittedPeer(
+        model, float("nan"), len(y_train), model.fit_seconds, model.status, choice=choice
+    )
+
+
+def predict_peer(model: FittedPeer, X: np.ndarray, chunk: int = 2000):
+    """Mean and std of a peer: a GP peer's own, else a constant std (the validation RMSE)."""
+    if isinstance(model.estimator, FittedGP):
+        return predict_gp(model.estimator, X, chunk)
     mean = model.estimator.predict(X)
     return mean, np.full(mean.shape, model.residual_std)
+
+
+def fit_peers(
+    X_train: np.ndarray,
+    y_train: np.ndarray,
+    X_validation: np.ndarray,
+    y_validation: np.ndarray,
+    gp_rows: np.ndarray,
+    settings: Mapping,
+    random_state=0,
+) -> dict[str, FittedPeer]:
+    """Fit every peer (no test set involved); ``gp_rows`` is the GP models' subsample."""
+    names = [n for n in PEER_MODELS if settings["peers"]["on_subsample"] or "_subsample" not in n]
+    models = {}
+    for name in names:
+        rows = gp_rows if name.endswith("_subsample") or name in GP_PEERS else slice(None)
+        X_fit, y_fit = X_train[rows], y_train[rows]
+        if name == "se_ard":
+            models[name] = fit_se_ard(
+                X_fit, y_fit, X_validation, y_validation, settings, random_state
+            )
+        else:
+            models[name] = fit_peer(
+                name, X_fit, y_fit, X_validation, y_validation, settings, random_state
+            )
+    return models
 
 
 def evaluate_peers(
@@ -101,32 +219,27 @@ def evaluate_peers(
     target: str,
     settings: Mapping | None = None,
     random_state=0,
-) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    return_predictions: bool = False,
+):
     """The peers of one dataset, scored on the test set like the GP models.
 
     Parameters and returns as :func:`wheelgp.evaluate.evaluate.evaluate_method`;
-    the subsample (``*_subsample`` models) is the GP's, drawn with the same
-    ``random_state`` and ``train_subsample``.
+    the subsample (``se_ard`` and the ``*_subsample`` models) is the GP's,
+    drawn with the same ``random_state`` and ``train_subsample``, and the
+    validation rows are the GP tuning's (``validation_subsample``).
     """
     settings = resolve_settings(settings)
     X_train, y_train = design_matrix(train, feature_columns, target, "train")
     X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
+    val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
+    X_val, y_val = X_val[val_rows], y_val[val_rows]
     rows = subsample_rows(len(y_train), settings["train_subsample"], random_state)
-    names = list(PEER_MODELS if settings["peers"]["on_subsample"] else PEER_MODELS[:2])
-    models = {}
-    for name in names:
-        X_fit, y_fit = (
-            (X_train[rows], y_train[rows])
-            if name.endswith("_subsample")
-            else (
-                X_train,
-                y_train,
-            )
-        )
-        models[name] = fit_peer(name, X_fit, y_fit, X_val, y_val, settings, random_state)
+    models = fit_peers(X_train, y_train, X_val, y_val, rows, settings, random_state)
+    names = list(models)
 
+    # the test split is read here and nowhere else, after every fit is done
     X_test, y_test = design_matrix(test, feature_columns, target, "test")
-    results, predict_seconds = score_models(
+    results, predict_seconds, predictions = score_models(
         models, X_test, y_test, settings["predict_chunk"], predict=predict_peer
     )
     timings = pd.DataFrame(
@@ -143,19 +256,22 @@ def evaluate_peers(
         "target": target,
         "train_rows": int(len(y_train)),
         "train_subsample": int(len(rows)),
+        "validation_rows": int(len(y_val)),
         "random_state": random_state,
         "models": {
             name: {
-                "estimator": repr(models[name].estimator),
-                "n_train": models[name].n_train,
-                "residual_std": models[name].residual_std,
-                **(
-                    {"n_iter": int(models[name].estimator.n_iter_)}
-                    if name.startswith("hgb")
-                    else {}
+                "estimator": repr(
+                    getattr(models[name].estimator, "pipeline", models[name].estimator)
                 ),
+                "n_train": models[name].n_train,
+                "status": models[name].status,
+                "residual_std": models[name].residual_std,
+                "chosen": models[name].choice,
+                "candidates": models[name].trace,
             }
             for name in names
         },
     }
+    if return_predictions:
+        return results, timings, json_ready(fitted), predictions
     return results, timings, json_ready(fitted)

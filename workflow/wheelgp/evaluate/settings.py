@@ -77,10 +77,18 @@ from collections.abc import Mapping
 #:     iterations, 6.34 with 10; exact on 600 rows 4.61) at 16 more bound
 #:     evaluations. ``jitter``: relative jitter on K_mm.
 #: ``peers``
-#:     the non-GP regressors of the comparison table: gradient-boosted trees
-#:     (``hgb_*`` are ``HistGradientBoostingRegressor`` arguments), a ridge
-#:     regression (``ridge_alpha``) and whether both are also fitted on the GP's
-#:     training subsample (``on_subsample``) for a comparison at equal size.
+#:     the non-GP regressors and the plain GP of the comparison table, each
+#:     chosen on the validation split the way the final GP is:
+#:     gradient-boosted trees (``hgb_max_iter`` boosting iterations at most,
+#:     early-stopped on the validation runs after ``hgb_n_iter_no_change``
+#:     iterations without improvement; every combination of the
+#:     ``hgb_grid`` lists of ``HistGradientBoostingRegressor`` arguments is
+#:     tried and the lowest validation RMSE kept), a ridge regression with
+#:     ``alpha`` chosen from ``ridge_alphas`` the same way, the plain SE-ARD
+#:     GP ``C * RBF(ARD) + White`` with ``se_ard_restarts`` optimizer
+#:     restarts on the GP models' training subsample, and whether trees and
+#:     ridge are also fitted on that subsample (``on_subsample``) for a
+#:     comparison at equal size.
 DEFAULT_EVALUATION_SETTINGS: dict = {
     "train_subsample": 600,
     "predict_chunk": 2000,
@@ -108,14 +116,28 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
         "jitter": 1e-6,
     },
     "peers": {
-        "hgb_max_iter": 200,
-        "hgb_learning_rate": 0.1,
-        "hgb_max_leaf_nodes": 31,
-        "hgb_early_stopping": True,
-        "ridge_alpha": 1.0,
+        "hgb_max_iter": 500,
+        "hgb_n_iter_no_change": 10,
+        "hgb_grid": {
+            "learning_rate": [0.05, 0.1],
+            "max_leaf_nodes": [15, 31, 63],
+            "min_samples_leaf": [20, 100],
+        },
+        "ridge_alphas": [0.1, 1.0, 10.0, 100.0],
+        "se_ard_restarts": 2,
         "on_subsample": True,
     },
 }
+
+#: ``HistGradientBoostingRegressor`` arguments ``peers.hgb_grid`` may vary.
+HGB_GRID_KEYS = (
+    "learning_rate",
+    "max_leaf_nodes",
+    "min_samples_leaf",
+    "max_depth",
+    "l2_regularization",
+    "max_features",
+)
 
 CRITERIA = ("validation_rmse", "validation_nlpd")
 TUNING_SEARCHES = ("one_at_a_time", "grid")
@@ -124,13 +146,17 @@ INPUT_SCALINGS = ("standard", "robust", "none")
 SPARSE_INITS = ("greedy_variance", "kmeans", "random")
 
 
+#: Settings whose mapping replaces the default as a whole (a grid names its own axes).
+WHOLE_MAPPINGS = ("hgb_grid",)
+
+
 def _merge(defaults: Mapping, given: Mapping, where: str) -> dict:
     merged = copy.deepcopy(dict(defaults))
     for key, value in given.items():
         if key not in defaults:
             known = ", ".join(sorted(defaults))
             raise ValueError(f"evaluation settings: unknown key '{where}{key}' (known: {known})")
-        if isinstance(defaults[key], Mapping):
+        if isinstance(defaults[key], Mapping) and key not in WHOLE_MAPPINGS:
             if not isinstance(value, Mapping):
                 raise ValueError(f"evaluation settings: '{where}{key}' must be a mapping")
             merged[key] = _merge(defaults[key], value, f"{where}{key}.")
@@ -145,6 +171,10 @@ def _fail(name: str, expected: str, value) -> None:
 
 def _is_int(value) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _positive_int_or_none(value, name: str) -> None:
@@ -225,14 +255,22 @@ def resolve_settings(settings: Mapping | None = None) -> dict:
         _fail("sparse.jitter", "a number >= 0", jitter)
 
     peers = s["peers"]
-    for key in ("hgb_max_iter", "hgb_max_leaf_nodes"):
+    for key in ("hgb_max_iter", "hgb_n_iter_no_change"):
         _positive_int(peers[key], f"peers.{key}")
-    rate = peers["hgb_learning_rate"]
-    if not (isinstance(rate, int | float) and not isinstance(rate, bool) and rate > 0):
-        _fail("peers.hgb_learning_rate", "a positive number", rate)
-    alpha = peers["ridge_alpha"]
-    if not (isinstance(alpha, int | float) and not isinstance(alpha, bool) and alpha >= 0):
-        _fail("peers.ridge_alpha", "a number >= 0", alpha)
-    for key in ("hgb_early_stopping", "on_subsample"):
-        _boolean(peers[key], f"peers.{key}")
+    grid = peers["hgb_grid"]
+    if not isinstance(grid, Mapping) or not grid:
+        _fail("peers.hgb_grid", "a mapping of argument name to a list of values", grid)
+    for key, values in grid.items():
+        if key not in HGB_GRID_KEYS:
+            _fail("peers.hgb_grid", f"keyed by {HGB_GRID_KEYS}", key)
+        for value in _nonempty_list(values, f"peers.hgb_grid.{key}"):
+            if value is not None and not _is_number(value):
+                _fail(f"peers.hgb_grid.{key}", "a list of numbers", value)
+    for value in _nonempty_list(peers["ridge_alphas"], "peers.ridge_alphas"):
+        if not (_is_number(value) and value >= 0):
+            _fail("peers.ridge_alphas", "a list of numbers >= 0", value)
+    restarts = peers["se_ard_restarts"]
+    if not (_is_int(restarts) and restarts >= 0):
+        _fail("peers.se_ard_restarts", "an integer >= 0", restarts)
+    _boolean(peers["on_subsample"], "peers.on_subsample")
     return s

@@ -12,7 +12,7 @@ from wheelgp.plots.common import plt
 
 #: y-axis labels of the learning-curve scores.
 SCORE_LABELS = {
-    "fraction_of_full": "score (fraction of full-size $R^2$)",
+    "fraction_of_full": "test $R^2$ / final model's test $R^2$",
     "r2": "test $R^2$",
 }
 
@@ -88,28 +88,53 @@ def learning_curve_figure(curves: pd.DataFrame, title: str, score: str = "fracti
     return fig
 
 
+KIND_COLOURS = {"basic": "tab:grey", "final": "tab:blue", "peer": "tab:orange"}
+
+
+def _error_bars(data: pd.DataFrame, metric: str) -> np.ndarray | None:
+    """``(2, n)`` distances from each value down to its interval's low end and up to its high."""
+    if f"{metric}_low" not in data or f"{metric}_high" not in data:
+        return None
+    if data[[f"{metric}_low", f"{metric}_high"]].isna().all().all():
+        return None  # no interval (a single test run): draw none rather than a false zero
+    values = data[metric].to_numpy(dtype=float)
+    low = np.nan_to_num(values - data[f"{metric}_low"].to_numpy(dtype=float))
+    high = np.nan_to_num(data[f"{metric}_high"].to_numpy(dtype=float) - values)
+    return np.vstack([low, high])
+
+
 def comparison_figure(overall: pd.DataFrame, dataset: str, title: str | None = None):
-    """Test RMSE and NLPD of the basic model, every method's final model and the peers.
+    """Test RMSE and NLPD of the basic model, every method's final model and every peer.
 
     Parameters
     ----------
     overall : DataFrame from :func:`wheelgp.tables.evaluation.overall_table`.
     dataset : the dataset whose rows are drawn.
 
-    Bars are coloured by kind (basic, final, peer); the basic model's and the
-    gradient-boosted trees' values are drawn as reference lines, and the
-    final models that meet the goal (beat both, coverage in [0.92, 0.98])
-    are marked with a star.
+    Bars are coloured by kind (basic, final, peer) and carry their by-run
+    bootstrap interval as an error bar (when the table has ``_low``/``_high``
+    columns); the basic model's, the plain SE-ARD GP's and the best peer's
+    values are drawn as reference lines, and the final models that meet the
+    goal (every paired difference's interval below zero, coverage interval
+    overlapping [0.92, 0.98]) are marked with a star.
     """
     data = overall[overall["dataset"] == dataset].reset_index(drop=True)
     if data.empty:
         raise ValueError(f"comparison figure: no rows for dataset {dataset!r}")
-    colours = {"basic": "tab:grey", "final": "tab:blue", "peer": "tab:orange"}
     fig, axes = plt.subplots(1, 2, figsize=(max(7.0, 0.55 * len(data) * 2 + 3), 3.8))
     x = np.arange(len(data))
+    references = [("basic", "--"), ("se_ard", "-.")]
+    if "best_peer" in data and data["best_peer"].iloc[0]:
+        references.append((data["best_peer"].iloc[0], ":"))
     for ax, metric, label in ((axes[0], "rmse", "test RMSE"), (axes[1], "nlpd", "test NLPD")):
-        ax.bar(x, data[metric], color=[colours.get(k, "tab:green") for k in data["kind"]])
-        for entry, style in (("basic", "--"), ("hgb", ":")):
+        ax.bar(
+            x,
+            data[metric],
+            yerr=_error_bars(data, metric),
+            capsize=3,
+            color=[KIND_COLOURS.get(k, "tab:green") for k in data["kind"]],
+        )
+        for entry, style in dict(references).items():
             ref = data.loc[data["entry"] == entry, metric]
             if len(ref):
                 ax.axhline(float(ref.iloc[0]), color="black", lw=0.8, ls=style, label=entry)
@@ -118,5 +143,51 @@ def comparison_figure(overall: pd.DataFrame, dataset: str, title: str | None = N
         ax.set_xticks(x, data["entry"], rotation=45, ha="right")
         ax.set_ylabel(label)
         ax.legend(fontsize="small")
+    if _error_bars(data, "rmse") is None:
+        fig.text(0.5, 0.01, "no intervals (fewer than two test runs)", ha="center")
     fig.suptitle(title or f"{dataset}: final models and peers on the test set")
+    return fig
+
+
+def calibration_figure(calibration: pd.DataFrame, dataset: str, title: str | None = None):
+    """Empirical against nominal coverage of the central predictive intervals.
+
+    Parameters
+    ----------
+    calibration : DataFrame from :func:`wheelgp.tables.evaluation.calibration_table`
+        (``dataset, entry, kind, nominal, coverage, low, high``).
+    dataset : the dataset whose rows are drawn.
+
+    Left panel: the final GP models (and the basic GP); right panel: the
+    peers. Each line is one model, with its by-run bootstrap interval at
+    every level; the diagonal is perfect calibration (below it: intervals
+    too narrow, over-confident).
+    """
+    data = calibration[calibration["dataset"] == dataset]
+    if data.empty:
+        raise ValueError(f"calibration figure: no rows for dataset {dataset!r}")
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.4), sharey=True)
+    panels = ((axes[0], ("basic", "final"), "GP models"), (axes[1], ("peer",), "peers"))
+    for ax, kinds, name in panels:
+        ax.plot([0, 1], [0, 1], color="grey", lw=0.8, ls=":", label="nominal")
+        for entry, rows in data[data["kind"].isin(kinds)].groupby("entry", sort=True):
+            rows = rows.sort_values("nominal")
+            nominal = rows["nominal"].to_numpy(dtype=float)
+            coverage = rows["coverage"].to_numpy(dtype=float)
+            err = None
+            if rows[["low", "high"]].notna().any().any():
+                err = np.vstack(
+                    [
+                        np.nan_to_num(coverage - rows["low"].to_numpy(dtype=float)),
+                        np.nan_to_num(rows["high"].to_numpy(dtype=float) - coverage),
+                    ]
+                )
+            ax.errorbar(nominal, coverage, yerr=err, marker="o", ms=3, capsize=2, label=entry)
+        ax.set_xlim(0.4, 1.02)
+        ax.set_ylim(0.0, 1.02)
+        ax.set_xlabel("nominal coverage of the central interval")
+        ax.set_title(name)
+        ax.legend(fontsize="x-small", loc="upper left")
+    axes[0].set_ylabel("empirical coverage on the test runs")
+    fig.suptitle(title or f"{dataset}: calibration of the predictive intervals")
     return fig

@@ -1,5 +1,11 @@
 """Result tables of the evaluation stage (thesis Tables 3.3-3.8, the overall comparison per
-split repeat, and its summary over repeats)."""
+split repeat, and its summary over repeats).
+
+Every test metric carries a 95 % by-run bootstrap interval
+(:mod:`wheelgp.evaluate.intervals`), and every comparison is a paired
+difference resampled on the same test runs. A model *beats* a reference
+only when the interval of the difference lies below zero.
+"""
 
 from __future__ import annotations
 
@@ -8,14 +14,31 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from wheelgp.evaluate.intervals import (
+    INTERVAL_LEVEL,
+    N_RESAMPLES,
+    RunBootstrap,
+    bootstrap_from_predictions,
+    coverage_name,
+    format_interval,
+)
+
 #: Display names of the thesis's three models (Tables 3.3-3.8).
 MODEL_LABELS = {"basic": "Basic model", "found": "Found model", "final": "Final model"}
 #: Interval of the 95 % coverage that counts as calibrated.
 COVERAGE_TARGET = (0.92, 0.98)
-#: The peer every method is compared with in the overall table.
-REFERENCE_PEER = "hgb"
+#: The plain GP every method must beat (a peer of ``wheelgp.evaluate.peers``).
+SE_ARD_PEER = "se_ard"
+#: Metrics of the overall table, in order.
+OVERALL_METRICS = ("rmse", "mae", "r2", "nlpd", "coverage95")
+#: Metrics a final model must beat its references on.
+GOAL_METRICS = ("rmse", "nlpd")
+#: References of the paired differences: the basic GP, the plain SE-ARD GP, the best peer.
+REFERENCES = ("basic", "se_ard", "best_peer")
 #: Test metrics of the overall table that the summary over split repeats aggregates.
-SUMMARY_METRICS = ("rmse", "mae", "r2", "nlpd", "coverage95")
+SUMMARY_METRICS = OVERALL_METRICS
+#: Per-repeat flags the summary counts (how many repeats each holds in).
+COUNTED_FLAGS = ("beats_basic", "beats_se_ard", "beats_best_peer", "coverage_ok")
 
 
 def _by_model(frame: pd.DataFrame, what: str) -> pd.DataFrame:
@@ -61,68 +84,348 @@ def method_timings(timings: pd.DataFrame) -> pd.DataFrame:
             "Training time [s]": frame["train_seconds"].to_numpy(dtype=float),
         }
     )
+    if predictions is not None:
+        options = interval_settings(intervals)
+        boot = bootstrap_from_predictions(
+            predictions, options["resamples"], options["seed"], options["level"]
+        )
+        for metric, name in (("rmse", "RMSE"), ("mae", "MAE")):
+            bounds = {m: boot.intervals(m).set_index("metric").loc[metric] for m in MODEL_LABELS}
+            table[f"{name} low"] = [bounds[m]["low"] for m in MODEL_LABELS]
+            table[f"{name} high"] = [bounds[m]["high"] for m in MODEL_LABELS]
+    table["Training time [s]"] = frame["train_seconds"].to_numpy(dtype=float)
+    return table
 
 
-def overall_table(gp_results: pd.DataFrame, peer_results: pd.DataFrame) -> pd.DataFrame:
-    """Every method's final model, the basic model and the peers, per dataset.
+def interval_settings(settings: Mapping | None = None) -> dict:
+    """``resamples``, ``seed``, ``level`` of the bootstrap, defaults filled in."""
+    given = dict(settings or {})
+    return {
+        "resamples": int(given.get("resamples", N_RESAMPLES)),
+        "seed": int(given.get("seed", 0)),
+        "level": float(given.get("level", INTERVAL_LEVEL)),
+    }
+
+
+def comparison_entries(
+    gp_predictions: pd.DataFrame, peer_predictions: pd.DataFrame
+) -> pd.DataFrame:
+    """One dataset's predictions relabelled as table entries (``entry``, ``kind`` columns).
+
+    The basic model is the same fit for every method of a dataset (same rows,
+    seed and kernel), so it appears once, taken from the first method in name
+    order; each method's final model is entry ``<method>``; each peer keeps
+    its name.
+    """
+    methods = sorted(gp_predictions["method"].unique())
+    if not methods:
+        raise ValueError("overall table: no GP predictions")
+    basic = gp_predictions[
+        (gp_predictions["method"] == methods[0]) & (gp_predictions["model"] == "basic")
+    ].assign(entry="basic", kind="basic")
+    final = gp_predictions[gp_predictions["model"] == "final"].sort_values("method", kind="stable")
+    final = final.assign(entry=final["method"], kind="final")
+    peers = peer_predictions.assign(entry=peer_predictions["model"], kind="peer")
+    return pd.concat([basic, final, peers], ignore_index=True)
+
+
+def dataset_bootstrap(entries: pd.DataFrame, intervals: Mapping | None = None) -> RunBootstrap:
+    """The by-run bootstrap of every entry of one dataset (shared run weights)."""
+    options = interval_settings(intervals)
+    frame = entries.drop(columns=["model"]).rename(columns={"entry": "model"})
+    return bootstrap_from_predictions(
+        frame, options["resamples"], options["seed"], options["level"]
+    )
+
+
+def best_peer(boot: RunBootstrap, peers: Sequence[str]) -> str | None:
+    """The peer with the lowest test RMSE: the strongest opponent in the table.
+
+    Chosen on the test set, which can only make a "beats" claim harder; no
+    model is fitted or tuned with this choice.
+    """
+    scores = {p: boot.points[p]["rmse"] for p in peers if np.isfinite(boot.points[p]["rmse"])}
+    return min(scores, key=lambda p: (scores[p], p)) if scores else None
+
+
+def _dataset_block(dataset, boot, kinds, n_train, status) -> pd.DataFrame:
+    peers = [e for e, k in kinds.items() if k == "peer"]
+    references = {
+        "basic": "basic" if "basic" in kinds else None,
+        "se_ard": SE_ARD_PEER if SE_ARD_PEER in kinds else None,
+        "best_peer": best_peer(boot, peers),
+    }
+    low_target, high_target = COVERAGE_TARGET
+    rows = []
+    for entry, kind in kinds.items():
+        row = {
+            "dataset": dataset,
+            "entry": entry,
+            "kind": kind,
+            "status": status[entry],
+            "n_train": int(n_train[entry]),
+            "n_test_runs": boot.n_runs,
+            "best_peer": references["best_peer"] or "",
+        }
+        for _, r in boot.intervals(entry).iterrows():
+            if r["metric"] in OVERALL_METRICS:
+                row[r["metric"]] = r["value"]
+                row[f"{r['metric']}_low"] = r["low"]
+                row[f"{r['metric']}_high"] = r["high"]
+        beats_all = True
+        for name, reference in references.items():
+            if reference is None:
+                diffs = pd.DataFrame(
+                    {"metric": list(GOAL_METRICS), "value": np.nan, "low": np.nan, "high": np.nan}
+                ).assign(beats=False)
+            else:
+                diffs = boot.difference(entry, reference)
+            beats = True
+            for _, d in diffs[diffs["metric"].isin(GOAL_METRICS)].iterrows():
+                column = f"{d['metric']}_vs_{name}"
+                row[column], row[f"{column}_low"], row[f"{column}_high"] = (
+                    d["value"],
+                    d["low"],
+                    d["high"],
+                )
+                beats &= bool(d["beats"])
+            # a model is not compared with itself: beating yourself is impossible
+            row[f"beats_{name}"] = beats and reference != entry
+            beats_all &= row[f"beats_{name}"]
+        low, high = row["coverage95_low"], row["coverage95_high"]
+        row["coverage_ok"] = bool(low <= high_target and high >= low_target)
+        row["meets_goal"] = bool(kind == "final" and beats_all and row["coverage_ok"])
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def overall_table(
+    gp_results: pd.DataFrame,
+    peer_results: pd.DataFrame,
+    gp_predictions: pd.DataFrame,
+    peer_predictions: pd.DataFrame,
+    intervals: Mapping | None = None,
+) -> tuple[pd.DataFrame, dict[str, RunBootstrap]]:
+    """Every method's final model, the basic model and the peers, per dataset, with intervals.
 
     Parameters
     ----------
-    gp_results : DataFrame
-        the concatenated ``evaluate_method`` results with columns ``dataset``
-        and ``method`` added.
-    peer_results : DataFrame
-        the concatenated ``evaluate_peers`` results with ``dataset`` added.
+    gp_results, peer_results : DataFrame
+        the concatenated ``evaluate_method`` / ``evaluate_peers`` results with
+        ``dataset`` (and, for the GP, ``method``) columns: status and n_train.
+    gp_predictions, peer_predictions : DataFrame
+        the matching test predictions (``dataset, [method,] model, run_id,
+        step, y, mean, std``).
+    intervals : ``{resamples, seed, level}`` of the bootstrap.
 
     Returns
     -------
-    DataFrame, one row per (dataset, entry): ``dataset, entry, kind`` (``basic``,
-    ``final``, ``peer``), ``n_train, rmse, mae, r2, nlpd, coverage95``, the
-    differences ``rmse_vs_basic, nlpd_vs_basic, rmse_vs_hgb, nlpd_vs_hgb``
-    (negative: better than the reference), ``coverage_ok`` (coverage in
-    [0.92, 0.98]) and ``meets_goal``: lower RMSE *and* NLPD than both the basic
-    model and the gradient-boosted trees, with ``coverage_ok``.
-
-    The basic model is the same fit for every method of a dataset (same
-    rows, seed and kernel), so it appears once, taken from the first method
-    in name order.
+    table : DataFrame, one row per (dataset, entry): ``dataset, entry, kind``
+        (``basic``, ``final``, ``peer``), ``status, n_train, n_test_runs,
+        best_peer``; per metric of :data:`OVERALL_METRICS` its value on all
+        test rows and ``_low``/``_high`` interval bounds; per reference of
+        :data:`REFERENCES` and metric of :data:`GOAL_METRICS` the paired
+        difference ``<metric>_vs_<reference>`` (negative: better) with its
+        bounds, and ``beats_<reference>`` (both differences' intervals below
+        zero); ``coverage_ok`` (the coverage interval overlaps [0.92, 0.98])
+        and ``meets_goal`` (a final model that beats all three references and
+        has ``coverage_ok``).
+    bootstraps : dict dataset -> RunBootstrap (for the per-run and calibration tables).
     """
-    metrics = ["n_train", "rmse", "mae", "r2", "nlpd", "coverage95"]
     for name, frame, needed in (
-        ("gp results", gp_results, ["dataset", "method", "model", *metrics]),
-        ("peer results", peer_results, ["dataset", "model", *metrics]),
+        ("gp results", gp_results, ["dataset", "method", "model", "status", "n_train"]),
+        ("peer results", peer_results, ["dataset", "model", "status", "n_train"]),
+        ("gp predictions", gp_predictions, ["dataset", "method", "model", "run_id", "y"]),
+        ("peer predictions", peer_predictions, ["dataset", "model", "run_id", "y"]),
     ):
         missing = [c for c in needed if c not in frame.columns]
         if missing:
             raise ValueError(f"overall table: {name} have no column(s) {missing}")
-    blocks = []
+    blocks, bootstraps = [], {}
     for dataset in sorted(set(gp_results["dataset"]) | set(peer_results["dataset"])):
-        gp = gp_results[gp_results["dataset"] == dataset].sort_values("method", kind="stable")
-        peers = peer_results[peer_results["dataset"] == dataset]
-        basic = gp[gp["model"] == "basic"].head(1).assign(entry="basic", kind="basic")
-        final = gp[gp["model"] == "final"].assign(entry=lambda f: f["method"], kind="final")
-        peer = peers.assign(entry=peers["model"], kind="peer")
-        block = pd.concat([basic, final, peer], ignore_index=True)[
-            ["entry", "kind", *metrics]
-        ].copy()
-        block.insert(0, "dataset", dataset)
-        for reference, rows in (("basic", basic), ("hgb", peers[peers["model"] == REFERENCE_PEER])):
-            for metric in ("rmse", "nlpd"):
-                value = float(rows[metric].iloc[0]) if len(rows) else np.nan
-                block[f"{metric}_vs_{reference}"] = block[metric] - value
-        low, high = COVERAGE_TARGET
-        block["coverage_ok"] = block["coverage95"].between(low, high)
-        beats = np.ones(len(block), dtype=bool)
-        for column in ("rmse_vs_basic", "nlpd_vs_basic", "rmse_vs_hgb", "nlpd_vs_hgb"):
-            # a missing reference (NaN) can't be beaten: the goal stays unmet
-            beats &= (block[column] < 0).to_numpy()
-        block["meets_goal"] = beats & block["coverage_ok"].to_numpy()
-        blocks.append(block)
+        gp_rows = gp_predictions[gp_predictions["dataset"] == dataset]
+        peer_rows = peer_predictions[peer_predictions["dataset"] == dataset]
+        entries = comparison_entries(gp_rows, peer_rows)
+        boot = dataset_bootstrap(entries, intervals)
+        kinds = dict(zip(entries["entry"], entries["kind"], strict=True))
+        results = comparison_results(gp_results, peer_results, dataset)
+        blocks.append(
+            _dataset_block(
+                dataset,
+                boot,
+                kinds,
+                results["n_train"].to_dict(),
+                results["status"].to_dict(),
+            )
+        )
+        bootstraps[dataset] = boot
     if not blocks:
         raise ValueError("overall table: no results given")
-    table = pd.concat(blocks, ignore_index=True)
-    table["n_train"] = table["n_train"].astype("int64")
-    return table
+    return pd.concat(blocks, ignore_index=True), bootstraps
+
+
+def comparison_results(gp_results: pd.DataFrame, peer_results: pd.DataFrame, dataset: str):
+    """``status``, ``n_train`` of one dataset's entries, indexed by entry."""
+    gp = gp_results[gp_results["dataset"] == dataset].sort_values("method", kind="stable")
+    basic = gp[gp["model"] == "basic"].head(1).assign(entry="basic")
+    final = gp[gp["model"] == "final"].assign(entry=lambda f: f["method"])
+    peers = peer_results[peer_results["dataset"] == dataset].assign(entry=lambda f: f["model"])
+    return pd.concat([basic, final, peers], ignore_index=True).set_index("entry")[
+        ["status", "n_train"]
+    ]
+
+
+def calibration_table(dataset: str, boot: RunBootstrap, kinds: Mapping[str, str]) -> pd.DataFrame:
+    """Empirical coverage of the central predictive intervals at every nominal level.
+
+    One row per (entry, nominal level of :data:`COVERAGE_LEVELS`): ``dataset,
+    entry, kind, nominal, coverage, low, high`` (by-run bootstrap interval).
+    """
+    rows = []
+    for entry, kind in kinds.items():
+        intervals = boot.intervals(entry).set_index("metric")
+        for level in boot.coverage_levels:
+            r = intervals.loc[coverage_name(level)]
+            rows.append(
+                dict(
+                    dataset=dataset,
+                    entry=entry,
+                    kind=kind,
+                    nominal=level,
+                    coverage=r["value"],
+                    low=r["low"],
+                    high=r["high"],
+                )
+            )
+    return pd.DataFrame(rows)
+
+
+def per_run_table(block: pd.DataFrame, boot: RunBootstrap, regimes: pd.DataFrame) -> pd.DataFrame:
+    """Each test run's RMSE and 95 % coverage for the best final model, basic and the best peer.
+
+    Parameters
+    ----------
+    block : the overall table's rows of one dataset.
+    boot : that dataset's bootstrap (it holds the per-run sums).
+    regimes : DataFrame with ``run_id`` and per-run descriptors (``rows``,
+        ``<target>_std``, ``<column>_std``...) from :func:`wheelgp.evaluate.runs.run_regimes`.
+
+    Returns
+    -------
+    DataFrame: ``run_id``, the regime columns, then ``rmse_<entry>`` and
+    ``coverage95_<entry>`` for the best final model (lowest test RMSE), the
+    basic model and the best peer; rows sorted by the best model's RMSE,
+    worst first, so the runs that drive a result come first.
+    """
+    finals = block[block["kind"] == "final"].sort_values(["rmse", "entry"], na_position="last")
+    entries = []
+    if len(finals):
+        entries.append(finals["entry"].iloc[0])
+    entries.append("basic")
+    peer = block["best_peer"].iloc[0] if len(block) else ""
+    if peer:
+        entries.append(peer)
+    entries = [e for e in dict.fromkeys(entries) if e in boot.points]
+    table = regimes.copy()
+    table["run_id"] = table["run_id"].astype(str)
+    for entry in entries:
+        runs = boot.per_run(entry)[["run_id", "rmse", "coverage95"]].rename(
+            columns={"rmse": f"rmse_{entry}", "coverage95": f"coverage95_{entry}"}
+        )
+        table = table.merge(runs, on="run_id", how="right", validate="one_to_one")
+    if entries:
+        table = table.sort_values([f"rmse_{entries[0]}", "run_id"], ascending=[False, True])
+    return table.reset_index(drop=True)
+
+
+def dataset_verdict(block: pd.DataFrame) -> str:
+    """One honest line per dataset, computed from the intervals of the overall table."""
+    finals = block[block["kind"] == "final"]
+    peer = block["best_peer"].iloc[0] if len(block) else ""
+    runs = int(block["n_test_runs"].iloc[0]) if len(block) else 0
+    if runs < 2:
+        return (
+            f"{runs} test run: no interval, no claim (a by-run bootstrap needs two runs or more)."
+        )
+    meeting = finals[finals["meets_goal"]]
+    if len(meeting):
+        return (
+            f"{', '.join(meeting['entry'])} meet(s) the goal: lower RMSE and NLPD than basic, "
+            f"{SE_ARD_PEER} and the best peer ({peer}) with every 95 % interval of the difference "
+            f"below zero, and a coverage interval overlapping [{COVERAGE_TARGET[0]}, "
+            f"{COVERAGE_TARGET[1]}] ({runs} test runs)."
+        )
+    if finals.empty or finals["rmse"].isna().all():
+        return "No final model was scored."
+    best = finals.sort_values(["rmse", "entry"]).iloc[0]
+    parts = []
+    for name in REFERENCES:
+        reference = {"best_peer": f"best peer {peer}"}.get(name, name)
+        column = f"rmse_vs_{name}"
+        diff = format_interval(best[column], best[f"{column}_low"], best[f"{column}_high"])
+        verb = "beats" if best[f"beats_{name}"] else "does not beat"
+        parts.append(f"{verb} {reference} (RMSE diff. {diff})")
+    coverage = format_interval(best["coverage95"], best["coverage95_low"], best["coverage95_high"])
+    calibrated = "overlaps" if best["coverage_ok"] else "misses"
+    return (
+        f"No final model meets the goal ({runs} test runs). Lowest test RMSE: {best['entry']}, "
+        f"which {'; '.join(parts)}; its 95 % coverage {coverage} {calibrated} "
+        f"[{COVERAGE_TARGET[0]}, {COVERAGE_TARGET[1]}]."
+    )
+
+
+def _formatted(block: pd.DataFrame, metrics, suffix="", fmt=".3g") -> pd.DataFrame:
+    out = pd.DataFrame({"entry": block["entry"], "kind": block["kind"]})
+    for metric in metrics:
+        column = f"{metric}{suffix}"
+        out[column] = [
+            format_interval(v, lo, hi, fmt)
+            for v, lo, hi in zip(
+                block[column], block[f"{column}_low"], block[f"{column}_high"], strict=True
+            )
+        ]
+    return out
+
+
+def overall_markdown(
+    table: pd.DataFrame,
+    labels: Mapping[str, str] | None = None,
+    level=0.95,
+    repeat: int | None = None,
+):
+    """The overall table as a page: per dataset a verdict, metrics and paired differences."""
+    from wheelgp.io import markdown_table
+
+    labels = dict(labels or {})
+    split = "" if repeat is None else f" (split repeat {repeat})"
+    lines = [
+        f"# Test-set comparison: final GP models, the basic GP and the peers{split}",
+        "",
+        f"Every value is on all test rows; brackets hold its {level:.0%} by-run bootstrap "
+        "interval (whole test runs resampled). A difference is model minus reference "
+        "(negative: better), resampled on the same runs; a model *beats* a reference only "
+        "when the interval of the difference lies below zero. The best peer is the peer with "
+        f"the lowest test RMSE (the strongest opponent). Meets goal: beats basic, {SE_ARD_PEER} "
+        "and the best peer on RMSE and NLPD, and the 95 % coverage interval overlaps "
+        f"[{COVERAGE_TARGET[0]}, {COVERAGE_TARGET[1]}].",
+        "",
+    ]
+    for dataset, block in table.groupby("dataset", sort=True):
+        lines += [
+            f"## {labels.get(dataset, dataset)}",
+            "",
+            f"**Verdict:** {dataset_verdict(block)}",
+            "",
+        ]
+        metrics = _formatted(block, OVERALL_METRICS)
+        metrics.insert(2, "n_train", block["n_train"].to_numpy())
+        lines += [markdown_table(metrics)]
+        diffs = _formatted(block, [f"{m}_vs_{r}" for r in REFERENCES for m in GOAL_METRICS])
+        lines += [f"Best peer: {block['best_peer'].iloc[0] or 'none'}.", ""]
+        diffs["coverage_ok"] = block["coverage_ok"].to_numpy()
+        diffs["meets_goal"] = block["meets_goal"].to_numpy()
+        lines += [markdown_table(diffs)]
+    return "\n".join(lines)
 
 
 def repeats_summary(
@@ -141,7 +444,10 @@ def repeats_summary(
     (repeats in ascending order): ``dataset, entry, kind, repeats`` (how many repeats
     have the row), then ``<metric>_mean`` and ``<metric>_std`` per metric (the sample
     standard deviation over repeats, ddof=1: NaN with a single repeat), and
-    ``meets_goal_repeats``, in how many repeats the row met the goal.
+    ``meets_goal_repeats``, in how many repeats the row met the goal (and, where the
+    tables have them, ``beats_basic_repeats``, ``beats_se_ard_repeats``,
+    ``beats_best_peer_repeats`` and ``coverage_ok_repeats``: in how many repeats the
+    interval of the difference lay below zero, or the coverage interval overlapped the target).
     """
     if not tables:
         raise ValueError("repeats summary: no per-repeat tables given")
@@ -163,5 +469,8 @@ def repeats_summary(
         summary[f"{metric}_mean"] = values.mean().to_numpy(dtype=float)
         summary[f"{metric}_std"] = values.std(ddof=1).to_numpy(dtype=float)
     summary["meets_goal_repeats"] = grouped["meets_goal"].sum().to_numpy().astype("int64")
+    for column in COUNTED_FLAGS:
+        if column in every:
+            summary[f"{column}_repeats"] = grouped[column].sum().to_numpy().astype("int64")
     summary["repeats"] = summary["repeats"].astype("int64")
     return summary
