@@ -18,6 +18,7 @@ from wheelgp.tables.evaluation import (
     dataset_verdict,
     overall_markdown,
     per_run_table,
+    repeats_verdicts,
 )
 
 
@@ -298,6 +299,14 @@ def test_repeats_summary_counts_the_repeats_a_comparison_held_in():
     summary = repeats_summary(tables).set_index("entry")
     assert summary.loc["good", "beats_basic_repeats"] == 2
     assert summary.loc["basic", "beats_basic_repeats"] == 0
+
+
+def test_each_repeat_gets_its_own_verdict_per_dataset(overall):
+    table = overall[0].reset_index()
+    verdicts = repeats_verdicts({0: table, 1: table[table["entry"] != "good"]})
+    assert list(verdicts["repeat"]) == [0, 1]
+    assert verdicts["verdict"].iloc[0].startswith("good meet(s) the goal")
+    assert verdicts["verdict"].iloc[1].startswith("No final model meets the goal")
 
 
 def test_repeats_summary_counts_the_repeats_an_entry_appears_in():

@@ -36,6 +36,7 @@ from wheelgp.tables.evaluation import (
     overall_markdown,
     overall_table,
     per_run_table,
+    repeats_verdicts,
 )
 
 log = log_to(snakemake.log[0], "table_overall")
@@ -117,6 +118,12 @@ for i, repeat in enumerate(repeats):
 links = ", ".join(
     f"[repeat {r}]({link})" for r, link in zip(repeats, snakemake.params.links, strict=True)
 )
+verdicts = repeats_verdicts(tables)
+lines = []
+for dataset, rows in verdicts.groupby("dataset", sort=True):
+    lines.append(f"**{labels.get(dataset, dataset)}**, verdict of each split (by-run intervals):")
+    lines += [f"- repeat {r.repeat}: {r.verdict}" for r in rows.itertuples()]
+    lines.append("")
 write_table_files(
     repeats_summary(tables),
     snakemake.output.summary_parquet,
@@ -126,8 +133,10 @@ write_table_files(
     footer=(
         f"Mean and sample standard deviation over {len(repeats)} seeded split(s) by run"
         " (nan with one split); `meets_goal_repeats`: in how many splits the row"
-        " met the goal. The spread shows how much the choice of test runs alone moves a number;"
-        " a model beats another only where the by-run bootstrap interval of their difference"
-        f" excludes zero. Per-repeat tables: {links}."
+        " met the goal, `beats_<reference>_repeats`: in how many the 95 % by-run bootstrap"
+        " interval of its RMSE and NLPD differences to the reference lay below zero. The"
+        " spread shows how much the choice of test runs alone moves a number; a model beats"
+        " another only where the by-run bootstrap interval of their difference excludes"
+        f" zero. Per-repeat tables, with every value's interval: {links}.\n\n" + "\n".join(lines)
     ),
 )

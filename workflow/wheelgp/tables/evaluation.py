@@ -474,3 +474,17 @@ def repeats_summary(
             summary[f"{column}_repeats"] = grouped[column].sum().to_numpy().astype("int64")
     summary["repeats"] = summary["repeats"].astype("int64")
     return summary
+
+
+def repeats_verdicts(tables: Mapping[int, pd.DataFrame]) -> pd.DataFrame:
+    """``dataset, repeat, verdict``: each split repeat's one-line verdict per dataset.
+
+    ``tables`` maps each repeat to its :func:`overall_table`; the verdicts are
+    :func:`dataset_verdict` of each dataset's rows, so the summary over repeats says
+    in words what every split's intervals allowed.
+    """
+    rows = []
+    for repeat in sorted(tables):
+        for dataset, block in tables[repeat].groupby("dataset", sort=True):
+            rows.append(dict(dataset=dataset, repeat=repeat, verdict=dataset_verdict(block)))
+    return pd.DataFrame(rows, columns=["dataset", "repeat", "verdict"])
