@@ -186,6 +186,9 @@ def test_verdict_names_the_models_that_meet_the_goal(overall):
     verdict = dataset_verdict(without_good)
     assert verdict.startswith("No final model meets the goal (10 test runs)")
     assert "overconfident" in verdict and "misses [0.92, 0.98]" in verdict
+    # lower RMSE than basic on every run, but over-confident: NLPD is higher
+    assert "does not beat basic: RMSE -1.01 [" in verdict and "] lower, NLPD " in verdict
+    assert "] higher" in verdict
 
 
 def test_per_run_table_lists_each_run_worst_first(overall):

@@ -360,11 +360,18 @@ def dataset_verdict(block: pd.DataFrame) -> str:
     best = finals.sort_values(["rmse", "entry"]).iloc[0]
     parts = []
     for name in REFERENCES:
-        reference = {"best_peer": f"best peer {peer}"}.get(name, name)
-        column = f"rmse_vs_{name}"
-        diff = format_interval(best[column], best[f"{column}_low"], best[f"{column}_high"])
+        reference = {"best_peer": f"the best peer {peer}"}.get(name, name)
+        if name == "best_peer" and peer == SE_ARD_PEER:
+            continue  # the same comparison as the line before
+        diffs = []
+        for metric in GOAL_METRICS:
+            column = f"{metric}_vs_{name}"
+            low, high = best[f"{column}_low"], best[f"{column}_high"]
+            word = "lower" if high < 0 else "higher" if low > 0 else "not resolved"
+            diffs.append(f"{metric.upper()} {format_interval(best[column], low, high)} {word}")
         verb = "beats" if best[f"beats_{name}"] else "does not beat"
-        parts.append(f"{verb} {reference} (RMSE diff. {diff})")
+        also = " (also the best peer)" if name == "se_ard" and peer == SE_ARD_PEER else ""
+        parts.append(f"{verb} {reference}{also}: {', '.join(diffs)}")
     coverage = format_interval(best["coverage95"], best["coverage95_low"], best["coverage95_high"])
     calibrated = "overlaps" if best["coverage_ok"] else "misses"
     return (
