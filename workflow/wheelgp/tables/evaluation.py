@@ -84,17 +84,6 @@ def method_timings(timings: pd.DataFrame) -> pd.DataFrame:
             "Training time [s]": frame["train_seconds"].to_numpy(dtype=float),
         }
     )
-    if predictions is not None:
-        options = interval_settings(intervals)
-        boot = bootstrap_from_predictions(
-            predictions, options["resamples"], options["seed"], options["level"]
-        )
-        for metric, name in (("rmse", "RMSE"), ("mae", "MAE")):
-            bounds = {m: boot.intervals(m).set_index("metric").loc[metric] for m in MODEL_LABELS}
-            table[f"{name} low"] = [bounds[m]["low"] for m in MODEL_LABELS]
-            table[f"{name} high"] = [bounds[m]["high"] for m in MODEL_LABELS]
-    table["Training time [s]"] = frame["train_seconds"].to_numpy(dtype=float)
-    return table
 
 
 def interval_settings(settings: Mapping | None = None) -> dict:
