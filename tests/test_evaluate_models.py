@@ -13,6 +13,7 @@ from wheelgp.evaluate.models import (
     basic_kernel,
     design_matrix,
     fit_gp,
+    make_scaler,
     predict_gp,
     subsample_rows,
     tune_final,
@@ -75,13 +76,13 @@ def test_design_matrix_names_the_row_and_column_of_a_nan():
 
 
 def test_one_at_a_time_tuning_varies_one_option_from_the_protocol():
-    tuning = resolve_settings({})["tuning"]  # restarts [0,1], floor [None,1e-3], robust
+    tuning = resolve_settings({})["tuning"]  # restarts [0,1], floor [None,1e-3], rank_gauss
     candidates = tuning_candidates(tuning)
     assert candidates[0] == PROTOCOL
     assert candidates[1:] == [
         FitConfig(n_restarts=1),
         FitConfig(noise_floor=1e-3),
-        FitConfig(input_scaling="robust"),
+        FitConfig(input_scaling="rank_gauss"),
     ]
 
 
@@ -89,7 +90,7 @@ def test_grid_tuning_tries_the_full_product():
     tuning = resolve_settings({"tuning": {"search": "grid"}})["tuning"]
     candidates = tuning_candidates(tuning)
     assert len(candidates) == 2 * 2 * 2 * 1
-    assert FitConfig(n_restarts=1, noise_floor=1e-3, input_scaling="robust") in candidates
+    assert FitConfig(n_restarts=1, noise_floor=1e-3, input_scaling="rank_gauss") in candidates
 
 
 def _rank_one_kernel():
@@ -143,3 +144,15 @@ def test_tuning_keeps_the_candidate_with_the_lowest_criterion():
         chosen = trace.loc[trace["chosen"]].iloc[0]
         assert chosen[criterion] == trace[criterion].min()
         assert best.config.noise_floor == (None if np.isnan(chosen["noise_floor"]) else 0.5)
+
+
+def test_rank_gauss_inputs_are_standard_normal_on_the_training_rows_and_keep_order():
+    rng = np.random.default_rng(0)
+    X = np.column_stack([rng.standard_cauchy(500), np.exp(3 * rng.normal(size=500))])
+    scaler = make_scaler("rank_gauss").fit(X)
+    Z = scaler.transform(X)
+    np.testing.assert_allclose(Z.mean(axis=0), 0.0, atol=0.02)
+    np.testing.assert_allclose(np.median(Z, axis=0), 0.0, atol=0.01)
+    assert np.all(np.abs(Z) < 6)  # the Cauchy column's tails are pulled in
+    order = np.argsort(X[:, 0])
+    assert np.all(np.diff(Z[order, 0]) >= 0)

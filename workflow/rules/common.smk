@@ -6,6 +6,7 @@ import re
 from wheelgp.config import (
     DATASET_SOURCES,
     check_data_sources,
+    dataset_derived_settings,
     method_settings,
     validate_config,
 )
@@ -108,6 +109,11 @@ def rows_per_run(name):
     return None
 
 
+def derived_settings(name):
+    """``features.derived`` with the dataset's own ``derived`` block on top, resolved."""
+    return dataset_derived_settings(config, name)
+
+
 # --- paths ------------------------------------------------------------------------------------
 # Everything from the split on depends on the split, so it lives under a folder per repeat:
 #   results/<dataset>/repeat_<r>/{split,features,pca,search/<m>,evaluate/<m>,peers,
@@ -167,9 +173,9 @@ def per_repeat(pattern):
 def split_table(wildcards):
     """The one table the split divides into runs: every candidate column, every row.
 
-    A stage between ingest and the split (derived inputs) changes only this function.
+    That is the derive table: the ingest columns and the derived inputs (``features.derived``).
     """
-    return f"results/{wildcards.dataset}/ingest/table.parquet"
+    return f"results/{wildcards.dataset}/derive/table.parquet"
 
 
 def split_seed(wildcards):
@@ -206,6 +212,11 @@ def benchmark_files():
         if dataset_source(name) == "simulate":
             files.append(f"benchmarks/simulate/{name}.tsv")
         files.append(f"benchmarks/ingest/{name}.tsv")
+        files.append(f"benchmarks/derive/{name}.tsv")
+        files += [f"benchmarks/plot_tsne/{name}_{d}d.tsv" for d in (2, 3)]
+        files.append(f"benchmarks/evaluate_peers/{name}.tsv")
+        for rule_name in ("search", "evaluate", "learning_curve"):
+            files += [f"benchmarks/{rule_name}/{name}/{m}.tsv" for m in METHODS]
         first = REPEATS[0]
         files += [repeat_benchmark("plot_tsne", f"{d}d", name, first) for d in (2, 3)]
         files += [repeat_benchmark("learning_curve", m, name, first) for m in METHODS]
@@ -286,6 +297,9 @@ def get_final_output():
         outputs += [
             f"results/{name}/ingest/report.md",
             f"results/{name}/describe/statistics.md",
+            f"results/{name}/derive/columns.csv",
+            f"results/{name}/features/selection.csv",
+            f"results/{name}/pca/explained_variance.csv",
         ]
         outputs += dataset_figures(name)
         first = REPEATS[0]

@@ -2,6 +2,34 @@
 # split repeat, computed from its training runs only.
 
 
+rule derive:
+    input:
+        table="results/{dataset}/ingest/table.parquet",
+        height_maps="results/{dataset}/ingest/height_maps.parquet",
+    output:
+        table="results/{dataset}/derive/table.parquet",
+        columns=report(
+            "results/{dataset}/derive/columns.csv",
+            caption="../report/derived.rst",
+            category="1 Data",
+            subcategory="{dataset}",
+        ),
+    log:
+        "logs/derive/{dataset}.log",
+    benchmark:
+        "benchmarks/derive/{dataset}.tsv"
+    conda:
+        "../envs/wheelgp.yaml"
+    params:
+        settings=lambda w: derived_settings(w.dataset),
+        excluded=lambda w: [
+            dataset_target(w.dataset),
+            *config["features"]["leak_columns"],
+        ],
+    script:
+        "../scripts/derive.py"
+
+
 rule describe:
     input:
         table="results/{dataset}/ingest/table.parquet",

@@ -46,10 +46,44 @@ definitions:
       simulate: {$ref: "#/definitions/simulated"}
       runs: {$ref: "#/definitions/run_files"}
       table: {$ref: "#/definitions/table"}
+      derived:
+        $ref: "#/definitions/derived"
+        description: this dataset's derived-input settings, over features.derived
     oneOf:
       - required: [simulate]
       - required: [runs]
       - required: [table]
+  derived:
+    type: object
+    additionalProperties: false
+    description: >
+      derived inputs (slip, history, terrain); every key's default and meaning is in
+      wheelgp.features.derived.DEFAULT_DERIVED_SETTINGS and config/README.md
+    properties:
+      enabled: {type: boolean, description: "false: the thesis's inputs (the ingest columns only)"}
+      wheel_radius: {type: number, exclusiveMinimum: 0, description: "m (default 0.125)"}
+      wheel_width: {type: number, exclusiveMinimum: 0, description: "m (default 0.10)"}
+      slip: {type: boolean, description: "add the slip ratio (default true)"}
+      slip_speed_floor: {type: number, exclusiveMinimum: 0, description: "m/s (default 0.01)"}
+      relaxation_length:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        description: "m; relaxed slip (default 0.025; null: none)"
+      time_step: {type: number, exclusiveMinimum: 0, description: "s between rows (default 1/300)"}
+      history:
+        type: object
+        additionalProperties: false
+        properties:
+          columns: {type: array, items: {type: string}}
+          lags: {type: array, items: {type: integer, minimum: 1}}
+          windows: {type: array, items: {type: integer, minimum: 1}}
+      terrain:
+        type: [boolean, array]
+        items: {type: string}
+        description: "terrain columns under/ahead of the wheel: true (all), false, or a list (default [terrain_slope_x])"
+      contact_half_length: {type: number, exclusiveMinimum: 0, description: "m (default 0.025)"}
+      ahead_length: {type: number, minimum: 0, description: "m (default 0.05)"}
+      sinkage: {type: boolean, description: "rim depth below the surface (default true)"}
   search_method:
     type: object
     additionalProperties: false
@@ -121,6 +155,9 @@ properties:
         minimum: 0
         maximum: 1
         default: null
+      derived:
+        $ref: "#/definitions/derived"
+        default: {}
   split:
     type: object
     additionalProperties: false

@@ -80,6 +80,7 @@ def validate_config(config: dict, schema_path: str | Path = SCHEMA_PATH) -> dict
         raise ConfigError(_describe(error))
     _check_split(config["split"])
     _check_datasets(config)
+    _check_derived(config)
     _check_method_settings(config)
     _check_multifidelity(config)
     return config
@@ -181,6 +182,33 @@ def check_data_sources(config: dict) -> None:
         if "table" in entry and not Path(entry["table"]["path"]).is_file():
             raise ConfigError(
                 f"config: datasets.{name}.table.path: {entry['table']['path']} does not exist"
+            )
+
+
+def dataset_derived_settings(config: dict, name: str) -> dict:
+    """The derived-input settings of dataset ``name``: defaults < features.derived < its own."""
+    from wheelgp.features.derived import DerivedError, resolve_derived_settings
+
+    own = config["datasets"][name].get("derived")
+    try:
+        resolve_derived_settings(config["features"]["derived"])
+        return resolve_derived_settings(
+            config["features"]["derived"], own, where=f"datasets.{name}.derived"
+        )
+    except DerivedError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def _check_derived(config: dict) -> None:
+    excluded = {config["target"], *config["features"]["leak_columns"]}
+    for name, entry in config["datasets"].items():
+        settings = dataset_derived_settings(config, name)
+        dataset_excluded = excluded | ({entry["table"]["target"]} if "table" in entry else set())
+        bad = [c for c in settings["history"]["columns"] if c in dataset_excluded]
+        if bad and settings["enabled"]:
+            raise ConfigError(
+                f"config: features.derived.history.columns of dataset {name} names {bad[0]!r},"
+                " the target or a leak column (a derived input may not be made from it)"
             )
 
 

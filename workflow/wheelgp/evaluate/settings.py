@@ -48,7 +48,9 @@ from collections.abc import Mapping
 #:       own bound). A floor stops the model from interpolating noise, which
 #:       is what ruins NLPD and coverage;
 #:     * ``input_scaling``: ``"standard"`` (training mean/std), ``"robust"``
-#:       (median/IQR) or ``"none"``;
+#:       (median/IQR), ``"rank_gauss"`` (each input through its training-row
+#:       CDF to a standard normal: slip and other sharply nonlinear derived
+#:       inputs) or ``"none"``;
 #:     * ``normalize_y``: standardise the target before fitting.
 #: ``learning_curve``
 #:     ``sizes`` of the nested training subsets fitted by exact GPs (capped at
@@ -91,7 +93,7 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
         "search": "one_at_a_time",
         "n_restarts": [0, 1],
         "noise_floor": [None, 1e-3],
-        "input_scaling": ["standard", "robust"],
+        "input_scaling": ["standard", "rank_gauss"],
         "normalize_y": [True],
     },
     "learning_curve": {
@@ -119,7 +121,7 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
 
 CRITERIA = ("validation_rmse", "validation_nlpd")
 TUNING_SEARCHES = ("one_at_a_time", "grid")
-INPUT_SCALINGS = ("standard", "robust", "none")
+INPUT_SCALINGS = ("standard", "robust", "rank_gauss", "none")
 #: ``wheelgp.sparse.INDUCING_INITS``, repeated so that config checks need no sklearn import.
 SPARSE_INITS = ("greedy_variance", "kmeans", "random")
 

@@ -33,7 +33,12 @@ import scipy.optimize
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process.kernels import Kernel, WhiteKernel
 from sklearn.pipeline import Pipeline
-from sklearn.preprocessing import FunctionTransformer, RobustScaler, StandardScaler
+from sklearn.preprocessing import (
+    FunctionTransformer,
+    QuantileTransformer,
+    RobustScaler,
+    StandardScaler,
+)
 
 from wheelgp.gp.likelihood import FastGaussianProcessRegressor
 
@@ -162,7 +167,10 @@ class FitConfig:
     noise_floor : float or None
         lower bound of every ``WhiteKernel`` noise level (standardised target
         variance units when ``normalize_y``); ``None`` keeps the kernel's own.
-    input_scaling : {"standard", "robust", "none"}
+    input_scaling : {"standard", "robust", "rank_gauss", "none"}
+        ``rank_gauss``: each input mapped through its empirical CDF on the
+        training rows to a standard normal (for heavy-tailed or sharply
+        nonlinear inputs such as slip near standstill).
     normalize_y : bool
     """
 
@@ -283,14 +291,36 @@ def with_noise_floor(kernel: Kernel, floor: float | None) -> Kernel:
 
 
 def make_scaler(input_scaling: str):
-    """The input transformer of a fit: standard, robust (median/IQR) or identity."""
+    """The input transformer of a fit, fitted on the training rows it is given.
+
+    ``standard`` (mean/std), ``robust`` (median/IQR), ``rank_gauss`` (each
+    column through its empirical CDF to a standard normal: sklearn's
+    ``QuantileTransformer(output_distribution="normal")`` with at most one
+    quantile per training row, so new rows map through the training
+    quantiles) or ``none``.
+    """
     if input_scaling == "standard":
         return StandardScaler()
     if input_scaling == "robust":
         return RobustScaler()
+    if input_scaling == "rank_gauss":
+        return _RankGauss()
     if input_scaling == "none":
         return FunctionTransformer(None)
-    raise ValueError(f"unknown input_scaling {input_scaling!r} (standard, robust, none)")
+    raise ValueError(
+        f"unknown input_scaling {input_scaling!r} (standard, robust, rank_gauss, none)"
+    )
+
+
+class _RankGauss(QuantileTransformer):
+    """Rank-Gauss with as many quantiles as the training rows allow (at most 1000)."""
+
+    def __init__(self):
+        super().__init__(output_distribution="normal", n_quantiles=1000, subsample=None)
+
+    def fit(self, X, y=None):
+        self.n_quantiles = int(min(1000, max(len(X), 2)))
+        return super().fit(X, y)
 
 
 def fit_gp(

@@ -1,0 +1,491 @@
+"""Derived inputs: slip, a short history within each run, and the terrain under the wheel.
+
+Traction is a function of slip and of the soil's loading history (Bekker-Wong,
+Janosi-Hanamoto), and the terrain under the contact patch tilts the force; the
+instantaneous kinematic columns carry these only implicitly. This module turns
+the ingest tables (18 kinematic columns + the 64 x 64 height map of every row)
+into extra input columns. docs/derived_inputs.md states every formula.
+
+No leakage by construction: :func:`derive_inputs` drops the target and the
+leak columns *before* anything is computed, so no derived value can depend on
+them (tests/test_features_derived.py perturbs them to prove it). Every history
+feature looks backwards only, and never across a run boundary.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+
+from wheelgp.contract import (
+    HEIGHT_MAP_EXTENT_M,
+    HEIGHT_MAP_LIST_COLUMN,
+    HEIGHT_MAP_SIDE,
+    HEIGHT_MAP_SIZE,
+    RUN_ID,
+    STEP,
+)
+
+#: Defaults of ``features.derived`` (per dataset: ``datasets.<name>.derived`` on top).
+#:
+#: ``enabled``
+#:     ``False`` gives the thesis's inputs: the derive table is the ingest table.
+#: ``wheel_radius``, ``wheel_width``
+#:     metres; the simulated testbed's wheel (0.125 m, 0.10 m).
+#: ``slip``
+#:     add ``slip``, the longitudinal slip ratio (needs ``velocity_x`` and
+#:     ``angular_velocity_y``).
+#: ``slip_speed_floor``
+#:     m/s; below this speed the slip's denominator is held at the floor, so
+#:     slip goes to 0 continuously at standstill instead of jumping to +-1.
+#: ``relaxation_length``
+#:     metres; add ``slip_relaxed``, the slip seen through a first-order
+#:     relaxation-length model (the soil's shear memory, see
+#:     :func:`relaxed_slip`); ``null`` leaves it out.
+#: ``time_step``
+#:     seconds between two rows of a run (the contract's 300 Hz).
+#: ``history``
+#:     ``columns`` (input or derived columns), ``lags`` (steps back) and
+#:     ``windows`` (trailing means over that many steps); one column per
+#:     (column, lag) and (column, window).
+#: ``terrain``
+#:     which of :data:`TERRAIN_COLUMNS` to add (``true``: all six, ``false``
+#:     or ``[]``: none): height, slopes along/across travel and roughness of
+#:     the surface under the contact patch, and the rise and roughness just
+#:     ahead of it (needs height maps). The default keeps the slope along
+#:     travel, which tilts the contact force (F_x gains -dh/dx * F_n).
+#: ``contact_half_length``, ``ahead_length``
+#:     metres: the patch under the wheel is ``|x| <= contact_half_length``
+#:     (``|y| <= wheel_width / 2``), the patch ahead the next ``ahead_length``.
+#: ``sinkage``
+#:     add ``sinkage``: the surface height under the wheel minus the rim's
+#:     lowest point (needs height maps and ``coordinate_z``).
+DEFAULT_DERIVED_SETTINGS: dict = {
+    "enabled": True,
+    "wheel_radius": 0.125,
+    "wheel_width": 0.10,
+    "slip": True,
+    "slip_speed_floor": 0.01,
+    "relaxation_length": 0.025,
+    "time_step": 1 / 300,
+    "history": {"columns": ["slip"], "lags": [], "windows": [30]},
+    "terrain": ["terrain_slope_x"],
+    "contact_half_length": 0.025,
+    "ahead_length": 0.05,
+    "sinkage": True,
+}
+
+#: Columns the terrain step adds, in order.
+TERRAIN_COLUMNS = (
+    "terrain_height",
+    "terrain_slope_x",
+    "terrain_slope_y",
+    "terrain_roughness",
+    "terrain_rise_ahead",
+    "terrain_roughness_ahead",
+)
+SLIP_INPUTS = ("velocity_x", "angular_velocity_y")
+
+
+class DerivedError(ValueError):
+    """A derived-inputs problem; the message names the config key or column."""
+
+
+def resolve_derived_settings(*layers: Mapping | None, where: str = "features.derived") -> dict:
+    """The defaults with each of ``layers`` merged on top (later wins), checked."""
+    settings = copy.deepcopy(DEFAULT_DERIVED_SETTINGS)
+    for layer in layers:
+        for key, value in (layer or {}).items():
+            if key not in settings:
+                known = ", ".join(sorted(settings))
+                raise DerivedError(f"config: unknown key '{where}.{key}' (allowed here: {known})")
+            if key == "history":
+                unknown = sorted(set(value) - set(settings["history"]))
+                if unknown:
+                    raise DerivedError(
+                        f"config: unknown key '{where}.history.{unknown[0]}'"
+                        " (allowed here: columns, lags, windows)"
+                    )
+                settings["history"] = {**settings["history"], **copy.deepcopy(value)}
+            else:
+                settings[key] = copy.deepcopy(value)
+    if settings["relaxation_length"] is not None and not settings["relaxation_length"] > 0:
+        raise DerivedError(f"config: {where}.relaxation_length must be > 0 or null")
+    for key in (
+        "wheel_radius",
+        "wheel_width",
+        "slip_speed_floor",
+        "contact_half_length",
+        "time_step",
+    ):
+        if not settings[key] > 0:
+            raise DerivedError(f"config: {where}.{key} must be > 0, got {settings[key]!r}")
+    if not settings["ahead_length"] >= 0:
+        raise DerivedError(f"config: {where}.ahead_length must be >= 0")
+    terrain = settings["terrain"]
+    if terrain is True:
+        settings["terrain"] = list(TERRAIN_COLUMNS)
+    elif terrain is False:
+        settings["terrain"] = []
+    else:
+        unknown = [c for c in terrain if c not in TERRAIN_COLUMNS]
+        if unknown:
+            raise DerivedError(
+                f"config: {where}.terrain names {unknown[0]!r}"
+                f" (known: {', '.join(TERRAIN_COLUMNS)})"
+            )
+    for key in ("lags", "windows"):
+        for value in settings["history"][key]:
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+                raise DerivedError(
+                    f"config: {where}.history.{key} must hold integers >= 1, got {value!r}"
+                )
+    return settings
+
+
+def slip_ratio(
+    omega: np.ndarray, velocity_x: np.ndarray, radius: float, speed_floor: float = 0.01
+) -> np.ndarray:
+    """Longitudinal slip ratio, driving and braking, defined at standstill.
+
+    .. math:: s = \\operatorname{clip}\\left(\\frac{\\omega r - v_x}
+              {\\max(|\\omega r|, |v_x|, v_0)}, -1, 1\\right)
+
+    For ``omega * r >= v_x >= 0`` (driving) this is ``(omega r - v) / (omega r)``
+    in [0, 1]; for ``v_x > omega * r >= 0`` (braking, skid) it is
+    ``(omega r - v) / v`` in [-1, 0). The floor ``v_0`` keeps the ratio finite
+    and continuous as both speeds go to 0 (it tends to 0 there); the clip
+    bounds it when the wheel slides against its rotation.
+    """
+    rim = np.asarray(omega, dtype=float) * radius
+    v = np.asarray(velocity_x, dtype=float)
+    scale = np.maximum(np.maximum(np.abs(rim), np.abs(v)), speed_floor)
+    return np.clip((rim - v) / scale, -1.0, 1.0)
+
+
+def relaxed_slip(
+    omega: np.ndarray,
+    velocity_x: np.ndarray,
+    starts: np.ndarray,
+    radius: float,
+    relaxation_length: float,
+    time_step: float,
+    speed_floor: float = 0.01,
+) -> np.ndarray:
+    r"""Slip through a relaxation-length model: the shear the soil has built up.
+
+    .. math:: \sigma \, \dot{s}' = (\omega r - v_x) - s' \max(|\omega r|, |v_x|, v_0)
+
+    integrated implicitly (backward Euler, stable at any step) within each run.
+    In steady rolling ``s'`` equals :func:`slip_ratio`; after a change of
+    speed it follows within about ``sigma`` metres of travel, as the shear
+    displacement under the contact patch does (Janosi-Hanamoto's ``j`` grows
+    with the slip distance, so traction lags slip). Each run starts at its
+    first row's slip, i.e. in steady state. The result is clipped to [-1, 1].
+    """
+    rim = np.asarray(omega, dtype=float) * radius
+    v = np.asarray(velocity_x, dtype=float)
+    rate = time_step / relaxation_length
+    drive = rate * (rim - v)
+    decay = 1.0 + rate * np.maximum(np.maximum(np.abs(rim), np.abs(v)), speed_floor)
+    steady = slip_ratio(omega, velocity_x, radius, speed_floor)
+    out = np.empty_like(v)
+    bounds = np.r_[starts, len(v)]
+    for first, stop in zip(bounds[:-1], bounds[1:], strict=True):
+        state = steady[first]
+        out[first] = state
+        for i in range(first + 1, stop):
+            state = (state + drive[i]) / decay[i]
+            out[i] = state
+    return np.clip(out, -1.0, 1.0)
+
+
+def _run_groups(frame: pd.DataFrame) -> np.ndarray:
+    """Start index of every run in a frame sorted by (run_id, step)."""
+    ids = frame[RUN_ID].to_numpy()
+    return np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
+
+
+def lagged(values: np.ndarray, starts: np.ndarray, lag: int) -> np.ndarray:
+    """``values`` ``lag`` steps earlier within each run; the first ``lag`` steps hold its first.
+
+    ``starts`` are the run start indices of the row order (sorted by run, step).
+    Holding the first value treats the time before the recording as the state
+    the run starts in, which is exact for runs that start settled.
+    """
+    out = np.empty_like(values, dtype=float)
+    bounds = np.r_[starts, len(values)]
+    for first, stop in zip(bounds[:-1], bounds[1:], strict=True):
+        run = values[first:stop]
+        shift = min(lag, len(run))
+        out[first : first + shift] = run[0]
+        out[first + shift : stop] = run[: len(run) - shift]
+    return out
+
+
+def trailing_mean(values: np.ndarray, starts: np.ndarray, window: int) -> np.ndarray:
+    """Mean over the last ``window`` steps of each run, this one included.
+
+    The first ``window - 1`` steps of a run average the steps recorded so far
+    (an expanding mean), so no value is borrowed from before the run.
+    """
+    out = np.empty_like(values, dtype=float)
+    bounds = np.r_[starts, len(values)]
+    for first, stop in zip(bounds[:-1], bounds[1:], strict=True):
+        run = np.asarray(values[first:stop], dtype=float)
+        cumsum = np.r_[0.0, np.cumsum(run)]
+        upper = np.arange(1, len(run) + 1)
+        lower = np.maximum(upper - window, 0)
+        out[first:stop] = (cumsum[upper] - cumsum[lower]) / (upper - lower)
+    return out
+
+
+def _patch_weights(
+    rows: np.ndarray, cols: np.ndarray, spacing: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Index arrays of a rectangular patch and its centred x, y coordinates (m)."""
+    rr, cc = np.meshgrid(rows, cols, indexing="ij")
+    x = (rr - HEIGHT_MAP_SIDE // 2) * spacing
+    y = (cc - (HEIGHT_MAP_SIDE - 1) / 2) * spacing
+    flat = (rr * HEIGHT_MAP_SIDE + cc).ravel()
+    return flat, (x - x.mean()).ravel(), (y - y.mean()).ravel(), x.ravel()
+
+
+def _plane_fit(maps: np.ndarray, flat: np.ndarray, xc: np.ndarray, yc: np.ndarray):
+    """Mean height, slopes dh/dx, dh/dy and RMS residual of a least-squares plane per row."""
+    h = maps[:, flat].astype(float)
+    mean = h.mean(axis=1)
+    slope_x = (h @ xc) / (xc @ xc) if xc @ xc > 0 else np.zeros(len(h))
+    slope_y = (h @ yc) / (yc @ yc) if yc @ yc > 0 else np.zeros(len(h))
+    residual = h - mean[:, None] - slope_x[:, None] * xc - slope_y[:, None] * yc
+    return mean, slope_x, slope_y, np.sqrt((residual**2).mean(axis=1))
+
+
+def patch_indices(settings: Mapping, extent: float = HEIGHT_MAP_EXTENT_M) -> dict[str, tuple]:
+    """Rows/columns of the height map under and ahead of the wheel.
+
+    The map is a 64 x 64 window centred on the wheel: row ``i`` (x index,
+    outer) lies at ``x = (i - 32) * spacing`` along +x, the direction in which
+    a positive ``angular_velocity_y`` rolls the wheel; column ``j`` at
+    ``y = (j - 31.5) * spacing``.
+    """
+    spacing = extent / HEIGHT_MAP_SIDE
+    x = (np.arange(HEIGHT_MAP_SIDE) - HEIGHT_MAP_SIDE // 2) * spacing
+    y = (np.arange(HEIGHT_MAP_SIDE) - (HEIGHT_MAP_SIDE - 1) / 2) * spacing
+    half = settings["contact_half_length"]
+    ahead = settings["ahead_length"]
+    cols = np.flatnonzero(np.abs(y) <= settings["wheel_width"] / 2 + 1e-12)
+    under = np.flatnonzero(np.abs(x) <= half + 1e-12)
+    front = np.flatnonzero((x > half + 1e-12) & (x <= half + ahead + 1e-12))
+    if len(cols) == 0 or len(under) == 0:
+        raise DerivedError(
+            "config: features.derived.wheel_width and contact_half_length must cover"
+            f" at least one height-map node ({spacing * 1000:.2f} mm apart)"
+        )
+    return {
+        "under": _patch_weights(under, cols, spacing),
+        "ahead": _patch_weights(front, cols, spacing) if len(front) else None,
+    }
+
+
+def terrain_features(maps: np.ndarray, settings: Mapping) -> pd.DataFrame:
+    """Terrain under and ahead of the contact patch, one row per height map.
+
+    Parameters
+    ----------
+    maps : ndarray of shape (n, 4096)
+        height maps, metres, x index outer, centred on the wheel.
+    settings : resolved derived settings.
+
+    Returns
+    -------
+    DataFrame with :data:`TERRAIN_COLUMNS`: mean height under the wheel, the
+    least-squares slopes dh/dx (along travel) and dh/dy (across), the RMS
+    deviation from that plane (roughness), and the mean height of the patch
+    ahead minus the one under the wheel with its own roughness (0 when
+    ``ahead_length`` is 0).
+    """
+    maps = np.asarray(maps)
+    if maps.ndim != 2 or maps.shape[1] != HEIGHT_MAP_SIZE:
+        raise DerivedError(f"derive: height maps must be (rows, {HEIGHT_MAP_SIZE})")
+    patches = patch_indices(settings)
+    height, slope_x, slope_y, rough = _plane_fit(maps, *patches["under"][:3])
+    if patches["ahead"] is None:
+        rise = rough_ahead = np.zeros(len(maps))
+    else:
+        ahead_mean, _, _, rough_ahead = _plane_fit(maps, *patches["ahead"][:3])
+        rise = ahead_mean - height
+    values = (height, slope_x, slope_y, rough, rise, rough_ahead)
+    return pd.DataFrame(dict(zip(TERRAIN_COLUMNS, values, strict=True)))
+
+
+def rim_clearance_height(maps: np.ndarray, settings: Mapping) -> np.ndarray:
+    """Highest surface point under the wheel footprint, each node lowered by the rim's curvature.
+
+    ``max_k [h(x_k, y) - (r - sqrt(r^2 - x_k^2))]`` over the patch under the
+    wheel: the height at which a rigid rim resting on the surface would have
+    its lowest point (the rigid-rim envelope of the surface).
+    """
+    flat, _, _, x = patch_indices(settings)["under"]
+    r = settings["wheel_radius"]
+    drop = r - np.sqrt(np.maximum(r**2 - x**2, 0.0))
+    return (np.asarray(maps)[:, flat].astype(float) - drop).max(axis=1)
+
+
+def read_height_maps(path, batch_rows: int = 4096):
+    """Yield ``(run_id, step, maps)`` batches of an ingest height-map Parquet file."""
+    source = pq.ParquetFile(path)
+    for batch in source.iter_batches(batch_size=batch_rows):
+        column = batch.column(HEIGHT_MAP_LIST_COLUMN)
+        maps = column.values.to_numpy(zero_copy_only=False).reshape(-1, HEIGHT_MAP_SIZE)
+        yield (
+            batch.column(RUN_ID).to_numpy(zero_copy_only=False),
+            batch.column(STEP).to_numpy(zero_copy_only=False),
+            maps,
+        )
+
+
+def _map_features(batches: Iterable, settings: Mapping) -> pd.DataFrame:
+    parts = []
+    for run_ids, steps, maps in batches:
+        part = terrain_features(maps, settings)
+        if settings["sinkage"]:
+            part["rim_height"] = rim_clearance_height(maps, settings)
+        part.insert(0, STEP, steps.astype(np.int32))
+        part.insert(0, RUN_ID, run_ids)
+        parts.append(part)
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+
+
+def derive_inputs(
+    table: pd.DataFrame,
+    height_maps: Iterable | None,
+    settings: Mapping,
+    excluded: Sequence[str],
+    log: Callable[[str], None] | None = None,
+) -> tuple[pd.DataFrame, list[dict]]:
+    """The ingest table with the derived input columns appended.
+
+    Parameters
+    ----------
+    table : DataFrame
+        the ingest table (``run_id, step`` and the input columns).
+    height_maps : iterable of ``(run_id, step, maps)`` batches, or None
+        from :func:`read_height_maps`; None or empty: no terrain inputs.
+    settings : resolved derived settings (:func:`resolve_derived_settings`).
+    excluded : the target and the leak columns. They are removed before any
+        value is computed and put back unchanged at the end.
+    log : optional callable taking one line of text.
+
+    Returns
+    -------
+    table : DataFrame sorted by (run_id, step): the ingest columns, then the
+        derived ones (float64).
+    made : one record per derived column: ``column, kind, from``, plus one
+        ``{column: None, kind, skipped}`` record per requested step the data
+        do not allow.
+    """
+    say = log or (lambda _line: None)
+    table = table.sort_values([RUN_ID, STEP], kind="stable").reset_index(drop=True)
+    if not settings["enabled"]:
+        return table, []
+    excluded = [c for c in excluded if c in table.columns]
+    inputs = table.drop(columns=excluded)  # from here on nothing can see the target
+    derived: dict[str, np.ndarray] = {}
+    made: list[dict] = []
+
+    def skipped(kind: str, why: str) -> None:
+        made.append({"column": None, "kind": kind, "from": None, "skipped": why})
+        say(f"derive: no {kind} inputs ({why})")
+
+    if settings["slip"]:
+        missing = [c for c in SLIP_INPUTS if c not in inputs.columns]
+        if missing:
+            skipped("slip", f"no column {missing[0]}")
+        else:
+            derived["slip"] = slip_ratio(
+                inputs["angular_velocity_y"].to_numpy(),
+                inputs["velocity_x"].to_numpy(),
+                settings["wheel_radius"],
+                settings["slip_speed_floor"],
+            )
+            made.append({"column": "slip", "kind": "slip", "from": ", ".join(SLIP_INPUTS)})
+            if settings["relaxation_length"] is not None:
+                derived["slip_relaxed"] = relaxed_slip(
+                    inputs["angular_velocity_y"].to_numpy(),
+                    inputs["velocity_x"].to_numpy(),
+                    _run_groups(inputs),
+                    settings["wheel_radius"],
+                    settings["relaxation_length"],
+                    settings["time_step"],
+                    settings["slip_speed_floor"],
+                )
+                made.append(
+                    {"column": "slip_relaxed", "kind": "slip", "from": ", ".join(SLIP_INPUTS)}
+                )
+
+    if settings["terrain"] or settings["sinkage"]:
+        features = _map_features(height_maps or (), settings)
+        if features.empty:
+            for kind in ("terrain", "sinkage"):
+                if settings[kind]:
+                    skipped(kind, "the dataset has no height maps")
+        else:
+            keys = inputs[[RUN_ID, STEP]]
+            aligned = keys.merge(features, on=[RUN_ID, STEP], how="left", validate="one_to_one")
+            if aligned[list(TERRAIN_COLUMNS)].isna().any().any():
+                row = int(np.flatnonzero(aligned[TERRAIN_COLUMNS[0]].isna())[0])
+                raise DerivedError(
+                    f"derive: no height map for run {keys[RUN_ID].iat[row]!r}"
+                    f" step {keys[STEP].iat[row]}"
+                )
+            if settings["terrain"]:
+                for column in settings["terrain"]:
+                    derived[column] = aligned[column].to_numpy(dtype=float)
+                    made.append({"column": column, "kind": "terrain", "from": "height map"})
+            if settings["sinkage"]:
+                if "coordinate_z" not in inputs.columns:
+                    skipped("sinkage", "no column coordinate_z")
+                else:
+                    rim_bottom = inputs["coordinate_z"].to_numpy() - settings["wheel_radius"]
+                    derived["sinkage"] = aligned["rim_height"].to_numpy(dtype=float) - rim_bottom
+                    made.append(
+                        {"column": "sinkage", "kind": "sinkage", "from": "height map, coordinate_z"}
+                    )
+
+    history = settings["history"]
+    if history["lags"] or history["windows"]:
+        starts = _run_groups(inputs)
+        for column in history["columns"]:
+            if column in excluded:
+                raise DerivedError(
+                    f"config: features.derived.history.columns names {column!r},"
+                    " the target or a leak column"
+                )
+            if column in derived:
+                values = derived[column]
+            elif column in inputs.columns and column not in (RUN_ID, STEP):
+                values = inputs[column].to_numpy(dtype=float)
+            else:
+                skipped("history", f"no column {column}")
+                continue
+            for lag in history["lags"]:
+                name = f"{column}_lag{lag}"
+                derived[name] = lagged(values, starts, lag)
+                made.append({"column": name, "kind": "history", "from": column})
+            for window in history["windows"]:
+                name = f"{column}_mean{window}"
+                derived[name] = trailing_mean(values, starts, window)
+                made.append({"column": name, "kind": "history", "from": column})
+
+    clash = sorted(set(derived) & set(table.columns))
+    if clash:
+        raise DerivedError(f"derive: derived column {clash[0]!r} already exists in the table")
+    out = pd.concat([table, pd.DataFrame(derived, index=table.index)], axis=1)
+    for record in made:
+        record.setdefault("skipped", None)
+    return out, made
