@@ -108,7 +108,7 @@ def test_bumps_under_the_wheel_are_roughness_and_bumps_ahead_are_not():
 
 
 def test_sinkage_is_the_depth_of_the_rim_below_a_flat_surface():
-    settings = resolve_derived_settings()
+    settings = resolve_derived_settings({"sinkage": True})
     frame, _ = runs_table(n_runs=1, rows=2)
     frame["coordinate_z"] = [0.125, 0.125 - 0.01]
     maps = plane_maps(height=0.0, rows=2)
@@ -122,6 +122,7 @@ def test_no_derived_column_changes_when_the_target_and_leak_columns_do():
     settings = resolve_derived_settings(
         {
             "terrain": True,
+            "sinkage": True,
             "history": {"columns": ["slip", "velocity_z"], "lags": [1, 3], "windows": [4]},
         }
     )
@@ -145,7 +146,7 @@ def test_a_history_of_the_target_is_refused():
 
 def test_history_of_a_run_does_not_depend_on_the_other_runs():
     frame, maps = runs_table()
-    settings = resolve_derived_settings()
+    settings = resolve_derived_settings({"terrain": True, "history": {"lags": [2]}})
     whole, _ = derive_inputs(frame, batches(frame, maps), settings, LEAKS)
     alone = frame["run_id"] == "run_1"
     part, _ = derive_inputs(frame[alone], batches(frame[alone], maps[alone]), settings, LEAKS)
@@ -163,7 +164,8 @@ def test_disabled_gives_back_the_ingest_table():
 
 def test_a_table_without_height_maps_gets_slip_and_history_and_says_what_it_skipped():
     frame, _ = runs_table()
-    out, made = derive_inputs(frame, None, resolve_derived_settings(), LEAKS)
+    settings = resolve_derived_settings({"terrain": True, "sinkage": True})
+    out, made = derive_inputs(frame, None, settings, LEAKS)
     assert {"slip", "slip_relaxed", "slip_mean30"} <= set(out.columns)
     assert not set(TERRAIN_COLUMNS) & set(out.columns)
     assert {m["kind"] for m in made if m["skipped"]} == {"terrain", "sinkage"}

@@ -114,6 +114,9 @@ def derived_settings(name):
     return dataset_derived_settings(config, name)
 
 
+def selection_settings():
+    """The ``features`` settings of the filter (the derived inputs are the derive rule's)."""
+    return {k: v for k, v in config["features"].items() if k != "derived"}
 # --- paths ------------------------------------------------------------------------------------
 # Everything from the split on depends on the split, so it lives under a folder per repeat:
 #   results/<dataset>/repeat_<r>/{split,features,pca,search/<m>,evaluate/<m>,peers,

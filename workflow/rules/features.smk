@@ -71,6 +71,6 @@ rule select_features:
         "../envs/wheelgp.yaml"
     params:
         target=lambda w: dataset_target(w.dataset),
-        settings=config["features"],
+        settings=selection_settings(),
     script:
         "../scripts/select_features.py"

@@ -56,27 +56,29 @@ from wheelgp.contract import (
 #:     which of :data:`TERRAIN_COLUMNS` to add (``true``: all six, ``false``
 #:     or ``[]``: none): height, slopes along/across travel and roughness of
 #:     the surface under the contact patch, and the rise and roughness just
-#:     ahead of it (needs height maps). The default keeps the slope along
-#:     travel, which tilts the contact force (F_x gains -dh/dx * F_n).
+#:     ahead of it (needs height maps). Off by default: on the default
+#:     study's validation runs they did not help a GP on 600 rows
+#:     (docs/derived_inputs.md, "Which inputs by default").
 #: ``contact_half_length``, ``ahead_length``
 #:     metres: the patch under the wheel is ``|x| <= contact_half_length``
 #:     (``|y| <= wheel_width / 2``), the patch ahead the next ``ahead_length``.
 #: ``sinkage``
 #:     add ``sinkage``: the surface height under the wheel minus the rim's
-#:     lowest point (needs height maps and ``coordinate_z``).
+#:     lowest point (needs height maps and ``coordinate_z``; off by default,
+#:     as ``terrain``).
 DEFAULT_DERIVED_SETTINGS: dict = {
     "enabled": True,
     "wheel_radius": 0.125,
     "wheel_width": 0.10,
     "slip": True,
     "slip_speed_floor": 0.01,
-    "relaxation_length": 0.025,
+    "relaxation_length": 0.05,
     "time_step": 1 / 300,
     "history": {"columns": ["slip"], "lags": [], "windows": [30]},
-    "terrain": ["terrain_slope_x"],
+    "terrain": [],
     "contact_half_length": 0.025,
     "ahead_length": 0.05,
-    "sinkage": True,
+    "sinkage": False,
 }
 
 #: Columns the terrain step adds, in order.
