@@ -31,6 +31,7 @@ evaluate:
     tuning: {n_restarts: [0], input_scaling: [standard]}
     learning_curve: {sizes: [20, 50, 100], seeds: 2, sparse_sizes: []}
     sparse: {exact_row_limit: 500, inducing: 32}   # exercises the sparse path at little cost
+  compare_inputs: false      # three more jobs; tests/test_evaluate_inputs.py covers the library
 
 multifidelity:               # one tiny curve: checks the stage's wiring
   pairs: [{low: terra, high: scm}]

@@ -114,9 +114,18 @@ def derived_settings(name):
     return dataset_derived_settings(config, name)
 
 
+def compare_inputs():
+    """Whether the study refits a few models on the thesis's inputs beside the derived ones."""
+    return config["evaluate"]["compare_inputs"] and any(
+        derived_settings(name)["enabled"] for name in DATASETS
+    )
+
+
 def selection_settings():
     """The ``features`` settings of the filter (the derived inputs are the derive rule's)."""
     return {k: v for k, v in config["features"].items() if k != "derived"}
+
+
 # --- paths ------------------------------------------------------------------------------------
 # Everything from the split on depends on the split, so it lives under a folder per repeat:
 #   results/<dataset>/repeat_<r>/{split,features,pca,search/<m>,evaluate/<m>,peers,
@@ -216,15 +225,13 @@ def benchmark_files():
             files.append(f"benchmarks/simulate/{name}.tsv")
         files.append(f"benchmarks/ingest/{name}.tsv")
         files.append(f"benchmarks/derive/{name}.tsv")
-        files += [f"benchmarks/plot_tsne/{name}_{d}d.tsv" for d in (2, 3)]
-        files.append(f"benchmarks/evaluate_peers/{name}.tsv")
-        for rule_name in ("search", "evaluate", "learning_curve"):
-            files += [f"benchmarks/{rule_name}/{name}/{m}.tsv" for m in METHODS]
         first = REPEATS[0]
         files += [repeat_benchmark("plot_tsne", f"{d}d", name, first) for d in (2, 3)]
         files += [repeat_benchmark("learning_curve", m, name, first) for m in METHODS]
         if name in MULTIFIDELITY_LOW:
             files.append(repeat_benchmark("multifidelity", None, name, first))
+        if compare_inputs():
+            files.append(repeat_benchmark("compare_inputs", None, name, first))
         for r in REPEATS:
             files.append(repeat_benchmark("evaluate_peers", None, name, r))
             for rule_name in ("search", "evaluate"):
@@ -301,8 +308,6 @@ def get_final_output():
             f"results/{name}/ingest/report.md",
             f"results/{name}/describe/statistics.md",
             f"results/{name}/derive/columns.csv",
-            f"results/{name}/features/selection.csv",
-            f"results/{name}/pca/explained_variance.csv",
         ]
         outputs += dataset_figures(name)
         first = REPEATS[0]
@@ -317,6 +322,10 @@ def get_final_output():
             outputs += [repeat_table(f"{name}/models_{m}.md", r) for m in METHODS]
             outputs.append(repeat_table(f"{name}/kernels.md", r))
             outputs.append(repeat_path("figures/comparison.png", name, r))
+        if compare_inputs():
+            outputs.append(repeat_path("figures/force_over_time.png", name, first))
+    if compare_inputs():
+        outputs.append(repeat_table("inputs.md", REPEATS[0]))
     outputs += [repeat_table("overall.md", r) for r in REPEATS]
     outputs += ["results/tables/overall.md", "results/tables/benchmarks.md"]
     if MULTIFIDELITY_PAIRS:

@@ -88,3 +88,38 @@ rule plot_learning_curves:
         score="fraction_of_full",
     script:
         "../scripts/plot_learning_curves.py"
+
+
+rule compare_inputs:
+    # Derived vs thesis inputs: a few models refitted on both input sets (repeat 0 by default).
+    input:
+        **model_inputs("train", "validation", "test"),
+        derived="results/{dataset}/derive/columns.csv",
+        kernels=per_method(repeat_path("search/{method}/kernel.json")),
+        fitted=per_method(repeat_path("evaluate/{method}/fitted.json")),
+    output:
+        predictions=repeat_path("inputs/predictions.parquet"),
+        metrics=repeat_path("inputs/metrics.parquet"),
+        info=repeat_path("inputs/info.json"),
+        png=report(
+            repeat_path("figures/force_over_time.png"),
+            caption="../report/force_over_time.rst",
+            category="4 Evaluation",
+            subcategory="{dataset}",
+        ),
+        svg=repeat_path("figures/force_over_time.svg"),
+    log:
+        repeat_log("compare_inputs"),
+    benchmark:
+        repeat_benchmark("compare_inputs")
+    conda:
+        "../envs/wheelgp.yaml"
+    threads: 1
+    params:
+        methods=METHODS,
+        settings=config["evaluate"]["settings"],
+        seed=config["evaluate"]["seed"],
+        label=dataset_label,
+        dt=lambda w: derived_settings(w.dataset)["time_step"],
+    script:
+        "../scripts/compare_inputs.py"

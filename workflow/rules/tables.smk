@@ -128,3 +128,24 @@ rule benchmark_table:
         "../envs/wheelgp.yaml"
     script:
         "../scripts/benchmark_table.py"
+
+
+rule table_inputs:
+    input:
+        metrics=expand(
+            repeat_path("inputs/metrics.parquet"), dataset=DATASETS, allow_missing=True
+        ),
+    output:
+        parquet=repeat_table("inputs.parquet"),
+        csv=repeat_table("inputs.csv"),
+        markdown=report(
+            repeat_table("inputs.md"),
+            caption="../report/table_inputs.rst",
+            category="4 Evaluation",
+        ),
+    log:
+        repeat_log("table_inputs", dataset=None),
+    conda:
+        "../envs/wheelgp.yaml"
+    script:
+        "../scripts/table_inputs.py"

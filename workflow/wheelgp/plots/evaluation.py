@@ -120,3 +120,42 @@ def comparison_figure(overall: pd.DataFrame, dataset: str, title: str | None = N
         ax.legend(fontsize="small")
     fig.suptitle(title or f"{dataset}: final models and peers on the test set")
     return fig
+
+
+def force_over_time_figure(
+    predictions: pd.DataFrame, runs: list[str], models: dict[str, str], title: str, dt: float
+):
+    """Predicted and simulated force_x over time for a few test runs.
+
+    Parameters
+    ----------
+    predictions : DataFrame ``model, run_id, step, y, mean, std`` (one input set).
+    runs : the run ids drawn, one panel each.
+    models : ``{model name in predictions: legend label}``.
+    title : figure title.
+    dt : seconds between two rows.
+
+    Each model's mean is a line and its central 95 % predictive interval
+    (mean +- 1.96 std) a band; the simulated force is black.
+    """
+    colours = ["tab:blue", "tab:orange", "tab:green"]
+    fig, axes = plt.subplots(len(runs), 1, figsize=(8.0, 2.2 * len(runs)), sharex=True)
+    axes = np.atleast_1d(axes)
+    for ax, run in zip(axes, runs, strict=True):
+        first = True
+        for colour, (model, label) in zip(colours, models.items(), strict=False):
+            part = predictions[(predictions["model"] == model) & (predictions["run_id"] == run)]
+            part = part.sort_values("step")
+            t = part["step"].to_numpy() * dt
+            mean, std = part["mean"].to_numpy(), part["std"].to_numpy()
+            ax.fill_between(t, mean - 1.96 * std, mean + 1.96 * std, color=colour, alpha=0.2)
+            ax.plot(t, mean, color=colour, lw=1.2, label=f"{label} (mean, 95 % band)")
+            if first:
+                ax.plot(t, part["y"].to_numpy(), color="black", lw=1.0, label="simulated")
+                first = False
+        ax.set_ylabel("force_x [N]")
+        ax.set_title(f"test run {run}", fontsize="small")
+    axes[0].legend(fontsize="x-small", loc="best")
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(title)
+    return fig

@@ -1,0 +1,132 @@
+"""Derived vs thesis inputs: the side-by-side comparison and its paired by-run intervals."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from threadpoolctl import threadpool_limits
+
+from wheelgp.evaluate.inputs import (
+    best_method,
+    compare_inputs,
+    inputs_table,
+    paired_difference,
+    thesis_columns,
+    time_series_runs,
+)
+
+
+def predictions(errors, runs=6, rows=10, std=1.0):
+    frame = pd.DataFrame(
+        {
+            "run_id": np.repeat([f"run_{i}" for i in range(runs)], rows),
+            "step": np.tile(np.arange(rows), runs),
+        }
+    )
+    rng = np.random.default_rng(0)
+    frame["y"] = rng.normal(size=len(frame))
+    frame["mean"] = frame["y"] + errors
+    frame["std"] = std
+    return frame
+
+
+def test_thesis_columns_are_the_features_without_the_derived_ones():
+    features = ["velocity_x", "slip", "gravity_x", "slip_mean30"]
+    assert thesis_columns(features, ["slip", "slip_mean30", "sinkage"]) == [
+        "velocity_x",
+        "gravity_x",
+    ]
+
+
+def test_best_method_is_chosen_on_validation_rmse_of_the_final_models_choice():
+    fitted = {
+        "a": {
+            "chosen": {"n_restarts": 1},
+            "tuning": [
+                {"n_restarts": 0, "validation_rmse": 1.0},
+                {"n_restarts": 1, "validation_rmse": 3.0},
+            ],
+        },
+        "b": {"chosen": {"n_restarts": 0}, "tuning": [{"n_restarts": 0, "validation_rmse": 2.0}]},
+    }
+    assert best_method(fitted) == "b"  # a's 1.0 belongs to a candidate it did not choose
+
+
+def test_a_model_against_itself_differs_by_exactly_zero():
+    frame = predictions(np.random.default_rng(1).normal(size=60))
+    for value, low, high in paired_difference(frame, frame).values():
+        assert value == low == high == 0.0
+
+
+def test_a_uniformly_better_model_has_an_interval_below_zero():
+    rng = np.random.default_rng(2)
+    worse = predictions(rng.normal(scale=2.0, size=60), std=2.0)
+    better = worse.copy()
+    better["mean"] = better["y"] + 0.5 * (worse["mean"] - worse["y"])
+    better["std"] = 1.0
+    diff = paired_difference(better, worse)
+    assert diff["rmse"][2] < 0 and diff["nlpd"][2] < 0
+
+
+def test_the_bootstrap_resamples_runs_not_rows():
+    # one run carries all the error: resampling runs makes the interval wide,
+    # which resampling rows (60 nearly independent draws) would not
+    errors = np.zeros(60)
+    errors[:10] = 3.0
+    a = predictions(errors)
+    b = predictions(np.zeros(60))
+    _, low, high = paired_difference(a, b)["rmse"]
+    assert low == pytest.approx(0.0, abs=1e-12)  # some resamples leave the bad run out
+    assert high > 1.5
+
+
+def test_table_marks_derived_better_only_when_both_intervals_exclude_zero():
+    rng = np.random.default_rng(3)
+    thesis = predictions(rng.normal(scale=2.0, size=60), std=2.0)
+    derived = thesis.copy()
+    derived["mean"] = derived["y"] + 0.2 * (thesis["mean"] - thesis["y"])
+    derived["std"] = 0.4
+    frame = pd.concat(
+        [
+            thesis.assign(inputs="thesis", model="hgb"),
+            derived.assign(inputs="derived", model="hgb"),
+            derived.assign(inputs="derived", model="best_search"),
+        ]
+    )
+    table = inputs_table(frame).set_index(["model", "inputs"])
+    assert table.loc[("hgb", "derived"), "derived_better"] == "yes"
+    assert pd.isna(table.loc[("best_search", "derived"), "rmse_vs_thesis"])
+    assert table.loc[("hgb", "thesis"), "rmse"] > table.loc[("hgb", "derived"), "rmse"]
+
+
+def test_time_series_runs_span_calm_to_wild():
+    frame = predictions(np.zeros(60))
+    frame["y"] = frame["y"] * np.repeat([1, 5, 2, 9, 3, 4], 10)
+    assert time_series_runs(frame) == ["run_0", "run_4", "run_3"]
+
+
+def test_compare_inputs_fits_both_input_sets_on_the_same_test_rows():
+    rng = np.random.default_rng(4)
+
+    def split(runs):
+        n = runs * 20
+        frame = pd.DataFrame(
+            {
+                "run_id": np.repeat([f"r{i}" for i in range(runs)], 20),
+                "step": np.tile(np.arange(20), runs),
+                "a": rng.normal(size=n),
+                "slip": rng.uniform(-1, 1, size=n),
+            }
+        )
+        frame["force_x"] = frame["a"] + 3 * np.tanh(3 * frame["slip"])
+        return frame
+
+    settings = {"train_subsample": 50, "peers": {"hgb_max_iter": 10}}
+    with threadpool_limits(1):  # the trees' OpenMP threads crawl on a busy machine
+        out = compare_inputs(
+            split(5), split(2), split(2), ["a", "slip"], ["a"], "force_x", settings
+        )
+    assert set(out.groupby(["inputs", "model"]).groups) == {
+        (i, m) for i in ("derived", "thesis") for m in ("basic", "se_ard", "hgb")
+    }
+    table = inputs_table(out).set_index(["model", "inputs"])
+    assert table.loc[("se_ard", "derived"), "r2"] > 0.9 > table.loc[("se_ard", "thesis"), "r2"]

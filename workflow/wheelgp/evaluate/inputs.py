@@ -1,0 +1,223 @@
+"""Derived inputs against the thesis's inputs: the same models on the same runs, side by side.
+
+One job per dataset fits a few models twice, once on the filtered features
+with the derived inputs and once on the thesis's inputs (the same features
+without the derived columns), on the same training subsample, and scores both
+on the test runs:
+
+* ``basic``: ``C * RBF + White`` (one length scale);
+* ``se_ard``: ``C * RBF(ARD) + White``, the plain GP a user tries first;
+* ``hgb``: gradient-boosted trees on every training row (the peer's settings);
+* ``best_search``: on the derived inputs only, the searched kernel whose final
+  model had the lowest *validation* RMSE, refitted with its chosen options
+  (the thesis inputs' searches are not run: that would double the study).
+
+For every model present on both sides, the paired by-run bootstrap interval
+of (derived - thesis) RMSE and NLPD says whether the difference is real: the
+same resampled test runs score both, and the difference counts only when its
+95 % interval excludes zero.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from wheelgp.contract import RUN_ID, STEP
+from wheelgp.evaluate.metrics import regression_metrics
+from wheelgp.evaluate.models import (
+    PROTOCOL,
+    FitConfig,
+    basic_kernel,
+    design_matrix,
+    fit_gp,
+    predict_gp,
+    subsample_rows,
+)
+from wheelgp.evaluate.peers import fit_peer, predict_peer
+from wheelgp.evaluate.settings import resolve_settings
+
+#: The models of the comparison, in table order.
+COMPARED_MODELS = ("basic", "best_search", "se_ard", "hgb")
+INPUT_SETS = ("derived", "thesis")
+#: Bootstrap resamples of the test runs.
+N_RESAMPLES = 1000
+
+
+def thesis_columns(features: Sequence[str], derived: Sequence[str]) -> list[str]:
+    """The features without the derived columns: what the thesis's pipeline would use."""
+    derived = set(derived)
+    return [c for c in features if c not in derived]
+
+
+def best_method(fitted: Mapping[str, Mapping]) -> str | None:
+    """The method whose final model scored the lowest validation RMSE in its tuning."""
+    scores = {}
+    for method, record in fitted.items():
+        chosen = [row for row in record.get("tuning", []) if _same(row, record["chosen"])]
+        values = [row.get("validation_rmse") for row in chosen]
+        values = [v for v in values if v is not None and np.isfinite(v)]
+        if values:
+            scores[method] = min(values)
+    return min(sorted(scores), key=scores.get) if scores else None
+
+
+def _same(row: Mapping, config: Mapping) -> bool:
+    return all(row.get(k) == v for k, v in config.items())
+
+
+def compare_inputs(
+    train: pd.DataFrame,
+    validation: pd.DataFrame,
+    test: pd.DataFrame,
+    derived_features: Sequence[str],
+    thesis_features: Sequence[str],
+    target: str,
+    settings: Mapping | None = None,
+    best_kernel=None,
+    best_config: Mapping | None = None,
+    random_state=0,
+) -> pd.DataFrame:
+    """Test predictions of every compared model on both input sets.
+
+    Parameters
+    ----------
+    train, validation, test : DataFrame
+        the splits (with ``run_id``, ``step``, the features and the target).
+    derived_features, thesis_features : the two input sets.
+    target : str
+    settings : evaluation settings (the GP subsample, the peers' settings).
+    best_kernel : KernelExpr JSON or kernel, optional
+        the best method's kernel (fitted on the derived inputs only).
+    best_config : FitConfig fields of that method's final model.
+    random_state : int
+
+    Returns
+    -------
+    DataFrame ``inputs, model, run_id, step, y, mean, std``: one row per test
+    row and model (status failures leave the model out).
+    """
+    settings = resolve_settings(settings)
+    parts = []
+    for inputs, columns in (("derived", derived_features), ("thesis", thesis_features)):
+        X_all, y_all = design_matrix(train, columns, target, "train")
+        rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
+        X_val, y_val = design_matrix(validation, columns, target, "validation")
+        X_test, y_test = design_matrix(test, columns, target, "test")
+        d = len(columns)
+        gps = {
+            "basic": (basic_kernel(d), PROTOCOL),
+            "se_ard": (basic_kernel(d, ard=True), PROTOCOL),
+        }
+        if inputs == "derived" and best_kernel is not None:
+            gps["best_search"] = (best_kernel, FitConfig(**(best_config or {})))
+        predictions = {}
+        for name, (kernel, config) in gps.items():
+            model = fit_gp(kernel, X_all[rows], y_all[rows], config, random_state)
+            if model.ok:
+                predictions[name] = predict_gp(model, X_test, settings["predict_chunk"])
+        peer = fit_peer("hgb", X_all, y_all, X_val, y_val, settings, random_state)
+        predictions["hgb"] = predict_peer(peer, X_test)
+        for name, (mean, std) in predictions.items():
+            parts.append(
+                pd.DataFrame(
+                    {
+                        "inputs": inputs,
+                        "model": name,
+                        RUN_ID: test[RUN_ID].to_numpy(),
+                        STEP: test[STEP].to_numpy(),
+                        "y": y_test,
+                        "mean": mean,
+                        "std": std,
+                    }
+                )
+            )
+    return pd.concat(parts, ignore_index=True)
+
+
+def time_series_runs(predictions: pd.DataFrame, n: int = 3) -> list:
+    """Test runs to draw over time: the smallest, median and largest force spread."""
+    spread = predictions.groupby(RUN_ID)["y"].std().sort_values(kind="stable")
+    picks = np.unique(np.linspace(0, len(spread) - 1, n).round().astype(int))
+    return [spread.index[i] for i in picks]
+
+
+def paired_difference(
+    a: pd.DataFrame, b: pd.DataFrame, n_resamples: int = N_RESAMPLES, seed: int = 0
+) -> dict[str, tuple[float, float, float]]:
+    """(a - b) of RMSE and NLPD with a 95 % by-run bootstrap interval.
+
+    ``a`` and ``b`` are predictions of the same test rows (``run_id, step, y,
+    mean, std``). Whole runs are resampled with replacement, and both models
+    are scored on the same resampled runs (from per-run sums: a resample is a
+    vector of run counts).
+    """
+    a = a.sort_values([RUN_ID, STEP]).reset_index(drop=True)
+    b = b.sort_values([RUN_ID, STEP]).reset_index(drop=True)
+    if not a[[RUN_ID, STEP]].equals(b[[RUN_ID, STEP]]):
+        raise ValueError("paired difference: the two models predict different rows")
+    runs, run_of_row = np.unique(a[RUN_ID].to_numpy(), return_inverse=True)
+    rng = np.random.default_rng(seed)
+    draws = rng.integers(0, len(runs), size=(n_resamples, len(runs)))
+    weights = np.stack([np.bincount(d, minlength=len(runs)) for d in draws]).astype(float)
+    every = np.ones((1, len(runs)))
+    rows = np.bincount(run_of_row, minlength=len(runs)).astype(float)
+
+    def per_run(frame):
+        y, mean, std = (frame[c].to_numpy(dtype=float) for c in ("y", "mean", "std"))
+        squared = np.bincount(run_of_row, (y - mean) ** 2, len(runs))
+        density = 0.5 * np.log(2 * np.pi * std**2) + 0.5 * (y - mean) ** 2 / std**2
+        return squared, np.bincount(run_of_row, density, len(runs))
+
+    (sq_a, nl_a), (sq_b, nl_b) = per_run(a), per_run(b)
+    out = {}
+    for metric, (sa, sb) in (("rmse", (sq_a, sq_b)), ("nlpd", (nl_a, nl_b))):
+
+        def score(w, sa=sa, sb=sb, metric=metric):
+            n = w @ rows
+            if metric == "rmse":
+                return np.sqrt(w @ sa / n) - np.sqrt(w @ sb / n)
+            return (w @ sa - w @ sb) / n
+
+        value = float(score(every)[0])
+        low, high = np.percentile(score(weights), [2.5, 97.5])
+        out[metric] = (value, float(low), float(high))
+    return out
+
+
+def inputs_table(predictions: pd.DataFrame, seed: int = 0) -> pd.DataFrame:
+    """Metrics per (model, inputs) with the paired (derived - thesis) intervals.
+
+    Returns
+    -------
+    DataFrame ``model, inputs, rmse, mae, r2, nlpd, coverage95,
+    rmse_vs_thesis, rmse_vs_thesis_low/high, nlpd_vs_thesis(_low/_high),
+    derived_better`` (only on derived rows: ``yes`` when both intervals lie
+    below zero, ``no`` when one lies above, ``not significant`` otherwise).
+    """
+    rows = []
+    for model in COMPARED_MODELS:
+        for inputs in INPUT_SETS:
+            part = predictions[(predictions["model"] == model) & (predictions["inputs"] == inputs)]
+            if part.empty:
+                continue
+            row = {"model": model, "inputs": inputs}
+            row.update(regression_metrics(part["y"], part["mean"], part["std"]))
+            other = predictions[
+                (predictions["model"] == model) & (predictions["inputs"] == "thesis")
+            ]
+            if inputs == "derived" and not other.empty:
+                diff = paired_difference(part, other, seed=seed)
+                for metric, (value, low, high) in diff.items():
+                    row[f"{metric}_vs_thesis"] = value
+                    row[f"{metric}_vs_thesis_low"] = low
+                    row[f"{metric}_vs_thesis_high"] = high
+                highs = [diff[m][2] for m in diff]
+                lows = [diff[m][1] for m in diff]
+                row["derived_better"] = (
+                    "yes" if max(highs) < 0 else ("no" if max(lows) > 0 else "not significant")
+                )
+            rows.append(row)
+    return pd.DataFrame(rows)
