@@ -9,6 +9,7 @@ from conftest import REPO
 from wheelgp.config import (
     ConfigError,
     check_data_sources,
+    dataset_derived_settings,
     load_config,
     method_settings,
     validate_config,
@@ -167,3 +168,26 @@ def test_bounds_have_defaults_and_must_be_positive():
     assert validate_config(config())["ingest"]["bounds"]["force"] == 1e5
     with pytest.raises(ConfigError, match=r"ingest.bounds.force: -1 is less than or equal"):
         validate_config(config(ingest={"bounds": {"force": -1}}))
+
+
+def test_derived_inputs_layer_defaults_study_and_dataset():
+    data = config(features={"derived": {"history": {"windows": [10]}, "sinkage": True}})
+    data["datasets"]["terra"]["derived"] = {"sinkage": False, "terrain": True}
+    settings = dataset_derived_settings(validate_config(data), "terra")
+    assert settings["history"] == {"columns": ["slip"], "lags": [], "windows": [10]}
+    assert settings["sinkage"] is False
+    assert len(settings["terrain"]) == 6
+    assert settings["enabled"] is True
+
+
+def test_a_derived_history_of_the_target_is_a_config_error():
+    data = config(features={"derived": {"history": {"columns": ["torque_y"]}}})
+    with pytest.raises(ConfigError, match="names 'torque_y', the target or a leak column"):
+        validate_config(data)
+
+
+def test_unknown_derived_key_of_a_dataset_is_named():
+    data = config()
+    data["datasets"]["terra"]["derived"] = {"slipp": True}
+    with pytest.raises(ConfigError, match="datasets.terra.derived.slipp"):
+        validate_config(data)
