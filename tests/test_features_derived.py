@@ -10,6 +10,7 @@ from wheelgp.features.derived import (
     DerivedError,
     derive_inputs,
     lagged,
+    read_height_maps,
     relaxed_slip,
     resolve_derived_settings,
     rim_clearance_height,
@@ -186,3 +187,11 @@ def test_relaxed_slip_follows_a_step_of_slip_over_the_relaxation_length():
 def test_unknown_setting_names_the_key():
     with pytest.raises(DerivedError, match=r"unknown key 'datasets.scm.derived.slipp'"):
         resolve_derived_settings({"slipp": True}, where="datasets.scm.derived")
+
+
+def test_the_key_only_height_map_file_of_a_table_dataset_gives_no_batches(tmp_path):
+    path = tmp_path / "height_maps.parquet"
+    pd.DataFrame(
+        {"run_id": pd.Series([], dtype=str), "step": pd.Series([], dtype="int32")}
+    ).to_parquet(path)
+    assert list(read_height_maps(path)) == []

@@ -341,6 +341,8 @@ def rim_clearance_height(maps: np.ndarray, settings: Mapping) -> np.ndarray:
 def read_height_maps(path, batch_rows: int = 4096):
     """Yield ``(run_id, step, maps)`` batches of an ingest height-map Parquet file."""
     source = pq.ParquetFile(path)
+    if HEIGHT_MAP_LIST_COLUMN not in source.schema_arrow.names:
+        return  # a table dataset: ingest writes the keys only
     for batch in source.iter_batches(batch_size=batch_rows):
         column = batch.column(HEIGHT_MAP_LIST_COLUMN)
         maps = column.values.to_numpy(zero_copy_only=False).reshape(-1, HEIGHT_MAP_SIZE)
