@@ -57,7 +57,9 @@ table.insert(0, "dataset", snakemake.wildcards.dataset)
 table["features"] = [
     ", ".join(chosen["features"] if i == "derived" else thesis) for i in table["inputs"]
 ]
-table["best_method"] = [best if m == "best_search" else None for m in table["model"]]
+table["best_method"] = [best if m == "best_search" else "" for m in table["model"]]
+if "derived_better" in table:
+    table["derived_better"] = table["derived_better"].fillna("")
 write_parquet(predictions, snakemake.output.predictions)
 write_parquet(table, snakemake.output.metrics)
 write_json({"best_method": best, "derived": derived, "thesis": thesis}, snakemake.output.info)
