@@ -205,6 +205,28 @@ def test_pc_compare_picks_the_kernel_whose_function_matches_the_target():
     assert str(result.kernel) == "Constant × RBF + White"
 
 
+def test_pc_compare_falls_back_to_a_winner_alone_when_the_combined_kernel_fails(monkeypatch):
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(120, 3))
+    Xs = (X[:90] - X[:90].mean(axis=0)) / X[:90].std(axis=0)
+    Z, _ = standardised_components(Xs, 0.9)
+    y = np.exp(-0.5 * Z[:, 0] ** 2) + Z[:, 1]  # RBF of PC1, linear in PC2: two winners
+    original = common.fit_candidate
+
+    def fail_sums(expr, *args, **kwargs):
+        result = original(expr, *args, **kwargs)
+        if str(expr).count("×") > 1:  # a sum of two scaled terms: the combined kernel
+            result.row["status"] = "failed"
+        return result
+
+    monkeypatch.setattr(common, "fit_candidate", fail_sums)
+    result = search(
+        "pc_compare", X[:90], y, X[90:], np.zeros(30), {**FAST, "variance_threshold": 0.9}
+    )
+    assert result.kernel is not None and str(result.kernel).count("×") == 1
+    assert result.info["fallback"].startswith("the combined kernel failed to fit")
+
+
 # --------------------------------------------------------------------------- greedy
 def test_backward_greedy_removes_the_terms_a_linear_target_does_not_need():
     X, y, Xv, yv = linear_data(n=80)

@@ -119,6 +119,17 @@ def run(data, settings, runner, random_state):
         "n_components": int(Z.shape[1]),
         "winners_per_component": winners,
     }
-    if res.row["status"] != "ok":
-        return None, None, {**info, "fallback": "the combined kernel failed to fit"}
-    return res.row["candidate"], res.expr, info
+    if res.row["status"] == "ok":
+        return res.row["candidate"], res.expr, info
+    # A sum with a Periodic term over several inputs can be indefinite (ExpSineSquared uses the
+    # Euclidean distance over all inputs); then each winner alone, in the order of the PCs won.
+    for name in distinct:
+        if name == "White":
+            continue
+        (res,) = runner.fit([with_white([summand(name)]).canonical()], step=2)
+        if res.row["status"] == "ok":
+            note = (
+                f"the combined kernel failed to fit; {name} alone (won PC{winners.index(name) + 1})"
+            )
+            return res.row["candidate"], res.expr, {**info, "fallback": note}
+    return None, None, {**info, "fallback": "the combined kernel and every winner alone failed"}
