@@ -211,7 +211,7 @@ def test_pc_compare_falls_back_to_a_winner_alone_when_the_combined_kernel_fails(
     Xs = (X[:90] - X[:90].mean(axis=0)) / X[:90].std(axis=0)
     Z, _ = standardised_components(Xs, 0.9)
     y = np.exp(-0.5 * Z[:, 0] ** 2) + Z[:, 1]  # RBF of PC1, linear in PC2: two winners
-    original = common.fit_candidate
+    original = runner.fit_candidate
 
     def fail_sums(expr, *args, **kwargs):
         result = original(expr, *args, **kwargs)
@@ -219,7 +219,7 @@ def test_pc_compare_falls_back_to_a_winner_alone_when_the_combined_kernel_fails(
             result.row["status"] = "failed"
         return result
 
-    monkeypatch.setattr(common, "fit_candidate", fail_sums)
+    monkeypatch.setattr(runner, "fit_candidate", fail_sums)
     result = search(
         "pc_compare", X[:90], y, X[90:], np.zeros(30), {**FAST, "variance_threshold": 0.9}
     )
