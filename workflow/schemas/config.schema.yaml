@@ -231,7 +231,12 @@ properties:
         type: object
         default: {}
         description: settings checked against wheelgp.evaluate.DEFAULT_EVALUATION_SETTINGS
-<<<<<<< HEAD
+      compare_inputs:
+        type: boolean
+        default: true
+        description: >
+          refit basic, SE-ARD, the best searched GP and HGB on the thesis's inputs beside the
+          derived ones (results/tables/repeat_0/inputs.md, force_over_time figures)
   multifidelity:
     type: object
     additionalProperties: false
@@ -281,12 +286,4 @@ properties:
         default: {}
         additionalProperties: {type: number, exclusiveMinimum: 0}
         description: "simulator seconds per run by dataset; required for datasets that are not simulated"
-=======
-      compare_inputs:
-        type: boolean
-        default: true
-        description: >
-          refit basic, SE-ARD, the best searched GP and HGB on the thesis's inputs beside the
-          derived ones (results/tables/repeat_0/inputs.md, force_over_time figures)
->>>>>>> f0c0717 (compare_inputs: basic, SE-ARD, best searched GP and HGB on derived vs thesis inputs with paired by-run intervals; force_x-over-time figure; inputs table; config docs)
 required: [datasets]
