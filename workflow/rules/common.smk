@@ -6,6 +6,7 @@ import re
 from wheelgp.config import (
     DATASET_SOURCES,
     check_data_sources,
+    dataset_derived_settings,
     method_settings,
     validate_config,
 )
@@ -108,6 +109,23 @@ def rows_per_run(name):
     return None
 
 
+def derived_settings(name):
+    """``features.derived`` with the dataset's own ``derived`` block on top, resolved."""
+    return dataset_derived_settings(config, name)
+
+
+def compare_inputs():
+    """Whether the study refits a few models on the thesis's inputs beside the derived ones."""
+    return config["evaluate"]["compare_inputs"] and any(
+        derived_settings(name)["enabled"] for name in DATASETS
+    )
+
+
+def selection_settings():
+    """The ``features`` settings of the filter (the derived inputs are the derive rule's)."""
+    return {k: v for k, v in config["features"].items() if k != "derived"}
+
+
 # --- paths ------------------------------------------------------------------------------------
 # Everything from the split on depends on the split, so it lives under a folder per repeat:
 #   results/<dataset>/repeat_<r>/{split,features,pca,search/<m>,evaluate/<m>,peers,
@@ -177,9 +195,9 @@ def per_dataset_repeat(path):
 def split_table(wildcards):
     """The one table the split divides into runs: every candidate column, every row.
 
-    A stage between ingest and the split (derived inputs) changes only this function.
+    That is the derive table: the ingest columns and the derived inputs (``features.derived``).
     """
-    return f"results/{wildcards.dataset}/ingest/table.parquet"
+    return f"results/{wildcards.dataset}/derive/table.parquet"
 
 
 def split_seed(wildcards):
@@ -216,11 +234,14 @@ def benchmark_files():
         if dataset_source(name) == "simulate":
             files.append(f"benchmarks/simulate/{name}.tsv")
         files.append(f"benchmarks/ingest/{name}.tsv")
+        files.append(f"benchmarks/derive/{name}.tsv")
         first = REPEATS[0]
         files += [repeat_benchmark("plot_tsne", f"{d}d", name, first) for d in (2, 3)]
         files += [repeat_benchmark("learning_curve", m, name, first) for m in METHODS]
         if name in MULTIFIDELITY_LOW:
             files.append(repeat_benchmark("multifidelity", None, name, first))
+        if compare_inputs():
+            files.append(repeat_benchmark("compare_inputs", None, name, first))
         for r in REPEATS:
             files.append(repeat_benchmark("evaluate_peers", None, name, r))
             for rule_name in ("search", "evaluate"):
@@ -297,6 +318,7 @@ def get_final_output():
         outputs += [
             f"results/{name}/ingest/report.md",
             f"results/{name}/describe/statistics.md",
+            f"results/{name}/derive/columns.csv",
         ]
         outputs += dataset_figures(name)
         first = REPEATS[0]
@@ -313,6 +335,10 @@ def get_final_output():
             outputs.append(repeat_path("figures/comparison.png", name, r))
             outputs.append(repeat_path("figures/calibration.png", name, r))
             outputs.append(repeat_table(f"{name}/runs.md", r))
+        if compare_inputs():
+            outputs.append(repeat_path("figures/force_over_time.png", name, first))
+    if compare_inputs():
+        outputs.append(repeat_table("inputs.md", REPEATS[0]))
     outputs += [repeat_table("overall.md", r) for r in REPEATS]
     outputs += ["results/tables/overall.md", "results/tables/benchmarks.md"]
     if MULTIFIDELITY_PAIRS:
