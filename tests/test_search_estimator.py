@@ -74,9 +74,29 @@ def test_sklearn_estimator_checks(estimator, check):
     check(estimator)
 
 
-def test_refit_false_conditions_on_the_searchs_own_rows():
-    X, y = data(n=100)
-    model = KernelSearchRegressor("halving", {**_TINY, "subsample": 30}).fit(X, y)
-    # 80 training rows after the validation fifth; the search kept 30 of them
-    assert model.gpr_.X_train_.shape == (30, 2)
+def test_final_model_conditions_on_every_row_given_beyond_the_search_subsample():
+    X, y = data(n=90)
+    settings = {**SETTINGS, "subsample": 30}
+    model = KernelSearchRegressor("forward_bic", settings).fit(X, y)
     assert model.search_info_["n_train_used"] == 30
+    assert model.n_rows_final_ == 90
+    assert model.gpr_.X_train_.shape == (90, 2)
+
+
+def test_final_model_includes_an_explicit_validation_set_and_caps_rows():
+    X, y = data(n=90)
+    model = KernelSearchRegressor("forward_bic", SETTINGS, max_rows=70).fit(
+        X[:60], y[:60], X[60:], y[60:]
+    )
+    assert model.search_info_["n_val"] == 30
+    assert model.n_rows_final_ == 70
+
+
+def test_refit_re_optimises_the_found_hyperparameters_on_all_rows():
+    X, y = data(n=90)
+    settings = {**SETTINGS, "subsample": 30}
+    kept = KernelSearchRegressor("forward_bic", settings, refit=False).fit(X, y)
+    refit = KernelSearchRegressor("forward_bic", settings).fit(X, y)
+    assert kept.kernel_.theta.tolist() == kept.expression_.to_sklearn().theta.tolist()
+    assert refit.kernel_.theta.tolist() != kept.kernel_.theta.tolist()
+    assert refit.gpr_.log_marginal_likelihood_value_ >= kept.gpr_.log_marginal_likelihood_value_

@@ -273,12 +273,62 @@ def test_compositional_grammar_offers_ard_atoms_only_when_asked():
     from wheelgp.search.compositional import expansions
 
     start = parse_kernel("Constant × RBF(d0) + White")
-    plain = {str(e) for e in expansions(start, ["RBF"], [0, 1])}
-    with_ard = {str(e) for e in expansions(start, ["RBF"], [0, 1], ard_bases=["RBF"])}
+    plain = {e.key for e in expansions(start, ["RBF"], [0, 1])}
+    with_ard = {e.key for e in expansions(start, ["RBF"], [0, 1], ard_bases=["RBF"])}
     assert not any("(ard)" in e for e in plain)
-    assert "Constant × RBF(d0) + Constant × RBF(ard) + White" in with_ard
-    assert "Constant × RBF(d0) × RBF(ard) + White" in with_ard
+    assert parse_kernel("Constant × RBF(d0) + Constant × RBF(ard) + White").key in with_ard
+    assert parse_kernel("Constant × RBF(d0) × RBF(ard) + White").key in with_ard
     assert plain < with_ard
+
+
+def test_compositional_grammar_replaces_an_ard_kernel_by_the_same_family_on_one_input():
+    from wheelgp.search.compositional import expansions
+
+    start = parse_kernel("Constant × RBF(ard) × DotProduct(d1) + White")
+    keys = {e.key for e in expansions(start, ["RBF", "DotProduct"], [0, 1], ["RBF", "Matern52"])}
+    assert parse_kernel("Constant × RBF(d0) × DotProduct(d1) + White").key in keys
+    assert parse_kernel("Constant × Matern52(ard) × DotProduct(d1) + White").key in keys
+
+
+def test_compositional_grammar_acts_on_every_subexpression():
+    from wheelgp.search.compositional import expansions
+
+    start = parse_kernel("Constant × RBF(d0) × Periodic(d0) + Constant × DotProduct(d0) + White")
+    keys = {e.key for e in expansions(start, ["RBF", "Periodic", "DotProduct"], [0])}
+    inside = "Constant × RBF(d0) × (Periodic(d0) + Constant × DotProduct(d0))"
+    for text in [
+        # S → S + B at the root, and inside a product (F × S → F × (S + C·B))
+        "Constant × RBF(d0) × Periodic(d0) + Constant × DotProduct(d0) + Constant × RBF(d0)",
+        inside + " + Constant × DotProduct(d0)",
+        # S → S × B on one summand, and on the whole sum
+        "Constant × RBF(d0) × Periodic(d0) + Constant × DotProduct(d0) × Periodic(d0)",
+        "(Constant × RBF(d0) × Periodic(d0) + Constant × DotProduct(d0)) × DotProduct(d0)",
+        # B → B' on a factor of a product
+        "Constant × RBF(d0) × DotProduct(d0) + Constant × DotProduct(d0)",
+    ]:
+        assert parse_kernel(text + " + White").key in keys, text
+
+
+def test_compositional_budget_caps_the_candidates_and_the_trace_has_both_criteria():
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-2, 2, size=(50, 1))
+    y = np.sin(3 * X[:, 0]) + 0.1 * rng.normal(size=50)
+    settings = {"n_jobs": 1, "max_candidates": 6, "max_iter": 30, "beam": 2}
+    result = search("compositional", X[:40], y[:40], X[40:], y[40:], settings)
+    screened = result.trace[result.trace["stage"] == "screen"]
+    assert len(screened) == 6
+    assert result.info["n_expansions_fitted"] == 6
+    assert np.isfinite(result.trace["val_nlpd"]).all() and np.isfinite(result.trace["bic"]).all()
+
+
+def test_compositional_can_choose_by_validation_nlpd():
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-2, 2, size=(50, 1))
+    y = np.sin(3 * X[:, 0]) + 0.1 * rng.normal(size=50)
+    settings = {"n_jobs": 1, "max_candidates": 8, "max_iter": 30, "criterion": "val_nlpd"}
+    result = search("compositional", X[:40], y[:40], X[40:], y[40:], settings)
+    ok = result.trace[result.trace["status"] == "ok"]
+    assert result.trace[result.trace["chosen"]]["val_nlpd"].iloc[0] == ok["val_nlpd"].min()
 
 
 def test_compositional_with_ard_atom_runs_and_records_it():

@@ -229,6 +229,259 @@ def recovery_rates(seeds=10, cases=None):
     return pd.DataFrame(rows)
 
 
+#: Methods the recovery benchmark compares: (label, method, settings).
+RECOVERY_METHODS = [
+    ("compositional", "compositional", {}),
+    # the search as it was before the beam: CKS's three bases, one path, depth 3
+    (
+        "compositional_cks3",
+        "compositional",
+        {
+            "beam": 1,
+            "max_depth": 3,
+            "base_kernels": ["RBF", "Periodic", "DotProduct"],
+            "ard_bases": [],
+            "restarts": 0,
+            "data_starts": False,
+            "data_fresh_start": False,
+            "fresh_start": True,
+        },
+    ),
+    ("greedy_bic", "greedy_bic", {}),
+    ("forward_bic", "forward_bic", {}),
+]
+
+
+def _predictive(expr, X, y, X_new, alpha):
+    """Mean and std (noise included) of a GP with ``expr``'s values, conditioned on (X, y)."""
+    gpr = FastGaussianProcessRegressor(
+        expr.to_sklearn(X.shape[1]), alpha=alpha, normalize_y=True, optimizer=None
+    )
+    gpr.fit(X, y)
+    return gpr.predict(X_new, return_std=True)
+
+
+def _scores(expr, alpha, s, Xs):
+    mean, std = _predictive(expr, Xs["train"], s["y_train"], Xs["held"], alpha)
+    var = np.maximum(std, 1e-12) ** 2
+    loglik = -0.5 * np.log(2 * np.pi * var) - (s["y_held"] - mean) ** 2 / (2 * var)
+    extra, _ = _predictive(expr, Xs["train"], s["y_train"], Xs["extra"], alpha)
+    return float(loglik.mean()), float(np.sqrt(np.mean((s["y_extra"] - extra) ** 2)))
+
+
+def fit_truth(truth, X, y, X_val, y_val, seed, restarts=3):
+    """The generating structure fitted by ML-II as a search fits a candidate: the same
+    jitter ladder and normalisation, from its defaults, data-driven values and
+    ``restarts`` random draws."""
+    from wheelgp.search.candidates import fit_candidate
+    from wheelgp.search.settings import COMMON_SETTINGS
+    from wheelgp.search.starts import data_driven_theta
+
+    expr = truth.unfitted().canonical()
+    return fit_candidate(
+        expr,
+        X,
+        y,
+        X_val,
+        y_val,
+        restarts=restarts,
+        seed=seed,
+        max_iter=COMMON_SETTINGS["max_iter"],
+        jitter=COMMON_SETTINGS["jitter"],
+        blas_threads=1,
+        fresh_start=False,
+        starts=[data_driven_theta(expr, X, y - y.mean(), y)],
+    )
+
+
+def recovery_benchmark(
+    seeds=10, cases=None, methods=None, n=200, log=print, overrides=None, out=None
+):
+    """Per case, seed and method: recovered?, held-out log likelihood and extrapolation RMSE.
+
+    Data: :func:`wheelgp.search.synthetic.sample_benchmark_case` (``n`` points). The
+    found kernel (as its search fitted it) and the generating structure (fitted by
+    :func:`fit_truth`) condition on the same training rows in the same standardised
+    units; the held-out log likelihood is the mean log predictive density of the
+    held-out rows (nats per point), the extrapolation RMSE that of the 10 % of rows
+    beyond the training range in input 0. Seeds are the outer loop (every case gets
+    its first seeds first); ``overrides`` update every method's settings; ``out``
+    (a CSV path) receives the rows so far after each search.
+    """
+    from wheelgp.search import search, standardise_inputs
+    from wheelgp.search.synthetic import BENCHMARK_CASES, recovered, sample_benchmark_case
+
+    rows = []
+    for seed in range(seeds):
+        for case in cases or list(BENCHMARK_CASES):
+            s = sample_benchmark_case(case, n, seed)
+            truth = s["truth"].unfitted()
+            truth_scores = None
+            for label, method, settings in RECOVERY_METHODS:
+                if methods and label not in methods:
+                    continue
+                t0 = time.perf_counter()
+                settings = {**settings, **(overrides or {})}
+                result = search(
+                    method, s["X_train"], s["y_train"], s["X_val"], s["y_val"], settings, seed
+                )
+                seconds = time.perf_counter() - t0
+                Xs = {k: standardise_inputs(s[f"X_{k}"], result.info) for k in BENCH_SPLITS}
+                if truth_scores is None:
+                    fit = fit_truth(truth, Xs["train"], s["y_train"], Xs["val"], s["y_val"], seed)
+                    truth_scores = _scores(fit.expr, fit.row["alpha"], s, Xs)
+                chosen = result.trace.loc[result.info["chosen_candidate"]]
+                found = _scores(result.kernel, float(chosen["alpha"]), s, Xs)
+                d = s["X_train"].shape[1]
+                rows.append(
+                    {
+                        "case": case,
+                        "seed": seed,
+                        "method": label,
+                        "recovered": bool(recovered(result.kernel, truth, d)),
+                        "found": str(result.kernel.unfitted()),
+                        "heldout_ll": found[0],
+                        "true_heldout_ll": truth_scores[0],
+                        "extrap_rmse": found[1],
+                        "true_extrap_rmse": truth_scores[1],
+                        "candidates": int(result.info["n_candidates"]),
+                        "seconds": seconds,
+                    }
+                )
+                r = rows[-1]
+                if out:
+                    pd.DataFrame(rows).to_csv(out, index=False)
+                log(
+                    f"{case:26s} seed {seed} {label:18s} rec={int(r['recovered'])} "
+                    f"ll {r['heldout_ll']:.3f} (true {r['true_heldout_ll']:.3f}) "
+                    f"extrap {r['extrap_rmse']:.3f} (true {r['true_extrap_rmse']:.3f}) "
+                    f"{seconds:.0f} s  {r['found']}"
+                )
+    return pd.DataFrame(rows)
+
+
+BENCH_SPLITS = ("train", "val", "held", "extra")
+
+
+def recovery_summary(df: pd.DataFrame) -> pd.DataFrame:
+    """Per case and method: recovered seeds, and for the others the held-out log
+    likelihood gap to the truth (worst seed, nats/point; positive: found is worse)."""
+    df = df.assign(ll_gap=df["true_heldout_ll"] - df["heldout_ll"])
+    out = []
+    for (case, method), g in df.groupby(["case", "method"], sort=False):
+        missed = g[~g["recovered"]]
+        out.append(
+            {
+                "case": case,
+                "method": method,
+                "recovered": f"{int(g['recovered'].sum())}/{len(g)}",
+                "within_0.02": int((g["recovered"] | (g["ll_gap"] <= 0.02)).sum()),
+                "worst_ll_gap_missed": float(missed["ll_gap"].max()) if len(missed) else 0.0,
+                "heldout_ll": float(g["heldout_ll"].mean()),
+                "true_heldout_ll": float(g["true_heldout_ll"].mean()),
+                "extrap_rmse": float(g["extrap_rmse"].mean()),
+                "true_extrap_rmse": float(g["true_extrap_rmse"].mean()),
+                "seconds": float(g["seconds"].mean()),
+            }
+        )
+    return pd.DataFrame(out)
+
+
+def run_bootstrap_difference(y, mean_a, std_a, mean_b, std_b, runs, n_boot=2000, seed=0):
+    """Paired differences a − b of RMSE and NLPD with a 95 % by-run bootstrap interval.
+
+    Whole runs are resampled (rows of one run are correlated). Returns
+    ``{"rmse": (diff, low, high), "nlpd": (diff, low, high)}``; an interval below
+    zero means a is better.
+    """
+    y, runs = np.asarray(y, float), np.asarray(runs)
+    err_a, err_b = (y - mean_a) ** 2, (y - mean_b) ** 2
+    nl_a = 0.5 * np.log(2 * np.pi * std_a**2) + err_a / (2 * std_a**2)
+    nl_b = 0.5 * np.log(2 * np.pi * std_b**2) + err_b / (2 * std_b**2)
+    labels, index = np.unique(runs, return_inverse=True)
+    k = len(labels)
+    sums = {
+        name: np.bincount(index, weights=v, minlength=k)
+        for name, v in (("ea", err_a), ("eb", err_b), ("na", nl_a), ("nb", nl_b))
+    }
+    count = np.bincount(index, minlength=k).astype(float)
+    rng = np.random.default_rng(seed)
+    draws = rng.integers(0, k, size=(n_boot, k))
+    weights = np.stack([np.bincount(d, minlength=k) for d in draws])  # (n_boot, k)
+
+    def stat(w):
+        n = w @ count
+        rmse = np.sqrt((w @ sums["ea"]) / n) - np.sqrt((w @ sums["eb"]) / n)
+        return rmse, (w @ sums["na"] - w @ sums["nb"]) / n
+
+    full = stat(np.ones(k))
+    boot = stat(weights)
+    out = {}
+    for i, name in enumerate(("rmse", "nlpd")):
+        low, high = np.quantile(boot[i], [0.025, 0.975])
+        out[name] = (float(full[i]), float(low), float(high))
+    return out
+
+
+def ard_comparison(
+    split_dir, features_json, method="compositional", settings=None, seed=0, result=None
+):
+    """The searched kernel against a plain ``C·RBF(ARD) + White`` GP on a study's splits.
+
+    Both are fitted by the evaluation protocol (:func:`wheelgp.evaluate.models.fit_gp`:
+    ML-II on the same seeded ``train_subsample`` training rows, standard scaling;
+    the found kernel starts from its searched values) and scored on the validation
+    and test splits. Returns one row per split with both models' RMSE/NLPD and the
+    paired difference (found − ARD) with its by-run bootstrap interval. ``result``:
+    a search already run on these splits (else ``method`` runs here).
+    """
+    from wheelgp.evaluate.models import basic_kernel, fit_gp, predict_gp, subsample_rows
+    from wheelgp.evaluate.settings import DEFAULT_EVALUATION_SETTINGS as EVAL_DEFAULTS
+    from wheelgp.io import read_json
+    from wheelgp.search import search
+
+    chosen = read_json(features_json)
+    features, target = chosen["features"], chosen["target"]
+    frames = {
+        s: pd.read_parquet(f"{split_dir}/{s}.parquet") for s in ("train", "validation", "test")
+    }
+    X = {s: f[features].to_numpy(float) for s, f in frames.items()}
+    y = {s: f[target].to_numpy(float) for s, f in frames.items()}
+    t0 = time.perf_counter()
+    if result is None:
+        result = search(
+            method, X["train"], y["train"], X["validation"], y["validation"], settings, seed
+        )
+    search_seconds = time.perf_counter() - t0
+    rows = subsample_rows(len(y["train"]), EVAL_DEFAULTS["train_subsample"], seed)
+    models = {
+        "found": fit_gp(result.kernel, X["train"][rows], y["train"][rows], random_state=seed),
+        "ard": fit_gp(
+            basic_kernel(len(features), ard=True),
+            X["train"][rows],
+            y["train"][rows],
+            random_state=seed,
+        ),
+    }
+    out = []
+    for split in ("validation", "test"):
+        pred = {m: predict_gp(fit, X[split]) for m, fit in models.items()}
+        diff = run_bootstrap_difference(
+            y[split], *pred["found"], *pred["ard"], frames[split]["run_id"].to_numpy(), seed=seed
+        )
+        row = {"split": split, "kernel": str(result.kernel), "search_seconds": search_seconds}
+        for m, (mean, std) in pred.items():
+            row[f"{m}_rmse"] = float(np.sqrt(np.mean((y[split] - mean) ** 2)))
+            row[f"{m}_nlpd"] = float(
+                np.mean(0.5 * np.log(2 * np.pi * std**2) + (y[split] - mean) ** 2 / (2 * std**2))
+            )
+        for metric in ("rmse", "nlpd"):
+            d, low, high = diff[metric]
+            row[f"d_{metric}"], row[f"d_{metric}_low"], row[f"d_{metric}_high"] = d, low, high
+        out.append(row)
+    return pd.DataFrame(out)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.search", description=__doc__)
     parser.add_argument("--likelihood", action="store_true")
@@ -249,7 +502,28 @@ def main(argv=None):
     parser.add_argument("--val", help="validation split (Parquet)")
     parser.add_argument("--target", default="force_x")
     parser.add_argument("--only", nargs="+", help="methods to time (default: all)")
+    parser.add_argument("--benchmark", action="store_true", help="the recovery benchmark")
+    parser.add_argument("--cases", nargs="+", help="recovery benchmark cases (default: all)")
+    parser.add_argument("--n", type=int, default=200, help="points per recovery draw")
+    parser.add_argument("--out", help="CSV of the recovery benchmark's rows")
+    parser.add_argument(
+        "--ard-comparison",
+        nargs=2,
+        metavar=("SPLIT_DIR", "FEATURES_JSON"),
+        help="searched kernel vs a plain C·RBF(ARD)+White GP on a study's splits",
+    )
+    parser.add_argument("--method", default="compositional")
     args = parser.parse_args(argv)
+    if args.ard_comparison:
+        with threadpool_limits(limits=2, user_api="blas"):
+            df = ard_comparison(*args.ard_comparison, method=args.method)
+        print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+        return
+    if args.benchmark:
+        with threadpool_limits(limits=1, user_api="blas"):
+            df = recovery_benchmark(args.seeds, args.cases, args.only, args.n, out=args.out)
+        print(recovery_summary(df).to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+        return
     everything = not (args.likelihood or args.parallel or args.methods or args.recovery)
     blas = [(i["internal_api"], i["num_threads"]) for i in threadpool_info()]
     print(f"{_load()}; BLAS {blas}; {os.cpu_count()} CPUs", flush=True)

@@ -3,7 +3,8 @@
 A *candidate* is a kernel expression fitted by maximum marginal likelihood
 (ML-II, L-BFGS-B) on the search's training rows, then scored: log marginal
 likelihood, BIC, AIC (all on the normalised target, ``normalize_y=True``)
-and RMSE on the validation set in the target's own units. The fit itself
+and RMSE and NLPD (negative log predictive density, noise included) on the
+validation set in the target's own units. The fit itself
 (jitter ladder, restarting optimiser) is :mod:`wheelgp.gp.fit`'s.
 """
 
@@ -97,6 +98,7 @@ def fit_candidate(
     blas_threads: int,
     optimize: bool = True,
     fresh_start: bool = False,
+    starts=(),
 ) -> FitResult:
     """Fit one candidate; never raises for numerical failure.
 
@@ -108,7 +110,8 @@ def fit_candidate(
     n_features = X.shape[1]
     mask = new_parameter_mask(expr, n_features)
     period_starts = periodic_starts(expr, X, y) if optimize else {}
-    extra_starts = []
+    # explicit starts (theta vectors in this expression's order), e.g. data-driven ones
+    extra_starts = [np.asarray(t, dtype=float) for t in starts] if optimize else []
     if optimize and fresh_start and not mask.all():
         # also start from scratch (defaults, periodogram periods): inherited values
         # can hold a candidate in its parent's basin when the new structure wants another
@@ -125,6 +128,7 @@ def fit_candidate(
         "bic": np.nan,
         "aic": np.nan,
         "val_rmse": np.nan,
+        "val_nlpd": np.nan,
         "n_train": len(y),
         "alpha": np.nan,
         "status": "failed",
@@ -146,7 +150,7 @@ def fit_candidate(
 
     def check(gpr):
         scored["lml"] = float(gpr.log_marginal_likelihood_value_)
-        scored["pred"] = gpr.predict(X_val)
+        scored["pred"], scored["std"] = gpr.predict(X_val, return_std=True)
         if not (np.isfinite(scored["lml"]) and np.all(np.isfinite(scored["pred"]))):
             raise FloatingPointError("non-finite likelihood or prediction")
 
@@ -160,17 +164,23 @@ def fit_candidate(
     lml, pred = scored["lml"], scored["pred"]
     fitted = KernelExpr.from_sklearn(gpr.kernel_)
     residuals = y_val - pred
+    var = np.maximum(scored["std"], 1e-12) ** 2
     row.update(
         log_marginal_likelihood=lml,
         bic=bic(lml, k, len(y)),
         aic=aic(lml, k),
         val_rmse=float(np.sqrt(np.mean(residuals**2))),
+        val_nlpd=float(np.mean(0.5 * np.log(2 * np.pi * var) + residuals**2 / (2 * var))),
         alpha=alpha,
         status="ok",
         kernel_json=json.dumps(fitted.to_json(), sort_keys=True),
     )
+    # the fitted mean at the training rows (White's noise is not in k(X*, X)): the
+    # residual a child kernel is to explain
+    with threadpool_limits(limits=int(blas_threads), user_api="blas"):
+        train_residuals = y - gpr.predict(X)
     row["fit_seconds"] = time.perf_counter() - t0
-    return FitResult(fitted, row, residuals)
+    return FitResult(fitted, row, residuals, {"train_residuals": train_residuals})
 
 
 def _fit_task(args):

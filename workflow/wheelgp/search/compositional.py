@@ -1,115 +1,208 @@
-r"""Compositional kernel search (Duvenaud et al. 2013, "CKS"), on multi-dimensional inputs.
+r"""Compositional kernel search (after Duvenaud et al. 2013, "CKS"), as a beam search.
 
-Base kernels act on one input dimension each (``RBF(d2)``, ``Periodic(d0)``,
-``DotProduct(d1)``: CKS's SE, PER, LIN; add ``RationalQuadratic`` for CKS's
-RQ via ``base_kernels``). The search is greedy by BIC:
+The grammar (CKS's) acts on every subexpression S of a kernel:
 
-* depth 1: every ``Constant × B(d) + White``;
-* each further depth expands the best kernel S found so far with the grammar
-  ``S → S + B`` (a new summand ``Constant × B(d)``), ``S → S × B`` (applied
-  to each summand, and to the whole sum when it has several), and
-  ``B → B'`` (a base kernel replaced by another family on the same
-  dimension); candidates already tried (same canonical form) are skipped;
-* it stops at ``max_depth`` or when a depth brings no BIC improvement.
+* ``S → S + B``: a new term ``Constant × B`` beside S (at the root: a new summand;
+  inside a product: ``F × S → F × (S + C·B)``);
+* ``S → S × B``: S multiplied by B;
+* ``B → B'``: a base kernel replaced by another family on the same input (an ARD
+  kernel by another ARD family), or an ARD kernel by the same family on one input
+  and back.
 
-As in CKS, hyperparameters inherited from the parent are reused as the
-first optimiser start and ``restarts`` further starts redraw only the new
-ones; with ``fresh_start`` one more start begins from default values (and a
-new periodic kernel gets a start at the periodogram's period), which lets a
-candidate leave its parent's basin. Noise is a White summand outside the grammar (CKS's Gaussian
-likelihood). Differences from CKS, for cost: ``S × B`` and ``S + B`` apply to
-the root and its summands rather than to every subexpression, and ``B → B'``
-keeps the dimension. GPy-ABCD (pip) is 1-D only; this works on any number
-of inputs (``dims`` limits the dimensions if set).
+B ranges over the *atoms*: each of ``base_kernels`` (default SE, Periodic, Linear,
+RQ — CKS's four) on each input, plus ``ard_bases`` (default SE-ARD and
+Matern-5/2-ARD) on all inputs with one length scale per input. An ARD atom is
+a depth-1 candidate, where CKS would need a product of D one-input SEs; on one
+input they repeat the one-input atoms and are left out. Noise is a ``White``
+summand outside the grammar (CKS's Gaussian likelihood). Every kernel the
+grammar emits is a valid covariance: Periodic acts on one input only.
+
+Search: depth 1 fits every ``Constant × B + White``; each further depth expands
+each of the ``beam`` best kernels of the previous depth (by ``criterion``),
+skipping expansions already tried (same canonical form), and stops at
+``max_depth``, when no candidate of a depth beats the best so far, or when the
+budget is spent: ``max_candidates`` fits in all (deterministic) and, if set,
+``max_seconds`` of wall time (not reproducible: the depth reached then depends
+on the machine). Expansions of better beam members come first, so a budget
+cuts the least promising ones.
+
+Each candidate is fitted by ML-II (:mod:`wheelgp.search.starts`). *Screen*: every
+expansion from its parent's fitted values with data-driven values for the new
+hyperparameters (length scales from the input spreads, periods from a
+periodogram, amplitudes from the residual variance) and, with
+``data_fresh_start``, from data-driven values for all of them (a way out of the
+parent's basin); depth-1 kernels from data-driven values, sklearn's defaults and
+``restarts`` random draws. *Polish*: the ``beam`` best of each depth again, from
+their optimum and ``restarts`` random draws of their new hyperparameters. The trace holds BIC, AIC
+and the validation NLPD and RMSE of every fit (``stage``: screen or polish;
+``parent``: the candidate expanded); ``criterion`` chooses: ``"bic"`` (default,
+CKS's), ``"aic"`` or ``"val_nlpd"`` (held-out likelihood of the validation rows).
+
+Differences from CKS: a beam instead of one path, data-driven starts, ARD atoms,
+RQ kept (ABCD drops it), and ``B → B'`` keeps the input (or trades an ARD
+kernel for one input of it). GPy-ABCD (pip) is 1-D only; this works on any
+number of inputs (``dims`` limits the inputs if set).
 """
 
 from __future__ import annotations
 
-from wheelgp.kernels import Base, Product, Sum
+import time
+
+import numpy as np
+
+from wheelgp.kernels import Base, KernelExpr, Product, Sum
+from wheelgp.search.candidates import candidate_seed, new_parameter_mask
 from wheelgp.search.selection import best_by_criterion, criterion_value
 from wheelgp.search.settings import COMMON_SETTINGS
-from wheelgp.search.terms import is_white, summand, white_of, with_white
+from wheelgp.search.starts import data_driven_theta, random_starts, with_data_driven_values
+from wheelgp.search.terms import is_white, valid_base, white_of, with_white
+
+CRITERIA = ("bic", "aic", "val_nlpd")
 
 DEFAULTS = {
     **COMMON_SETTINGS,
-    # candidates per depth grow with inputs × base kernels (about 20, 45, 90 for
-    # 7 inputs): 250 rows keep a depth-3 search near half a minute on 2 cores
     "subsample": 250,
-    "restarts": 0,  # random restarts of new hyperparameters, besides the fresh start
-    # CKS's SE, PER, LIN; RQ (CKS) is left out by default as in ABCD (Lloyd et al.
-    # 2014): it adds a quarter more candidates and is rarely told apart from SE
-    "base_kernels": ["RBF", "Periodic", "DotProduct"],
-    "max_depth": 3,
+    # random draws: of every hyperparameter at depth 1, of the new ones of each depth's
+    # beam (the polish); the other expansions start once, from inherited + data-driven values
+    "restarts": 2,
+    "base_kernels": ["RBF", "Periodic", "DotProduct", "RationalQuadratic"],
+    "ard_bases": ["RBF", "Matern52"],
+    "beam": 3,
+    "max_depth": 8,
+    "max_candidates": 300,
+    "max_seconds": None,
     "dims": None,
     "criterion": "bic",
-    "fresh_start": True,  # one more start per candidate from default values
-    # Base kernels also offered on all inputs with one length scale per input (ARD), an
-    # extension of CKS for multi-dimensional inputs: a smooth trend in every input is a
-    # product of D one-input SEs in CKS's grammar, out of reach at a small depth, while one
-    # SE-ARD atom is a depth-1 candidate. Off by default (CKS as published); on the default
-    # study ["RBF"] lowered TerRA-like validation RMSE from 6.0 to 4.6 but raised SCM-like
-    # from 5.7 to 6.6 (BIC on 250 rows then picks an over-structured product).
-    "ard_bases": [],
+    "data_starts": True,  # the data-driven start for each candidate
+    # screen each expansion also from data-driven values for every hyperparameter
+    # (not only the new ones); without it, from the inherited values alone
+    "data_fresh_start": True,
+    "fresh_start": False,  # (the runner's) one more start from sklearn's defaults
 }
 
-
-def _terms(expr):
-    return [t for t in expr.summands() if not is_white(t)]
+_FAMILIES_ARD = ("RBF", "Matern12", "Matern32", "Matern52")
 
 
-def _replace_base(expr, index, new):
-    counter = [-1]
+# --------------------------------------------------------------------------- grammar
+def atoms(bases, dims, ard_bases=(), n_features=None):
+    """The grammar's base kernels: each of ``bases`` on each input, plus ``ard_bases`` (ARD).
 
-    def walk(node):
-        if isinstance(node, Base):
-            counter[0] += 1
-            return new if counter[0] == index else node
-        return type(node)([walk(c) for c in node.children])
-
-    return walk(expr)
-
-
-def atoms(bases, dims, ard_bases=()):
-    """The grammar's base kernels: each of ``bases`` on each input, plus ``ard_bases`` (ARD)."""
-    return [Base(b, d) for b in bases for d in dims] + [Base(b, None, ard=True) for b in ard_bases]
-
-
-def new_summands(bases, dims, ard_bases=()):
-    """Terms ``S → S + B`` may add, each with its own amplitude."""
-    return [summand(b, d) for b in bases for d in dims] + [
-        Base("Constant") * Base(b, None, ard=True) for b in ard_bases
-    ]
-
-
-def expansions(expr, bases, dims, ard_bases=()):
-    """All grammar expansions of ``expr`` (fitted values kept, new bases unfitted)."""
-    terms, white = _terms(expr), white_of(expr)
-    grammar = atoms(bases, dims, ard_bases)
-    out = [with_white([*terms, t], white) for t in new_summands(bases, dims, ard_bases)]
-    for i, term in enumerate(terms):
-        for atom in grammar:
-            out.append(with_white([*terms[:i], term * atom, *terms[i + 1 :]], white))
-    if len(terms) > 1:
-        for atom in grammar:
-            out.append(with_white([Product([Sum(terms), atom])], white))
-    sum_of_terms = Sum(terms) if len(terms) > 1 else terms[0] if terms else None
-    if sum_of_terms is not None:
-        for i, base in enumerate(sum_of_terms.bases()):
-            if base.name == "Constant" or base.dim is None:
-                continue
-            for b in bases:
-                if b != base.name:
-                    replaced = _replace_base(sum_of_terms, i, Base(b, base.dim))
-                    out.append(with_white(replaced.summands(), white))
+    ARD atoms are left out on one input (``n_features == 1``), where they are the
+    one-input atoms again.
+    """
+    out = [Base(b, d) for b in bases for d in dims]
+    if n_features != 1:
+        out += [Base(b, None, ard=True) for b in ard_bases]
     return out
 
 
+def new_summands(bases, dims, ard_bases=(), n_features=None):
+    """Terms ``S → S + B`` may add, each with its own amplitude."""
+    return [Base("Constant") * a for a in atoms(bases, dims, ard_bases, n_features)]
+
+
+def _paths(expr, path=()):
+    """(path, node) for every node of ``expr``, root first; a path is a tuple of child indices."""
+    yield path, expr
+    if not isinstance(expr, Base):
+        for i, child in enumerate(expr.children):
+            yield from _paths(child, (*path, i))
+
+
+def _replace(expr, path, new):
+    if not path:
+        return new
+    children = list(expr.children)
+    children[path[0]] = _replace(children[path[0]], path[1:], new)
+    return type(expr)(children)
+
+
+def _distribute_amplitudes(expr):
+    """``C × (a + b)`` → ``C·a + C·b`` where a product is only constants and one sum.
+
+    Such a product adds nothing a sum of amplitude terms lacks; distributing it
+    lets the canonical form see that it was tried already.
+    """
+    if isinstance(expr, Base):
+        return expr
+    children = [_distribute_amplitudes(c) for c in expr.children]
+    if isinstance(expr, Product):
+        sums = [c for c in children if isinstance(c, Sum)]
+        others = [c for c in children if not isinstance(c, Sum)]
+        if len(sums) == 1 and all(isinstance(c, Base) and c.name == "Constant" for c in others):
+            return Sum([Product([*others, t]) if others else t for t in sums[0].children])
+    return type(expr)(children)
+
+
+def normalise(expr: KernelExpr) -> KernelExpr:
+    """Canonical form after distributing pure amplitudes over sums."""
+    return _distribute_amplitudes(expr.canonical()).canonical()
+
+
+def is_valid(expr: KernelExpr, n_features: int) -> bool:
+    """Every base kernel of ``expr`` is a valid covariance on its inputs."""
+    return all(valid_base(b.name, b.dim, n_features) for b in expr.bases())
+
+
+def is_redundant(expr: KernelExpr) -> bool:
+    """A product with two SE factors on one input (or an SE on an input of an SE-ARD factor).
+
+    The product of squared-exponential kernels on the same input is one squared
+    exponential with a shorter length scale: the same family, with one more
+    hyperparameter.
+    """
+    for _, node in _paths(expr):
+        if isinstance(node, Product):
+            se = [f for f in node.children if isinstance(f, Base) and f.name == "RBF"]
+            dims = [f.dim for f in se]
+            if len(dims) != len(set(dims)) or (None in dims and len(dims) > 1):
+                return True
+    return False
+
+
+def expansions(expr, bases, dims, ard_bases=(), n_features=None):
+    """Every one-step grammar expansion of ``expr`` (fitted values kept, new bases unfitted).
+
+    ``expr`` is a sum of terms plus a White summand; the grammar acts on every
+    subexpression of the non-noise part.
+    """
+    terms, white = [t for t in expr.summands() if not is_white(t)], white_of(expr)
+    grammar = atoms(bases, dims, ard_bases, n_features)
+    adds = new_summands(bases, dims, ard_bases, n_features)
+    if not terms:
+        return [with_white([t], white) for t in adds]
+    body = Sum(terms) if len(terms) > 1 else terms[0]
+    out = []
+    for path, node in _paths(body):
+        if isinstance(node, Base) and node.name in ("Constant", "White"):
+            continue
+        out += [_replace(body, path, Sum([node, a])) for a in adds]
+        out += [_replace(body, path, Product([node, b])) for b in grammar]
+        if isinstance(node, Base):
+            out += [
+                _replace(body, path, b)
+                for b in _alternatives(node, bases, ard_bases if n_features != 1 else (), dims)
+            ]
+    return [with_white(normalise(e).summands(), white) for e in out]
+
+
+def _alternatives(base, bases, ard_bases, dims):
+    """``B → B'``: another family on the same inputs, and between an ARD kernel and the
+    same family on one input (SE-ARD whose other length scales ran long is SE(d))."""
+    if base.ard:
+        out = [Base(b, None, ard=True) for b in ard_bases if b != base.name]
+        return out + ([Base(base.name, d) for d in dims] if base.name in bases else [])
+    out = [Base(b, base.dim) for b in bases if b != base.name]
+    return out + ([Base(base.name, None, ard=True)] if base.name in ard_bases else [])
+
+
+# --------------------------------------------------------------------------- search
 def run(data, settings, runner, random_state):
     criterion = settings["criterion"]
-    if criterion not in ("bic", "aic"):
+    if criterion not in CRITERIA:
         raise ValueError(
-            f"search method 'compositional': setting 'criterion' must be 'bic' or 'aic', "
-            f"got {criterion!r}"
+            f"search method 'compositional': setting 'criterion' must be one of "
+            f"{', '.join(CRITERIA)}, got {criterion!r}"
         )
     dims = list(range(data.n_features)) if settings["dims"] is None else list(settings["dims"])
     bad = [d for d in dims if not 0 <= int(d) < data.n_features]
@@ -118,37 +211,160 @@ def run(data, settings, runner, random_state):
             f"search method 'compositional': setting 'dims' has {bad}, "
             f"but the inputs have {data.n_features} columns"
         )
-    bases = settings["base_kernels"]
-    ard_bases = list(settings["ard_bases"])
-    seen = set()
+    for key in ("beam", "max_depth", "max_candidates"):
+        if int(settings[key]) < 1:
+            raise ValueError(f"search method 'compositional': setting {key!r} must be at least 1")
+    bases, ard_bases = settings["base_kernels"], list(settings["ard_bases"])
+    grammar = (bases, dims, ard_bases, data.n_features)
+    budget, width = int(settings["max_candidates"]), int(settings["beam"])
+    seconds = settings["max_seconds"]
+    deadline = None if seconds is None else time.monotonic() + float(seconds)
+    seen: set[str] = set()
+    state = {"spent": 0}
+    new_masks: dict[int, np.ndarray] = {}  # candidate -> theta entries new at its depth
 
-    def fresh(exprs):
-        out = []
-        for e in exprs:
-            key = e.key
-            if key not in seen:
-                seen.add(key)
-                out.append(e)
-        return out
+    def expand(parents):
+        exprs, parent_rows, residuals = [], [], []
+        for parent in parents:
+            if parent is None:
+                children = [with_white([t]) for t in new_summands(*grammar)]
+                residual = data.y - data.y.mean()
+            else:
+                children = expansions(parent.expr, *grammar)
+                residual = parent.extra["train_residuals"]
+            for child in children:
+                child = child.canonical()
+                if child.key in seen:
+                    continue
+                seen.add(child.key)
+                if not is_valid(child, data.n_features) or is_redundant(child):
+                    continue
+                exprs.append(child)
+                parent_rows.append(-1 if parent is None else int(parent.row["candidate"]))
+                residuals.append(residual)
+        room = max(0, budget - state["spent"])
+        return exprs[:room], parent_rows[:room], residuals[:room]
 
-    first = [with_white([t]) for t in new_summands(bases, dims, ard_bases)]
-    level = runner.fit(fresh(first), step=1)
-    best = best_by_criterion(level, criterion)
-    info = {"criterion": criterion, "depth_reached": 1}
-    if best.row["status"] != "ok":
+    def fit_level(parents, depth):
+        """Fit the new expansions of ``parents`` (best first); None when nothing is left."""
+        if deadline is not None and time.monotonic() > deadline:
+            return None
+        exprs, parent_rows, residuals = expand(parents)
+        if not exprs:
+            return None
+        state["spent"] += len(exprs)
+        masks = [new_parameter_mask(e, data.n_features) for e in exprs]
+        starts = None
+        if settings["data_starts"]:
+            unfitted = exprs
+            exprs = [
+                with_data_driven_values(e, data.X, r, data.y)
+                for e, r in zip(exprs, residuals, strict=True)
+            ]
+            if depth == 1:
+                # nothing to inherit, and every deeper kernel inherits from these few:
+                # also start from sklearn's defaults and from random draws
+                starts = [
+                    _first_starts(u, e, random_state) for u, e in zip(unfitted, exprs, strict=True)
+                ]
+            elif settings["data_fresh_start"]:
+                # inherited values can hold a candidate in its parent's basin (an SE
+                # that fitted everything with a short length scale, then × Periodic):
+                # also start every hyperparameter afresh from data-driven values
+                centred = data.y - data.y.mean()
+                starts = [
+                    [data_driven_theta(u.unfitted(), data.X, centred, data.y)] for u in unfitted
+                ]
+        results = runner.fit(
+            exprs,
+            step=depth,
+            restarts=0,
+            starts=starts,
+            extra=[{"parent": p, "stage": "screen"} for p in parent_rows],
+        )
+        for res, mask in zip(results, masks, strict=True):
+            new_masks[res.row["candidate"]] = mask
+        return results
+
+    def _first_starts(unfitted, filled, seed):
+        kernel = filled.to_sklearn(data.n_features)
+        draws = random_starts(
+            kernel.theta,
+            np.ones(len(kernel.theta), dtype=bool),
+            kernel.bounds,
+            int(settings["restarts"]),
+            candidate_seed(seed, filled.key, "first"),
+        )
+        return [unfitted.to_sklearn(data.n_features).theta, *draws]
+
+    def polish(results, depth):
+        """Refit the ``beam`` best of ``results`` from ``restarts`` random draws of their
+        new hyperparameters (and their own optimum): several starts where they matter."""
+        restarts = int(settings["restarts"])
+        top = ranked(results)[:width]
+        if restarts < 1 or not top:
+            return []
+        exprs, starts, parents = [], [], []
+        for res in top:
+            mask = new_masks[res.row["candidate"]]
+            kernel = res.expr.to_sklearn(data.n_features)
+            seed = candidate_seed(random_state, res.expr.key, "polish")
+            exprs.append(res.expr)
+            starts.append(random_starts(kernel.theta, mask, kernel.bounds, restarts, seed))
+            parents.append({"parent": int(res.row["candidate"]), "stage": "polish"})
+        return runner.fit(exprs, step=depth, restarts=0, starts=starts, extra=parents)
+
+    def ranked(results):
+        ok = [r for r in results if r.row["status"] == "ok"]
+        return sorted(ok, key=lambda r: (criterion_value(r.row, criterion), r.row["candidate"]))
+
+    info = {"criterion": criterion, "depth_reached": 1, "stopped": "max_depth"}
+    level = fit_level([None], 1) or []
+    level += polish(level, 1)
+    beam = _distinct(ranked(level))[:width]
+    if not beam:
         return None, None, {**info, "fallback": "every depth-1 candidate failed"}
+    best = beam[0]
     runner.log(f"[compositional] depth 1 best: {best.row['expression']}")
     for depth in range(2, int(settings["max_depth"]) + 1):
-        candidates = fresh(expansions(best.expr, bases, dims, ard_bases))
-        if not candidates:
+        level = fit_level(beam, depth)
+        if level is None:
+            out_of_time = deadline is not None and time.monotonic() > deadline
+            spent = state["spent"] >= budget
+            info["stopped"] = "budget" if spent or out_of_time else "no new expansions"
             break
-        level = runner.fit(candidates, step=depth)
-        top = best_by_criterion(level, criterion)
+        level += polish(level, depth)
         info["depth_reached"] = depth
+        top = best_by_criterion(level, criterion)
         if criterion_value(top.row, criterion) < criterion_value(best.row, criterion):
             best = top
             runner.log(f"[compositional] depth {depth} best: {best.row['expression']}")
         else:
             runner.log(f"[compositional] depth {depth}: no expansion improves {criterion}")
+            info["stopped"] = "no improvement"
             break
+        beam = _distinct(ranked(level))[:width]
+    info["n_expansions_fitted"] = state["spent"]
     return best.row["candidate"], best.expr, info
+
+
+def _distinct(results):
+    """First result of each structure (a polished refit and its screen fit are one)."""
+    out, keys = [], set()
+    for r in results:
+        if r.expr.key not in keys:
+            keys.add(r.expr.key)
+            out.append(r)
+    return out
+
+
+__all__ = [
+    "DEFAULTS",
+    "atoms",
+    "expansions",
+    "is_redundant",
+    "is_valid",
+    "new_summands",
+    "normalise",
+    "run",
+]

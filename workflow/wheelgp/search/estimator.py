@@ -10,17 +10,17 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from wheelgp.gp import FastGaussianProcessRegressor
-from wheelgp.gp.fit import subsample_rows
 
 
 class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     """Gaussian-process regressor whose kernel is chosen by a kernel-search method.
 
-    ``fit`` runs :func:`wheelgp.search.search` on the training rows (with a
-    validation set: ``X_val``/``y_val`` if given, else a seeded
-    ``validation_fraction`` of the rows), then keeps a GP with the chosen
-    kernel for prediction. Inputs are standardised with the search's scaler;
-    the target is normalised (``normalize_y=True``).
+    ``fit`` runs :func:`wheelgp.search.search` (with a validation set:
+    ``X_val``/``y_val`` if given, else a seeded ``validation_fraction`` of the
+    rows), then fits a GP with the chosen kernel on *every* row it was given
+    (training and validation rows, up to ``max_rows``): the search's subsample
+    only limits the candidate fits. Inputs are standardised with the search's
+    scaler; the target is normalised (``normalize_y=True``).
 
     Parameters
     ----------
@@ -29,12 +29,15 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     settings : dict or None
         Overrides of ``DEFAULT_SETTINGS[method]``.
     validation_fraction : float, default=0.2
-        Share of the rows held out for validation when no ``X_val`` is given.
-    refit : bool, default=False
-        False: predict with the chosen kernel's hyperparameters, conditioning on
-        the search's training rows (at most ``settings["subsample"]``).
-        True: re-optimise the hyperparameters (from the found values) on all
-        training rows — cubic in their number.
+        Share of the rows held out for the search's validation scores when no
+        ``X_val`` is given (they rejoin the rows of the final model).
+    refit : bool, default=True
+        True: re-optimise the hyperparameters by ML-II on the final model's rows,
+        starting from the values the search found. False: keep the search's values
+        (the posterior still conditions on every row).
+    max_rows : int, default=3000
+        The final model's rows: all of them up to ``max_rows`` (exact GP regression
+        is cubic in their number), else a seeded subsample of ``max_rows``.
     random_state : int, default=0
 
     Attributes
@@ -45,6 +48,8 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     trace_ : pandas.DataFrame
         One row per candidate the search tried.
     search_info_ : dict
+    n_rows_final_ : int
+        Rows the final GP conditions on.
     gpr_ : FastGaussianProcessRegressor
     """
 
@@ -53,13 +58,15 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         method="greedy_bic",
         settings=None,
         validation_fraction=0.2,
-        refit=False,
+        refit=True,
+        max_rows=3000,
         random_state=0,
     ):
         self.method = method
         self.settings = settings
         self.validation_fraction = validation_fraction
         self.refit = refit
+        self.max_rows = max_rows
         self.random_state = random_state
 
     def fit(self, X, y, X_val=None, y_val=None):
@@ -74,8 +81,12 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
                 raise ValueError(f"n_samples={len(X)}: validation_fraction leaves no training rows")
             val, train = np.sort(order[:n_val]), np.sort(order[n_val:])
             X_tr, y_tr, X_val, y_val = X[train], y[train], X[val], y[val]
+            X_all, y_all = X, y
         else:
+            X_val = validate_data(self, X_val, reset=False)
+            y_val = np.asarray(y_val, dtype=float).ravel()
             X_tr, y_tr = X, y
+            X_all, y_all = np.vstack([X, X_val]), np.concatenate([y, y_val])
         result = search(self.method, X_tr, y_tr, X_val, y_val, self.settings, self.random_state)
         if result.kernel is None:
             raise RuntimeError(
@@ -84,13 +95,12 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.expression_ = result.kernel
         self.trace_ = result.trace
         self.search_info_ = result.info
-        rows = np.arange(len(X_tr))
-        if not self.refit:
-            # the search's own subsample: the same function, size and seed
-            rows = subsample_rows(
-                len(X_tr), result.info["n_train_used"], result.info["subsample_seed"]
-            )
-        Xs = standardise_inputs(X_tr[rows], result.info)
+        rows = np.arange(len(X_all))
+        if len(rows) > int(self.max_rows):
+            rng = np.random.default_rng(self.random_state)
+            rows = np.sort(rng.choice(len(rows), size=int(self.max_rows), replace=False))
+        self.n_rows_final_ = len(rows)
+        Xs = standardise_inputs(X_all[rows], result.info)
         alpha = result.info["chosen_alpha"]
         self.gpr_ = FastGaussianProcessRegressor(
             result.kernel.to_sklearn(),
@@ -100,7 +110,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
-            self.gpr_.fit(Xs, y_tr[rows])
+            self.gpr_.fit(Xs, y_all[rows])
         self.kernel_ = self.gpr_.kernel_
         return self
 

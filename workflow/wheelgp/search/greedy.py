@@ -53,7 +53,7 @@ def _terms(expr):
 
 
 def run_backward(data, settings, runner, random_state, criterion):
-    start = with_white([summand(b) for b in settings["base_kernels"]])
+    start = with_white([summand(b, None, data.n_features) for b in settings["base_kernels"]])
     (current,) = runner.fit([start], step=0, restarts=settings["start_restarts"])
 
     def removals(expr):
@@ -74,7 +74,8 @@ def run_forward(data, settings, runner, random_state, criterion):
     def additions(expr):
         terms, noise = _terms(expr), white_of(expr)
         have = {t.key for t in terms}
-        new = [summand(b) for b in settings["base_kernels"] if summand(b).key not in have]
+        new = [summand(b, None, data.n_features) for b in settings["base_kernels"]]
+        new = [a for a in new if a.key not in have]
         return [(with_white([*terms, a], noise), str(a)) for a in new]
 
     return _rounds(runner, settings, criterion, current, additions, "added", "addition")

@@ -58,7 +58,7 @@ def halving_criterion(full_residuals, half_rmse, confidence=0.8, n_bootstrap=100
 
 
 def run(data, settings, runner, random_state):
-    candidates = [with_white([summand(b)]) for b in settings["base_kernels"]]
+    candidates = [with_white([summand(b, None, data.n_features)]) for b in settings["base_kernels"]]
     rng = np.random.default_rng([random_state, 1])
     half = np.sort(rng.choice(data.n, size=data.n // 2, replace=False))
     boot = rng.integers(0, len(data.y_val), (int(settings["n_bootstrap"]), len(data.y_val)))

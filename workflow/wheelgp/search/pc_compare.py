@@ -112,7 +112,8 @@ def run(data, settings, runner, random_state):
         runner.log(f"[pc_compare] PC{j + 1} ({100 * ratio[j]:.1f} % var): best {best}")
         winners.append(best)
     distinct = list(dict.fromkeys(winners))
-    expr = with_white([summand(b) for b in distinct if b != "White"]).canonical()
+    expr = with_white([summand(b, None, data.n_features) for b in distinct if b != "White"])
+    expr = expr.canonical()
     (res,) = runner.fit([expr], step=1)
     info = {
         "criterion": f"kernel-function RMSE per PC ({settings['comparison']})",

@@ -36,6 +36,7 @@ TRACE_COLUMNS = [
     "bic",
     "aic",
     "val_rmse",
+    "val_nlpd",
     "n_train",
     "alpha",
     "status",
@@ -98,13 +99,15 @@ class CandidateRunner:
         extra: list[dict] | None = None,
         record: bool = True,
         optimize: bool = True,
+        starts: list | None = None,
     ) -> list[FitResult]:
         """Fit ``exprs`` (on the search data, or on ``X, y`` if given) and trace them.
 
         ``salt`` varies the restart seeds (a second fit of the same expression on
         other rows); ``extra`` adds method-specific columns to each row;
         ``record=False`` returns the fits without tracing them (the method then
-        calls :meth:`record` with rows it builds itself).
+        calls :meth:`record` with rows it builds itself); ``starts`` (one list of
+        theta vectors per expression, in its canonical order) adds optimiser starts.
         """
         fresh_start = bool(self.settings.get("fresh_start", False))
         d = self.data
@@ -112,8 +115,9 @@ class CandidateRunner:
         y = d.y if y is None else y
         restarts = self.settings["restarts"] if restarts is None else restarts
         exprs = [e.canonical() for e in exprs]
+        starts = [()] * len(exprs) if starts is None else starts
         tasks = []
-        for expr in exprs:
+        for expr, own_starts in zip(exprs, starts, strict=True):
             kwargs = dict(
                 restarts=int(restarts),
                 seed=candidate_seed(self.random_state, expr.key, salt),
@@ -122,6 +126,7 @@ class CandidateRunner:
                 blas_threads=int(self.settings["blas_threads"]),
                 optimize=optimize,
                 fresh_start=fresh_start,
+                starts=list(own_starts),
             )
             tasks.append((expr, (X, y, d.X_val, d.y_val), kwargs))
         if self._parallel is not None and len(tasks) > 1:

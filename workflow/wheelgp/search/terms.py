@@ -4,19 +4,39 @@ from __future__ import annotations
 
 import itertools
 
-from wheelgp.kernels import BASE_KERNELS, Base, KernelExpr, Sum
+from wheelgp.kernels import BASE_KERNELS, Base, KernelExpr, Product, Sum
 
 #: Base kernels the methods combine (White is the noise term every model keeps).
 SEARCH_BASES = tuple(b for b in BASE_KERNELS if b != "White")
 
 
-def summand(name: str, dim: int | None = None) -> KernelExpr:
-    """A search term with its own amplitude: ``Constant × B`` (``Constant`` alone stays)."""
+def summand(name: str, dim: int | None = None, n_features: int | None = None) -> KernelExpr:
+    """A search term with its own amplitude: ``Constant × B`` (``Constant`` alone stays).
+
+    ``Periodic`` on all of ``n_features`` ≥ 2 inputs becomes the product of one-input
+    periodic factors, ``Constant × Periodic(d0) × … × Periodic(d{D-1})``: sklearn's
+    ``ExpSineSquared`` on several inputs uses the Euclidean distance and is not
+    positive semi-definite (see :func:`valid_base`).
+    """
     if name == "Constant":
         return Base("Constant")
     if name == "White":
         return Base("White")
+    if not valid_base(name, dim, n_features):
+        return Product([Base("Constant"), *(Base(name, d) for d in range(int(n_features)))])
     return Base("Constant") * Base(name, dim)
+
+
+def valid_base(name: str, dim: int | None, n_features: int | None) -> bool:
+    """Whether base kernel ``name`` on ``dim`` (None: all inputs) is a valid covariance.
+
+    Every base kernel is positive semi-definite on one input; on several inputs all
+    are except ``Periodic``: ``exp(-2 sin²(π‖x − x'‖/p)/ℓ²)`` of the Euclidean distance
+    has negative eigenvalues (−1.3 to −19 on 300 standardised points of 2 to 7
+    inputs), so a search may use it only on one input or as a product of one-input
+    factors.
+    """
+    return not (name == "Periodic" and dim is None and n_features is not None and n_features > 1)
 
 
 def is_white(term: KernelExpr) -> bool:
