@@ -52,7 +52,11 @@ search:
     forward_bic: {}
     greedy_aic: {}
     subset_bic: {}
-    compositional: {}
+    compositional:           # a cost budget for this study's 2-core time limit (about
+      settings:              # 30 s per dataset; the library default is 300 candidates)
+        max_candidates: 150
+        restarts: 1
+        data_fresh_start: false
 
 evaluate:
   seed: 0
