@@ -13,6 +13,7 @@ from wheelgp.evaluate.inputs import (
     thesis_columns,
     time_series_runs,
 )
+from wheelgp.evaluate.peers import evaluate_peers
 
 
 def predictions(errors, runs=6, rows=10, std=1.0):
@@ -121,10 +122,16 @@ def test_compare_inputs_fits_both_input_sets_on_the_same_test_rows():
         return frame
 
     settings = {"train_subsample": 50, "peers": {"hgb_max_iter": 10}}
+    train, validation, test = split(5), split(2), split(2)
     with threadpool_limits(1):  # the trees' OpenMP threads crawl on a busy machine
-        out = compare_inputs(
-            split(5), split(2), split(2), ["a", "slip"], ["a"], "force_x", settings
+        out = compare_inputs(train, validation, test, ["a", "slip"], ["a"], "force_x", settings)
+        *_, peers = evaluate_peers(
+            train, validation, test, ["a"], "force_x", settings, return_predictions=True
         )
+    for model in ("hgb", "se_ard"):  # the same models as the evaluation's peers
+        thesis = out[(out["inputs"] == "thesis") & (out["model"] == model)]
+        np.testing.assert_allclose(thesis["mean"], peers[model][0])
+        np.testing.assert_allclose(thesis["std"], peers[model][1])
     assert set(out.groupby(["inputs", "model"]).groups) == {
         (i, m) for i in ("derived", "thesis") for m in ("basic", "se_ard", "hgb")
     }

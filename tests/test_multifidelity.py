@@ -21,7 +21,12 @@ from wheelgp.multifidelity.pairing import (
     nested_run_subsets,
     resolve_sizes,
 )
-from wheelgp.multifidelity.study import Fidelity, choose_kernel_method, multifidelity_curve
+from wheelgp.multifidelity.study import (
+    Fidelity,
+    choose_kernel_method,
+    multifidelity_curve,
+    per_run_scores,
+)
 
 KERNEL = parse_kernel("Constant * RBF(ard) + White")
 
@@ -225,6 +230,20 @@ def test_rmse_is_mean_over_seeds_of_per_seed_rmse():
     per_run = per_run_table({"single_gp": [[10.0, 10.0], [40.0, 40.0]]})
     rmse = curve_table(per_run, "single_gp", 100)["rmse"].iloc[0]
     assert rmse == pytest.approx((1.0 + 2.0) / 2)  # sqrt(20/20) and sqrt(80/20)
+
+
+def test_a_failed_fit_scores_nan_not_a_perfect_zero_error():
+    nan = np.full(3, np.nan)
+    frame = per_run_scores(np.array(["r1", "r0", "r1"]), np.ones(3), nan, nan)
+    assert frame["run_id"].tolist() == ["r0", "r1"] and frame["n_rows"].tolist() == [1, 2]
+    assert frame[["sse", "nlpd_sum", "inside95"]].isna().all().all()
+
+
+def test_identical_rows_in_every_run_give_the_rows_own_score_in_every_resample():
+    # every run has the same sse per row: whichever runs are drawn, RMSE is the same
+    table = curve_table(per_run_table({"single_gp": [[4.0, 4.0, 4.0, 4.0]]}), "single_gp", 200)
+    row = table.iloc[0]
+    assert row["rmse_low"] == pytest.approx(row["rmse"]) == pytest.approx(row["rmse_high"])
 
 
 def test_uniformly_better_model_beats_the_reference():

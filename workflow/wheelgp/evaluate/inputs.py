@@ -6,8 +6,11 @@ without the derived columns), on the same training subsample, and scores both
 on the test runs:
 
 * ``basic``: ``C * RBF + White`` (one length scale);
-* ``se_ard``: ``C * RBF(ARD) + White``, the plain GP a user tries first;
-* ``hgb``: gradient-boosted trees on every training row (the peer's settings);
+* ``se_ard`` and ``hgb``: the evaluation's peers of those names, fitted by
+  :mod:`wheelgp.evaluate.peers` (the SE-ARD GP with its restarts on the GP
+  subsample; the trees on every training row, their grid point chosen and
+  early-stopped on the peers' validation rows), so both tables mean the same
+  models by those names;
 * ``best_search``: on the derived inputs only, the searched kernel whose final
   model had the lowest *validation* RMSE, refitted with its chosen options
   (the thesis inputs' searches are not run: that would double the study).
@@ -26,6 +29,7 @@ import numpy as np
 import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
+from wheelgp.evaluate.intervals import N_RESAMPLES, bootstrap_from_predictions
 from wheelgp.evaluate.metrics import regression_metrics
 from wheelgp.evaluate.models import (
     PROTOCOL,
@@ -36,14 +40,14 @@ from wheelgp.evaluate.models import (
     predict_gp,
     subsample_rows,
 )
-from wheelgp.evaluate.peers import fit_peer, predict_peer
+from wheelgp.evaluate.peers import fit_peer, fit_se_ard, predict_peer
 from wheelgp.evaluate.settings import resolve_settings
 
 #: The models of the comparison, in table order.
 COMPARED_MODELS = ("basic", "best_search", "se_ard", "hgb")
 INPUT_SETS = ("derived", "thesis")
-#: Bootstrap resamples of the test runs.
-N_RESAMPLES = 1000
+#: Metrics of the paired (derived - thesis) differences.
+DIFFERENCES = ("rmse", "nlpd")
 
 
 def thesis_columns(features: Sequence[str], derived: Sequence[str]) -> list[str]:
@@ -105,12 +109,11 @@ def compare_inputs(
         X_all, y_all = design_matrix(train, columns, target, "train")
         rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
         X_val, y_val = design_matrix(validation, columns, target, "validation")
+        # the peers' validation rows (as wheelgp.evaluate.peers.evaluate_peers)
+        val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
+        X_val, y_val = X_val[val_rows], y_val[val_rows]
         X_test, y_test = design_matrix(test, columns, target, "test")
-        d = len(columns)
-        gps = {
-            "basic": (basic_kernel(d), PROTOCOL),
-            "se_ard": (basic_kernel(d, ard=True), PROTOCOL),
-        }
+        gps = {"basic": (basic_kernel(len(columns)), PROTOCOL)}
         if inputs == "derived" and best_kernel is not None:
             gps["best_search"] = (best_kernel, FitConfig(**(best_config or {})))
         predictions = {}
@@ -118,8 +121,14 @@ def compare_inputs(
             model = fit_gp(kernel, X_all[rows], y_all[rows], config, random_state)
             if model.ok:
                 predictions[name] = predict_gp(model, X_test, settings["predict_chunk"])
-        peer = fit_peer("hgb", X_all, y_all, X_val, y_val, settings, random_state)
-        predictions["hgb"] = predict_peer(peer, X_test)
+        # SE-ARD and HGB exactly as the evaluation's peers of the same names
+        peers = {
+            "se_ard": fit_se_ard(X_all[rows], y_all[rows], X_val, y_val, settings, random_state),
+            "hgb": fit_peer("hgb", X_all, y_all, X_val, y_val, settings, random_state),
+        }
+        for name, peer in peers.items():
+            if peer.ok:
+                predictions[name] = predict_peer(peer, X_test, settings["predict_chunk"])
         for name, (mean, std) in predictions.items():
             parts.append(
                 pd.DataFrame(
@@ -150,41 +159,15 @@ def paired_difference(
     """(a - b) of RMSE and NLPD with a 95 % by-run bootstrap interval.
 
     ``a`` and ``b`` are predictions of the same test rows (``run_id, step, y,
-    mean, std``). Whole runs are resampled with replacement, and both models
-    are scored on the same resampled runs (from per-run sums: a resample is a
-    vector of run counts).
+    mean, std``), scored on the same resampled runs by
+    :func:`wheelgp.evaluate.intervals.bootstrap_from_predictions`. Returns
+    ``{metric: (value, low, high)}``; the interval is NaN with one test run.
     """
-    a = a.sort_values([RUN_ID, STEP]).reset_index(drop=True)
-    b = b.sort_values([RUN_ID, STEP]).reset_index(drop=True)
-    if not a[[RUN_ID, STEP]].equals(b[[RUN_ID, STEP]]):
-        raise ValueError("paired difference: the two models predict different rows")
-    runs, run_of_row = np.unique(a[RUN_ID].to_numpy(), return_inverse=True)
-    rng = np.random.default_rng(seed)
-    draws = rng.integers(0, len(runs), size=(n_resamples, len(runs)))
-    weights = np.stack([np.bincount(d, minlength=len(runs)) for d in draws]).astype(float)
-    every = np.ones((1, len(runs)))
-    rows = np.bincount(run_of_row, minlength=len(runs)).astype(float)
-
-    def per_run(frame):
-        y, mean, std = (frame[c].to_numpy(dtype=float) for c in ("y", "mean", "std"))
-        squared = np.bincount(run_of_row, (y - mean) ** 2, len(runs))
-        density = 0.5 * np.log(2 * np.pi * std**2) + 0.5 * (y - mean) ** 2 / std**2
-        return squared, np.bincount(run_of_row, density, len(runs))
-
-    (sq_a, nl_a), (sq_b, nl_b) = per_run(a), per_run(b)
-    out = {}
-    for metric, (sa, sb) in (("rmse", (sq_a, sq_b)), ("nlpd", (nl_a, nl_b))):
-
-        def score(w, sa=sa, sb=sb, metric=metric):
-            n = w @ rows
-            if metric == "rmse":
-                return np.sqrt(w @ sa / n) - np.sqrt(w @ sb / n)
-            return (w @ sa - w @ sb) / n
-
-        value = float(score(every)[0])
-        low, high = np.percentile(score(weights), [2.5, 97.5])
-        out[metric] = (value, float(low), float(high))
-    return out
+    columns = [RUN_ID, STEP, "y", "mean", "std"]
+    both = pd.concat([a[columns].assign(model="a"), b[columns].assign(model="b")])
+    diff = bootstrap_from_predictions(both, n_resamples, seed).difference("a", "b")
+    diff = diff.set_index("metric")
+    return {m: tuple(float(diff.loc[m, k]) for k in ("value", "low", "high")) for m in DIFFERENCES}
 
 
 def inputs_table(predictions: pd.DataFrame, seed: int = 0) -> pd.DataFrame:

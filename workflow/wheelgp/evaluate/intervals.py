@@ -64,7 +64,8 @@ def coverage_name(level: float) -> str:
     return f"coverage{100 * level:g}"
 
 
-def _statistic_names(levels: Sequence[float]) -> list[str]:
+def statistic_names(levels: Sequence[float] = COVERAGE_LEVELS) -> list[str]:
+    """The columns of :func:`run_sums` (and of what :func:`metrics_from_sums` reads), in order."""
     return ["n", "sse", "sae", "sum_y", "sum_y2", "sum_nll", *map(coverage_name, levels)]
 
 
@@ -147,6 +148,36 @@ def bootstrap_weights(n_runs: int, n_resamples: int = N_RESAMPLES, seed: int = 0
     return rng.multinomial(n_runs, np.full(n_runs, 1.0 / n_runs), size=n_resamples)
 
 
+def resampled_metrics(
+    weights: np.ndarray, sums: np.ndarray, levels: Sequence[float] = COVERAGE_LEVELS
+) -> dict:
+    """Every metric in every resample: ``metrics_from_sums(weights @ sums)``.
+
+    ``weights`` is ``(B, runs)`` (:func:`bootstrap_weights`); ``sums`` is
+    ``(runs, S)`` (:func:`run_sums`) or a stack ``(..., runs, S)`` of several
+    score columns on the same runs (one block per seed, say), all resampled on
+    the same weights. Each metric comes back with shape ``(..., B)``.
+    """
+    return metrics_from_sums(weights @ sums, levels)
+
+
+def percentile_interval(
+    samples: np.ndarray, n_runs: int, level: float = INTERVAL_LEVEL
+) -> tuple[float, float]:
+    """Percentile interval of bootstrap ``samples`` of ``n_runs`` resampled runs.
+
+    NaN when any sample is NaN (a failed fit) or with fewer than
+    :data:`MIN_RUNS` runs (every resample is the same run: a zero-width
+    interval would claim a certainty the data do not give).
+    """
+    samples = np.asarray(samples, dtype=float)
+    if n_runs < MIN_RUNS or np.any(np.isnan(samples)):
+        return float("nan"), float("nan")
+    tail = (1.0 - level) / 2.0
+    low, high = np.quantile(samples, [tail, 1.0 - tail])
+    return float(low), float(high)
+
+
 class RunBootstrap:
     """By-run bootstrap of several models' predictions of the same test rows.
 
@@ -205,15 +236,11 @@ class RunBootstrap:
         self.run_sums[name] = sums
         point = metrics_from_sums(sums.sum(axis=0), self.coverage_levels)
         self.points[name] = {k: float(v) for k, v in point.items()}
-        self.samples[name] = metrics_from_sums(self.weights @ sums, self.coverage_levels)
+        self.samples[name] = resampled_metrics(self.weights, sums, self.coverage_levels)
         return self
 
     def _bounds(self, samples: np.ndarray) -> tuple[float, float]:
-        if self.n_runs < MIN_RUNS or np.any(np.isnan(samples)):
-            return float("nan"), float("nan")
-        tail = (1.0 - self.level) / 2.0
-        low, high = np.quantile(samples, [tail, 1.0 - tail])
-        return float(low), float(high)
+        return percentile_interval(samples, self.n_runs, self.level)
 
     def intervals(self, name: str) -> pd.DataFrame:
         """``metric, value, low, high`` of one model (``value``: on all test rows)."""

@@ -8,12 +8,24 @@ high-fidelity training runs) of the per-seed test RMSE / NLPD; the interval
 is the percentile interval of that mean over resamples. The interval
 therefore covers the test-run sampling; the spread over subset draws is
 reported beside it (``rmse_seed_sd``).
+
+The run weights, per-run statistics and percentile intervals are those of
+:mod:`wheelgp.evaluate.intervals` (the seeds are stacked score columns on
+the same weights); only the mean over seeds is this module's own.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+
+from wheelgp.evaluate.intervals import (
+    bootstrap_weights,
+    metrics_from_sums,
+    percentile_interval,
+    resampled_metrics,
+    statistic_names,
+)
 
 #: Columns of the per-run table the curve is scored from.
 PER_RUN_COLUMNS = (
@@ -29,40 +41,26 @@ PER_RUN_COLUMNS = (
 )
 
 
-def run_weights(n_runs: int, n_bootstrap: int, seed: int) -> np.ndarray:
-    """``(n_bootstrap, n_runs)`` counts of each test run in each resample."""
-    rng = np.random.default_rng(seed)
-    draws = rng.integers(0, n_runs, size=(n_bootstrap, n_runs))
-    weights = np.zeros((n_bootstrap, n_runs))
-    np.add.at(weights, (np.arange(n_bootstrap)[:, None], draws), 1.0)
-    return weights
+#: The per-run table's columns for the statistics of
+#: :func:`wheelgp.evaluate.intervals.run_sums` (95 % coverage only).
+SUM_COLUMNS = {"n": "n_rows", "sse": "sse", "sum_nll": "nlpd_sum", "coverage95": "inside95"}
+_LEVELS = (0.95,)
 
 
-def _matrices(per_run: pd.DataFrame, runs: list, seeds: list):
-    """``sse, nlpd, inside`` as (seeds, runs) arrays and ``rows`` per run."""
+def _run_sums(per_run: pd.DataFrame, runs: list, seeds: list) -> np.ndarray:
+    """The library's per-run sums of one curve point, shape ``(seeds, runs, S)``.
+
+    The per-run table keeps no absolute errors nor target sums, so those
+    statistics (and MAE and R^2 from them) are NaN; RMSE, NLPD and coverage
+    are complete.
+    """
     table = per_run.set_index(["seed", "run_id"])
-    index = pd.MultiIndex.from_product([seeds, runs], names=["seed", "run_id"])
-    table = table.reindex(index)
-    shape = (len(seeds), len(runs))
-    sse = table["sse"].to_numpy(float).reshape(shape)
-    nlpd = table["nlpd_sum"].to_numpy(float).reshape(shape)
-    inside = table["inside95"].to_numpy(float).reshape(shape)
-    rows = table["n_rows"].to_numpy(float).reshape(shape)[0]
-    return sse, nlpd, inside, rows
-
-
-def _scores(sse, nlpd, rows, weights):
-    """Mean-over-seeds RMSE and NLPD for every weight vector (rows of ``weights``)."""
-    n = weights @ rows  # (B,)
-    rmse = np.sqrt((weights @ sse.T) / n[:, None]).mean(axis=1)
-    mean_nlpd = ((weights @ nlpd.T) / n[:, None]).mean(axis=1)
-    return rmse, mean_nlpd
-
-
-def _interval(values: np.ndarray, level: float) -> tuple[float, float]:
-    tail = 50.0 * (1.0 - level)
-    low, high = np.nanpercentile(values, [tail, 100.0 - tail])
-    return float(low), float(high)
+    table = table.reindex(pd.MultiIndex.from_product([seeds, runs], names=["seed", "run_id"]))
+    names = statistic_names(_LEVELS)
+    sums = np.full((len(seeds), len(runs), len(names)), np.nan)
+    for name, column in SUM_COLUMNS.items():
+        sums[..., names.index(name)] = table[column].to_numpy(float).reshape(len(seeds), -1)
+    return sums
 
 
 def curve_table(
@@ -94,21 +92,23 @@ def curve_table(
     """
     runs = sorted(per_run["run_id"].unique())
     seeds = sorted(per_run["seed"].unique())
-    weights = run_weights(len(runs), n_bootstrap, seed)
-    full = np.ones((1, len(runs)))
+    weights = bootstrap_weights(len(runs), n_bootstrap, seed)
+
+    def interval(samples):
+        return percentile_interval(samples, len(runs), level)
+
     scores = {}
     for (model, size), group in per_run.groupby(["model", "n_high_runs"], sort=True):
-        sse, nlpd, inside, rows = _matrices(group, runs, seeds)
-        point_rmse, point_nlpd = _scores(sse, nlpd, rows, full)
-        boot_rmse, boot_nlpd = _scores(sse, nlpd, rows, weights)
-        per_seed_rmse = np.sqrt(sse.sum(axis=1) / rows.sum())
+        sums = _run_sums(group, runs, seeds)
+        per_seed = metrics_from_sums(sums.sum(axis=1), _LEVELS)  # (seeds,)
+        boot = resampled_metrics(weights, sums, _LEVELS)  # (seeds, B): same weights per seed
         scores[model, int(size)] = {
-            "rmse": float(point_rmse[0]),
-            "nlpd": float(point_nlpd[0]),
-            "coverage95": float(np.mean(inside.sum(axis=1) / rows.sum())),
-            "boot_rmse": boot_rmse,
-            "boot_nlpd": boot_nlpd,
-            "rmse_seed_sd": float(np.std(per_seed_rmse)) if len(seeds) > 1 else 0.0,
+            "rmse": float(per_seed["rmse"].mean()),
+            "nlpd": float(per_seed["nlpd"].mean()),
+            "coverage95": float(per_seed["coverage95"].mean()),
+            "boot_rmse": boot["rmse"].mean(axis=0),
+            "boot_nlpd": boot["nlpd"].mean(axis=0),
+            "rmse_seed_sd": float(np.std(per_seed["rmse"])) if len(seeds) > 1 else 0.0,
             "status": ",".join(sorted(set(group["status"]))),
         }
     out = []
@@ -122,9 +122,9 @@ def curve_table(
             "status": s["status"],
             "rmse": s["rmse"],
         }
-        row["rmse_low"], row["rmse_high"] = _interval(s["boot_rmse"], level)
+        row["rmse_low"], row["rmse_high"] = interval(s["boot_rmse"])
         row["nlpd"] = s["nlpd"]
-        row["nlpd_low"], row["nlpd_high"] = _interval(s["boot_nlpd"], level)
+        row["nlpd_low"], row["nlpd_high"] = interval(s["boot_nlpd"])
         row["coverage95"] = s["coverage95"]
         row["rmse_seed_sd"] = s["rmse_seed_sd"]
         if ref is None:
@@ -132,22 +132,17 @@ def curve_table(
                 row[key] = row[f"{key}_low"] = row[f"{key}_high"] = float("nan")
         else:
             row["rmse_ratio"] = s["rmse"] / ref["rmse"]
-            row["rmse_ratio_low"], row["rmse_ratio_high"] = _interval(
-                s["boot_rmse"] / ref["boot_rmse"], level
+            row["rmse_ratio_low"], row["rmse_ratio_high"] = interval(
+                s["boot_rmse"] / ref["boot_rmse"]
             )
             row["rmse_diff"] = s["rmse"] - ref["rmse"]
-            row["rmse_diff_low"], row["rmse_diff_high"] = _interval(
-                s["boot_rmse"] - ref["boot_rmse"], level
+            row["rmse_diff_low"], row["rmse_diff_high"] = interval(
+                s["boot_rmse"] - ref["boot_rmse"]
             )
             row["nlpd_diff"] = s["nlpd"] - ref["nlpd"]
-            row["nlpd_diff_low"], row["nlpd_diff_high"] = _interval(
-                s["boot_nlpd"] - ref["boot_nlpd"], level
+            row["nlpd_diff_low"], row["nlpd_diff_high"] = interval(
+                s["boot_nlpd"] - ref["boot_nlpd"]
             )
-        if len(runs) < 2:
-            # one test run: every resample is that run, a zero-width interval that
-            # would claim certainty it does not have
-            for key in [k for k in row if k.endswith(("_low", "_high"))]:
-                row[key] = float("nan")
         row["beats_reference"] = bool(model != reference and row["rmse_diff_high"] < 0)
         out.append(row)
     return pd.DataFrame(out)

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.stats import norm
 
 from wheelgp.contract import RUN_ID
+from wheelgp.evaluate.intervals import run_index, run_sums, statistic_names
 from wheelgp.evaluate.metrics import INTERVAL_PROBABILITY
 from wheelgp.evaluate.models import (
     PROTOCOL,
@@ -42,7 +42,7 @@ from wheelgp.evaluate.models import (
     subsample_rows,
 )
 from wheelgp.evaluate.peers import predict_peer
-from wheelgp.multifidelity.intervals import PER_RUN_COLUMNS
+from wheelgp.multifidelity.intervals import PER_RUN_COLUMNS, SUM_COLUMNS
 from wheelgp.multifidelity.models import AR1, NARGP, LowFidelityGP, as_expr, augment
 from wheelgp.multifidelity.pairing import (
     PairingError,
@@ -91,18 +91,19 @@ class Fidelity:
 def per_run_scores(
     run_ids: np.ndarray, y: np.ndarray, mean: np.ndarray, std: np.ndarray
 ) -> pd.DataFrame:
-    """Per test run: rows, sum of squared errors, sum of NLPD terms, rows in the 95 % interval."""
-    z = norm.ppf(0.5 + INTERVAL_PROBABILITY / 2.0)
-    frame = pd.DataFrame(
-        {
-            RUN_ID: run_ids,
-            "n_rows": 1,
-            "sse": (y - mean) ** 2,
-            "nlpd_sum": 0.5 * np.log(2.0 * np.pi * std**2) + 0.5 * (y - mean) ** 2 / std**2,
-            "inside95": (np.abs(y - mean) <= z * std).astype(float),
-        }
-    )
-    return frame.groupby(RUN_ID, sort=True).sum().reset_index()
+    """Per test run: rows, sum of squared errors, sum of NLPD terms, rows in the 95 % interval.
+
+    The sums are :func:`wheelgp.evaluate.intervals.run_sums`'; NaN predictions
+    (a failed fit) give NaN sums.
+    """
+    runs, index = run_index(run_ids)
+    sums = run_sums(y, mean, std, index, len(runs), (INTERVAL_PROBABILITY,))
+    names = statistic_names((INTERVAL_PROBABILITY,))
+    frame = pd.DataFrame({RUN_ID: runs})
+    for name, column in SUM_COLUMNS.items():
+        frame[column] = sums[:, names.index(name)]
+    frame["n_rows"] = frame["n_rows"].astype(int)
+    return frame
 
 
 def _low_features_of(high_table: pd.DataFrame, low: Fidelity, high: Fidelity, split: str):
