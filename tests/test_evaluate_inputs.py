@@ -105,7 +105,7 @@ def test_time_series_runs_span_calm_to_wild():
     assert time_series_runs(frame) == ["run_0", "run_4", "run_3"]
 
 
-def test_compare_inputs_fits_both_input_sets_on_the_same_test_rows():
+def splits():
     rng = np.random.default_rng(4)
 
     def split(runs):
@@ -121,12 +121,19 @@ def test_compare_inputs_fits_both_input_sets_on_the_same_test_rows():
         frame["force_x"] = frame["a"] + 3 * np.tanh(3 * frame["slip"])
         return frame
 
-    settings = {"train_subsample": 50, "peers": {"hgb_max_iter": 10}}
-    train, validation, test = split(5), split(2), split(2)
+    return split(5), split(2), split(2)
+
+
+SMALL = {"train_subsample": 50, "peers": {"hgb_max_iter": 10}}
+
+
+def test_compare_inputs_fits_both_input_sets_on_the_same_test_rows():
+
+    train, validation, test = splits()
     with threadpool_limits(1):  # the trees' OpenMP threads crawl on a busy machine
-        out = compare_inputs(train, validation, test, ["a", "slip"], ["a"], "force_x", settings)
+        out = compare_inputs(train, validation, test, ["a", "slip"], ["a"], "force_x", SMALL)
         *_, peers = evaluate_peers(
-            train, validation, test, ["a"], "force_x", settings, return_predictions=True
+            train, validation, test, ["a"], "force_x", SMALL, return_predictions=True
         )
     for model in ("hgb", "se_ard"):  # the same models as the evaluation's peers
         thesis = out[(out["inputs"] == "thesis") & (out["model"] == model)]
@@ -137,3 +144,29 @@ def test_compare_inputs_fits_both_input_sets_on_the_same_test_rows():
     }
     table = inputs_table(out).set_index(["model", "inputs"])
     assert table.loc[("se_ard", "derived"), "r2"] > 0.9 > table.loc[("se_ard", "thesis"), "r2"]
+
+
+def test_compare_inputs_takes_the_derived_peers_from_the_evaluations_predictions():
+    train, validation, test = splits()
+    peers = pd.concat(
+        [
+            test[["run_id", "step"]].assign(model=m, mean=float(i), std=1.0 + i)
+            for i, m in enumerate(("hgb", "se_ard", "linear"))
+        ]
+    ).iloc[::-1]  # another row order than the test split's
+    with threadpool_limits(1):
+        out = compare_inputs(
+            train,
+            validation,
+            test,
+            ["a", "slip"],
+            ["a"],
+            "force_x",
+            SMALL,
+            peer_predictions=peers,
+        )
+    derived = out[out["inputs"] == "derived"].set_index("model")
+    assert derived.loc["hgb", "mean"].tolist() == [0.0] * len(test)
+    assert derived.loc["se_ard", "std"].tolist() == [2.0] * len(test)
+    assert derived.loc["hgb", "run_id"].tolist() == test["run_id"].tolist()
+    assert "linear" not in derived.index

@@ -100,6 +100,7 @@ rule compare_inputs:
         derived="results/{dataset}/derive/columns.csv",
         kernels=per_method(repeat_path("search/{method}/kernel.json")),
         fitted=per_method(repeat_path("evaluate/{method}/fitted.json")),
+        peers=repeat_path("peers/predictions.parquet"),
     output:
         predictions=repeat_path("inputs/predictions.parquet"),
         metrics=repeat_path("inputs/metrics.parquet"),

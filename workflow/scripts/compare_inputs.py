@@ -5,6 +5,7 @@ Expects (rule with wildcards ``dataset``, ``repeat``):
     input.features   JSON {"features": [...], "target": ...} (with the derived inputs)
     input.derived    the derive stage's columns.csv (which columns are derived)
     input.kernels, input.fitted   every method's kernel.json and evaluate fitted.json
+    input.peers      the peers' test predictions (their SE-ARD and HGB on the derived inputs)
     params.methods, params.settings, params.seed
     output.predictions   Parquet: inputs, model, run_id, step, y, mean, std
     output.metrics       Parquet: the side-by-side metrics with paired intervals
@@ -51,6 +52,7 @@ predictions = compare_inputs(
     best_kernel=read_json(kernels[best]) if best else None,
     best_config=fitted[best]["chosen"] if best else None,
     random_state=snakemake.params.seed,
+    peer_predictions=pd.read_parquet(snakemake.input.peers),
 )
 table = inputs_table(predictions, seed=snakemake.params.seed)
 table.insert(0, "dataset", snakemake.wildcards.dataset)

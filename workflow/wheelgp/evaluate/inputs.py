@@ -83,6 +83,7 @@ def compare_inputs(
     best_kernel=None,
     best_config: Mapping | None = None,
     random_state=0,
+    peer_predictions: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
     """Test predictions of every compared model on both input sets.
 
@@ -97,6 +98,11 @@ def compare_inputs(
         the best method's kernel (fitted on the derived inputs only).
     best_config : FitConfig fields of that method's final model.
     random_state : int
+    peer_predictions : DataFrame ``model, run_id, step, mean, std``, optional
+        the evaluation's peer predictions of these test rows on the derived
+        inputs (``wheelgp.evaluate.peers.evaluate_peers``, same settings and
+        seed): their ``se_ard`` and ``hgb`` are the derived side's, not
+        refitted (they are the same models).
 
     Returns
     -------
@@ -121,14 +127,18 @@ def compare_inputs(
             model = fit_gp(kernel, X_all[rows], y_all[rows], config, random_state)
             if model.ok:
                 predictions[name] = predict_gp(model, X_test, settings["predict_chunk"])
-        # SE-ARD and HGB exactly as the evaluation's peers of the same names
-        peers = {
-            "se_ard": fit_se_ard(X_all[rows], y_all[rows], X_val, y_val, settings, random_state),
-            "hgb": fit_peer("hgb", X_all, y_all, X_val, y_val, settings, random_state),
-        }
-        for name, peer in peers.items():
-            if peer.ok:
-                predictions[name] = predict_peer(peer, X_test, settings["predict_chunk"])
+        if inputs == "derived" and peer_predictions is not None:
+            predictions.update(_peers_on(test, peer_predictions))
+        else:  # SE-ARD and HGB exactly as the evaluation's peers of the same names
+            peers = {
+                "se_ard": fit_se_ard(
+                    X_all[rows], y_all[rows], X_val, y_val, settings, random_state
+                ),
+                "hgb": fit_peer("hgb", X_all, y_all, X_val, y_val, settings, random_state),
+            }
+            for name, peer in peers.items():
+                if peer.ok:
+                    predictions[name] = predict_peer(peer, X_test, settings["predict_chunk"])
         for name, (mean, std) in predictions.items():
             parts.append(
                 pd.DataFrame(
@@ -144,6 +154,26 @@ def compare_inputs(
                 )
             )
     return pd.concat(parts, ignore_index=True)
+
+
+def _peers_on(test: pd.DataFrame, peer_predictions: pd.DataFrame) -> dict:
+    """``{model: (mean, std)}`` of the peers SE-ARD and HGB on ``test``'s rows, in its order."""
+    keys = test[[RUN_ID, STEP]].astype({RUN_ID: str}).reset_index(drop=True)
+    out = {}
+    for name in ("se_ard", "hgb"):
+        block = peer_predictions[peer_predictions["model"] == name]
+        block = block[[RUN_ID, STEP, "mean", "std"]].astype({RUN_ID: str})
+        rows = keys.merge(block, on=[RUN_ID, STEP], how="left", validate="one_to_one")
+        if rows["mean"].isna().all():
+            continue  # the peer's fit failed (NaN predictions) or it was not run
+        if rows["mean"].isna().any():
+            missing = rows.loc[rows["mean"].isna(), [RUN_ID, STEP]].iloc[0].tolist()
+            raise ValueError(
+                f"compare inputs: the peer predictions of {name!r} miss test row "
+                f"(run_id, step) = {tuple(missing)}"
+            )
+        out[name] = (rows["mean"].to_numpy(float), rows["std"].to_numpy(float))
+    return out
 
 
 def time_series_runs(predictions: pd.DataFrame, n: int = 3) -> list:
