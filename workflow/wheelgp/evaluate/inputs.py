@@ -10,7 +10,8 @@ on the test runs:
   :mod:`wheelgp.evaluate.peers` (the SE-ARD GP with its restarts on the GP
   subsample; the trees on every training row, their grid point chosen and
   early-stopped on the peers' validation rows), so both tables mean the same
-  models by those names;
+  models by those names (on the derived inputs the pipeline passes the peers'
+  own predictions instead of refitting them);
 * ``best_search``: on the derived inputs only, the searched kernel whose final
   model had the lowest *validation* RMSE, refitted with its chosen options
   (the thesis inputs' searches are not run: that would double the study).
