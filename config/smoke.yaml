@@ -31,6 +31,10 @@ evaluate:
     tuning: {n_restarts: [0], input_scaling: [standard]}
     learning_curve: {sizes: [20, 50, 100], seeds: 2, sparse_sizes: []}
     sparse: {exact_row_limit: 500, inducing: 32}   # exercises the sparse path at little cost
+    peers:                   # a two-point HGB grid and no SE-ARD restarts: same code, less time
+      hgb_max_iter: 100
+      hgb_grid: {max_leaf_nodes: [15, 31]}
+      se_ard_restarts: 0
   compare_inputs: false      # three more jobs; tests/test_evaluate_inputs.py covers the library
 
 multifidelity:               # one tiny curve: checks the stage's wiring
