@@ -45,13 +45,25 @@ model:
 search:
   seed: 0
   defaults: {}
+  # Periodic is left out of the thesis methods' bases in this study. On several inputs the only
+  # valid periodic summand is a product of one-input factors (ExpSineSquared on the Euclidean
+  # distance is not positive semi-definite, docs/search.md): on these 9-10 inputs that is
+  # 19-21 hyperparameters, which took about 80 % of greedy_bic's search time (terra: 30 s of
+  # CPU for the start model alone, against 6 s without it) and which the first backward step
+  # removed anyway. Compositional search keeps Periodic on single inputs.
   methods:                   # name: {algorithm: <wheelgp.search.METHODS>, settings: {...}}
-    halving: {}
-    pc_compare: {}
-    greedy_bic: {}
-    forward_bic: {}
-    greedy_aic: {}
-    subset_bic: {}
+    halving:
+      settings: {base_kernels: &bases [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct, Constant]}
+    pc_compare:
+      settings: {base_kernels: [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct]}
+    greedy_bic:
+      settings: {base_kernels: *bases}
+    forward_bic:
+      settings: {base_kernels: *bases}
+    greedy_aic:
+      settings: {base_kernels: *bases}
+    subset_bic:
+      settings: {base_kernels: *bases}
     compositional:           # a cost budget for this study's 2-core time limit (about
       settings:              # 30 s per dataset; the library default is 300 candidates)
         max_candidates: 150
