@@ -4,35 +4,51 @@
 # Do not edit the numbers by hand: rerun the command on your own benchmarks/.
 # Account and partition are site-specific: regenerate with --account/--partition (a
 # --default-resources on the command line would replace the defaults below, not add to them).
-# from 38 benchmark files
+# from 58 benchmark files
 executor: slurm
 jobs: 100
 latency-wait: 60
 default-resources:
   mem_mb: 2048
   runtime: 15
+set-threads:
+  search: 2
+  simulate_scm: 2
+  simulate_terra: 2
 set-resources:
-  evaluate:
+  compare_inputs:
     mem_mb: 1024
-    runtime: 6
+    runtime: 5
+  derive:
+    mem_mb: 1024
+    runtime: 5
+  evaluate:
+    mem_mb: 1536
+    runtime: 5
   evaluate_peers:
     mem_mb: 1024
-    runtime: 8
+    runtime: 5
   ingest:
     mem_mb: 1024
     runtime: 5
   learning_curve:
+    mem_mb: 1536
+    runtime: 5
+  multifidelity:
     mem_mb: 1024
     runtime: 5
   plot_tsne:
     mem_mb: 1024
-    runtime: 9
+    runtime: 5
   search:
     mem_mb: 1536
-    runtime: 15
+    runtime: 5
   simulate_scm:
     mem_mb: 1024
     runtime: 5
   simulate_terra:
+    mem_mb: 1024
+    runtime: 5
+  table_overall:
     mem_mb: 1024
     runtime: 5
