@@ -44,11 +44,15 @@ split:
 
 search:
   seed: 0
-  methods:
-    halving: {}
-    pc_compare: {}
-    greedy_bic: {}
-    greedy_aic: {}
+  methods:                   # the default study's settings (config/config.yaml says why no Periodic)
+    halving:
+      settings: {base_kernels: &bases [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct, Constant]}
+    pc_compare:
+      settings: {base_kernels: [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct]}
+    greedy_bic:
+      settings: {base_kernels: *bases}
+    greedy_aic:
+      settings: {base_kernels: *bases}
 
 evaluate:
   seed: 0
