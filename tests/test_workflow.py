@@ -149,8 +149,9 @@ def copy_study(source: Path, dest: Path) -> Path:
 
 
 def aggregate(path: str) -> bool:
-    """Outputs downstream of the cross-dataset comparison (they follow any dataset)."""
-    return "/figures/comparison." in path
+    """Outputs that read several datasets: downstream of the cross-dataset comparison, and the
+    multi-fidelity stage (its high-fidelity outputs read the low-fidelity dataset too)."""
+    return "/figures/comparison." in path or "multifidelity" in path
 
 
 def test_editing_or_deleting_a_simulated_run_replans_only_its_dataset(smoke, tmp_path):
@@ -184,6 +185,7 @@ def test_jobs_run_as_separate_processes_give_the_local_results(smoke, tmp_path):
     workdir = copy_repo(tmp_path / "cluster")
     study = yaml.safe_load((workdir / "config" / "smoke.yaml").read_text())
     study["datasets"] = {"scm": study["datasets"]["scm"]}
+    study["multifidelity"]["pairs"] = []  # the pair needs the terra half
     (workdir / "config" / "cluster.yaml").write_text(yaml.safe_dump(study))
     submit = f"bash {REPO / 'tests' / 'local_submit.sh'}"
     snakemake(
@@ -197,7 +199,11 @@ def test_jobs_run_as_separate_processes_give_the_local_results(smoke, tmp_path):
         "--configfile",
         "config/cluster.yaml",
     )
-    a = {k: v for k, v in parquet_contents(local).items() if "/scm/" in k}
+    a = {
+        k: v
+        for k, v in parquet_contents(local).items()
+        if "/scm/" in k and "multifidelity" not in k
+    }
     b = {k: v for k, v in parquet_contents(workdir).items() if "/scm/" in k}
     assert a.keys() == b.keys() and len(a) > 10
     for name in a:
