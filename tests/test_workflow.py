@@ -149,9 +149,11 @@ def copy_study(source: Path, dest: Path) -> Path:
 
 
 def aggregate(path: str) -> bool:
-    """Outputs that read several datasets: downstream of the cross-dataset comparison, and the
-    multi-fidelity stage (its high-fidelity outputs read the low-fidelity dataset too)."""
-    return "/figures/comparison." in path or "multifidelity" in path
+    """Outputs that read several datasets: the figures and per-run tables written from the
+    cross-dataset comparison, and the multi-fidelity stage (its high-fidelity outputs read the
+    low-fidelity dataset too)."""
+    downstream = ("/figures/comparison.", "/figures/calibration.", "/runs.")
+    return any(part in path for part in downstream) or "multifidelity" in path
 
 
 def test_editing_or_deleting_a_simulated_run_replans_only_its_dataset(smoke, tmp_path):
