@@ -19,6 +19,8 @@
 #     features, 4 method tables, kernel table, comparison figure per dataset) = 40 s: 165 s;
 #   summed job time 300 + 4 x 165 = 960 s; the default study's wall time is 0.8-0.9 of its
 #   summed job time (400-460 s against ~505 s: the searches already use both cores).
+# Measured: 14 min 20 s wall for repeats 1-4 and the tables, with repeat 0 already built by a
+# default-study run (2 cores, a low-priority test run beside it), i.e. about 3.5 min per repeat.
 # The seeds of search and evaluation stay fixed; only the split changes between repeats.
 
 datasets:
