@@ -20,7 +20,8 @@ test scenarios; the high fidelity is the first ``--high-runs`` training runs
 of the ``--seed`` permutation (the pipeline's nested subsets). It prints test
 RMSE, NLPD and fit seconds side by side. emukit and GPy are benchmark-only
 peers (``workflow/envs/bench.txt``), never pipeline dependencies; run this
-with an interpreter that has them (``/work/venv-bench/bin/python`` here).
+with an interpreter that has them (``pip install -r workflow/envs/bench.txt`` in a
+separate virtual environment).
 """
 
 from __future__ import annotations

@@ -23,9 +23,10 @@ other, with ``--threads`` BLAS/OpenMP/torch threads (threadpoolctl and
 
 ``--exact-n`` adds exact GPs of both libraries (ours: the lean likelihood of
 :mod:`wheelgp.gp`; GPyTorch: ``ExactGP`` with Cholesky) at that n. Run it with
-the peer venv, which has torch and gpytorch (``workflow/envs/bench.txt``)::
+a virtual environment that has torch and gpytorch as well
+(``pip install -r environment.txt -r workflow/envs/bench.txt``)::
 
-    /work/venv-bench/bin/python -m wheelgp.bench.sparse --quick
+    python -m wheelgp.bench.sparse --quick
 
 Timings on a shared machine are noisy: compare the ratios of one run.
 """
