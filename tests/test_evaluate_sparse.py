@@ -6,7 +6,7 @@ import pytest
 from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, one_blas_thread, splits  # noqa: F401
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, DotProduct, WhiteKernel
 
-from wheelgp.evaluate import evaluate_method, learning_curve, resolve_settings
+from wheelgp.evaluate import evaluate_method, evaluate_peers, learning_curve, resolve_settings
 from wheelgp.evaluate.settings import SPARSE_INITS
 from wheelgp.sparse import INDUCING_INITS
 
@@ -59,6 +59,21 @@ def test_at_or_below_the_row_limit_only_exact_models_are_fitted():
     )
     assert list(results["model"]) == ["basic", "found", "final"]
     assert (results["model_kind"] == "exact").all() and results["inducing"].isna().all()
+
+
+def test_above_the_row_limit_the_se_ard_peer_is_sparse_on_the_same_rows_as_the_gp_models():
+    results, timings, fitted = evaluate_peers(*splits(), FEATURES, TARGET, SETTINGS)
+    by_model = results.set_index("model")
+    assert by_model.loc["se_ard", "model_kind"] == "sparse"
+    assert by_model.loc["se_ard", "inducing"] == 16
+    assert by_model.loc["se_ard", "n_train"] == 120  # every training row, as basic/found/final
+    assert by_model.loc["se_ard_exact", "model_kind"] == "exact"
+    assert by_model.loc["se_ard_exact", "n_train"] == 60
+    assert by_model.loc["hgb", "model_kind"] == "peer"
+    assert fitted["models"]["se_ard"]["chosen"]["kind"] == "sparse"
+    t = timings.set_index("model")
+    assert t.loc["se_ard", "fit_seconds"] > t.loc["se_ard_exact", "fit_seconds"]
+    assert np.isfinite(by_model.loc[["se_ard", "se_ard_exact"], "nlpd"]).all()
 
 
 def test_sparse_results_are_deterministic(evaluated):

@@ -15,7 +15,11 @@ on and the validation runs to choose its settings on; none sees the test set.
 * ``se_ard``: the plain GP a user would try first, ``C * RBF(ARD) + White``
   (one length scale per input), fitted by ML-II with
   ``peers.se_ard_restarts`` optimizer restarts on exactly the GP models'
-  training subsample, with the same fitting protocol otherwise.
+  training subsample, with the same fitting protocol otherwise. With more
+  training rows than ``sparse.exact_row_limit`` it is then refitted as a
+  sparse GP on every training row, started from that fit, exactly as the
+  basic, found and final GP models are (the exact fit stays as
+  ``se_ard_exact``): every GP comparison is on the same rows.
 
 ``hgb`` and ``linear`` are trained on the full training split (they are
 cheap) and, when ``peers.on_subsample`` is set, also on the GP's seeded
@@ -34,6 +38,7 @@ predictive standard deviation.
 
 from __future__ import annotations
 
+import copy
 import itertools
 import time
 from collections.abc import Mapping, Sequence
@@ -54,6 +59,7 @@ from wheelgp.evaluate.models import (
     basic_kernel,
     design_matrix,
     fit_gp,
+    fit_sparse,
     predict_gp,
     subsample_rows,
 )
@@ -85,6 +91,15 @@ class FittedPeer:
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    @property
+    def kind(self) -> str:
+        """``exact``/``sparse`` for a GP peer (as its ``FittedGP``), ``peer`` otherwise."""
+        return self.estimator.kind if isinstance(self.estimator, FittedGP) else "peer"
+
+    @property
+    def inducing(self) -> int | None:
+        return self.estimator.inducing if isinstance(self.estimator, FittedGP) else None
 
 
 def hgb_candidates(peers: Mapping) -> list[dict]:
@@ -177,6 +192,33 @@ def fit_se_ard(
     )
 
 
+def se_ard_on_all_rows(
+    peer: FittedPeer, X_all: np.ndarray, y_all: np.ndarray, settings: Mapping, random_state=0
+) -> FittedPeer:
+    """The SE-ARD peer refitted as a sparse GP on every training row, as the GP models are.
+
+    The same rule as :func:`wheelgp.evaluate.evaluate.on_all_rows`: started
+    from the exact fit on the GP rows (its hyperparameters and input scaler),
+    so that "beats se_ard" compares models that saw the same rows.
+    """
+    start = peer.estimator
+    if not peer.ok:
+        return replace(peer, n_train=len(y_all))
+    model = fit_sparse(
+        start.kernel_,
+        X_all,
+        y_all,
+        start.config,
+        settings["sparse"],
+        random_state,
+        copy.deepcopy(start.pipeline[0]),
+    )
+    model.info["start_seconds"] = start.fit_seconds
+    choice = {**peer.choice, **model.summary()}
+    seconds = start.fit_seconds + model.fit_seconds
+    return FittedPeer(model, float("nan"), len(y_all), seconds, model.status, choice=choice)
+
+
 def predict_peer(model: FittedPeer, X: np.ndarray, chunk: int = 2000):
     """Mean and std of a peer: a GP peer's own, else a constant std (the validation RMSE)."""
     if isinstance(model.estimator, FittedGP):
@@ -196,14 +238,19 @@ def fit_peers(
 ) -> dict[str, FittedPeer]:
     """Fit every peer (no test set involved); ``gp_rows`` is the GP models' subsample."""
     names = [n for n in PEER_MODELS if settings["peers"]["on_subsample"] or "_subsample" not in n]
+    limit = settings["sparse"]["exact_row_limit"]
     models = {}
     for name in names:
         rows = gp_rows if name.endswith("_subsample") or name in GP_PEERS else slice(None)
         X_fit, y_fit = X_train[rows], y_train[rows]
         if name == "se_ard":
-            models[name] = fit_se_ard(
-                X_fit, y_fit, X_validation, y_validation, settings, random_state
-            )
+            exact = fit_se_ard(X_fit, y_fit, X_validation, y_validation, settings, random_state)
+            if limit is None or len(y_train) <= limit:
+                models[name] = exact
+            else:
+                # the GP models' rule: sparse on every row, the exact fit kept beside it
+                models[name] = se_ard_on_all_rows(exact, X_train, y_train, settings, random_state)
+                models[f"{name}_exact"] = exact
         else:
             models[name] = fit_peer(
                 name, X_fit, y_fit, X_validation, y_validation, settings, random_state
