@@ -4,7 +4,7 @@ import pandas as pd
 import pytest
 
 from wheelgp.tables import benchmark_table
-from wheelgp.tables.benchmarks import BENCHMARK_COLUMNS, benchmark_job
+from wheelgp.tables.benchmarks import BENCHMARK_COLUMNS, benchmark_job, benchmark_jobs
 
 
 def write_benchmark(path, rows):
@@ -55,6 +55,23 @@ def test_repeats_of_one_job_are_averaged(table):
     assert pca["jobs"] == 1
     assert pca["wall_seconds_sum"] == pytest.approx(2.0)
     assert table["wall_share"].sum() == pytest.approx(1.0)
+
+
+def test_every_job_is_listed_with_its_peak_memory_largest_first(tmp_path):
+    root = tmp_path / "benchmarks"
+    paths = [
+        write_benchmark(root / "evaluate" / "scm" / "greedy.tsv", [(10.0, 500.0)]),
+        write_benchmark(root / "evaluate" / "terra" / "greedy.tsv", [(4.0, 900.0)]),
+        write_benchmark(root / "pca" / "scm.tsv", [(1.0, 200.0), (3.0, 250.0)]),
+    ]
+    jobs = benchmark_jobs(paths)
+    assert list(zip(jobs["rule"], jobs["wildcards"], strict=True)) == [
+        ("evaluate", "terra/greedy"),
+        ("evaluate", "scm/greedy"),
+        ("pca", "scm"),
+    ]
+    assert list(jobs["max_rss_mib"]) == pytest.approx([900.0, 500.0, 250.0])
+    assert jobs.set_index("wildcards").loc["scm", "wall_seconds"] == pytest.approx(2.0)
 
 
 def test_na_memory_is_read_as_missing(tmp_path):

@@ -6,15 +6,20 @@ Expects:
     log[0]
 """
 
+from wheelgp.io import markdown_table
 from wheelgp.logs import log_to
 from wheelgp.tables import benchmark_table, write_table_files
+from wheelgp.tables.benchmarks import benchmark_jobs
 
 log = log_to(snakemake.log[0], "benchmark_table")
 
+paths = list(snakemake.input.benchmarks)
+jobs = markdown_table(benchmark_jobs(paths), floatfmt=".4g")
 write_table_files(
-    benchmark_table(list(snakemake.input.benchmarks)),
+    benchmark_table(paths),
     snakemake.output.parquet,
     snakemake.output.csv,
     snakemake.output.markdown,
     title="Wall time and peak memory per rule",
+    footer=f"## Every job, largest peak memory first\n\n{jobs}",
 )

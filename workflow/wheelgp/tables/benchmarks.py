@@ -75,6 +75,27 @@ def read_benchmarks(paths: Sequence[str | os.PathLike], root: str = "benchmarks"
     )
 
 
+def benchmark_jobs(paths: Sequence[str | os.PathLike], root: str = "benchmarks") -> pd.DataFrame:
+    """Per job: wall and CPU seconds (repeats averaged) and peak resident memory.
+
+    Columns ``rule, wildcards, wall_seconds, cpu_seconds, max_rss_mib``, the
+    largest peak memory first (ties by rule and wildcards): the list a user
+    sizes cluster jobs from.
+    """
+    runs = read_benchmarks(paths, root)
+    jobs = runs.groupby(["rule", "wildcards"], as_index=False).agg(
+        wall_seconds=("wall_seconds", "mean"),
+        cpu_seconds=("cpu_seconds", "mean"),
+        max_rss_mib=("max_rss_mib", "max"),
+    )
+    return jobs.sort_values(
+        ["max_rss_mib", "rule", "wildcards"],
+        ascending=[False, True, True],
+        na_position="last",
+        ignore_index=True,
+    )
+
+
 def benchmark_table(paths: Sequence[str | os.PathLike], root: str = "benchmarks") -> pd.DataFrame:
     """Per rule: jobs, summed and largest wall time, summed CPU time, peak memory.
 
@@ -85,7 +106,6 @@ def benchmark_table(paths: Sequence[str | os.PathLike], root: str = "benchmarks"
     max_rss_mib_peak, wall_share`` (the rule's share of all benchmarked wall
     time). Repeats of one job are averaged first.
     """
-    runs = read_benchmarks(paths, root)
     columns = [
         "rule",
         "jobs",
@@ -96,13 +116,9 @@ def benchmark_table(paths: Sequence[str | os.PathLike], root: str = "benchmarks"
         "max_rss_mib_peak",
         "wall_share",
     ]
-    if runs.empty:
+    jobs = benchmark_jobs(paths, root)
+    if jobs.empty:
         return pd.DataFrame(columns=columns)
-    jobs = runs.groupby(["rule", "wildcards"], as_index=False).agg(
-        wall_seconds=("wall_seconds", "mean"),
-        cpu_seconds=("cpu_seconds", "mean"),
-        max_rss_mib=("max_rss_mib", "max"),
-    )
     rows = []
     for rule, group in jobs.groupby("rule", sort=True):
         slowest = (
