@@ -76,6 +76,19 @@ rule table_overall:
         runs=expand(
             repeat_path("peers/test_runs.parquet"), dataset=DATASETS, repeat=REPEATS
         ),
+        fitted=expand(
+            repeat_path("evaluate/{method}/fitted.json"),
+            dataset=DATASETS,
+            method=METHODS,
+            repeat=REPEATS,
+        ),
+        peer_fitted=expand(
+            repeat_path("peers/fitted.json"), dataset=DATASETS, repeat=REPEATS
+        ),
+        features=expand(
+            repeat_path("features/features.json"), dataset=DATASETS, repeat=REPEATS
+        ),
+        derived=expand("results/{dataset}/derive/columns.csv", dataset=DATASETS),
     output:
         parquet=per_repeat(repeat_table("overall.parquet")),
         csv=per_repeat(repeat_table("overall.csv")),
@@ -111,6 +124,10 @@ rule table_overall:
         intervals=config["evaluate"]["intervals"],
         labels={d: config["datasets"][d].get("label", d) for d in DATASETS},
         runs_keys=[[d, int(r)] for d, r in dataset_repeats()],
+        fitted_keys=[[d, m, int(r)] for d in DATASETS for m in METHODS for r in REPEATS],
+        features_keys=[[d, int(r)] for d in DATASETS for r in REPEATS],
+        datasets=DATASETS,
+        model_inputs=config["model"]["inputs"],
     script:
         "../scripts/table_overall.py"
 

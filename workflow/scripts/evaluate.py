@@ -3,7 +3,8 @@
 Expects (rule with wildcards ``dataset``, ``repeat`` and ``method``):
     input.train, input.validation, input.test   split Parquet files
     input.features   JSON {"features": [...], "target": "force_x"}
-    input.kernel     the search's kernel.json (KernelExpr JSON and the ``alpha`` it needed)
+    input.kernel     the search's kernel.json (KernelExpr JSON, the ``alpha`` it needed and
+                     the ``input_transform`` it was fitted under)
     params.settings  config["evaluate"]["settings"] (dict)
     params.seed      config["evaluate"]["seed"] (int)
     output.metrics   Parquet: dataset, repeat, method, model, status, n_train, n_test, rmse, ...
@@ -38,6 +39,7 @@ results, timings, fitted, predictions = evaluate_method(
     snakemake.params.seed,
     kernel.get("alpha"),
     return_predictions=True,
+    input_scaling=kernel.get("input_transform", "standard"),
 )
 wildcards = {
     "dataset": snakemake.wildcards.dataset,

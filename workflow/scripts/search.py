@@ -25,8 +25,13 @@ result = search(
     random_state=snakemake.params.seed,
     log=log.info,
 )
-# the diagonal jitter the chosen kernel needed travels with it: evaluation starts there
-kernel = {**result.kernel.to_json(), "alpha": result.info["chosen_alpha"]}
+# the diagonal jitter the chosen kernel needed and the input transform its hyperparameters
+# refer to travel with it: evaluation starts there
+kernel = {
+    **result.kernel.to_json(),
+    "alpha": result.info["chosen_alpha"],
+    "input_transform": result.info["input_transform"],
+}
 write_json(kernel, snakemake.output.kernel)
 write_parquet(result.trace, snakemake.output.trace)
 info = dict(result.info)

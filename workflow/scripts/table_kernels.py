@@ -2,7 +2,7 @@
 
 Expects (rule with wildcard ``dataset``):
     input.kernels    list of the search's kernel.json files, one per method
-    input.infos      the search's info.json files, same order (fallbacks)
+    input.infos      the search's info.json files, same order (fallbacks, input transforms)
     input.features   JSON {"features": [...], "target": "force_x"}
     params.methods   list of method names, in the order of input.kernels
     params.label     the dataset's display name
@@ -25,7 +25,7 @@ infos = {m: read_json(p) for m, p in zip(methods, snakemake.input.infos, strict=
 fallbacks = {m: info["fallback"] if info.get("fell_back") else None for m, info in infos.items()}
 features = read_json(snakemake.input.features)["features"]
 write_table_files(
-    kernel_table(kernels, features, fallbacks),
+    kernel_table(kernels, features, fallbacks, transforms=infos),
     snakemake.output.parquet,
     snakemake.output.csv,
     snakemake.output.markdown,

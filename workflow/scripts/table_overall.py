@@ -11,11 +11,19 @@ Expects:
     input.predictions  evaluate's test predictions (every dataset, method and repeat)
     input.peer_predictions  evaluate_peers' test predictions (every dataset and repeat)
     input.runs         evaluate_peers' per-test-run regimes (every dataset and repeat)
+    input.fitted       evaluate's fitted.json files, in the order of params.fitted_keys
+    input.peer_fitted  evaluate_peers' fitted.json files (every dataset and repeat)
+    input.features     the feature selection's features.json, in the order of params.features_keys
+    input.derived      the derive stage's columns.csv of each of params.datasets
     params.repeats     the repeat numbers, in the order of the per-repeat outputs
     params.links       each repeat's overall.md relative to the summary page
     params.intervals   config["evaluate"]["intervals"]: resamples, seed, level
     params.labels      {dataset: display name}
     params.runs_keys   [dataset, repeat] of each per-run output, in their order
+    params.fitted_keys    [dataset, method, repeat] of each input.fitted
+    params.features_keys  [dataset, repeat] of each input.features and input.peer_fitted
+    params.datasets    the datasets, in the order of input.derived
+    params.model_inputs   config["model"]["inputs"] (``features`` or ``pca``)
     output.parquet, output.csv, output.markdown   lists, one file per repeat
     output.calibration           list, one Parquet per repeat
     output.runs_parquet, output.runs_csv, output.runs_markdown   lists, per runs_keys
@@ -27,11 +35,13 @@ import time
 
 import pandas as pd
 
-from wheelgp.io import write_csv, write_parquet, write_text
+from wheelgp.io import read_json, write_csv, write_parquet, write_text
 from wheelgp.logs import log_to
 from wheelgp.tables import repeats_summary, write_table_files
 from wheelgp.tables.evaluation import (
     calibration_table,
+    entry_transforms,
+    input_set_label,
     interval_settings,
     overall_markdown,
     overall_table,
@@ -67,15 +77,41 @@ runs_outputs = {
         strict=True,
     )
 }
+derived = {
+    d: pd.read_csv(p)["column"].tolist()
+    for d, p in zip(snakemake.params.datasets, snakemake.input.derived, strict=True)
+}
+fitted = {
+    tuple(key): read_json(p)
+    for key, p in zip(snakemake.params.fitted_keys, snakemake.input.fitted, strict=True)
+}
+features, peer_fitted = {}, {}
+for key, f, p in zip(
+    snakemake.params.features_keys,
+    snakemake.input.features,
+    snakemake.input.peer_fitted,
+    strict=True,
+):
+    features[tuple(key)], peer_fitted[tuple(key)] = read_json(f)["features"], read_json(p)
+as_pcs = " (as their principal components)" if snakemake.params.model_inputs == "pca" else ""
 tables = {}
 for i, repeat in enumerate(repeats):
     start = time.perf_counter()
+    datasets = sorted({d for d, r in features if r == repeat})
     table, bootstraps = overall_table(
         of_repeat(gp, repeat),
         of_repeat(peers, repeat),
         of_repeat(gp_predictions, repeat),
         of_repeat(peer_predictions, repeat),
         intervals,
+        inputs={d: input_set_label(features[(d, repeat)], derived[d]) + as_pcs for d in datasets},
+        transforms={
+            d: entry_transforms(
+                {m: f for (fd, m, r), f in fitted.items() if fd == d and r == repeat},
+                peer_fitted[(d, repeat)],
+            )
+            for d in datasets
+        },
     )
     log.info(
         "repeat %d: bootstrap of %d datasets, %.2f s",

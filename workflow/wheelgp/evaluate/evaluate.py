@@ -74,6 +74,7 @@ def fit_models(
     settings: Mapping,
     random_state=0,
     alpha: float | None = None,
+    input_scaling: str = "standard",
 ) -> tuple[dict[str, FittedGP], pd.DataFrame]:
     """Fit the basic, found and final GP models (no test set involved).
 
@@ -90,6 +91,11 @@ def fit_models(
     alpha : float, optional
         the diagonal jitter the search needed for this kernel: the first rung
         of the found and final models' jitter ladder (``None``: the whole ladder).
+    input_scaling : str
+        the input transform the search fitted its kernel under (``kernel.json``'s
+        ``input_transform``): the found model's, and the first tuning candidate's,
+        input scaling, so the kernel's length scales mean what they meant in the
+        search. The basic model keeps the standard scaling.
 
     Returns
     -------
@@ -105,7 +111,8 @@ def fit_models(
         random_state,
     )
     jitter = jitter_from(alpha)
-    found = fit_gp(found_kernel, X_train, y_train, PROTOCOL, random_state, jitter)
+    protocol = replace(PROTOCOL, input_scaling=input_scaling)
+    found = fit_gp(found_kernel, X_train, y_train, protocol, random_state, jitter)
     final, trace = tune_final(
         found_kernel,
         X_train,
@@ -114,8 +121,9 @@ def fit_models(
         y_validation,
         settings,
         random_state,
-        known_fits={PROTOCOL: found},
+        known_fits={protocol: found},
         jitter=jitter,
+        protocol=protocol,
     )
     return {"basic": basic, "found": found, "final": final}, trace
 
@@ -214,6 +222,7 @@ def evaluate_method(
     random_state=0,
     alpha: float | None = None,
     return_predictions: bool = False,
+    input_scaling: str = "standard",
 ):
     """Basic, found and final GP models of one method, scored on the test set.
 
@@ -234,6 +243,9 @@ def evaluate_method(
         the diagonal jitter the search needed (``kernel.json``'s ``alpha``).
     return_predictions : bool
         also return each model's test predictions.
+    input_scaling : str
+        the search's input transform (``kernel.json``'s ``input_transform``),
+        the found model's input scaling (see :func:`fit_models`).
 
     Returns
     -------
@@ -262,7 +274,7 @@ def evaluate_method(
     X_val, y_val = X_val[val_rows], y_val[val_rows]
 
     exact, trace = fit_models(
-        kernel_expr, X_train, y_train, X_val, y_val, settings, random_state, alpha
+        kernel_expr, X_train, y_train, X_val, y_val, settings, random_state, alpha, input_scaling
     )
     models = on_all_rows(exact, X_all, y_all, settings, random_state)
 
@@ -295,6 +307,7 @@ def evaluate_method(
         "validation_rows": int(len(y_val)),
         "random_state": random_state,
         "criterion": settings["criterion"],
+        "search_input_transform": input_scaling,
         "models": {name: model.summary() for name, model in models.items()},
         "tuning": trace.drop(columns=["chosen"]).to_dict(orient="records"),
         "chosen": models["final"].config.to_dict(),

@@ -111,23 +111,25 @@ def design_matrix(
     return out[0], out[1][:, 0]
 
 
-def tuning_candidates(tuning: Mapping) -> list[FitConfig]:
+def tuning_candidates(tuning: Mapping, protocol: FitConfig = PROTOCOL) -> list[FitConfig]:
     """The final model's candidate fit options, protocol first, duplicates removed.
 
     ``tuning["search"] == "one_at_a_time"``: the protocol plus, for each option
     in turn, every listed value different from the protocol's with the other
     options at the protocol's values. ``"grid"``: the protocol plus the product
-    of all lists.
+    of all lists. ``protocol`` is the found model's (the standard
+    :data:`PROTOCOL`, or its input scaling replaced by the search's input
+    transform).
     """
     axes = ("n_restarts", "noise_floor", "input_scaling", "normalize_y")
-    candidates = [PROTOCOL]
+    candidates = [protocol]
     if tuning["search"] == "grid":
         for values in itertools.product(*(tuning[a] for a in axes)):
             candidates.append(FitConfig(**dict(zip(axes, values, strict=True))))
     else:
         for axis in axes:
             for value in tuning[axis]:
-                candidates.append(replace(PROTOCOL, **{axis: value}))
+                candidates.append(replace(protocol, **{axis: value}))
     unique: list[FitConfig] = []
     for c in candidates:
         if c not in unique:
@@ -145,6 +147,7 @@ def tune_final(
     random_state=0,
     known_fits: Mapping[FitConfig, FittedGP] | None = None,
     jitter: Sequence[float] = DEFAULT_JITTER,
+    protocol: FitConfig = PROTOCOL,
 ) -> tuple[FittedGP, pd.DataFrame]:
     """Choose the final model's fit options on the validation split.
 
@@ -166,6 +169,8 @@ def tune_final(
         fits already made on the same rows (the found model), reused as is.
     jitter : sequence of float
         the alpha ladder of every fit (see :func:`wheelgp.gp.fit.jitter_from`).
+    protocol : FitConfig
+        the first candidate, from which ``one_at_a_time`` varies one option.
 
     Returns
     -------
@@ -182,7 +187,7 @@ def tune_final(
     white = has_white_noise(kernel)
     rows, models = [], []
     reused_seconds = 0.0
-    for config in tuning_candidates(settings["tuning"]):
+    for config in tuning_candidates(settings["tuning"], protocol):
         if config.noise_floor is not None and not white:
             continue  # a noise floor without a noise term is the protocol again
         model = known_fits.get(config)

@@ -69,6 +69,15 @@ from wheelgp.evaluate.settings import resolve_settings
 PEER_MODELS = ("hgb", "linear", "se_ard", "hgb_subsample", "linear_subsample")
 #: Peers that are Gaussian processes (scored with their own predictive std).
 GP_PEERS = ("se_ard",)
+#: The input transform each peer fits on (trees split raw inputs; ridge and the
+#: SE-ARD GP standardise them), for the tables that say what a result used.
+PEER_INPUT_TRANSFORMS = {
+    "hgb": "none",
+    "linear": "standard",
+    "se_ard": "standard",
+    "hgb_subsample": "none",
+    "linear_subsample": "standard",
+}
 
 
 @dataclass

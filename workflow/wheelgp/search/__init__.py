@@ -11,6 +11,7 @@ from wheelgp.search.api import (
     SearchResult,
     search,
     standardise_inputs,
+    transform_inputs,
 )
 from wheelgp.search.estimator import KernelSearchRegressor
 
@@ -21,4 +22,5 @@ __all__ = [
     "SearchResult",
     "search",
     "standardise_inputs",
+    "transform_inputs",
 ]

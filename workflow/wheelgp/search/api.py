@@ -11,10 +11,11 @@ from functools import partial
 import numpy as np
 import pandas as pd
 
-from wheelgp.kernels import KernelExpr
+from wheelgp.kernels import Base, KernelExpr
 from wheelgp.search import compositional, greedy, halving, pc_compare
-from wheelgp.search.data import SearchData, prepare_data
-from wheelgp.search.runner import CandidateRunner
+from wheelgp.search.candidates import candidate_seed, fit_candidate
+from wheelgp.search.data import INPUT_TRANSFORMS, SearchData, prepare_data
+from wheelgp.search.runner import CandidateRunner, make_logger
 from wheelgp.search.selection import criterion_value
 from wheelgp.search.settings import resolve_settings
 from wheelgp.search.terms import summand, with_white
@@ -71,6 +72,9 @@ _METHODS: dict[str, MethodSpec] = {spec.name: spec for spec in _SPECS}
 #: What a search falls back to when no candidate fits: the kernel without a search.
 BASIC_KERNEL = with_white([summand("RBF")])
 
+#: The probe of ``input_transform: auto``: the plain SE-ARD GP ``C * RBF(ard) + White``.
+TRANSFORM_PROBE = with_white([Base("Constant") * Base("RBF", ard=True)])
+
 #: Method names accepted by :func:`search` (and the pipeline's config).
 METHODS: tuple[str, ...] = tuple(_METHODS)
 
@@ -86,8 +90,9 @@ class SearchResult:
     Attributes
     ----------
     kernel : KernelExpr
-        The chosen kernel with its fitted hyperparameters (inputs standardised
-        by ``info["x_mean"]``/``info["x_scale"]``, target normalised).
+        The chosen kernel with its fitted hyperparameters (inputs through
+        ``transformer``: standardised by ``info["x_mean"]``/``info["x_scale"]``
+        or rank-Gauss, ``info["input_transform"]``; target normalised).
     trace : pandas.DataFrame
         One row per candidate (see ``wheelgp.search.runner.TRACE_COLUMNS``);
         all columns are deterministic except ``fit_seconds``.
@@ -102,6 +107,8 @@ class SearchResult:
     kernel: KernelExpr | None
     trace: pd.DataFrame
     info: dict = field(default_factory=dict)
+    #: the input transform fitted on the search's subsample (``transform(X)``)
+    transformer: object | None = None
 
 
 def search(
@@ -138,16 +145,29 @@ def search(
     Notes
     -----
     The search uses a seeded subsample of ``settings["subsample"]`` training
-    rows, standardises X with that subsample's mean and standard deviation,
-    and fits every GP with ``normalize_y=True`` (likelihoods and BIC/AIC are
-    for the normalised target; validation RMSE is in the target's units).
+    rows, transforms X by ``settings["input_transform"]`` fitted on that
+    subsample (``standard``: its mean and standard deviation; ``rank_gauss``:
+    each column through its empirical CDF to a standard normal; ``auto``: the
+    one of the two whose probe, the SE-ARD GP ``C * RBF(ard) + White`` fitted
+    on the subsample, has the lower validation NLPD, ties to ``standard``;
+    the probes are not candidates, their scores are in
+    ``info["input_transform_probe"]``), and fits every GP with
+    ``normalize_y=True`` (likelihoods and BIC/AIC are for the normalised
+    target; validation RMSE is in the target's units).
     """
     if method not in _METHODS:
         raise ValueError(f"unknown search method {method!r}; known: {', '.join(METHODS)}")
     spec = _METHODS[method]
     cfg = resolve_settings(method, spec.defaults, settings)
     t0 = time.perf_counter()
-    data = prepare_data(X_train, y_train, X_val, y_val, int(cfg["subsample"]), random_state)
+    transform, probe = cfg["input_transform"], None
+    if transform == "auto":
+        transform, probe = choose_transform(
+            X_train, y_train, X_val, y_val, cfg, random_state, make_logger(log), method
+        )
+    data = prepare_data(
+        X_train, y_train, X_val, y_val, int(cfg["subsample"]), random_state, transform
+    )
     with CandidateRunner(method, data, cfg, random_state, log, spec.criterion) as runner:
         chosen, kernel, extra = spec.run(data, cfg, runner, random_state)
         fell_back = chosen is None
@@ -166,6 +186,8 @@ def search(
         "n_train_used": int(data.n),
         "n_val": int(len(data.y_val)),
         "n_features": int(data.n_features),
+        "input_transform": data.input_transform,
+        "input_transform_probe": probe,
         "x_mean": [float(v) for v in data.x_mean],
         "x_scale": [float(v) for v in data.x_scale],
         "normalize_y": True,
@@ -189,7 +211,65 @@ def search(
         f"[{method}] chose {info['chosen_expression']} after {info['n_candidates']} candidates "
         f"({info['n_failed']} failed) in {info['wall_seconds']:.1f} s"
     )
-    return SearchResult(kernel, trace, info)
+    return SearchResult(kernel, trace, info, data.transformer)
+
+
+def choose_transform(
+    X_train, y_train, X_val, y_val, cfg: dict, random_state: int, log=None, method: str = ""
+) -> tuple[str, dict]:
+    """``input_transform: auto``: the transform whose SE-ARD probe predicts validation best.
+
+    Each of :data:`~wheelgp.search.data.INPUT_TRANSFORMS` is fitted on the
+    search's subsample, :data:`TRANSFORM_PROBE` is fitted on it from its
+    default start (no restarts: two fits of about a second on 600 rows; the
+    method's ``max_iter`` and jitter) and scored on the
+    validation rows; the lowest validation NLPD wins (ties and failures:
+    ``standard``). No test row is involved. Returns ``(transform, probe)``,
+    ``probe`` mapping each transform to its ``val_nlpd``, ``val_rmse``,
+    ``bic``, ``status`` and ``fit_seconds``.
+    """
+    log = log or (lambda line: None)
+    probe = {}
+    for transform in INPUT_TRANSFORMS:
+        data = prepare_data(
+            X_train, y_train, X_val, y_val, int(cfg["subsample"]), random_state, transform
+        )
+        res = fit_candidate(
+            TRANSFORM_PROBE,
+            data.X,
+            data.y,
+            data.X_val,
+            data.y_val,
+            restarts=0,
+            seed=candidate_seed(random_state, TRANSFORM_PROBE.canonical().key, "transform"),
+            max_iter=int(cfg["max_iter"]),
+            jitter=list(cfg["jitter"]),
+            blas_threads=int(cfg["blas_threads"]),
+        )
+        row = res.row
+        probe[transform] = {
+            "val_nlpd": float(row["val_nlpd"]),
+            "val_rmse": float(row["val_rmse"]),
+            "bic": float(row["bic"]),
+            "status": row["status"],
+            "fit_seconds": float(row["fit_seconds"]),
+        }
+        log(
+            f"[{method}] input transform probe {transform}: val_nlpd={row['val_nlpd']:.4g} "
+            f"val_rmse={row['val_rmse']:.4g} ({row['fit_seconds']:.1f} s) {row['status']}"
+        )
+    scores = {t: p["val_nlpd"] for t, p in probe.items() if np.isfinite(p["val_nlpd"])}
+    chosen = min(scores, key=lambda t: (scores[t], INPUT_TRANSFORMS.index(t)), default="standard")
+    log(f"[{method}] input transform: {chosen} (auto, lowest validation NLPD of the probe)")
+    return chosen, probe
+
+
+def transform_inputs(X, result: SearchResult) -> np.ndarray:
+    """Raw inputs in the units of a search's kernel: through its fitted input transform."""
+    X = np.asarray(X, dtype=float)
+    if result.transformer is None or result.info.get("input_transform", "standard") == "standard":
+        return standardise_inputs(X, result.info)
+    return result.transformer.transform(X)
 
 
 def _fall_back(runner: CandidateRunner, criterion: str) -> tuple[int, KernelExpr, str]:
@@ -213,6 +293,15 @@ def _fall_back(runner: CandidateRunner, criterion: str) -> tuple[int, KernelExpr
 
 
 def standardise_inputs(X, info: dict) -> np.ndarray:
-    """Apply a search's input standardisation (``info["x_mean"]``, ``info["x_scale"]``)."""
+    """Apply a search's input standardisation (``info["x_mean"]``, ``info["x_scale"]``).
+
+    Only for a search with the standard transform; a rank-Gauss search's
+    units need its fitted transformer (:func:`transform_inputs`).
+    """
+    if info.get("input_transform", "standard") != "standard":
+        raise ValueError(
+            f"standardise_inputs: this search used input_transform "
+            f"{info['input_transform']!r}; use transform_inputs(X, result)"
+        )
     X = np.asarray(X, dtype=float)
     return (X - np.asarray(info["x_mean"])) / np.asarray(info["x_scale"])

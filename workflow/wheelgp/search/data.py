@@ -1,4 +1,12 @@
-"""The search's data: a seeded, standardised training subsample and the validation set."""
+"""The search's data: a seeded, transformed training subsample and the validation set.
+
+The input transform is fitted on the subsample alone: ``standard`` (its mean
+and standard deviation, the thesis's) or ``rank_gauss`` (each column through
+its empirical CDF on the subsample to a standard normal,
+:func:`wheelgp.gp.fit.make_scaler`), for heavy-tailed or sharply nonlinear
+inputs such as slip near standstill. The validation rows go through the same
+fitted transform.
+"""
 
 from __future__ import annotations
 
@@ -6,16 +14,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wheelgp.gp.fit import subsample_rows
+from wheelgp.gp.fit import make_scaler, subsample_rows
+
+#: Input transforms a search may fit on its subsample (``auto`` chooses between them).
+INPUT_TRANSFORMS = ("standard", "rank_gauss")
 
 
 @dataclass
 class SearchData:
-    """Standardised training subsample and validation set.
+    """Transformed training subsample and validation set.
 
-    ``X`` is standardised with the mean and standard deviation of the training
-    subsample (the chosen kernel's hyperparameters refer to these units);
-    ``y`` stays in its own units and every GP uses ``normalize_y=True``.
+    ``X`` is the training subsample through ``transform`` fitted on it (the
+    chosen kernel's hyperparameters refer to these units); ``x_mean`` and
+    ``x_scale`` are the subsample's raw mean and standard deviation (the
+    standard transform's parameters). ``y`` stays in its own units and every
+    GP uses ``normalize_y=True``.
     """
 
     X: np.ndarray
@@ -27,6 +40,9 @@ class SearchData:
     rows: np.ndarray  # indices of the subsample in the given training set
     n_train_given: int
     seed: int
+    input_transform: str = "standard"
+    #: the fitted transformer (``transform(X_raw)`` gives the search's units)
+    transformer: object | None = None
 
     @property
     def n(self) -> int:
@@ -37,9 +53,22 @@ class SearchData:
         return self.X.shape[1]
 
 
-def prepare_data(X_train, y_train, X_val, y_val, subsample: int, random_state: int) -> SearchData:
+def prepare_data(
+    X_train,
+    y_train,
+    X_val,
+    y_val,
+    subsample: int,
+    random_state: int,
+    input_transform: str = "standard",
+) -> SearchData:
     """Check the arrays, draw the seeded subsample (:func:`wheelgp.gp.fit.subsample_rows`)
-    and standardise X with the subsample's mean and standard deviation."""
+    and transform X by ``input_transform`` (one of :data:`INPUT_TRANSFORMS`) fitted on
+    the subsample."""
+    if input_transform not in INPUT_TRANSFORMS:
+        raise ValueError(
+            f"unknown input_transform {input_transform!r}; known: {', '.join(INPUT_TRANSFORMS)}"
+        )
     X_train = _as_2d(X_train, "X_train")
     X_val = _as_2d(X_val, "X_val")
     y_train = _as_1d(y_train, "y_train", len(X_train))
@@ -52,8 +81,15 @@ def prepare_data(X_train, y_train, X_val, y_val, subsample: int, random_state: i
     mean = X.mean(axis=0)
     scale = X.std(axis=0)
     scale[scale == 0] = 1.0  # a constant column stays constant (zero) instead of NaN
+    if input_transform == "standard":
+        transformer = make_scaler("standard").fit(X)
+        # the thesis's standardisation exactly (StandardScaler also maps std 0 to scale 1)
+        Xt, X_val_t = (X - mean) / scale, (X_val - mean) / scale
+    else:
+        transformer = make_scaler(input_transform).fit(X)
+        Xt, X_val_t = transformer.transform(X), transformer.transform(X_val)
     return SearchData(
-        (X - mean) / scale, y, (X_val - mean) / scale, y_val, mean, scale, rows, n, random_state
+        Xt, y, X_val_t, y_val, mean, scale, rows, n, random_state, input_transform, transformer
     )
 
 

@@ -19,8 +19,9 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     ``X_val``/``y_val`` if given, else a seeded ``validation_fraction`` of the
     rows), then fits a GP with the chosen kernel on *every* row it was given
     (training and validation rows, up to ``max_rows``): the search's subsample
-    only limits the candidate fits. Inputs are standardised with the search's
-    scaler; the target is normalised (``normalize_y=True``).
+    only limits the candidate fits. Inputs go through the search's fitted
+    input transform (``settings["input_transform"]``); the target is
+    normalised (``normalize_y=True``).
 
     Parameters
     ----------
@@ -48,6 +49,8 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     trace_ : pandas.DataFrame
         One row per candidate the search tried.
     search_info_ : dict
+    search_result_ : SearchResult
+        The search's result (its ``transformer`` maps new inputs to the kernel's units).
     n_rows_final_ : int
         Rows the final GP conditions on.
     gpr_ : FastGaussianProcessRegressor
@@ -70,7 +73,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.random_state = random_state
 
     def fit(self, X, y, X_val=None, y_val=None):
-        from wheelgp.search.api import search, standardise_inputs
+        from wheelgp.search.api import search, transform_inputs
 
         X, y = validate_data(self, X, y, y_numeric=True)
         if X_val is None:
@@ -95,12 +98,13 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.expression_ = result.kernel
         self.trace_ = result.trace
         self.search_info_ = result.info
+        self.search_result_ = result
         rows = np.arange(len(X_all))
         if len(rows) > int(self.max_rows):
             rng = np.random.default_rng(self.random_state)
             rows = np.sort(rng.choice(len(rows), size=int(self.max_rows), replace=False))
         self.n_rows_final_ = len(rows)
-        Xs = standardise_inputs(X_all[rows], result.info)
+        Xs = transform_inputs(X_all[rows], result)
         alpha = result.info["chosen_alpha"]
         self.gpr_ = FastGaussianProcessRegressor(
             result.kernel.to_sklearn(),
@@ -115,10 +119,10 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         return self
 
     def predict(self, X, return_std=False, return_cov=False):
-        from wheelgp.search.api import standardise_inputs
+        from wheelgp.search.api import transform_inputs
 
         check_is_fitted(self, "gpr_")
         X = validate_data(self, X, reset=False)
         return self.gpr_.predict(
-            standardise_inputs(X, self.search_info_), return_std=return_std, return_cov=return_cov
+            transform_inputs(X, self.search_result_), return_std=return_std, return_cov=return_cov
         )

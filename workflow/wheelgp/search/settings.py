@@ -13,7 +13,13 @@ COMMON_SETTINGS = {
     "restarts": 1,  # extra optimiser starts from random hyperparameters
     "max_iter": 100,  # L-BFGS-B iterations per start
     "jitter": list(DEFAULT_JITTER),  # alpha added to K's diagonal, tried in turn
+    # inputs' transform, fitted on the subsample: standard | rank_gauss | auto (the one
+    # whose SE-ARD probe has the lower validation NLPD, see wheelgp.search.api)
+    "input_transform": "standard",
 }
+
+#: Values of the ``input_transform`` setting.
+INPUT_TRANSFORM_SETTINGS = ("standard", "rank_gauss", "auto")
 
 
 def resolve_settings(method: str, defaults: dict, settings: dict | None) -> dict:
@@ -28,6 +34,11 @@ def resolve_settings(method: str, defaults: dict, settings: dict | None) -> dict
         out[key] = value
     if int(out["subsample"]) < 2:
         raise ValueError(f"search method {method!r}: setting 'subsample' must be at least 2")
+    if out.get("input_transform", "standard") not in INPUT_TRANSFORM_SETTINGS:
+        raise ValueError(
+            f"search method {method!r}: setting 'input_transform' must be one of "
+            f"{', '.join(INPUT_TRANSFORM_SETTINGS)}, got {out['input_transform']!r}"
+        )
     if "base_kernels" in out:
         out["base_kernels"] = [base_kernel_name(b) for b in out["base_kernels"]]
     return out

@@ -137,6 +137,69 @@ def best_peer(boot: RunBootstrap, peers: Sequence[str]) -> str | None:
     return min(scores, key=lambda p: (scores[p], p)) if scores else None
 
 
+#: The input set of a dataset without derived columns.
+THESIS_INPUTS = "thesis inputs"
+
+
+def input_set_label(features: Sequence[str], derived: Sequence[str]) -> str:
+    """Which inputs a result used, in words: ``thesis inputs`` or ``thesis inputs + derived: ...``.
+
+    ``features`` are the GP inputs of the dataset (``features.json``),
+    ``derived`` the derive stage's columns (``derive/columns.csv``); the
+    derived columns the features hold are listed in the features' order.
+    """
+    derived = set(derived)
+    used = [c for c in features if c in derived]
+    return THESIS_INPUTS if not used else f"{THESIS_INPUTS} + derived: {', '.join(used)}"
+
+
+def entry_transforms(
+    gp_fitted: Mapping[str, Mapping], peer_fitted: Mapping | None = None
+) -> dict[str, dict[str, str]]:
+    """The input transform of every entry of one dataset's overall table.
+
+    Parameters
+    ----------
+    gp_fitted : mapping method -> that method's evaluation ``fitted.json``
+        (``models.<model>.config.input_scaling``, ``search_input_transform``).
+    peer_fitted : the dataset's ``peers/fitted.json`` (its ``models``' names).
+
+    Returns
+    -------
+    dict entry -> ``{"input_transform": ..., "search_transform": ...}``: the
+    basic model (from the first method in name order, as
+    :func:`comparison_entries`), each method's final model (its chosen
+    ``input_scaling``, and the input transform its search fitted the kernel
+    under) and each peer (:data:`wheelgp.evaluate.peers.PEER_INPUT_TRANSFORMS`;
+    ``search_transform`` empty where no search was involved).
+    """
+    from wheelgp.evaluate.peers import PEER_INPUT_TRANSFORMS
+
+    def scaling(record, model):
+        config = record.get("models", {}).get(model, {}).get("config", {})
+        return config.get("input_scaling", "standard")
+
+    out: dict[str, dict[str, str]] = {}
+    methods = sorted(gp_fitted)
+    if methods:
+        out["basic"] = {
+            "input_transform": scaling(gp_fitted[methods[0]], "basic"),
+            "search_transform": "",
+        }
+    for method in methods:
+        record = gp_fitted[method]
+        out[method] = {
+            "input_transform": scaling(record, "final"),
+            "search_transform": record.get("search_input_transform", "standard"),
+        }
+    for name in (peer_fitted or {}).get("models", {}):
+        out[name] = {
+            "input_transform": PEER_INPUT_TRANSFORMS.get(name, ""),
+            "search_transform": "",
+        }
+    return out
+
+
 def _dataset_block(dataset, boot, kinds, n_train, status) -> pd.DataFrame:
     peers = [e for e, k in kinds.items() if k == "peer"]
     references = {
@@ -194,6 +257,8 @@ def overall_table(
     gp_predictions: pd.DataFrame,
     peer_predictions: pd.DataFrame,
     intervals: Mapping | None = None,
+    inputs: Mapping[str, str] | None = None,
+    transforms: Mapping[str, Mapping[str, Mapping[str, str]]] | None = None,
 ) -> tuple[pd.DataFrame, dict[str, RunBootstrap]]:
     """Every method's final model, the basic model and the peers, per dataset, with intervals.
 
@@ -206,13 +271,18 @@ def overall_table(
         the matching test predictions (``dataset, [method,] model, run_id,
         step, y, mean, std``).
     intervals : ``{resamples, seed, level}`` of the bootstrap.
+    inputs : mapping dataset -> its input set in words (:func:`input_set_label`).
+    transforms : mapping dataset -> :func:`entry_transforms` of that dataset.
 
     Returns
     -------
     table : DataFrame, one row per (dataset, entry): ``dataset, entry, kind``
-        (``basic``, ``final``, ``peer``), ``status, n_train, n_test_runs,
-        best_peer``; per metric of :data:`OVERALL_METRICS` its value on all
-        test rows and ``_low``/``_high`` interval bounds; per reference of
+        (``basic``, ``final``, ``peer``), ``status``, ``inputs`` (the dataset's
+        input set), ``input_transform`` (the entry's fitted input transform),
+        ``search_transform`` (a final model's search's; the three empty where
+        not given), ``n_train, n_test_runs, best_peer``; per metric of
+        :data:`OVERALL_METRICS` its value on all test rows and ``_low``/``_high``
+        interval bounds; per reference of
         :data:`REFERENCES` and metric of :data:`GOAL_METRICS` the paired
         difference ``<metric>_vs_<reference>`` (negative: better) with its
         bounds, and ``beats_<reference>`` (both differences' intervals below
@@ -246,6 +316,19 @@ def overall_table(
                 results["n_train"].to_dict(),
                 results["status"].to_dict(),
             )
+        )
+        block = blocks[-1]
+        known = (transforms or {}).get(dataset, {})
+        block.insert(4, "inputs", (inputs or {}).get(dataset, ""))
+        block.insert(
+            5,
+            "input_transform",
+            [known.get(e, {}).get("input_transform", "") for e in block["entry"]],
+        )
+        block.insert(
+            6,
+            "search_transform",
+            [known.get(e, {}).get("search_transform", "") for e in block["entry"]],
         )
         bootstraps[dataset] = boot
     if not blocks:
@@ -407,14 +490,18 @@ def overall_markdown(
         "",
     ]
     for dataset, block in table.groupby("dataset", sort=True):
-        lines += [
-            f"## {labels.get(dataset, dataset)}",
-            "",
-            f"**Verdict:** {dataset_verdict(block)}",
-            "",
-        ]
+        lines += [f"## {labels.get(dataset, dataset)}", ""]
+        if "inputs" in block and block["inputs"].iloc[0]:
+            lines += [f"**Inputs:** {block['inputs'].iloc[0]}.", ""]
+        lines += [f"**Verdict:** {dataset_verdict(block)}", ""]
         metrics = _formatted(block, OVERALL_METRICS)
         metrics.insert(2, "n_train", block["n_train"].to_numpy())
+        if "input_transform" in block and block["input_transform"].astype(bool).any():
+            transform = [
+                f"{t} (search: {s})" if s and s != t else t
+                for t, s in zip(block["input_transform"], block["search_transform"], strict=True)
+            ]
+            metrics.insert(3, "input_transform", transform)
         lines += [markdown_table(metrics)]
         diffs = _formatted(block, [f"{m}_vs_{r}" for r in REFERENCES for m in GOAL_METRICS])
         lines += [f"Best peer: {block['best_peer'].iloc[0] or 'none'}.", ""]

@@ -112,6 +112,7 @@ def kernel_table(
     kernels: Mapping[str, object],
     feature_names: Sequence[str],
     fallbacks: Mapping[str, str | None] | None = None,
+    transforms: Mapping[str, Mapping] | None = None,
 ) -> pd.DataFrame:
     """The kernels found by each method of one dataset (Tables 3.9/3.10).
 
@@ -147,7 +148,23 @@ def kernel_table(
                 "Fallback": fallbacks.get(method) or "",
             }
         )
-    return pd.DataFrame(
-        rows,
-        columns=["Method", "Result", "Interpretation", "Hyperparameters", "sklearn", "Fallback"],
-    )
+        if transforms is not None:
+            rows[-1]["Input transform"] = transform_label(transforms.get(method, {}))
+    columns = ["Method", "Result", "Interpretation", "Hyperparameters", "sklearn", "Fallback"]
+    if transforms is not None:
+        columns.insert(4, "Input transform")
+    return pd.DataFrame(rows, columns=columns)
+
+
+def transform_label(info: Mapping) -> str:
+    """A search's input transform in words, from its ``info.json``.
+
+    ``standard``; or ``rank_gauss (auto: validation NLPD standard 2.27, rank_gauss 2.25)``
+    where the setting was ``auto`` and its SE-ARD probes chose.
+    """
+    chosen = info.get("input_transform", "standard")
+    probe = info.get("input_transform_probe")
+    if not probe:
+        return chosen
+    scores = ", ".join(f"{t} {p.get('val_nlpd', float('nan')):.3g}" for t, p in probe.items())
+    return f"{chosen} (auto: validation NLPD {scores})"
