@@ -45,10 +45,18 @@ def study(tmp_path_factory):
         "halving": "DotProduct + White",
         "greedy_bic": "Constant * RBF(d0) + DotProduct + White",
     }
+    # greedy_bic's search ran under rank-Gauss inputs; halving's kernel.json predates transforms
+    transform = {"greedy_bic": "rank_gauss"}
     for method, text in found.items():
-        (root / f"{method}.json").write_text(json.dumps(kernels.parse_kernel(text).to_json()))
+        kernel = kernels.parse_kernel(text).to_json()
+        if method in transform:
+            kernel["input_transform"] = transform[method]
+        (root / f"{method}.json").write_text(json.dumps(kernel))
         info = {"fell_back": method == "halving", "fallback": "every candidate failed; ..."}
+        info["input_transform"] = transform.get(method, "standard")
         (root / f"{method}_info.json").write_text(json.dumps(info))
+    # the last feature is a derived input
+    (root / "derived.csv").write_text(f"column,kind,from,skipped\n{FEATURES[-1]},slip,x,\n")
     bench = root / "benchmarks" / "evaluate" / "scm"
     bench.mkdir(parents=True)
     (bench / "halving.tsv").write_text(
@@ -153,6 +161,10 @@ def study(tmp_path_factory):
                 "intervals": {"resamples": 500, "seed": 0, "level": 0.95},
                 "labels": {"scm": "SCM"},
                 "runs_keys": [["scm", 0]],
+                "fitted_keys": [["scm", m, 0] for m in methods],
+                "features_keys": [["scm", 0]],
+                "datasets": ["scm"],
+                "model_inputs": "features",
             },
             input={
                 "metrics": [str(root / f"{m}_metrics.parquet") for m in methods],
@@ -160,6 +172,10 @@ def study(tmp_path_factory):
                 "predictions": [str(root / f"{m}_predictions.parquet") for m in methods],
                 "peer_predictions": [str(root / "peers_predictions.parquet")],
                 "runs": [str(root / "peers_runs.parquet")],
+                "fitted": [str(root / f"{m}_fitted.json") for m in methods],
+                "peer_fitted": [str(root / "peers_fitted.json")],
+                "features": [data["features"]],
+                "derived": [str(root / "derived.csv")],
             },
             output={
                 **{k: [v] for k, v in tables("overall").items()},
@@ -256,6 +272,23 @@ def test_table_scripts_write_all_three_formats(study):
     ]
     assert {"rmse_low", "rmse_high", "rmse_vs_se_ard_high", "meets_goal"} <= set(overall.columns)
     assert "**Verdict:**" in (study / "overall.md").read_text()
+
+
+def test_the_tables_say_which_inputs_and_input_transform_a_result_used(study):
+    overall = pd.read_parquet(study / "overall.parquet").set_index("entry")
+    assert set(overall["inputs"]) == {f"thesis inputs + derived: {FEATURES[-1]}"}
+    # the found model starts under its search's transform; the basic model stays standard
+    assert overall.loc["greedy_bic", "search_transform"] == "rank_gauss"
+    assert overall.loc["halving", "search_transform"] == "standard"
+    assert overall.loc["basic", "input_transform"] == "standard"
+    assert overall.loc["hgb", "input_transform"] == "none"
+    fitted = json.loads((study / "greedy_bic_fitted.json").read_text())
+    assert fitted["models"]["found"]["config"]["input_scaling"] == "rank_gauss"
+    assert overall.loc["greedy_bic", "input_transform"] == fitted["chosen"]["input_scaling"]
+    page = (study / "overall.md").read_text()
+    assert f"**Inputs:** thesis inputs + derived: {FEATURES[-1]}." in page
+    kernels_table = pd.read_parquet(study / "kernels.parquet").set_index("Method")
+    assert kernels_table.loc["greedy_bic", "Input transform"] == "rank_gauss"
 
 
 def test_per_run_table_has_one_row_per_test_run_and_its_regime(study):

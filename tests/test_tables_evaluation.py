@@ -16,6 +16,8 @@ from wheelgp.tables import (
 from wheelgp.tables.evaluation import (
     calibration_table,
     dataset_verdict,
+    entry_transforms,
+    input_set_label,
     overall_markdown,
     per_run_table,
     repeats_verdicts,
@@ -329,3 +331,66 @@ def test_markdown_footer_follows_the_table(tmp_path):
         footer="See [r0](x).",
     )
     assert (tmp_path / "t.md").read_text().endswith("|\n\nSee [r0](x).\n")
+
+
+def test_input_set_label_lists_the_derived_columns_the_features_hold():
+    derived = ["slip", "slip_relaxed", "slip_mean30", "sinkage"]
+    features = ["velocity_x", "slip_mean30", "gravity_x", "slip"]
+    assert input_set_label(features, derived) == "thesis inputs + derived: slip_mean30, slip"
+    assert input_set_label(["velocity_x", "gravity_x"], derived) == "thesis inputs"
+    assert input_set_label(["velocity_x"], []) == "thesis inputs"
+
+
+def test_entry_transforms_read_the_fitted_models_and_the_peers():
+    fitted = {
+        "halving": {
+            "models": {
+                "basic": {"config": {"input_scaling": "standard"}},
+                "final": {"config": {"input_scaling": "standard"}},
+            },
+            "search_input_transform": "rank_gauss",
+        },
+        "compositional": {
+            "models": {
+                "basic": {"config": {"input_scaling": "standard"}},
+                "final": {"config": {"input_scaling": "rank_gauss"}},
+            }
+        },
+    }
+    out = entry_transforms(fitted, {"models": {"hgb": {}, "se_ard": {}}})
+    assert out["halving"] == {"input_transform": "standard", "search_transform": "rank_gauss"}
+    # a fitted.json from before the search had transforms: its search standardised
+    assert out["compositional"] == {"input_transform": "rank_gauss", "search_transform": "standard"}
+    assert out["basic"]["input_transform"] == "standard"
+    assert (
+        out["hgb"]["input_transform"] == "none" and out["se_ard"]["input_transform"] == "standard"
+    )
+
+
+def test_overall_table_and_page_say_which_inputs_and_transform_a_result_used():
+    gp = pd.DataFrame(gp_rows("scm", "good", (2.0, 2.0, 0.95), (1.0, 1.0, 0.95)))
+    labels = dict(dataset="scm", method="good")
+    gp_pred = pd.concat(
+        [prediction(m, 2.0 if m != "final" else 1.0, **labels) for m in ("basic", "found", "final")]
+    )
+    peers = pd.DataFrame(peer_rows("scm", (1.5, 1.8, 0.94), (3.0, 2.5, 0.95)))
+    peer_pred = pd.concat([prediction(m, PEERS[m], dataset="scm") for m in ("hgb", "linear")])
+    inputs = {"scm": "thesis inputs + derived: slip"}
+    transforms = {
+        "scm": {
+            "basic": {"input_transform": "standard", "search_transform": ""},
+            "good": {"input_transform": "rank_gauss", "search_transform": "standard"},
+            "hgb": {"input_transform": "none", "search_transform": ""},
+        }
+    }
+    table, _ = overall_table(gp, peers, gp_pred, peer_pred, {"resamples": 200}, inputs, transforms)
+    table = table.set_index("entry")
+    assert set(table["inputs"]) == {"thesis inputs + derived: slip"}
+    assert table.loc["good", "input_transform"] == "rank_gauss"
+    assert table.loc["good", "search_transform"] == "standard"
+    assert table.loc["hgb", "input_transform"] == "none"
+    assert table.loc["linear", "input_transform"] == ""  # not given: left empty, not guessed
+    text = overall_markdown(table.reset_index(), {"scm": "SCM-like"})
+    assert "**Inputs:** thesis inputs + derived: slip." in text
+    assert "| good | final | 800 | rank_gauss (search: standard) |" in text
+    assert "| basic | basic | 800 | standard |" in text

@@ -64,3 +64,33 @@ def test_kernel_table_marks_a_method_whose_search_fell_back():
     reason = "the combined kernel failed to fit; no candidate fitted; chose the basic kernel"
     table = kernel_table(found, FEATURES, {"halving": None, "pc_compare": reason})
     assert list(table["Fallback"]) == ["", reason]
+
+
+def test_kernel_table_says_which_input_transform_each_search_used():
+    found = {
+        "halving": kernels.parse_kernel("DotProduct + White"),
+        "pc_compare": kernels.parse_kernel("Constant * RBF + White"),
+    }
+    infos = {
+        "halving": {"input_transform": "standard", "input_transform_probe": None},
+        "pc_compare": {
+            "input_transform": "rank_gauss",
+            "input_transform_probe": {
+                "standard": {"val_nlpd": 2.31},
+                "rank_gauss": {"val_nlpd": 2.18},
+            },
+        },
+    }
+    table = kernel_table(found, FEATURES, transforms=infos)
+    assert list(table.columns[:5]) == [
+        "Method",
+        "Result",
+        "Interpretation",
+        "Hyperparameters",
+        "Input transform",
+    ]
+    assert table["Input transform"].iloc[0] == "standard"
+    assert table["Input transform"].iloc[1] == (
+        "rank_gauss (auto: validation NLPD standard 2.31, rank_gauss 2.18)"
+    )
+    assert "Input transform" not in kernel_table(found, FEATURES).columns
