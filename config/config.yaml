@@ -44,7 +44,8 @@ model:
 
 search:
   seed: 0
-  defaults: {}
+  defaults:                  # input_transform auto: standard or rank-Gauss inputs, whichever gives
+    input_transform: auto    # the plain SE-ARD GP the lower validation NLPD (info.json, kernels table)
   # Periodic is left out of the thesis methods' bases in this study. On several inputs the only
   # valid periodic summand is a product of one-input factors (ExpSineSquared on the Euclidean
   # distance is not positive semi-definite, docs/search.md): on these 9-10 inputs that is
