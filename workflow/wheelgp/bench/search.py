@@ -308,7 +308,7 @@ def recovery_benchmark(
     its first seeds first); ``overrides`` update every method's settings; ``out``
     (a CSV path) receives the rows so far after each search.
     """
-    from wheelgp.search import search, standardise_inputs
+    from wheelgp.search import search, transform_inputs
     from wheelgp.search.synthetic import BENCHMARK_CASES, recovered, sample_benchmark_case
 
     rows = []
@@ -326,7 +326,7 @@ def recovery_benchmark(
                     method, s["X_train"], s["y_train"], s["X_val"], s["y_val"], settings, seed
                 )
                 seconds = time.perf_counter() - t0
-                Xs = {k: standardise_inputs(s[f"X_{k}"], result.info) for k in BENCH_SPLITS}
+                Xs = {k: transform_inputs(s[f"X_{k}"], result) for k in BENCH_SPLITS}
                 if truth_scores is None:
                     fit = fit_truth(truth, Xs["train"], s["y_train"], Xs["val"], s["y_val"], seed)
                     truth_scores = _scores(fit.expr, fit.row["alpha"], s, Xs)
