@@ -17,6 +17,8 @@ eda:
 
 search:
   seed: 0
+  defaults:
+    input_transform: auto    # as in the default study (config/config.yaml)
   # The default study's method settings (config/config.yaml explains both choices): no Periodic
   # in the thesis methods' bases (its valid many-input form is a product of one-input factors,
   # 19-21 hyperparameters on these inputs), and a candidate budget for compositional search.
