@@ -18,6 +18,7 @@ because other jobs on the machine inflate every figure.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 
@@ -28,7 +29,7 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from threadpoolctl import threadpool_info, threadpool_limits
 
 from wheelgp.gp import FastGaussianProcessRegressor
-from wheelgp.kernels import parse_kernel
+from wheelgp.kernels import KernelExpr, parse_kernel
 
 BENCH_KERNELS = [
     "Constant * RBF + White",
@@ -333,13 +334,27 @@ def recovery_benchmark(
                 chosen = result.trace.loc[result.info["chosen_candidate"]]
                 found = _scores(result.kernel, float(chosen["alpha"]), s, Xs)
                 d = s["X_train"].shape[1]
+                tried = [
+                    recovered(KernelExpr.from_json(json.loads(j)), s["truth"], d)
+                    for j in result.trace["kernel_json"]
+                    if j
+                ]
                 rows.append(
                     {
                         "case": case,
                         "seed": seed,
                         "method": label,
-                        "recovered": bool(recovered(result.kernel, truth, d)),
+                        # the generating kernel with its values: an input it ignores
+                        # (length scale at the bound) is not part of its structure
+                        "recovered": bool(recovered(result.kernel, s["truth"], d)),
                         "found": str(result.kernel.unfitted()),
+                        # the fitted kernel (values: the equivalence rules read length scales)
+                        "found_json": json.dumps(result.kernel.to_json()),
+                        # where a miss comes from: the truth never fitted, or fitted
+                        # and rejected by the criterion (BIC of both on the same rows)
+                        "truth_tried": bool(any(tried)),
+                        "found_bic": float(chosen["bic"]),
+                        "true_bic": float(fit.row["bic"]),
                         "heldout_ll": found[0],
                         "true_heldout_ll": truth_scores[0],
                         "extrap_rmse": found[1],

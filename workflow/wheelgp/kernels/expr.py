@@ -204,7 +204,9 @@ class Base(KernelExpr):
         self.dim = None if dim is None else int(dim)
         self.params = None if params is None else dict(params)
         self.bounds = {k: (v if v == "fixed" else tuple(v)) for k, v in (bounds or {}).items()}
-        self.ard = bool(ard)
+        # a vector of length scales on all inputs is ARD (as from_sklearn reads it)
+        vector = self.params is not None and np.ndim(self.params.get("length_scale", 0.0)) > 0
+        self.ard = bool(ard) or (vector and self.dim is None)
         if self.ard and (self.dim is not None or not REGISTRY[self.name].ard_capable):
             raise ValueError(f"{self.name}: (ard) needs RBF/Matern on all inputs")
         names = REGISTRY[self.name].parameter_names

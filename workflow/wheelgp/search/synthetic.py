@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from wheelgp.kernels import Base, KernelExpr
-from wheelgp.kernels.expr import _map_bases
+from wheelgp.search.equivalence import same_family
 
 
 def _c(value):
@@ -144,18 +144,12 @@ def sample_case(name: str, n: int, seed: int):
 
 
 def recovered(found: KernelExpr, truth: KernelExpr, n_features: int | None = None) -> bool:
-    """Same structure (canonical form, hyperparameter values ignored).
+    """Same kernel family (:func:`wheelgp.search.equivalence.same_family`).
 
-    With one input (``n_features=1``) ``Periodic(d0)`` and ``Periodic`` are the same
-    kernel, so dimension labels are dropped before comparing.
+    Hyperparameter values matter only where they change the family: an ARD length
+    scale or an RQ alpha at its upper bound. With one input (``n_features=1``)
+    ``Periodic(d0)`` and ``Periodic`` are the same kernel.
     """
     if found is None:
         return False
-
-    def key(expr):
-        expr = expr.unfitted()
-        if n_features == 1:
-            expr = _map_bases(expr, lambda b: Base(b.name, None, None, b.bounds, b.ard))
-        return expr
-
-    return key(found) == key(truth)
+    return same_family(found, truth, n_features)

@@ -1,0 +1,144 @@
+"""When two kernel structures are the same family: the key that structure recovery compares.
+
+:meth:`KernelExpr.canonical` sorts operands and merges repeated amplitudes; it
+keeps every base kernel as written. Some different expressions are nevertheless
+the same set of covariance functions, and a recovery check that called them
+different would count a correct answer as a miss. :func:`family_key` maps an
+expression to a key that is equal exactly for these cases (rules in
+``docs/compositional.md``):
+
+1. *Products of squared exponentials are one squared exponential on the union of
+   their inputs.* ``SE(d0) × SE(d0)`` is an SE on d0 (the inverse squared length
+   scales add); ``SE(d0) × SE(d1)`` is an SE-ARD on {d0, d1}; ``SE(ard)`` on D
+   inputs is ``SE(d0) × … × SE(d{D−1})`` (an identity, not an approximation).
+   An isotropic SE on several inputs (one shared length scale) is a smaller
+   family and stays distinct.
+2. *An input whose ARD length scale is at its upper bound is irrelevant.* Fitted
+   or generating values at or above 99 % of the bound (1000 by default, on inputs
+   of unit scale: the factor differs from 1 by less than 1e-5 over the data) drop
+   that input from the kernel: an SE-ARD with two such inputs is an SE on the
+   others (rule 1 then applies), a Matern-ARD one is a Matern-ARD on the others,
+   and an ARD kernel with no relevant input is the constant 1.
+3. *A rational quadratic whose alpha is at its upper bound is a squared
+   exponential* (the limit α → ∞).
+4. *Amplitudes:* ``Constant × Constant`` is one Constant, a sum of Constants one
+   Constant, a sum of Whites one White (as in the canonical form).
+5. *On one input* dimension labels carry nothing: ``Periodic(d0)`` is ``Periodic``
+   and an ARD kernel is the one-input kernel.
+
+Nothing else is identified: ``Matern52(d0) × Matern52(d1)`` is not a
+``Matern52(ard)``, ``Linear × Linear`` is not ``Linear``, ``C × (a + b)`` (one
+amplitude) is not ``C·a + C·b`` (two).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wheelgp.kernels import Base, KernelExpr, Product, Sum
+
+#: A length scale (or RQ alpha) at or above this share of its upper bound is "at the bound".
+AT_BOUND = 0.99
+
+_ONE = ("one",)  # the constant-1 factor (an ARD kernel without a relevant input)
+
+
+def _at_bound(base: Base, name: str, value) -> np.ndarray:
+    bound = base.resolved_bounds()[name]
+    value = np.atleast_1d(np.asarray(value, dtype=float))
+    if bound == "fixed":
+        return np.zeros(value.shape, dtype=bool)
+    return value >= AT_BOUND * float(bound[1])
+
+
+def _relevant_inputs(base: Base, n_features):
+    """Inputs an ARD kernel depends on (None when unknown: unfitted, inputs unknown)."""
+    if base.params is None or "length_scale" not in base.params:
+        return None if n_features is None else frozenset(range(n_features))
+    ls = np.atleast_1d(np.asarray(base.params["length_scale"], dtype=float))
+    if ls.size == 1 and n_features is not None and n_features > 1:
+        ls = np.full(n_features, float(ls[0]))
+    return frozenset(int(d) for d in np.flatnonzero(~_at_bound(base, "length_scale", ls)))
+
+
+def _base_factors(base: Base, n_features) -> list:
+    """The factor tokens of one base kernel (an SE token is ("SE", inputs))."""
+    one_input = n_features == 1
+    name = base.name
+    if name in ("Constant", "White"):
+        return [(name,)]
+    if name == "RationalQuadratic" and base.params is not None and "alpha" in base.params:
+        if bool(_at_bound(base, "alpha", base.params["alpha"]).all()):
+            name = "RBF"  # rule 3: RQ with alpha -> infinity
+    if base.ard:
+        inputs = _relevant_inputs(base, n_features)
+        if inputs is None:
+            return [(name, "ard")]
+        if not inputs:
+            return [_ONE]
+        if name == "RBF":
+            return [("RBF", inputs)]
+        if one_input or len(inputs) == 1:
+            return [(name, "d", min(inputs) if not one_input else 0)]
+        return [(name, "ard", tuple(sorted(inputs)))]
+    if base.dim is None and not one_input:
+        return [(name, "all")]  # isotropic on every input: its own family
+    dim = 0 if (one_input or base.dim is None) else base.dim
+    if name == "RBF":
+        return [("RBF", frozenset([dim]))]
+    return [(name, "d", dim)]
+
+
+def _product_key(tokens: list):
+    se = [t for t in tokens if t[0] == "RBF" and isinstance(t[1], frozenset)]
+    rest = [t for t in tokens if t not in se and t != _ONE]
+    constants = [t for t in rest if t == ("Constant",)]
+    rest = [t for t in rest if t != ("Constant",)]
+    if se:  # rule 1: one SE on the union of the inputs
+        rest.append(("RBF", tuple(sorted(frozenset().union(*(t[1] for t in se))))))
+    if constants:
+        rest.append(("Constant",))
+    if not rest:
+        return ("Constant",) if constants else _ONE
+    return rest[0] if len(rest) == 1 else ("product", tuple(sorted(rest, key=repr)))
+
+
+def _key(expr: KernelExpr, n_features):
+    if isinstance(expr, Base):
+        return _product_key(_base_factors(expr, n_features))
+    if isinstance(expr, Product):
+        tokens = []
+        for child in expr.children:
+            if isinstance(child, Base):
+                tokens += _base_factors(child, n_features)
+            else:
+                key = _key(child, n_features)
+                tokens += list(key[1]) if key[0] == "product" else [key]
+        return _product_key(tokens)
+    if isinstance(expr, Sum):
+        terms = []
+        for child in expr.children:
+            key = _key(child, n_features)
+            terms += list(key[1]) if key[0] == "sum" else [key]
+        merged = []
+        for name in ("Constant", "White"):
+            if (name,) in terms:
+                terms = [t for t in terms if t != (name,)]
+                merged.append((name,))
+        terms += merged
+        return terms[0] if len(terms) == 1 else ("sum", tuple(sorted(terms, key=repr)))
+    raise TypeError(f"{expr!r} is not a kernel expression")  # pragma: no cover
+
+
+def family_key(expr: KernelExpr, n_features: int | None = None):
+    """A hashable key, equal for two expressions exactly when the rules above make them
+    the same kernel family (values matter only through rules 2 and 3)."""
+    return _key(expr, n_features)
+
+
+def same_family(a: KernelExpr, b: KernelExpr, n_features: int | None = None) -> bool:
+    """``family_key(a) == family_key(b)``."""
+    return family_key(a, n_features) == family_key(b, n_features)
+
+
+__all__ = ["AT_BOUND", "family_key", "same_family"]
