@@ -165,6 +165,7 @@ def fit_candidate(
     fitted = KernelExpr.from_sklearn(gpr.kernel_)
     residuals = y_val - pred
     var = np.maximum(scored["std"], 1e-12) ** 2
+    val_lpd = -0.5 * np.log(2 * np.pi * var) - residuals**2 / (2 * var)
     row.update(
         log_marginal_likelihood=lml,
         bic=bic(lml, k, len(y)),
@@ -180,7 +181,9 @@ def fit_candidate(
     with threadpool_limits(limits=int(blas_threads), user_api="blas"):
         train_residuals = y - gpr.predict(X)
     row["fit_seconds"] = time.perf_counter() - t0
-    return FitResult(fitted, row, residuals, {"train_residuals": train_residuals})
+    # per validation row: its log predictive density (for paired comparisons of fits)
+    extra = {"train_residuals": train_residuals, "val_lpd": val_lpd}
+    return FitResult(fitted, row, residuals, extra)
 
 
 def _fit_task(args):

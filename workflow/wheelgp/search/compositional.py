@@ -52,7 +52,7 @@ import numpy as np
 
 from wheelgp.kernels import Base, KernelExpr, Product, Sum
 from wheelgp.search.candidates import candidate_seed, new_parameter_mask
-from wheelgp.search.selection import best_by_criterion, criterion_value
+from wheelgp.search.selection import criterion_value
 from wheelgp.search.settings import COMMON_SETTINGS
 from wheelgp.search.starts import data_driven_theta, random_starts, with_data_driven_values
 from wheelgp.search.terms import is_white, valid_base, white_of, with_white
@@ -73,6 +73,10 @@ DEFAULTS = {
     "max_seconds": None,
     "dims": None,
     "criterion": "bic",
+    # a kernel the validation rows reject (its per-row log predictive density below the
+    # incumbent's by more than val_guard standard errors of the paired difference) is
+    # neither chosen nor kept in the beam; None: the criterion alone
+    "val_guard": 2.0,
     "data_starts": True,  # the data-driven start for each candidate
     # screen each expansion also from data-driven values for every hyperparameter
     # (not only the new ones); without it, from the inherited values alone
@@ -215,6 +219,9 @@ def run(data, settings, runner, random_state):
         if int(settings[key]) < 1:
             raise ValueError(f"search method 'compositional': setting {key!r} must be at least 1")
     bases, ard_bases = settings["base_kernels"], list(settings["ard_bases"])
+    guard = settings["val_guard"]
+    if guard is not None and float(guard) < 0:
+        raise ValueError("search method 'compositional': setting 'val_guard' must be >= 0 or null")
     grammar = (bases, dims, ard_bases, data.n_features)
     budget, width = int(settings["max_candidates"]), int(settings["beam"])
     seconds = settings["max_seconds"]
@@ -335,17 +342,36 @@ def run(data, settings, runner, random_state):
             break
         level += polish(level, depth)
         info["depth_reached"] = depth
-        top = best_by_criterion(level, criterion)
-        if criterion_value(top.row, criterion) < criterion_value(best.row, criterion):
-            best = top
+        # the validation rows veto what they significantly reject (BIC on a few hundred
+        # rows can prefer a kernel that interpolates them: a comb-like Periodic)
+        kept = [r for r in ranked(level) if not worse_on_validation(r, best, guard)]
+        info["n_vetoed"] = info.get("n_vetoed", 0) + len(ranked(level)) - len(kept)
+        if kept and criterion_value(kept[0].row, criterion) < criterion_value(best.row, criterion):
+            best = kept[0]
             runner.log(f"[compositional] depth {depth} best: {best.row['expression']}")
         else:
             runner.log(f"[compositional] depth {depth}: no expansion improves {criterion}")
             info["stopped"] = "no improvement"
             break
-        beam = _distinct(ranked(level))[:width]
+        beam = _distinct(kept)[:width]
     info["n_expansions_fitted"] = state["spent"]
     return best.row["candidate"], best.expr, info
+
+
+def worse_on_validation(candidate, incumbent, z) -> bool:
+    """True when the validation rows significantly prefer ``incumbent`` to ``candidate``.
+
+    The paired difference of the two fits' log predictive densities per validation
+    row (incumbent − candidate) has a mean above ``z`` standard errors (and above
+    zero). False when ``z`` is None or either fit lacks per-row densities.
+    """
+    a, b = incumbent.extra.get("val_lpd"), candidate.extra.get("val_lpd")
+    if z is None or a is None or b is None or len(a) < 2 or len(a) != len(b):
+        return False
+    diff = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    mean = float(diff.mean())
+    se = float(diff.std(ddof=1) / np.sqrt(len(diff)))
+    return mean > 0 and mean > float(z) * se
 
 
 def _distinct(results):
@@ -367,4 +393,5 @@ __all__ = [
     "new_summands",
     "normalise",
     "run",
+    "worse_on_validation",
 ]
