@@ -1,6 +1,11 @@
 """The recovery benchmark runs end to end on one small case (the full one: ``--benchmark``)."""
 
+import json
+
+import numpy as np
+
 from wheelgp.bench.search import recovery_benchmark, recovery_summary
+from wheelgp.kernels import KernelExpr
 from wheelgp.search.synthetic import BENCHMARK_CASES, benchmark_truth, sample_benchmark_case
 
 
@@ -35,5 +40,11 @@ def test_quick_benchmark_scores_found_and_true_kernels():
         str(benchmark_truth("se_d0_x_linear_d1_2d"))
         == "Constant × RBF(d0) × DotProduct(d1) + White"
     )
+    # where a miss comes from: both BICs on the same rows, and whether the truth was fitted
+    assert np.isfinite(row["found_bic"]) and np.isfinite(row["true_bic"])
+    assert row["truth_tried"] in (True, False)
+    assert KernelExpr.from_json(json.loads(row["found_json"])).key == row["found"]
+    # the SE-ARD truth is an ARD kernel (its structure is not an isotropic RBF)
+    assert str(benchmark_truth("se_ard_two_irrelevant_4d")) == "Constant × RBF(ard) + White"
     summary = recovery_summary(rows)
     assert summary.loc[0, "recovered"] in ("0/1", "1/1")

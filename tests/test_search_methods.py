@@ -390,3 +390,47 @@ def test_a_search_that_chooses_marks_no_fallback():
     X, y, Xv, yv = linear_data()
     result = search("pc_compare", X, y, Xv, yv, FAST)
     assert result.info["fell_back"] is False
+
+
+def _fit_with_lpd(lpd, candidate=0):
+    return candidates.FitResult(
+        parse_kernel("Constant * RBF + White"),
+        {"candidate": candidate, "status": "ok"},
+        extra={"val_lpd": np.asarray(lpd, dtype=float)},
+    )
+
+
+def test_validation_veto_needs_a_significant_paired_difference():
+    from wheelgp.search.compositional import worse_on_validation
+
+    rng = np.random.default_rng(0)
+    base = rng.normal(size=30)
+    incumbent = _fit_with_lpd(base)
+    # one nat per row worse, consistently: vetoed
+    assert worse_on_validation(_fit_with_lpd(base - 1.0 + 0.1 * rng.normal(size=30)), incumbent, 2)
+    # better, or worse by less than its noise: kept
+    assert not worse_on_validation(_fit_with_lpd(base + 0.5), incumbent, 2)
+    noisy = base - 0.05 + rng.normal(size=30)
+    assert not worse_on_validation(_fit_with_lpd(noisy), incumbent, 2)
+    # switched off, or no per-row densities
+    assert not worse_on_validation(_fit_with_lpd(base - 1.0), incumbent, None)
+    assert not worse_on_validation(_fit_with_lpd(base - 1.0), _fit_with_lpd([]), 2)
+
+
+def test_compositional_veto_keeps_a_cycle_the_validation_rows_lack_out_of_the_choice():
+    """Training rows carry a cycle the validation rows do not: BIC alone adds it, the
+    veto (default: two standard errors) keeps the kernel without it."""
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-2, 2, size=(70, 1))
+    y = X[:, 0] + 0.1 * rng.normal(size=70)
+    y[:50] += 0.6 * np.sin(8 * X[:50, 0])
+    settings = {"n_jobs": 1, "max_candidates": 30, "max_iter": 30}
+    args = (X[:50], y[:50], X[50:], y[50:])
+    plain = search("compositional", *args, {**settings, "val_guard": None})
+    guarded = search("compositional", *args, settings)
+    was, now = (r.trace[r.trace["chosen"]].iloc[0] for r in (plain, guarded))
+    assert "Periodic" in was["expression"] and "Periodic" not in now["expression"]
+    assert now["val_nlpd"] < was["val_nlpd"] and now["bic"] > was["bic"]
+    assert guarded.info["n_vetoed"] > 0
+    with pytest.raises(ValueError, match="val_guard"):
+        search("compositional", *args, {**settings, "val_guard": -1})
