@@ -380,7 +380,8 @@ BENCH_SPLITS = ("train", "val", "held", "extra")
 
 def recovery_summary(df: pd.DataFrame) -> pd.DataFrame:
     """Per case and method: recovered seeds, and for the others the held-out log
-    likelihood gap to the truth (worst seed, nats/point; positive: found is worse)."""
+    likelihood gap to the truth (worst seed, nats/point; positive: found is worse)
+    and how many of them fitted the truth and found it worse by BIC."""
     df = df.assign(ll_gap=df["true_heldout_ll"] - df["heldout_ll"])
     out = []
     for (case, method), g in df.groupby(["case", "method"], sort=False):
@@ -392,6 +393,12 @@ def recovery_summary(df: pd.DataFrame) -> pd.DataFrame:
                 "recovered": f"{int(g['recovered'].sum())}/{len(g)}",
                 "within_0.02": int((g["recovered"] | (g["ll_gap"] <= 0.02)).sum()),
                 "worst_ll_gap_missed": float(missed["ll_gap"].max()) if len(missed) else 0.0,
+                # misses where the truth was fitted and has the worse BIC: the criterion's
+                "missed_truth_worse_bic": (
+                    int((missed["truth_tried"] & (missed["true_bic"] > missed["found_bic"])).sum())
+                    if "true_bic" in g
+                    else np.nan
+                ),
                 "heldout_ll": float(g["heldout_ll"].mean()),
                 "true_heldout_ll": float(g["true_heldout_ll"].mean()),
                 "extrap_rmse": float(g["extrap_rmse"].mean()),
