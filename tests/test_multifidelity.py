@@ -9,7 +9,8 @@ import pytest
 from conftest import REPO
 
 from wheelgp.config import ConfigError, load_config, validate_config
-from wheelgp.kernels import OnColumns, parse_kernel
+from wheelgp.evaluate.models import fit_gp
+from wheelgp.kernels import KernelExpr, OnColumns, parse_kernel
 from wheelgp.multifidelity.cost import SimulationClock, point_costs, seconds_per_run
 from wheelgp.multifidelity.intervals import curve_table
 from wheelgp.multifidelity.models import AR1, NARGP, LowFidelityGP, on_input_columns
@@ -59,6 +60,26 @@ def test_ar1_recovers_rho_within_its_interval():
     rho, std = AR1(KERNEL).fit(X, y, low.predict(X)[0]).rho_posterior()
     assert abs(rho[0] - 1.5) <= 1.96 * std[0]
     assert std[0] < 0.05  # an informative interval, not a vacuous one
+
+
+def test_ar1_rho_is_not_shrunk_when_a_flexible_delta_could_absorb_it():
+    # a large smooth discrepancy and a search kernel fitted to y itself: rho * f_low is
+    # weakly identified. A Gaussian prior on rho whose scale is fitted by marginal
+    # likelihood shrinks rho towards 0 with an interval that excludes the truth (here
+    # 0.13 +- 0.32 and 0.47 +- 0.49 in two of five draws, mean 0.69); the flat prior's
+    # GLS estimate keeps the truth inside its interval in every draw
+    estimates = []
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        low = low_gp(rng)
+        X = rng.uniform(-1, 1, (40, 2))
+        delta = 3.0 * np.sin(2.5 * X[:, 1] + 2.0 * X[:, 0])
+        y = 1.5 * f_low(X) + delta + 0.3 * rng.normal(size=40)
+        start = KernelExpr.from_sklearn(fit_gp(KERNEL, X, y).kernel_)
+        rho, std = AR1(start).fit(X, y, low.predict(X)[0]).rho_posterior()
+        assert abs(rho[0] - 1.5) <= 1.96 * std[0], (seed, rho[0], std[0])
+        estimates.append(rho[0])
+    assert np.mean(estimates) > 1.0
 
 
 def test_ar1_recovers_a_negative_rho():

@@ -330,6 +330,7 @@ def fit_gp(
     config: FitConfig = PROTOCOL,
     random_state=0,
     jitter: Sequence[float] = DEFAULT_JITTER,
+    regressor: Callable[..., FastGaussianProcessRegressor] = FastGaussianProcessRegressor,
 ) -> FittedGP:
     """Fit one GP by ML-II under ``config``; a numerical failure is returned, not raised.
 
@@ -345,6 +346,10 @@ def fit_gp(
     jitter : sequence of float
         the ``alpha`` ladder (:func:`fit_with_jitter`); pass
         ``jitter_from(alpha)`` to start at the alpha a search needed.
+    regressor : callable
+        the GP regressor class (or a factory taking its keyword arguments):
+        :class:`~wheelgp.gp.likelihood.FastGaussianProcessRegressor`, or e.g.
+        :class:`~wheelgp.gp.kriging.UniversalKrigingGPR` with a fixed basis.
 
     Returns
     -------
@@ -354,7 +359,7 @@ def fit_gp(
     kernel = with_noise_floor(as_sklearn_kernel(kernel, X.shape[1]), config.noise_floor)
 
     def make(alpha):
-        gp = FastGaussianProcessRegressor(
+        gp = regressor(
             kernel=kernel,
             alpha=alpha,
             normalize_y=config.normalize_y,

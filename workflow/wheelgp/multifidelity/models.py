@@ -3,7 +3,7 @@ r"""Multi-fidelity GP models: a low-fidelity GP, AR1 and NARGP.
 Notation: ``x`` are the inputs of the high-fidelity dataset (``d`` columns),
 ``f_L`` the low-fidelity latent function, ``m(x)`` and ``v(x)`` its GP
 posterior mean and (noise-free) variance. Both high-fidelity models are
-fitted as ordinary GPs, through :func:`wheelgp.evaluate.models.fit_gp`, on the
+fitted as GPs, through :func:`wheelgp.evaluate.models.fit_gp`, on the
 augmented inputs ``z = (x, m(x))`` (``d + 1`` columns); a kernel found by the
 search on ``x`` is put back on the first ``d`` columns with
 :func:`on_input_columns`.
@@ -12,19 +12,24 @@ search on ``x`` is put back on the first ``d`` columns with
   scheme of Le Gratiet 2013: each level is fitted given the level below).
 * :class:`AR1` (Kennedy & O'Hagan 2000):
   :math:`f_H(x) = \rho(x) f_L(x) + \delta(x)`, with
-  :math:`\rho(x) = g(x)^\top\beta` (``g = 1``: constant; ``g = (1, x)``:
-  linear) and :math:`\delta` a GP with the high-fidelity search kernel. The
-  coefficients get a Gaussian prior :math:`\beta \sim N(0, \Sigma)` whose
-  scale is fitted by maximum marginal likelihood, so the model is the GP
+  :math:`\rho(x) = g(x)^\top\beta_\rho` (``g = 1``: constant; ``g = (1, x)``:
+  linear) and :math:`\delta` a GP with the high-fidelity search kernel and a
+  constant mean :math:`\beta_\delta`. As in Le Gratiet's recursive co-kriging
+  (2013), the coefficients :math:`\beta = (\beta_\rho, \beta_\delta)` have a
+  flat prior: the model is universal kriging with the regression basis
+  :math:`h(z) = (m\,g(x), 1)` (:class:`~wheelgp.gp.kriging.UniversalKrigingGPR`),
+  :math:`\beta` is the generalized least-squares estimate with covariance
+  :math:`(H^\top K_\delta^{-1} H)^{-1}`, and :math:`\delta`'s hyperparameters
+  maximise the restricted likelihood. (A Gaussian prior
+  :math:`\beta \sim N(0, \Sigma)` whose scale is fitted by marginal likelihood
+  lets a flexible :math:`\delta` absorb :math:`\rho\,m` and drive
+  :math:`\Sigma`, hence :math:`\rho`, to zero; a flat prior cannot.) The
+  predictive variance is analytic:
 
-  .. math:: k(z, z') = m\,m'\,g(x)^\top \Sigma\, g(x') + k_\delta(x, x')
+  .. math:: \mathrm{Var}[y_H(x)] = \sigma^2_{UK}(z) + E[\rho(x)^2]\, v(x),
 
-  and :math:`\beta` has the usual Gaussian posterior (Le Gratiet's Bayesian
-  treatment of :math:`\beta_\rho`). Its predictive variance is analytic:
-
-  .. math:: \mathrm{Var}[y_H(x)] = \sigma^2_{GP}(z) + E[\rho(x)^2]\, v(x),
-
-  the first term the GP's own variance at ``z = (x, m(x))`` (noise included),
+  the first term universal kriging's variance at ``z = (x, m(x))``
+  (:math:`\delta`'s variance, noise and the uncertainty of :math:`\hat\beta`),
   the second the low-fidelity uncertainty carried through :math:`\rho`.
 * :class:`NARGP` (Perdikaris et al. 2017):
   :math:`f_H(x) = g(x, f_L(x))` with
@@ -43,12 +48,20 @@ never run at a high-fidelity input.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
-from scipy.linalg import cho_solve
 from sklearn.gaussian_process import kernels as sk
 
-from wheelgp.evaluate.models import PROTOCOL, FitConfig, FittedGP, fit_gp, predict_gp
+from wheelgp.evaluate.models import (
+    PROTOCOL,
+    FitConfig,
+    FittedGP,
+    fit_gp,
+    make_scaler,
+    predict_gp,
+)
+from wheelgp.gp.kriging import UniversalKrigingGPR
 from wheelgp.kernels import DEFAULT_BOUNDS, Base, KernelExpr, OnColumns, OnDimension, Sum
 
 #: Forms of the AR1 scale factor rho(x).
@@ -152,6 +165,38 @@ def augment(X: np.ndarray, low_mean: np.ndarray) -> np.ndarray:
     return np.column_stack([np.asarray(X, dtype=float), np.asarray(low_mean, dtype=float)])
 
 
+class AR1Basis:
+    r"""The AR1 regression basis on the (scaled) augmented inputs ``z = (x, m)``.
+
+    Columns: :math:`m\,g(x)` (``g = 1`` for a constant rho, ``(1, x)`` for a
+    linear one), then a constant for the mean of :math:`\delta`. A class, not
+    a closure, so that a fitted model pickles.
+    """
+
+    def __init__(self, n_features: int, rho: str = "constant"):
+        if rho not in RHO_FORMS:
+            raise ValueError(f"AR1: rho must be one of {RHO_FORMS}, got {rho!r}")
+        self.n_features, self.rho = int(n_features), rho
+
+    def rho_basis(self, Zs: np.ndarray) -> np.ndarray:
+        """``g(x)``: the rows that multiply the rho coefficients."""
+        ones = np.ones((Zs.shape[0], 1))
+        return ones if self.rho == "constant" else np.hstack([ones, Zs[:, : self.n_features]])
+
+    @property
+    def n_rho(self) -> int:
+        return 1 if self.rho == "constant" else 1 + self.n_features
+
+    def __call__(self, Zs: np.ndarray) -> np.ndarray:
+        Zs = np.asarray(Zs, dtype=float)
+        m = Zs[:, [self.n_features]]
+        return np.hstack([m * self.rho_basis(Zs), np.ones((Zs.shape[0], 1))])
+
+
+#: Input scalings under which ``rho * m`` stays linear in ``m`` (affine maps).
+AFFINE_SCALINGS = ("standard", "robust", "none")
+
+
 @dataclass
 class AR1:
     """Kennedy-O'Hagan AR1, fitted recursively on a fitted low-fidelity GP.
@@ -164,74 +209,74 @@ class AR1:
     rho : {"constant", "linear"}
         form of :math:`\\rho(x)`.
     config : FitConfig
-        the fit protocol (input scaling, target normalisation, restarts).
+        the fit protocol (an affine input scaling, target normalisation, restarts).
     random_state : int
+    residual_start : bool
+        start the REML fit of :math:`\\delta`'s hyperparameters from an ML
+        fit of the search kernel to the residual :math:`y - \\hat\\rho m - c`
+        (ordinary least squares), instead of from the search kernel's own
+        hyperparameters (fitted to ``y`` itself).
 
     Attributes (after :meth:`fit`)
     ------------------------------
-    model_ : FittedGP
-    beta_mean_, beta_cov_ : posterior of the rho coefficients in the fitted
-        (scaled) units; :meth:`rho_posterior` converts to target units.
+    model_ : FittedGP  (its regressor a :class:`~wheelgp.gp.kriging.UniversalKrigingGPR`)
+    beta_mean_, beta_cov_ : GLS estimate of the rho coefficients and its
+        covariance, in the fitted (scaled) units; :meth:`rho_posterior`
+        converts to target units.
     """
 
     delta_kernel: object
     rho: str = "constant"
     config: FitConfig = PROTOCOL
     random_state: int = 0
+    residual_start: bool = False
     model_: FittedGP | None = field(default=None, repr=False)
 
-    def _kernel(self, d: int) -> sk.Kernel:
-        if self.rho not in RHO_FORMS:
-            raise ValueError(f"AR1: rho must be one of {RHO_FORMS}, got {self.rho!r}")
-        # m m': a dot product on the low-fidelity column alone, with no offset
-        rho = sk.ConstantKernel(1.0, DEFAULT_BOUNDS["constant_value"]) * OnDimension(
-            sk.DotProduct(sigma_0=0.0, sigma_0_bounds="fixed"), d
-        )
-        if self.rho == "linear":
-            rho = rho * OnColumns(sk.DotProduct(1.0, DEFAULT_BOUNDS["sigma_0"]), range(d))
-        return rho + on_input_columns(self.delta_kernel, range(d))
-
     def fit(self, X: np.ndarray, y: np.ndarray, low_mean: np.ndarray) -> AR1:
+        if self.config.input_scaling not in AFFINE_SCALINGS:
+            raise ValueError(
+                f"AR1: input scaling {self.config.input_scaling!r} is not affine, so rho * m "
+                f"would not be linear in m (use one of {AFFINE_SCALINGS})"
+            )
         d = X.shape[1]
         Z = augment(X, low_mean)
-        self.model_ = fit_gp(self._kernel(d), Z, y, self.config, self.random_state)
+        self.basis_ = AR1Basis(d, self.rho)
+        kernel = on_input_columns(self.delta_kernel, range(d))
+        if self.residual_start:
+            kernel = self._residual_kernel(kernel, Z, y)
+        regressor = partial(UniversalKrigingGPR, basis=self.basis_)
+        self.model_ = fit_gp(kernel, Z, y, self.config, self.random_state, regressor=regressor)
         _require_ok(self.model_, "AR1")
         self.n_features_ = d
-        self.y_scale_ = target_scale(y, self.config)
+        gp = self.model_.pipeline[-1]
+        self.y_scale_ = float(np.ravel(gp._y_train_std)[0]) if self.config.normalize_y else 1.0
         scaler = self.model_.pipeline[0]
         # the change of the scaled low-fidelity column per unit of m
         probe = scaler.transform(np.vstack([np.zeros(d + 1), np.eye(d + 1)[d]]))
         self.m_scale_ = float(probe[1, d] - probe[0, d])
-        gp = self.model_.pipeline[-1]
-        Zs = np.asarray(gp.X_train_, dtype=float)
-        Phi = Zs[:, [d]] * self._basis(Zs)
-        Sigma = self._prior(gp.kernel_.k1)
-        K_inv_Phi = cho_solve((gp.L_, True), Phi)
-        self.beta_mean_ = Sigma @ Phi.T @ gp.alpha_.ravel()
-        self.beta_cov_ = Sigma - Sigma @ Phi.T @ K_inv_Phi @ Sigma
+        p = self.basis_.n_rho
+        self.beta_mean_ = gp.beta_[:p]
+        self.beta_cov_ = gp.beta_cov_[:p, :p]
         return self
 
-    def _basis(self, Zs: np.ndarray) -> np.ndarray:
-        ones = np.ones((Zs.shape[0], 1))
-        return ones if self.rho == "constant" else np.hstack([ones, Zs[:, : self.n_features_]])
-
-    def _prior(self, rho_kernel: sk.Kernel) -> np.ndarray:
-        if self.rho == "constant":
-            return np.array([[rho_kernel.k1.constant_value]])
-        c = rho_kernel.k1.k1.constant_value
-        sigma0 = rho_kernel.k2.kernel.sigma_0
-        return c * np.diag([sigma0**2, *np.ones(self.n_features_)])
+    def _residual_kernel(self, kernel: sk.Kernel, Z: np.ndarray, y: np.ndarray) -> sk.Kernel:
+        """The kernel fitted by ML to the least-squares residual of ``y`` on the basis."""
+        Zs = make_scaler(self.config.input_scaling).fit_transform(Z)
+        H = self.basis_(Zs)
+        coef, *_ = np.linalg.lstsq(H, y, rcond=None)
+        start = fit_gp(kernel, Z, y - H @ coef, self.config, self.random_state)
+        return start.kernel_ if start.ok else kernel
 
     def _rho_moments(self, X: np.ndarray, low_mean: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         Zs = self.model_.pipeline[0].transform(augment(X, low_mean))
-        G = self._basis(Zs)
+        G = self.basis_.rho_basis(Zs)
         to_target = self.y_scale_ * self.m_scale_
         mean = G @ self.beta_mean_ * to_target
         var = np.einsum("ij,jk,ik->i", G, self.beta_cov_, G) * to_target**2
         return mean, np.maximum(var, 0.0)
 
     def rho_posterior(self, X: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Posterior mean and std of :math:`\\rho` (target units per low-fidelity unit).
+        """GLS estimate and std of :math:`\\rho` (target units per low-fidelity unit).
 
         Constant rho: arrays of one value. Linear rho: its value at each row
         of ``X`` (default: the training inputs' centre, the intercept).
