@@ -43,5 +43,4 @@ multifidelity:               # one tiny curve: checks the stage's wiring
   seeds: 1
   train_subsample: 100
   nargp_samples: 4
-  hgb_max_iter: 30
   n_bootstrap: 200

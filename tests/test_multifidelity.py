@@ -299,8 +299,8 @@ def test_curve_on_a_tiny_synthetic_pair_scores_every_model_on_every_test_run():
         test=table(runs[8:9], 2.0),
     )
     settings = {"high_runs": [2, "all"], "seeds": 1, "train_subsample": 40, "nargp_samples": 2}
-    settings["hgb_max_iter"] = 10
-    per_run, rho, timings, fitted = multifidelity_curve(low, high, settings)
+    evaluation = {"peers": {"hgb_max_iter": 10, "hgb_grid": {"max_leaf_nodes": [7, 15]}}}
+    per_run, rho, timings, fitted = multifidelity_curve(low, high, settings, evaluation=evaluation)
     assert sorted(per_run["n_high_runs"].unique()) == [2, 6]
     assert per_run.groupby("model").size().to_dict() == dict.fromkeys(
         ["ar1", "hgb", "hgb_with_low", "nargp", "single_gp"], 2

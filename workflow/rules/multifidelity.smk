@@ -23,6 +23,7 @@ rule multifidelity:
         low=lambda w: MULTIFIDELITY_LOW[w.dataset],
         methods=multifidelity_kernel_methods(),
         settings=config["multifidelity"],
+        evaluation=config["evaluate"]["settings"],
     script:
         "../scripts/multifidelity.py"
 

@@ -288,7 +288,6 @@ properties:
       nargp_samples: {$ref: "#/definitions/positive_int", default: 32}
       rho: {enum: [constant, linear], default: constant}
       n_restarts: {type: integer, minimum: 0, default: 0}
-      hgb_max_iter: {$ref: "#/definitions/positive_int", default: 200}
       n_bootstrap: {$ref: "#/definitions/positive_int", default: 2000}
       cost_per_run:
         type: object

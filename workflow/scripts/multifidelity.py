@@ -9,6 +9,7 @@ Expects (rule with wildcard ``dataset`` = the high fidelity):
     params.low       the low-fidelity dataset's name
     params.methods   the methods of those kernel lists, in order
     params.settings  config["multifidelity"] (models, high_runs, seeds, ...)
+    params.evaluation  config["evaluate"]["settings"] (the tree peers' tuning)
     output.per_run, output.rho, output.timings   Parquet; output.fitted JSON
     log[0]
 """
@@ -45,7 +46,7 @@ low, low_method = fidelity("low", p.low, ["train"])
 high, high_method = fidelity("high", snakemake.wildcards.dataset, ["train", "validation", "test"])
 settings = {k: v for k, v in p.settings.items() if k in DEFAULT_CURVE_SETTINGS and k != "seed"}
 per_run, rho, timings, fitted = multifidelity_curve(
-    low, high, settings, p.settings["seed"], log=log.info
+    low, high, settings, p.settings["seed"], log=log.info, evaluation=p.evaluation
 )
 fitted["kernel_methods"] = {"low": low_method, "high": high_method}
 for frame in (per_run, rho, timings):

@@ -6,7 +6,7 @@
 * :mod:`.pairing`: checks that two datasets are paired, the low-fidelity
   training runs, nested subsets of high-fidelity runs;
 * :mod:`.study`: the curve of one pair (every model at every subset size and
-  seed, scored per test run); :mod:`.peers`: tuned gradient-boosted trees;
+  seed, scored per test run; the tree peers are the evaluation's tuned HGB);
 * :mod:`.intervals`: the curve table with by-run bootstrap intervals;
 * :mod:`.cost`: simulator seconds per run and the cost of each point.
 

@@ -13,7 +13,11 @@ Models (:data:`MODELS`):
 * ``single_gp``: the high-fidelity GP alone, with the high-fidelity search
   kernel (the reference of every difference);
 * ``ar1``, ``nargp``: :mod:`wheelgp.multifidelity.models`;
-* ``hgb``: tuned gradient-boosted trees on the same high-fidelity runs;
+* ``hgb``: the evaluation's tuned gradient-boosted trees
+  (:func:`wheelgp.evaluate.peers.fit_peer`: every point of
+  ``peers.hgb_grid``, each early-stopped on the high-fidelity validation
+  runs, the lowest validation RMSE kept, its predictive std that RMSE) on the
+  same high-fidelity runs;
 * ``hgb_with_low``: the same, with the low-fidelity GP's prediction as an
   extra input (a tree-based multi-fidelity peer).
 
@@ -30,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from threadpoolctl import threadpool_limits
 
 from wheelgp.contract import RUN_ID
 from wheelgp.evaluate.intervals import run_index, run_sums, statistic_names
@@ -41,7 +46,8 @@ from wheelgp.evaluate.models import (
     predict_gp,
     subsample_rows,
 )
-from wheelgp.evaluate.peers import predict_peer
+from wheelgp.evaluate.peers import fit_peer, predict_peer
+from wheelgp.evaluate.settings import resolve_settings
 from wheelgp.multifidelity.intervals import PER_RUN_COLUMNS, SUM_COLUMNS
 from wheelgp.multifidelity.models import AR1, NARGP, LowFidelityGP, as_expr, augment
 from wheelgp.multifidelity.pairing import (
@@ -52,7 +58,6 @@ from wheelgp.multifidelity.pairing import (
     pair_label,
     resolve_sizes,
 )
-from wheelgp.multifidelity.peers import fit_tuned_hgb
 
 #: Models of the curve, in table order; ``single_gp`` is the reference.
 MODELS = ("single_gp", "ar1", "nargp", "hgb", "hgb_with_low")
@@ -69,7 +74,6 @@ DEFAULT_CURVE_SETTINGS = {
     "nargp_samples": 32,
     "rho": "constant",
     "n_restarts": 0,
-    "hgb_max_iter": 200,
 }
 
 
@@ -116,9 +120,10 @@ def _low_features_of(high_table: pd.DataFrame, low: Fidelity, high: Fidelity, sp
     return high_table[list(low.features)].to_numpy(dtype=float)
 
 
-def _fit_model(name, kernel, s, config, random_state, gp_data, tree_data, validation):
+def _fit_model(name, kernel, s, config, random_state, gp_data, tree_data, validation, peers):
     """Fit model ``name`` of one point: GPs on ``gp_data`` (subsampled rows), trees on
-    ``tree_data`` (every row of the runs) tuned on ``validation``; each is ``(X, y, m)``."""
+    ``tree_data`` (every row of the runs) tuned on ``validation``; each is ``(X, y, m)``.
+    ``peers``: the resolved evaluation settings the trees are tuned with."""
     X, y, m = gp_data
     if name == "single_gp":
         return fit_gp(as_expr(kernel), X, y, config, random_state)
@@ -127,11 +132,12 @@ def _fit_model(name, kernel, s, config, random_state, gp_data, tree_data, valida
     if name == "nargp":
         return NARGP(kernel, s["nargp_samples"], config, random_state).fit(X, y, m)
     (X_all, y_all, m_all), (X_val, y_val, m_val) = tree_data, validation
-    if name == "hgb":
-        return fit_tuned_hgb(X_all, y_all, X_val, y_val, random_state, s["hgb_max_iter"])
-    return fit_tuned_hgb(
-        augment(X_all, m_all), y_all, augment(X_val, m_val), y_val, random_state, s["hgb_max_iter"]
-    )
+    if name == "hgb_with_low":
+        X_all, X_val = augment(X_all, m_all), augment(X_val, m_val)
+    # one OpenMP thread: the stage's job has one core, and HGB's thread pool on a busy
+    # machine spins far longer than it computes
+    with threadpool_limits(limits=1):
+        return fit_peer("hgb", X_all, y_all, X_val, y_val, peers, random_state)
 
 
 def multifidelity_curve(
@@ -140,8 +146,14 @@ def multifidelity_curve(
     settings: Mapping | None = None,
     random_state: int = 0,
     log=None,
+    evaluation: Mapping | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, dict]:
     """Fit and score every model at every (seed, number of high-fidelity runs).
+
+    ``settings`` are the curve's (:data:`DEFAULT_CURVE_SETTINGS`); ``evaluation``
+    the evaluation stage's settings (``evaluate.settings``), whose ``peers``
+    tune the trees exactly as the evaluation's ``hgb`` peer is tuned, on the
+    high-fidelity validation runs (``validation_subsample`` rows of them).
 
     Returns
     -------
@@ -156,6 +168,7 @@ def multifidelity_curve(
     if unknown:
         raise ValueError(f"multifidelity: unknown model(s) {unknown} (known: {', '.join(MODELS)})")
     info = log or (lambda message: None)
+    evaluation = resolve_settings(evaluation)
     check_paired_runs(low.name, high.name, low.run_ids, high.run_ids)
     config = PROTOCOL if not s["n_restarts"] else PROTOCOL.__class__(n_restarts=s["n_restarts"])
 
@@ -178,6 +191,8 @@ def multifidelity_curve(
         splits[split] = (table[RUN_ID].to_numpy(), X, y, mean, var)
     train_runs, X_tr, y_tr, m_tr, _ = splits["train"]
     _, X_val, y_val, m_val, _ = splits["validation"]
+    val_rows = subsample_rows(len(y_val), evaluation["validation_subsample"], random_state)
+    X_val, y_val, m_val = X_val[val_rows], y_val[val_rows], m_val[val_rows]
     test_ids, X_te, y_te, m_te, v_te = splits["test"]
     sizes = resolve_sizes(s["high_runs"], len(set(train_runs)))
 
@@ -200,6 +215,7 @@ def multifidelity_curve(
                         (X, y, m),
                         (X_tr[rows], y_tr[rows], m_tr[rows]),
                         (X_val, y_val, m_val),
+                        evaluation,
                     )
                     status = "ok"
                     if name == "single_gp" and not model.ok:
@@ -275,6 +291,7 @@ def multifidelity_curve(
         "high_test_runs": [str(r) for r in test_runs],
         "sizes": sizes,
         "settings": s,
+        "tree_peers": evaluation["peers"],
     }
     return per_run, rho, timings, fitted
 
