@@ -121,6 +121,21 @@ def test_nargp_beats_ar1_on_a_nonlinear_pair():
     assert errors["nargp"] < 0.7 * errors["ar1"]
 
 
+def test_nargp_linear_mean_estimates_the_linear_part_and_extrapolates_with_it():
+    rng = np.random.default_rng(4)
+    low = low_gp(rng, n=200, noise=0.01)
+    X = rng.uniform(-1, 1, (40, 2))
+    y = 2.0 * f_low(X) + 0.1 * np.sin(3 * X[:, 1]) + 0.01 * rng.normal(size=40)
+    model = NARGP(KERNEL, n_samples=4, linear_mean=True).fit(X, y, low.predict(X)[0])
+    gp = model.model_.pipeline[-1]
+    scale = gp._y_train_std / model.model_.pipeline[0].scale_[-1]  # per unit of m
+    assert gp.beta_[0] * scale == pytest.approx(2.0, abs=0.2)
+    Xt = rng.uniform(-1, 1, (50, 2))
+    mt, vt = low.predict(Xt)
+    mean, std = model.predict(Xt, mt, vt)
+    assert np.sqrt(np.mean((mean - 2.0 * f_low(Xt)) ** 2)) < 0.2 and np.all(std > 0)
+
+
 def test_nargp_prediction_is_seeded():
     rng = np.random.default_rng(3)
     low = low_gp(rng)

@@ -62,6 +62,7 @@ from wheelgp.evaluate.models import (
     predict_gp,
 )
 from wheelgp.gp.kriging import UniversalKrigingGPR
+from wheelgp.gp.likelihood import FastGaussianProcessRegressor
 from wheelgp.kernels import DEFAULT_BOUNDS, Base, KernelExpr, OnColumns, OnDimension, Sum
 
 #: Forms of the AR1 scale factor rho(x).
@@ -309,12 +310,17 @@ class NARGP:
     config : FitConfig
     random_state : int
         seeds the fit's restarts and the Monte Carlo draws.
+    linear_mean : bool
+        add AR1's term :math:`\\rho f_L(x) + c` as a GLS mean (flat prior on
+        :math:`\\rho, c`, restricted likelihood, as :class:`AR1`), so that
+        ``g`` models only the departure from a linear map of the low fidelity.
     """
 
     kernel: object
     n_samples: int = 32
     config: FitConfig = PROTOCOL
     random_state: int = 0
+    linear_mean: bool = False
     model_: FittedGP | None = field(default=None, repr=False)
 
     def _kernel(self, d: int) -> sk.Kernel:
@@ -323,8 +329,21 @@ class NARGP:
         return k_x * k_f + on_input_columns(self.kernel, range(d))
 
     def fit(self, X: np.ndarray, y: np.ndarray, low_mean: np.ndarray) -> NARGP:
+        d = X.shape[1]
+        regressor = FastGaussianProcessRegressor
+        if self.linear_mean:
+            if self.config.input_scaling not in AFFINE_SCALINGS:
+                raise ValueError(
+                    f"NARGP: linear_mean needs an affine input scaling {AFFINE_SCALINGS}"
+                )
+            regressor = partial(UniversalKrigingGPR, basis=AR1Basis(d, "constant"))
         self.model_ = fit_gp(
-            self._kernel(X.shape[1]), augment(X, low_mean), y, self.config, self.random_state
+            self._kernel(d),
+            augment(X, low_mean),
+            y,
+            self.config,
+            self.random_state,
+            regressor=regressor,
         )
         _require_ok(self.model_, "NARGP")
         return self
