@@ -170,3 +170,22 @@ def test_compare_inputs_takes_the_derived_peers_from_the_evaluations_predictions
     assert derived.loc["se_ard", "std"].tolist() == [2.0] * len(test)
     assert derived.loc["hgb", "run_id"].tolist() == test["run_id"].tolist()
     assert "linear" not in derived.index
+
+
+def test_above_the_exact_row_limit_the_derived_se_ard_is_the_exact_subsample_fit():
+    # the thesis side's se_ard is fitted on the GP subsample; so is the evaluation's
+    # se_ard_exact, while its se_ard is then a sparse GP on every row
+    train, validation, test = splits()
+    peers = pd.concat(
+        [
+            test[["run_id", "step"]].assign(model=m, mean=float(i), std=1.0 + i)
+            for i, m in enumerate(("hgb", "se_ard", "se_ard_exact"))
+        ]
+    )
+    with threadpool_limits(1):
+        out = compare_inputs(
+            train, validation, test, ["a", "slip"], ["a"], "force_x", SMALL, peer_predictions=peers
+        )
+    derived = out[out["inputs"] == "derived"].set_index("model")
+    assert derived.loc["se_ard", "mean"].tolist() == [2.0] * len(test)
+    assert "se_ard_exact" not in derived.index

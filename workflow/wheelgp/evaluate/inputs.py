@@ -11,7 +11,9 @@ on the test runs:
   subsample; the trees on every training row, their grid point chosen and
   early-stopped on the peers' validation rows), so both tables mean the same
   models by those names (on the derived inputs the pipeline passes the peers'
-  own predictions instead of refitting them);
+  own predictions instead of refitting them; above the exact-row limit that is
+  ``se_ard_exact``, the evaluation's fit on the same GP subsample, not its
+  sparse refit on every row);
 * ``best_search``: on the derived inputs only, the searched kernel whose final
   model had the lowest *validation* RMSE, refitted with its chosen options
   (the thesis inputs' searches are not run: that would double the study).
@@ -161,8 +163,12 @@ def _peers_on(test: pd.DataFrame, peer_predictions: pd.DataFrame) -> dict:
     """``{model: (mean, std)}`` of the peers SE-ARD and HGB on ``test``'s rows, in its order."""
     keys = test[[RUN_ID, STEP]].astype({RUN_ID: str}).reset_index(drop=True)
     out = {}
+    present = set(peer_predictions["model"])
     for name in ("se_ard", "hgb"):
-        block = peer_predictions[peer_predictions["model"] == name]
+        # above the exact-row limit the evaluation's se_ard is sparse on every row; the
+        # thesis side is fitted on the GP subsample, so its exact twin is the match
+        source = f"{name}_exact" if f"{name}_exact" in present else name
+        block = peer_predictions[peer_predictions["model"] == source]
         block = block[[RUN_ID, STEP, "mean", "std"]].astype({RUN_ID: str})
         rows = keys.merge(block, on=[RUN_ID, STEP], how="left", validate="one_to_one")
         if rows["mean"].isna().all():
