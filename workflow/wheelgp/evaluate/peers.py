@@ -75,6 +75,7 @@ PEER_INPUT_TRANSFORMS = {
     "hgb": "none",
     "linear": "standard",
     "se_ard": "standard",
+    "se_ard_exact": "standard",
     "hgb_subsample": "none",
     "linear_subsample": "standard",
 }
