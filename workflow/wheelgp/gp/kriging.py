@@ -194,15 +194,7 @@ class UniversalKrigingGPR(FastGaussianProcessRegressor):
             if eval_gradient:
                 raise ValueError("gradient can only be evaluated for theta != None")
             return self.log_marginal_likelihood_value_
-        kernel = self.kernel_
-        if clone_kernel:
-            kernel = kernel.clone_with_theta(theta)
-        else:
-            self._set_theta(kernel, theta)
-        dist = getattr(self, "_wheelgp_distances", None)
-        if dist is None or dist.X is not self.X_train_:
-            dist = _Distances(np.asarray(self.X_train_, dtype=float))
-            self._wheelgp_distances = dist
+        kernel, dist = self._kernel_and_distances(theta, clone_kernel)
         return restricted_log_likelihood(
             kernel, dist.X, self._target(), self._train_basis(), self.alpha, eval_gradient, dist
         )

@@ -576,14 +576,7 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
         kernel = self.kernel_
         if y.ndim != 1 or not supports_fast_path(kernel):
             return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
-        if clone_kernel:
-            kernel = kernel.clone_with_theta(theta)
-        else:
-            self._set_theta(kernel, theta)
-        dist = getattr(self, "_wheelgp_distances", None)
-        if dist is None or dist.X is not self.X_train_:
-            dist = _Distances(np.asarray(self.X_train_, dtype=float))
-            self._wheelgp_distances = dist
+        kernel, dist = self._kernel_and_distances(theta, clone_kernel)
         return fast_log_marginal_likelihood(
             kernel,
             dist.X,
@@ -592,6 +585,19 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
             eval_gradient,
             dist,
         )
+
+    def _kernel_and_distances(self, theta, clone_kernel: bool):
+        """The fitted kernel at ``theta`` and the training inputs' cached distances."""
+        kernel = self.kernel_
+        if clone_kernel:
+            kernel = kernel.clone_with_theta(theta)
+        else:
+            self._set_theta(kernel, theta)
+        dist = getattr(self, "_wheelgp_distances", None)
+        if dist is None or dist.X is not self.X_train_:
+            dist = _Distances(np.asarray(self.X_train_, dtype=float))
+            self._wheelgp_distances = dist
+        return kernel, dist
 
     def _set_theta(self, kernel, theta):
         """``kernel.theta = theta`` without sklearn's per-call ``dir()`` walks."""
