@@ -39,10 +39,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from statistics import NormalDist
 
 import numpy as np
 import pandas as pd
-from scipy.stats import norm
 
 #: Resamples of the default bootstrap (the Monte-Carlo error of a 2.5 % quantile
 #: at 2000 resamples is about 0.4 percentage points of probability).
@@ -107,7 +107,7 @@ def run_sums(
         0.5 * np.log(2.0 * math.pi * var) + 0.5 * error**2 / var,
     ]
     for level in levels:
-        z = norm.ppf(0.5 + level / 2.0)
+        z = NormalDist().inv_cdf(0.5 + level / 2.0)
         inside = (np.abs(error) <= z * std).astype(float)
         columns.append(np.where(np.isnan(error + std), np.nan, inside))
     rows = np.column_stack(columns)

@@ -11,9 +11,9 @@ return_std=True)`` returns when the kernel has a ``WhiteKernel`` term).
 from __future__ import annotations
 
 import math
+from statistics import NormalDist
 
 import numpy as np
-from scipy.stats import norm
 
 #: Two-sided coverage probability of the predictive interval that is checked.
 INTERVAL_PROBABILITY = 0.95
@@ -81,7 +81,7 @@ def coverage(y, mean, std, probability: float = INTERVAL_PROBABILITY) -> float:
     y, mean, std = _as_arrays(y, mean, std)
     if not 0.0 < probability < 1.0:
         raise ValueError(f"coverage: probability must be in (0, 1), got {probability}")
-    z = norm.ppf(0.5 + probability / 2.0)
+    z = NormalDist().inv_cdf(0.5 + probability / 2.0)
     return float(np.mean(np.abs(y - mean) <= z * std))
 
 

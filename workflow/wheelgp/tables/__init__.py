@@ -9,26 +9,29 @@
 * :mod:`.benchmarks`: per-rule wall time and memory from Snakemake's
   ``benchmark:`` files;
 * :func:`write_table_files`: the three-format writer.
+
+Each name is imported on first use: a job that writes one table does not pay
+for the others' imports.
 """
 
-from wheelgp.tables.benchmarks import benchmark_table, read_benchmarks
-from wheelgp.tables.evaluation import (
-    method_table,
-    method_timings,
-    overall_table,
-    repeats_summary,
-)
-from wheelgp.tables.kernels import interpret_kernel, kernel_table
-from wheelgp.tables.writer import write_table_files
+from importlib import import_module
 
-__all__ = [
-    "benchmark_table",
-    "interpret_kernel",
-    "kernel_table",
-    "method_table",
-    "method_timings",
-    "overall_table",
-    "read_benchmarks",
-    "repeats_summary",
-    "write_table_files",
-]
+_LAZY = {
+    "benchmark_table": "wheelgp.tables.benchmarks",
+    "read_benchmarks": "wheelgp.tables.benchmarks",
+    "method_table": "wheelgp.tables.evaluation",
+    "method_timings": "wheelgp.tables.evaluation",
+    "overall_table": "wheelgp.tables.evaluation",
+    "repeats_summary": "wheelgp.tables.evaluation",
+    "interpret_kernel": "wheelgp.tables.kernels",
+    "kernel_table": "wheelgp.tables.kernels",
+    "write_table_files": "wheelgp.tables.writer",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        return getattr(import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'wheelgp.tables' has no attribute {name!r}")
