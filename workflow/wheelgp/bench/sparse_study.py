@@ -82,6 +82,7 @@ def main(argv=None) -> None:
     from wheelgp.evaluate.evaluate import fit_models, on_all_rows
     from wheelgp.evaluate.models import design_matrix, fit_gp, predict_gp, subsample_rows
     from wheelgp.evaluate.peers import fit_peer, predict_peer
+    from wheelgp.evaluate.settings import beyond_exact_limit
     from wheelgp.kernels import KernelExpr, parse_kernel
 
     settings = resolve_settings({})
@@ -98,7 +99,7 @@ def main(argv=None) -> None:
         hgb = fit_peer("hgb", X_all, y_all, X_val, y_val, settings)
         hgb_stats = _per_run(y_test, *predict_peer(hgb, X_test), test_runs)
         print(f"{fidelity}: {len(y_all)} training rows, {len(set(test_runs))} test runs")
-        if len(y_all) <= (settings["sparse"]["exact_row_limit"] or len(y_all)):
+        if not beyond_exact_limit(len(y_all), settings):
             print("  not above sparse.exact_row_limit: the models stay exact; nothing to compare")
             continue
         for text in args.kernel or DEFAULT_KERNELS:

@@ -39,7 +39,7 @@ from wheelgp.evaluate.models import (
     subsample_rows,
     tune_final,
 )
-from wheelgp.evaluate.settings import resolve_settings
+from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import jitter_from
 
 #: The three GP models of every method, in table order.
@@ -128,6 +128,20 @@ def fit_models(
     return {"basic": basic, "found": found, "final": final}, trace
 
 
+def refit_sparse(
+    start: FittedGP, X_all: np.ndarray, y_all: np.ndarray, settings: Mapping, random_state=0
+) -> FittedGP:
+    """``start`` (an exact fit) refitted as a sparse GP on every row of (X_all, y_all).
+
+    Its hyperparameters, bounds and fit options are the start; so is its input
+    scaler, because its length scales were fitted on those inputs.
+    """
+    scaler = copy.deepcopy(start.pipeline[0])
+    return fit_sparse(
+        start.kernel_, X_all, y_all, start.config, settings["sparse"], random_state, scaler
+    )
+
+
 def on_all_rows(
     models: Mapping[str, FittedGP],
     X_all: np.ndarray,
@@ -145,8 +159,7 @@ def on_all_rows(
     as ``basic_exact``, ``found_exact``, ``final_exact`` for the comparison.
     No test set is involved.
     """
-    limit = settings["sparse"]["exact_row_limit"]
-    if limit is None or len(y_all) <= limit:
+    if not beyond_exact_limit(len(y_all), settings):
         return dict(models)
     sparse: dict[str, FittedGP] = {}
     for name in GP_MODELS:
@@ -157,11 +170,7 @@ def on_all_rows(
         if same:
             sparse[name] = replace(sparse[same[0]], info=dict(sparse[same[0]].info))
         elif start.ok:
-            # the start's scaler too: its hyperparameters were fitted on those inputs
-            scaler = copy.deepcopy(start.pipeline[0])
-            sparse[name] = fit_sparse(
-                start.kernel_, X_all, y_all, start.config, settings["sparse"], random_state, scaler
-            )
+            sparse[name] = refit_sparse(start, X_all, y_all, settings, random_state)
         else:
             m = min(settings["sparse"]["inducing"], len(y_all))
             sparse[name] = FittedGP(

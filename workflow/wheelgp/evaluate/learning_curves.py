@@ -31,7 +31,7 @@ import pandas as pd
 
 from wheelgp.evaluate.metrics import r2, rmse
 from wheelgp.evaluate.models import design_matrix
-from wheelgp.evaluate.settings import resolve_settings
+from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import (
     DEFAULT_JITTER,
     PROTOCOL,
@@ -85,8 +85,7 @@ def sparse_curve_sizes(settings: Mapping, n_rows: int, exact_sizes: Sequence[int
     """Sizes of the sparse points: none unless ``n_rows`` exceeds ``sparse.exact_row_limit``;
     then the ``learning_curve.sparse_sizes`` above the exact sizes and below ``n_rows``,
     and ``n_rows`` itself."""
-    limit = settings["sparse"]["exact_row_limit"]
-    if limit is None or n_rows <= limit:
+    if not beyond_exact_limit(n_rows, settings):
         return []
     largest = max(exact_sizes)
     inner = {int(s) for s in settings["learning_curve"]["sparse_sizes"] if largest < s < n_rows}

@@ -38,7 +38,6 @@ predictive standard deviation.
 
 from __future__ import annotations
 
-import copy
 import itertools
 import time
 from collections.abc import Mapping, Sequence
@@ -51,7 +50,12 @@ from sklearn.linear_model import Ridge
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 
-from wheelgp.evaluate.evaluate import TIMING_COLUMNS, json_ready, score_models
+from wheelgp.evaluate.evaluate import (
+    TIMING_COLUMNS,
+    json_ready,
+    refit_sparse,
+    score_models,
+)
 from wheelgp.evaluate.metrics import rmse
 from wheelgp.evaluate.models import (
     PROTOCOL,
@@ -59,11 +63,10 @@ from wheelgp.evaluate.models import (
     basic_kernel,
     design_matrix,
     fit_gp,
-    fit_sparse,
     predict_gp,
     subsample_rows,
 )
-from wheelgp.evaluate.settings import resolve_settings
+from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 
 #: Peer models, in table order.
 PEER_MODELS = ("hgb", "linear", "se_ard", "hgb_subsample", "linear_subsample")
@@ -214,15 +217,7 @@ def se_ard_on_all_rows(
     start = peer.estimator
     if not peer.ok:
         return replace(peer, n_train=len(y_all))
-    model = fit_sparse(
-        start.kernel_,
-        X_all,
-        y_all,
-        start.config,
-        settings["sparse"],
-        random_state,
-        copy.deepcopy(start.pipeline[0]),
-    )
+    model = refit_sparse(start, X_all, y_all, settings, random_state)
     model.info["start_seconds"] = start.fit_seconds
     choice = {**peer.choice, **model.summary()}
     seconds = start.fit_seconds + model.fit_seconds
@@ -248,14 +243,13 @@ def fit_peers(
 ) -> dict[str, FittedPeer]:
     """Fit every peer (no test set involved); ``gp_rows`` is the GP models' subsample."""
     names = [n for n in PEER_MODELS if settings["peers"]["on_subsample"] or "_subsample" not in n]
-    limit = settings["sparse"]["exact_row_limit"]
     models = {}
     for name in names:
         rows = gp_rows if name.endswith("_subsample") or name in GP_PEERS else slice(None)
         X_fit, y_fit = X_train[rows], y_train[rows]
         if name == "se_ard":
             exact = fit_se_ard(X_fit, y_fit, X_validation, y_validation, settings, random_state)
-            if limit is None or len(y_train) <= limit:
+            if not beyond_exact_limit(len(y_train), settings):
                 models[name] = exact
             else:
                 # the GP models' rule: sparse on every row, the exact fit kept beside it

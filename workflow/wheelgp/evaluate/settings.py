@@ -276,3 +276,10 @@ def resolve_settings(settings: Mapping | None = None) -> dict:
         _fail("peers.se_ard_restarts", "an integer >= 0", restarts)
     _boolean(peers["on_subsample"], "peers.on_subsample")
     return s
+
+
+def beyond_exact_limit(n_rows: int, settings: Mapping) -> bool:
+    """More training rows than ``sparse.exact_row_limit`` (``None``: no limit): the
+    GP models, the SE-ARD peer and the learning curve go sparse on every row."""
+    limit = settings["sparse"]["exact_row_limit"]
+    return limit is not None and n_rows > limit
