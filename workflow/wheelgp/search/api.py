@@ -160,14 +160,16 @@ def search(
     spec = _METHODS[method]
     cfg = resolve_settings(method, spec.defaults, settings)
     t0 = time.perf_counter()
-    transform, probe = cfg["input_transform"], None
+    transform = cfg["input_transform"]
     if transform == "auto":
-        transform, probe = choose_transform(
+        data, probe = choose_transform(
             X_train, y_train, X_val, y_val, cfg, random_state, make_logger(log), method
         )
-    data = prepare_data(
-        X_train, y_train, X_val, y_val, int(cfg["subsample"]), random_state, transform
-    )
+    else:
+        probe = None
+        data = prepare_data(
+            X_train, y_train, X_val, y_val, int(cfg["subsample"]), random_state, transform
+        )
     with CandidateRunner(method, data, cfg, random_state, log, spec.criterion) as runner:
         chosen, kernel, extra = spec.run(data, cfg, runner, random_state)
         fell_back = chosen is None
@@ -216,7 +218,7 @@ def search(
 
 def choose_transform(
     X_train, y_train, X_val, y_val, cfg: dict, random_state: int, log=None, method: str = ""
-) -> tuple[str, dict]:
+) -> tuple[SearchData, dict]:
     """``input_transform: auto``: the transform whose SE-ARD probe predicts validation best.
 
     Each of :data:`~wheelgp.search.data.INPUT_TRANSFORMS` is fitted on the
@@ -224,14 +226,15 @@ def choose_transform(
     default start (no restarts: two fits of about a second on 600 rows; the
     method's ``max_iter`` and jitter) and scored on the
     validation rows; the lowest validation NLPD wins (ties and failures:
-    ``standard``). No test row is involved. Returns ``(transform, probe)``,
-    ``probe`` mapping each transform to its ``val_nlpd``, ``val_rmse``,
-    ``bic``, ``status`` and ``fit_seconds``.
+    ``standard``). No test row is involved. Returns ``(data, probe)``: the
+    search data under the chosen transform, and ``probe`` mapping each
+    transform to its ``val_nlpd``, ``val_rmse``, ``bic``, ``status`` and
+    ``fit_seconds``.
     """
     log = log or (lambda line: None)
-    probe = {}
+    probe, prepared = {}, {}
     for transform in INPUT_TRANSFORMS:
-        data = prepare_data(
+        data = prepared[transform] = prepare_data(
             X_train, y_train, X_val, y_val, int(cfg["subsample"]), random_state, transform
         )
         res = fit_candidate(
@@ -261,7 +264,7 @@ def choose_transform(
     scores = {t: p["val_nlpd"] for t, p in probe.items() if np.isfinite(p["val_nlpd"])}
     chosen = min(scores, key=lambda t: (scores[t], INPUT_TRANSFORMS.index(t)), default="standard")
     log(f"[{method}] input transform: {chosen} (auto, lowest validation NLPD of the probe)")
-    return chosen, probe
+    return prepared[chosen], probe
 
 
 def transform_inputs(X, result: SearchResult) -> np.ndarray:
