@@ -81,12 +81,11 @@ def prepare_data(
     mean = X.mean(axis=0)
     scale = X.std(axis=0)
     scale[scale == 0] = 1.0  # a constant column stays constant (zero) instead of NaN
+    transformer = make_scaler(input_transform).fit(X)
     if input_transform == "standard":
-        transformer = make_scaler("standard").fit(X)
         # the thesis's standardisation exactly (StandardScaler also maps std 0 to scale 1)
         Xt, X_val_t = (X - mean) / scale, (X_val - mean) / scale
     else:
-        transformer = make_scaler(input_transform).fit(X)
         Xt, X_val_t = transformer.transform(X), transformer.transform(X_val)
     return SearchData(
         Xt, y, X_val_t, y_val, mean, scale, rows, n, random_state, input_transform, transformer

@@ -320,16 +320,8 @@ def overall_table(
         block = blocks[-1]
         known = (transforms or {}).get(dataset, {})
         block.insert(4, "inputs", (inputs or {}).get(dataset, ""))
-        block.insert(
-            5,
-            "input_transform",
-            [known.get(e, {}).get("input_transform", "") for e in block["entry"]],
-        )
-        block.insert(
-            6,
-            "search_transform",
-            [known.get(e, {}).get("search_transform", "") for e in block["entry"]],
-        )
+        for at, key in enumerate(("input_transform", "search_transform"), start=5):
+            block.insert(at, key, [known.get(e, {}).get(key, "") for e in block["entry"]])
         bootstraps[dataset] = boot
     if not blocks:
         raise ValueError("overall table: no results given")
