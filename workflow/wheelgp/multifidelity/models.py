@@ -250,7 +250,7 @@ class AR1:
         _require_ok(self.model_, "AR1")
         self.n_features_ = d
         gp = self.model_.pipeline[-1]
-        self.y_scale_ = float(np.ravel(gp._y_train_std)[0]) if self.config.normalize_y else 1.0
+        self.y_scale_ = target_scale(y, self.config)
         scaler = self.model_.pipeline[0]
         # the change of the scaled low-fidelity column per unit of m
         probe = scaler.transform(np.vstack([np.zeros(d + 1), np.eye(d + 1)[d]]))
