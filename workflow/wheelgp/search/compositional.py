@@ -334,7 +334,7 @@ def run(data, settings, runner, random_state):
     beam = _distinct(ranked(level))[:width]
     if not beam:
         return None, None, {**info, "fallback": "every depth-1 candidate failed"}
-    best = beam[0]
+    best, champion = beam[0], validation_champion(level)
     runner.log(f"[compositional] depth 1 best: {best.row['expression']}")
     for depth in range(2, int(settings["max_depth"]) + 1):
         level = fit_level(beam, depth)
@@ -346,8 +346,15 @@ def run(data, settings, runner, random_state):
         level += polish(level, depth)
         info["depth_reached"] = depth
         # the validation rows veto what they significantly reject (BIC on a few hundred
-        # rows can prefer a kernel that interpolates them: a comb-like Periodic)
-        kept = [r for r in ranked(level) if not worse_on_validation(r, best, guard)]
+        # rows can prefer a kernel that interpolates them: a comb-like Periodic), against
+        # the incumbent and against the best validation fit of the whole search so far
+        # (steps that are each not significantly worse can drift away from it together)
+        champion = validation_champion([champion, *level])
+        kept = [
+            r
+            for r in ranked(level)
+            if not any(worse_on_validation(r, ref, guard) for ref in (best, champion))
+        ]
         info["n_vetoed"] = info.get("n_vetoed", 0) + len(ranked(level)) - len(kept)
         if kept and criterion_value(kept[0].row, criterion) < criterion_value(best.row, criterion):
             best = kept[0]
@@ -366,8 +373,11 @@ def worse_on_validation(candidate, incumbent, z) -> bool:
 
     The paired difference of the two fits' log predictive densities per validation
     row (incumbent − candidate) has a mean above ``z`` standard errors (and above
-    zero). False when ``z`` is None or either fit lacks per-row densities.
+    zero). False when ``z`` is None, ``incumbent`` is None or either fit lacks per-row
+    densities.
     """
+    if incumbent is None:
+        return False
     a, b = incumbent.extra.get("val_lpd"), candidate.extra.get("val_lpd")
     if z is None or a is None or b is None or len(a) < 2 or len(a) != len(b):
         return False
@@ -375,6 +385,17 @@ def worse_on_validation(candidate, incumbent, z) -> bool:
     mean = float(diff.mean())
     se = float(diff.std(ddof=1) / np.sqrt(len(diff)))
     return mean > 0 and mean > float(z) * se
+
+
+def validation_champion(results):
+    """The fit of ``results`` with the highest mean validation log predictive density.
+
+    None where no fit has per-row densities (None entries are skipped).
+    """
+    scored = [r for r in results if r is not None and len(r.extra.get("val_lpd", ())) > 0]
+    if not scored:
+        return None
+    return max(scored, key=lambda r: (float(np.mean(r.extra["val_lpd"])), -r.row["candidate"]))
 
 
 def _distinct(results):
@@ -396,5 +417,6 @@ __all__ = [
     "new_summands",
     "normalise",
     "run",
+    "validation_champion",
     "worse_on_validation",
 ]
