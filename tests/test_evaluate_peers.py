@@ -114,3 +114,15 @@ def test_changing_test_targets_changes_no_peer_choice_or_fit(evaluated):
     results, _, fitted = evaluate_peers(train, validation, test, FEATURES, TARGET, FAST_SETTINGS)
     assert fitted == evaluated[2]
     assert not np.allclose(results["rmse"], evaluated[0]["rmse"])
+
+
+def test_a_peer_name_names_its_estimator_family():
+    from wheelgp.evaluate.peers import make_peer, peer_family
+
+    assert peer_family("hgb_subsample") == "hgb" and peer_family("linear") == "linear"
+    assert type(make_peer("hgb_subsample", resolve_settings({}))).__name__ == (
+        "HistGradientBoostingRegressor"
+    )
+    (X, y), (Xv, yv) = arrays(split_frame(50, 1)), arrays(split_frame(20, 2))
+    with pytest.raises(ValueError, match="unknown peer 'svm'"):
+        fit_peer("svm", X, y, Xv, yv, resolve_settings({}), 0)

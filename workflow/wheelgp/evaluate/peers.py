@@ -125,10 +125,18 @@ def hgb_candidates(peers: Mapping) -> list[dict]:
     ]
 
 
+def peer_family(name: str) -> str:
+    """``hgb`` or ``linear``: the estimator behind a peer's name (``hgb_subsample`` is HGB)."""
+    for family in ("hgb", "linear"):
+        if name.startswith(family):
+            return family
+    raise ValueError(f"unknown peer {name!r} (known: {PEER_MODELS})")
+
+
 def make_peer(name: str, settings: Mapping, random_state=0, **options):
     """An unfitted ``hgb`` or ``linear`` estimator with the given grid ``options``."""
     peers = settings["peers"]
-    if name.startswith("hgb"):
+    if peer_family(name) == "hgb":
         return HistGradientBoostingRegressor(
             max_iter=peers["hgb_max_iter"],
             early_stopping=True,
@@ -136,9 +144,7 @@ def make_peer(name: str, settings: Mapping, random_state=0, **options):
             random_state=random_state,
             **options,
         )
-    if name.startswith("linear"):
-        return Pipeline([("scale", StandardScaler()), ("ridge", Ridge(**options))])
-    raise ValueError(f"unknown peer {name!r} (known: {PEER_MODELS})")
+    return Pipeline([("scale", StandardScaler()), ("ridge", Ridge(**options))])
 
 
 def fit_peer(
@@ -157,23 +163,22 @@ def fit_peer(
     go to the earlier candidate.
     """
     peers = settings["peers"]
-    if name.startswith("hgb"):
+    hgb = peer_family(name) == "hgb"
+    if hgb:
         candidates = hgb_candidates(peers)
-    elif name.startswith("linear"):
-        candidates = [{"alpha": float(a)} for a in peers["ridge_alphas"]]
     else:
-        raise ValueError(f"unknown peer {name!r} (known: {PEER_MODELS})")
+        candidates = [{"alpha": float(a)} for a in peers["ridge_alphas"]]
     start = time.perf_counter()
     best, best_score, trace = None, np.inf, []
     for options in candidates:
         estimator = make_peer(name, settings, random_state, **options)
-        if name.startswith("hgb"):
+        if hgb:
             estimator.fit(X_train, y_train, X_val=X_validation, y_val=y_validation)
         else:
             estimator.fit(X_train, y_train)
         score = rmse(y_validation, estimator.predict(X_validation))
         row = {**options, "validation_rmse": score}
-        if name.startswith("hgb"):
+        if hgb:
             row["n_iter"] = int(estimator.n_iter_)
         trace.append(row)
         if score < best_score:
