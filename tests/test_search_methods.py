@@ -392,12 +392,38 @@ def test_a_search_that_chooses_marks_no_fallback():
     assert result.info["fell_back"] is False
 
 
-def _fit_with_lpd(lpd, candidate=0):
+def _fit_with_lpd(lpd, candidate=0, bic=None):
+    row = {"candidate": candidate, "status": "ok"}
+    if bic is not None:
+        row["bic"] = bic
     return candidates.FitResult(
-        parse_kernel("Constant * RBF + White"),
-        {"candidate": candidate, "status": "ok"},
-        extra={"val_lpd": np.asarray(lpd, dtype=float)},
+        parse_kernel("Constant * RBF + White"), row, extra={"val_lpd": np.asarray(lpd, dtype=float)}
     )
+
+
+def test_validation_veto_weighs_a_few_very_bad_rows_against_the_bic_gain():
+    from wheelgp.search.compositional import worse_on_validation
+
+    base = np.random.default_rng(1).normal(size=28)
+    tail = base.copy()
+    tail[:2] -= 15.0  # two validation rows predicted very badly: 30 nats in all
+    incumbent = _fit_with_lpd(base, bic=100.0)
+    # too spread for the significance test alone ...
+    assert not worse_on_validation(_fit_with_lpd(tail), _fit_with_lpd(base), 2)
+    # ... but more than the 5 nats its BIC gain of 10 is worth: vetoed
+    assert worse_on_validation(_fit_with_lpd(tail, bic=90.0), incumbent, 2)
+    # a BIC gain of 80 (40 nats) outweighs it; a worse BIC is left to the criterion
+    assert not worse_on_validation(_fit_with_lpd(tail, bic=20.0), incumbent, 2)
+    assert not worse_on_validation(_fit_with_lpd(tail, bic=110.0), incumbent, 2)
+    assert not worse_on_validation(_fit_with_lpd(tail, bic=90.0), incumbent, None)
+
+
+def test_the_validation_champion_is_the_best_mean_validation_density_so_far():
+    from wheelgp.search.compositional import validation_champion
+
+    fits = [_fit_with_lpd([0.1, 0.2], 0), _fit_with_lpd([0.5, 0.4], 1), _fit_with_lpd([], 2)]
+    assert validation_champion([None, *fits]).row["candidate"] == 1
+    assert validation_champion([None, fits[2]]) is None
 
 
 def test_validation_veto_needs_a_significant_paired_difference():

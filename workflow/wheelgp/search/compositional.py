@@ -369,12 +369,22 @@ def run(data, settings, runner, random_state):
 
 
 def worse_on_validation(candidate, incumbent, z) -> bool:
-    """True when the validation rows significantly prefer ``incumbent`` to ``candidate``.
+    """True when the validation rows reject ``candidate`` against ``incumbent``.
 
-    The paired difference of the two fits' log predictive densities per validation
-    row (incumbent − candidate) has a mean above ``z`` standard errors (and above
-    zero). False when ``z`` is None, ``incumbent`` is None or either fit lacks per-row
-    densities.
+    Either of two tests on the two fits' log predictive densities per validation row:
+
+    * *significance*: the paired difference (incumbent − candidate) has a mean above
+      ``z`` standard errors (and above zero);
+    * *evidence*: where the candidate has the lower BIC, the validation rows take back
+      more than it gained: the summed difference exceeds half the BIC difference. By
+      the chain rule ``log p(y_train, y_val) = log p(y_train) + log p(y_val | y_train)``
+      (hyperparameters fitted on the training rows) the incumbent then has the larger
+      penalised likelihood of all the rows the search was given. This catches a few
+      validation rows predicted very badly, whose spread hides them from the first test
+      (a comb-like Periodic on a scattered design).
+
+    False when ``z`` is None (the veto is off), ``incumbent`` is None or either fit
+    lacks per-row densities.
     """
     if incumbent is None:
         return False
@@ -384,7 +394,10 @@ def worse_on_validation(candidate, incumbent, z) -> bool:
     diff = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
     mean = float(diff.mean())
     se = float(diff.std(ddof=1) / np.sqrt(len(diff)))
-    return mean > 0 and mean > float(z) * se
+    if mean > 0 and mean > float(z) * se:
+        return True
+    gain = 0.5 * (float(incumbent.row.get("bic", np.nan)) - float(candidate.row.get("bic", np.nan)))
+    return bool(gain > 0 and float(diff.sum()) > gain)
 
 
 def validation_champion(results):
