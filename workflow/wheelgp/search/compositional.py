@@ -37,9 +37,10 @@ their optimum and ``restarts`` random draws of their new hyperparameters. The tr
 and the validation NLPD and RMSE of every fit (``stage``: screen or polish;
 ``parent``: the candidate expanded); ``criterion`` chooses: ``"bic"`` (default,
 CKS's), ``"aic"`` or ``"val_nlpd"`` (held-out likelihood of the validation rows).
-From depth 2 on, ``val_guard`` vetoes a candidate whose per-row validation log
-predictive density is significantly (that many paired standard errors) below the
-incumbent's: it is neither chosen nor kept in the beam.
+From depth 2 on, ``val_guard`` vetoes a candidate the validation rows reject
+against the incumbent or against the best validation fit so far (a significantly
+lower per-row log predictive density, or a loss on the validation rows larger than
+its BIC gain; :func:`worse_on_validation`): it is neither chosen nor kept in the beam.
 
 Differences from CKS: a beam instead of one path, data-driven starts, ARD atoms,
 RQ kept (ABCD drops it), and ``B → B'`` keeps the input (or trades an ARD
