@@ -410,8 +410,12 @@ def test_validation_veto_weighs_a_few_very_bad_rows_against_the_bic_gain():
     incumbent = _fit_with_lpd(base, bic=100.0)
     # too spread for the significance test alone ...
     assert not worse_on_validation(_fit_with_lpd(tail), _fit_with_lpd(base), 2)
-    # ... but more than the 5 nats its BIC gain of 10 is worth: vetoed
+    # ... but 25 nats more than the 5 its BIC gain of 10 is worth: vetoed
     assert worse_on_validation(_fit_with_lpd(tail, bic=90.0), incumbent, 2)
+    # 8 nats against a gain of 5: inside the margin of EVIDENCE_MARGIN (5) nats, kept
+    small = base.copy()
+    small[:2] -= 4.0
+    assert not worse_on_validation(_fit_with_lpd(small, bic=90.0), incumbent, 2)
     # a BIC gain of 80 (40 nats) outweighs it; a worse BIC is left to the criterion
     assert not worse_on_validation(_fit_with_lpd(tail, bic=20.0), incumbent, 2)
     assert not worse_on_validation(_fit_with_lpd(tail, bic=110.0), incumbent, 2)

@@ -88,6 +88,10 @@ DEFAULTS = {
     "fresh_start": False,  # (the runner's) one more start from sklearn's defaults
 }
 
+#: nats by which the validation rows must take back more than a candidate's BIC gain
+#: for :func:`worse_on_validation`'s evidence test to veto it
+EVIDENCE_MARGIN = 5.0
+
 _FAMILIES_ARD = ("RBF", "Matern12", "Matern32", "Matern52")
 
 
@@ -376,13 +380,17 @@ def worse_on_validation(candidate, incumbent, z) -> bool:
 
     * *significance*: the paired difference (incumbent − candidate) has a mean above
       ``z`` standard errors (and above zero);
-    * *evidence*: where the candidate has the lower BIC, the validation rows take back
-      more than it gained: the summed difference exceeds half the BIC difference. By
-      the chain rule ``log p(y_train, y_val) = log p(y_train) + log p(y_val | y_train)``
-      (hyperparameters fitted on the training rows) the incumbent then has the larger
-      penalised likelihood of all the rows the search was given. This catches a few
-      validation rows predicted very badly, whose spread hides them from the first test
-      (a comb-like Periodic on a scattered design).
+    * *evidence*: the candidate has the lower BIC, and the validation rows take back
+      more than it gained, by a wide margin: the summed difference exceeds half the
+      BIC difference by more than :data:`EVIDENCE_MARGIN` nats. By the chain rule
+      ``log p(y_train, y_val) = log p(y_train) + log p(y_val | y_train)``
+      (hyperparameters fitted on the training rows), the reference then has the
+      larger penalised likelihood of all the rows the search was given, by a factor
+      above e^5 ("very strong" on Kass & Raftery's scale, on which BIC differences
+      are read). This catches a few validation rows predicted very badly, whose
+      spread hides them from the first test (a comb-like Periodic on a scattered
+      design); the margin keeps a few dozen validation rows from overruling a close
+      BIC choice by chance.
 
     False when ``z`` is None (the veto is off), ``incumbent`` is None or either fit
     lacks per-row densities.
@@ -398,7 +406,7 @@ def worse_on_validation(candidate, incumbent, z) -> bool:
     if mean > 0 and mean > float(z) * se:
         return True
     gain = 0.5 * (float(incumbent.row.get("bic", np.nan)) - float(candidate.row.get("bic", np.nan)))
-    return bool(gain > 0 and float(diff.sum()) > gain)
+    return bool(gain > 0 and float(diff.sum()) > gain + EVIDENCE_MARGIN)
 
 
 def validation_champion(results):
@@ -424,6 +432,7 @@ def _distinct(results):
 
 __all__ = [
     "DEFAULTS",
+    "EVIDENCE_MARGIN",
     "atoms",
     "expansions",
     "is_redundant",
