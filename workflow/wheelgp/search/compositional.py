@@ -373,12 +373,13 @@ def run(data, settings, runner, random_state):
     return best.row["candidate"], best.expr, info
 
 
-def worse_on_validation(candidate, incumbent, z) -> bool:
-    """True when the validation rows reject ``candidate`` against ``incumbent``.
+def worse_on_validation(candidate, reference, z) -> bool:
+    """True when the validation rows reject ``candidate`` against ``reference``
+    (the incumbent or the validation champion).
 
     Either of two tests on the two fits' log predictive densities per validation row:
 
-    * *significance*: the paired difference (incumbent − candidate) has a mean above
+    * *significance*: the paired difference (reference − candidate) has a mean above
       ``z`` standard errors (and above zero);
     * *evidence*: the candidate has the lower BIC, and the validation rows take back
       more than it gained, by a wide margin: the summed difference exceeds half the
@@ -392,12 +393,12 @@ def worse_on_validation(candidate, incumbent, z) -> bool:
       design); the margin keeps a few dozen validation rows from overruling a close
       BIC choice by chance.
 
-    False when ``z`` is None (the veto is off), ``incumbent`` is None or either fit
+    False when ``z`` is None (the veto is off), ``reference`` is None or either fit
     lacks per-row densities.
     """
-    if incumbent is None:
+    if reference is None:
         return False
-    a, b = incumbent.extra.get("val_lpd"), candidate.extra.get("val_lpd")
+    a, b = reference.extra.get("val_lpd"), candidate.extra.get("val_lpd")
     if z is None or a is None or b is None or len(a) < 2 or len(a) != len(b):
         return False
     diff = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
@@ -405,7 +406,7 @@ def worse_on_validation(candidate, incumbent, z) -> bool:
     se = float(diff.std(ddof=1) / np.sqrt(len(diff)))
     if mean > 0 and mean > float(z) * se:
         return True
-    gain = 0.5 * (float(incumbent.row.get("bic", np.nan)) - float(candidate.row.get("bic", np.nan)))
+    gain = 0.5 * (float(reference.row.get("bic", np.nan)) - float(candidate.row.get("bic", np.nan)))
     return bool(gain > 0 and float(diff.sum()) > gain + EVIDENCE_MARGIN)
 
 
