@@ -271,27 +271,27 @@ def _score(rows, predictions, y, groups):
     from wheelgp.evaluate.intervals import difference_intervals, metric_intervals
 
     reference = predictions["plain GP"]
+    compare = bool(np.all(np.isfinite(reference[0])))  # the plain GP itself may have failed
     variance = float(np.var(y))
     out = []
     for row in rows:
-        mean, std = predictions[row["model"]]
         if row["status"] != "ok":
             out.append(row)
             continue
+        mean, std = predictions[row["model"]]
         metrics = metric_intervals(y, mean, std, groups).set_index("metric")
         row = {**row}
         for metric in ("rmse", "nlpd", "coverage95"):
             row[metric] = float(metrics.loc[metric, "value"])
         row["mse"] = row["rmse"] ** 2
         row["smse"] = row["mse"] / variance
-        if row["model"] != "plain GP" and predictions["plain GP"] is not None:
-            if np.all(np.isfinite(reference[0])):
-                diff = difference_intervals(y, (mean, std), reference, groups).set_index("metric")
-                for metric in ("rmse", "nlpd"):
-                    value, low, high = diff.loc[metric, ["value", "low", "high"]]
-                    row[f"{metric}_vs_plain"] = float(value)
-                    row[f"{metric}_vs_plain_low"] = float(low)
-                    row[f"{metric}_vs_plain_high"] = float(high)
+        if compare and row["model"] != "plain GP":
+            diff = difference_intervals(y, (mean, std), reference, groups).set_index("metric")
+            for metric in ("rmse", "nlpd"):
+                value, low, high = diff.loc[metric, ["value", "low", "high"]]
+                row[f"{metric}_vs_plain"] = float(value)
+                row[f"{metric}_vs_plain_low"] = float(low)
+                row[f"{metric}_vs_plain_high"] = float(high)
         out.append(row)
     return out
 
