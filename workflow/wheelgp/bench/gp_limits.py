@@ -196,8 +196,9 @@ def main(argv=None) -> None:
 
     root = Path(args.results) / args.dataset / f"repeat_{args.repeat}"
     chosen = json.loads((root / "features" / "features.json").read_text())
-    splits = [pd.read_parquet(root / "split" / f"{s}.parquet") for s in ("train", "validation")]
-    splits.append(pd.read_parquet(root / "split" / "test.parquet"))
+    splits = [
+        pd.read_parquet(root / "split" / f"{s}.parquet") for s in ("train", "validation", "test")
+    ]
     start = time.perf_counter()
     table = limits_grid(
         *splits,

@@ -111,10 +111,9 @@ def rasmussen_co2_kernel():
 
 
 def _plain_gp(X, y, seed):
-    from wheelgp.evaluate.models import basic_kernel, fit_gp
-    from wheelgp.gp.fit import PROTOCOL
+    from wheelgp.evaluate.models import FitConfig, basic_kernel, fit_gp
 
-    config = type(PROTOCOL)(n_restarts=2)
+    config = FitConfig(n_restarts=2)
     return fit_gp(basic_kernel(X.shape[1], ard=X.shape[1] > 1), X, y, config, seed)
 
 
@@ -123,11 +122,10 @@ class _ExpertGP:
     amplitudes in ppm (no target scaling), ML-II from their values."""
 
     def __init__(self, X, y, seed):
-        from wheelgp.evaluate.models import fit_gp
-        from wheelgp.gp.fit import PROTOCOL
+        from wheelgp.evaluate.models import FitConfig, fit_gp
 
         self.offset = float(np.mean(y))
-        config = type(PROTOCOL)(input_scaling="none", normalize_y=False)
+        config = FitConfig(input_scaling="none", normalize_y=False)
         fitted = fit_gp(rasmussen_co2_kernel(), X, y - self.offset, config, seed)
         self.gp = _GPModel(fitted, "Rasmussen-Williams")
 

@@ -77,9 +77,10 @@ DEFAULTS = {
     "max_seconds": None,
     "dims": None,
     "criterion": "bic",
-    # a kernel the validation rows reject (its per-row log predictive density below the
-    # incumbent's by more than val_guard standard errors of the paired difference) is
-    # neither chosen nor kept in the beam; None: the criterion alone
+    # a kernel the validation rows reject against the incumbent or the best validation
+    # fit so far (per-row log predictive density below the reference's by more than
+    # val_guard paired standard errors, or a validation loss beyond its BIC gain plus
+    # EVIDENCE_MARGIN) is neither chosen nor kept in the beam; None: the criterion alone
     "val_guard": 2.0,
     "data_starts": True,  # the data-driven start for each candidate
     # screen each expansion also from data-driven values for every hyperparameter
@@ -355,12 +356,13 @@ def run(data, settings, runner, random_state):
         # the incumbent and against the best validation fit of the whole search so far
         # (steps that are each not significantly worse can drift away from it together)
         champion = validation_champion([champion, *level])
+        candidates = ranked(level)
         kept = [
             r
-            for r in ranked(level)
+            for r in candidates
             if not any(worse_on_validation(r, ref, guard) for ref in (best, champion))
         ]
-        info["n_vetoed"] = info.get("n_vetoed", 0) + len(ranked(level)) - len(kept)
+        info["n_vetoed"] = info.get("n_vetoed", 0) + len(candidates) - len(kept)
         if kept and criterion_value(kept[0].row, criterion) < criterion_value(best.row, criterion):
             best = kept[0]
             runner.log(f"[compositional] depth {depth} best: {best.row['expression']}")
