@@ -8,10 +8,12 @@ from wheelgp.contract import HEIGHT_MAP_EXTENT_M, HEIGHT_MAP_SIDE, KINEMATIC_COL
 from wheelgp.features.derived import (
     TERRAIN_COLUMNS,
     DerivedError,
+    alternative_columns,
     derive_inputs,
     lagged,
     read_height_maps,
     relaxed_slip,
+    relaxed_slip_variants,
     resolve_derived_settings,
     rim_clearance_height,
     slip_ratio,
@@ -133,7 +135,8 @@ def test_no_derived_column_changes_when_the_target_and_leak_columns_do():
     perturbed[LEAKS] = rng.normal(scale=100.0, size=(len(frame), len(LEAKS)))
     second, _ = derive_inputs(perturbed, batches(perturbed, maps), settings, LEAKS)
     derived = [m["column"] for m in made if m["column"]]
-    assert len(derived) == 2 + len(TERRAIN_COLUMNS) + 1 + 2 * 3
+    # slip, four relaxed slips (two lengths x two unloadings), terrain, sinkage, history
+    assert len(derived) == 1 + 4 + len(TERRAIN_COLUMNS) + 1 + 2 * 3
     pd.testing.assert_frame_equal(first[derived], second[derived])
     pd.testing.assert_frame_equal(second[LEAKS], perturbed[LEAKS])
 
@@ -167,7 +170,7 @@ def test_a_table_without_height_maps_gets_slip_and_history_and_says_what_it_skip
     frame, _ = runs_table()
     settings = resolve_derived_settings({"terrain": True, "sinkage": True})
     out, made = derive_inputs(frame, None, settings, LEAKS)
-    assert {"slip", "slip_relaxed", "slip_mean30"} <= set(out.columns)
+    assert {"slip", "slip_relaxed_50mm_u1", "slip_mean30"} <= set(out.columns)
     assert not set(TERRAIN_COLUMNS) & set(out.columns)
     assert {m["kind"] for m in made if m["skipped"]} == {"terrain", "sinkage"}
 
@@ -182,6 +185,44 @@ def test_relaxed_slip_follows_a_step_of_slip_over_the_relaxation_length():
     # sigma / max(|omega r|, |v|) seconds
     steps = np.argmax(s >= 0.5 * (1 - np.exp(-1))) - 4
     assert steps * dt == pytest.approx(sigma / 0.25, rel=0.15)
+
+
+def test_a_reversal_releases_the_stored_shear_faster_with_stiff_unloading():
+    omega = np.r_[np.full(200, 2.0), np.full(800, 0.5)]  # slip +0.5, then braking at -0.5
+    v = np.full(len(omega), 0.125)
+    sigma, dt = 0.025, 1 / 300
+    symmetric = relaxed_slip(omega, v, np.array([0]), 0.125, sigma, dt)
+    stiff = relaxed_slip(omega, v, np.array([0]), 0.125, sigma, dt, unloading=10.0)
+    np.testing.assert_allclose(stiff[:200], symmetric[:200])  # loading: the same model
+    crossing = [int(np.argmax(s[200:] < 0)) for s in (symmetric, stiff)]
+    assert crossing[1] < crossing[0] / 3  # the stored shear is gone several times sooner
+    assert stiff[-1] == pytest.approx(-0.5, abs=1e-3)  # the same steady state
+    assert symmetric[-1] == pytest.approx(-0.5, abs=1e-3)
+
+
+def test_one_relaxed_slip_keeps_its_plain_name_and_several_are_alternatives():
+    one = resolve_derived_settings({"relaxation_length": 0.05, "shear_unloading": 1})
+    assert relaxed_slip_variants(one) == {"slip_relaxed": (0.05, 1.0)}
+    assert alternative_columns(one) == {}
+    several = resolve_derived_settings()
+    assert list(relaxed_slip_variants(several)) == [
+        "slip_relaxed_50mm_u1",
+        "slip_relaxed_50mm_u10",
+        "slip_relaxed_20mm_u1",
+        "slip_relaxed_20mm_u10",
+    ]
+    assert alternative_columns(several)["slip_relaxed"][0] == "slip_relaxed_50mm_u1"
+    assert relaxed_slip_variants(resolve_derived_settings({"relaxation_length": None})) == {}
+
+
+@pytest.mark.parametrize(
+    "layer",
+    [{"relaxation_length": []}, {"relaxation_length": [0.05, -1]}, {"shear_unloading": 0.5}],
+)
+def test_bad_relaxation_settings_name_the_key(layer):
+    key = next(iter(layer))
+    with pytest.raises(DerivedError, match=f"features.derived.{key} must be"):
+        resolve_derived_settings(layer)
 
 
 def test_unknown_setting_names_the_key():

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from wheelgp.features import positional_statistics, select_features
+from wheelgp.features import choose_alternatives, positional_statistics, select_features
 from wheelgp.pca import PCAModel, components_for_threshold, fit_pca
 from wheelgp.split import SplitError, repeat_seed, split_by_run, split_counts
 
@@ -121,6 +121,42 @@ def test_correlated_duplicate_feature_is_dropped_when_asked():
     chosen = select_features(table, "y", max_abs_correlation=0.99)
     assert chosen.features == ["a", "c"]
     assert "with a" in chosen.reasons.set_index("column").loc["b", "reason"]
+
+
+def _alternatives_table(seed=3, runs=30, rows=40):
+    """Runs where y depends on a hidden state that alternative 'good' carries and 'ref' does not."""
+    rng = np.random.default_rng(seed)
+    n = runs * rows
+    x, hidden = rng.normal(size=n), rng.normal(size=n)
+    return pd.DataFrame(
+        {
+            "run_id": np.repeat([f"r{i}" for i in range(runs)], rows),
+            "step": np.tile(np.arange(rows), runs),
+            "x": x,
+            "ref": hidden + rng.normal(scale=1.0, size=n),
+            "same": hidden + rng.normal(scale=1.0, size=n),
+            "good": hidden + rng.normal(scale=0.05, size=n),
+            "y": np.sin(x) + hidden,
+        }
+    )
+
+
+def test_a_significantly_better_alternative_replaces_the_reference():
+    table = _alternatives_table()
+    chosen = select_features(table, "y")
+    chosen = choose_alternatives(table, chosen, {"hidden": ["ref", "same", "good"]})
+    assert chosen.features == ["x", "good"]
+    reasons = chosen.reasons.set_index("column")
+    assert not reasons.loc["ref", "kept"] and not reasons.loc["same", "kept"]
+    assert "significantly better" in reasons.loc["good", "reason"]
+    assert "good kept" in reasons.loc["ref", "reason"]
+
+
+def test_an_alternative_no_better_than_the_reference_leaves_it():
+    table = _alternatives_table().drop(columns="good")
+    chosen = choose_alternatives(table, select_features(table, "y"), {"hidden": ["ref", "same"]})
+    assert chosen.features == ["x", "ref"]  # 'same' is the reference again, with other noise
+    assert "the reference" in chosen.reasons.set_index("column").loc["ref", "reason"]
 
 
 def test_positional_statistics_match_pandas():

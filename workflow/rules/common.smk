@@ -11,6 +11,7 @@ from wheelgp.config import (
     validate_config,
 )
 from wheelgp.errors import WheelgpError
+from wheelgp.features.derived import alternative_columns
 from wheelgp.ingest import discover_runs
 from wheelgp.simulate import run_file_name
 from wheelgp.split import SPLITS, repeat_seed
@@ -112,6 +113,11 @@ def rows_per_run(name):
 def derived_settings(name):
     """``features.derived`` with the dataset's own ``derived`` block on top, resolved."""
     return dataset_derived_settings(config, name)
+
+
+def derived_alternatives(name):
+    """Groups of derived columns of which the feature filter keeps one (run-wise CV on training)."""
+    return alternative_columns(derived_settings(name))
 
 
 def compare_inputs():

@@ -72,5 +72,6 @@ rule select_features:
     params:
         target=lambda w: dataset_target(w.dataset),
         settings=selection_settings(),
+        alternatives=lambda w: derived_alternatives(w.dataset),
     script:
         "../scripts/select_features.py"

@@ -66,9 +66,17 @@ definitions:
       slip: {type: boolean, description: "add the slip ratio (default true)"}
       slip_speed_floor: {type: number, exclusiveMinimum: 0, description: "m/s (default 0.01)"}
       relaxation_length:
-        type: [number, "null"]
+        type: [number, "null", array]
         exclusiveMinimum: 0
-        description: "m; relaxed slip (default 0.025; null: none)"
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 1
+        description: "m; relaxed slip (default [0.05, 0.02]: alternatives; null: none)"
+      shear_unloading:
+        type: [number, array]
+        minimum: 1
+        items: {type: number, minimum: 1}
+        minItems: 1
+        description: "stored shear released this many times faster than built up (default [1, 10]: alternatives)"
       time_step: {type: number, exclusiveMinimum: 0, description: "s between rows (default 1/300)"}
       history:
         type: object

@@ -5,6 +5,7 @@ from wheelgp.features.describe import STATISTICS, positional_statistics
 from wheelgp.features.select import (
     FeatureError,
     FeatureSelection,
+    choose_alternatives,
     correlation_matrix,
     select_features,
 )
@@ -13,6 +14,7 @@ __all__ = [
     "STATISTICS",
     "FeatureError",
     "FeatureSelection",
+    "choose_alternatives",
     "correlation_matrix",
     "positional_statistics",
     "select_features",

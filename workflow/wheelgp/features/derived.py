@@ -45,7 +45,18 @@ from wheelgp.contract import (
 #: ``relaxation_length``
 #:     metres; add ``slip_relaxed``, the slip seen through a first-order
 #:     relaxation-length model (the soil's shear memory, see
-#:     :func:`relaxed_slip`); ``null`` leaves it out.
+#:     :func:`relaxed_slip`); ``null`` leaves it out. A list gives
+#:     alternatives (below).
+#: ``shear_unloading``
+#:     how many times faster the stored shear is released than it is built
+#:     up (1: symmetric; soil unloads stiffly, so a reversal of the slip
+#:     velocity releases it within a fraction of the relaxation length). A
+#:     list gives alternatives. With more than one (relaxation length,
+#:     unloading) pair, one column per pair is derived,
+#:     ``slip_relaxed_<sigma in mm>mm_u<unloading>``, the first pair being the
+#:     reference, and the feature filter keeps one of them, chosen by
+#:     cross-validation on the training runs
+#:     (:func:`wheelgp.features.select.choose_alternatives`).
 #: ``time_step``
 #:     seconds between two rows of a run (the contract's 300 Hz).
 #: ``history``
@@ -72,7 +83,8 @@ DEFAULT_DERIVED_SETTINGS: dict = {
     "wheel_width": 0.10,
     "slip": True,
     "slip_speed_floor": 0.01,
-    "relaxation_length": 0.05,
+    "relaxation_length": [0.05, 0.02],
+    "shear_unloading": [1, 10],
     "time_step": 1 / 300,
     "history": {"columns": ["slip"], "lags": [], "windows": [30]},
     "terrain": [],
@@ -115,8 +127,9 @@ def resolve_derived_settings(*layers: Mapping | None, where: str = "features.der
                 settings["history"] = {**settings["history"], **copy.deepcopy(value)}
             else:
                 settings[key] = copy.deepcopy(value)
-    if settings["relaxation_length"] is not None and not settings["relaxation_length"] > 0:
-        raise DerivedError(f"config: {where}.relaxation_length must be > 0 or null")
+    if settings["relaxation_length"] is not None:
+        _check_numbers(settings, "relaxation_length", lambda v: v > 0, "> 0", where)
+    _check_numbers(settings, "shear_unloading", lambda v: v >= 1, ">= 1", where)
     for key in (
         "wheel_radius",
         "wheel_width",
@@ -149,6 +162,42 @@ def resolve_derived_settings(*layers: Mapping | None, where: str = "features.der
     return settings
 
 
+def _check_numbers(settings: dict, key: str, ok, what: str, where: str) -> None:
+    """``settings[key]`` is a number satisfying ``ok``, or a non-empty list of them."""
+    value = settings[key]
+    values = value if isinstance(value, list) else [value]
+    numbers = [v for v in values if isinstance(v, int | float) and not isinstance(v, bool)]
+    if not values or len(numbers) < len(values) or not all(ok(v) for v in numbers):
+        raise DerivedError(
+            f"config: {where}.{key} must be a number {what} or a list of them, got {value!r}"
+        )
+
+
+def relaxed_slip_variants(settings: Mapping) -> dict[str, tuple[float, float]]:
+    """``{column: (relaxation length, unloading)}`` of the relaxed slips to derive, reference first.
+
+    One pair gives the column ``slip_relaxed``; several give one column per
+    pair, ``slip_relaxed_<mm>mm_u<unloading>`` (the filter keeps one). No
+    relaxation length: none.
+    """
+    if settings["relaxation_length"] is None:
+        return {}
+    lengths, ratios = (
+        v if isinstance(v, list) else [v]
+        for v in (settings["relaxation_length"], settings["shear_unloading"])
+    )
+    pairs = list(dict.fromkeys((float(s), float(u)) for s in lengths for u in ratios))
+    if len(pairs) == 1:
+        return {"slip_relaxed": pairs[0]}
+    return {f"slip_relaxed_{s * 1000:g}mm_u{u:g}": (s, u) for s, u in pairs}
+
+
+def alternative_columns(settings: Mapping) -> dict[str, list[str]]:
+    """Groups of derived columns of which the feature filter keeps one, reference first."""
+    variants = list(relaxed_slip_variants(settings))
+    return {"slip_relaxed": variants} if len(variants) > 1 else {}
+
+
 def slip_ratio(
     omega: np.ndarray, velocity_x: np.ndarray, radius: float, speed_floor: float = 0.01
 ) -> np.ndarray:
@@ -177,17 +226,21 @@ def relaxed_slip(
     relaxation_length: float,
     time_step: float,
     speed_floor: float = 0.01,
+    unloading: float = 1.0,
 ) -> np.ndarray:
     r"""Slip through a relaxation-length model: the shear the soil has built up.
 
-    .. math:: \sigma \, \dot{s}' = (\omega r - v_x) - s' \max(|\omega r|, |v_x|, v_0)
+    .. math:: \sigma \, \dot{s}' = u \, (\omega r - v_x) - s' \max(|\omega r|, |v_x|, v_0)
 
-    integrated implicitly (backward Euler, stable at any step) within each run.
-    In steady rolling ``s'`` equals :func:`slip_ratio`; after a change of
-    speed it follows within about ``sigma`` metres of travel, as the shear
-    displacement under the contact patch does (Janosi-Hanamoto's ``j`` grows
-    with the slip distance, so traction lags slip). Each run starts at its
-    first row's slip, i.e. in steady state. The result is clipped to [-1, 1].
+    integrated implicitly (backward Euler, stable at any step) within each run,
+    with ``u = 1`` while the slip velocity builds the stored shear up (same
+    sign as ``s'``) and ``u = unloading`` while it releases it. In steady
+    rolling ``s'`` equals :func:`slip_ratio`; after a change of speed it
+    follows within about ``sigma`` metres of travel, as the shear displacement
+    under the contact patch does (Janosi-Hanamoto's ``j`` grows with the slip
+    distance, so traction lags slip); a reversal releases it within about
+    ``sigma / unloading``. Each run starts at its first row's slip, i.e. in
+    steady state. The result is clipped to [-1, 1].
     """
     rim = np.asarray(omega, dtype=float) * radius
     v = np.asarray(velocity_x, dtype=float)
@@ -201,7 +254,8 @@ def relaxed_slip(
         state = steady[first]
         out[first] = state
         for i in range(first + 1, stop):
-            state = (state + drive[i]) / decay[i]
+            push = drive[i] * unloading if drive[i] * state < 0 else drive[i]
+            state = (state + push) / decay[i]
             out[i] = state
     return np.clip(out, -1.0, 1.0)
 
@@ -418,19 +472,18 @@ def derive_inputs(
                 settings["slip_speed_floor"],
             )
             made.append({"column": "slip", "kind": "slip", "from": ", ".join(SLIP_INPUTS)})
-            if settings["relaxation_length"] is not None:
-                derived["slip_relaxed"] = relaxed_slip(
+            for name, (length, unloading) in relaxed_slip_variants(settings).items():
+                derived[name] = relaxed_slip(
                     inputs["angular_velocity_y"].to_numpy(),
                     inputs["velocity_x"].to_numpy(),
                     _run_groups(inputs),
                     settings["wheel_radius"],
-                    settings["relaxation_length"],
+                    length,
                     settings["time_step"],
                     settings["slip_speed_floor"],
+                    unloading,
                 )
-                made.append(
-                    {"column": "slip_relaxed", "kind": "slip", "from": ", ".join(SLIP_INPUTS)}
-                )
+                made.append({"column": name, "kind": "slip", "from": ", ".join(SLIP_INPUTS)})
 
     if settings["terrain"] or settings["sinkage"]:
         features = _map_features(height_maps or (), settings)

@@ -12,8 +12,10 @@ below comes from the table given), so validation and test runs make no choice.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
@@ -102,6 +104,81 @@ def select_features(
         }
     )
     return FeatureSelection(kept, target, frame)
+
+
+#: Folds (whole training runs) of :func:`choose_alternatives`' cross-validation.
+ALTERNATIVE_FOLDS = 3
+#: Boosting iterations of its trees (a fixed, modest model: it ranks inputs, it is not tuned).
+ALTERNATIVE_TREE_ITERATIONS = 200
+
+
+def choose_alternatives(
+    table: pd.DataFrame,
+    selection: FeatureSelection,
+    groups: Mapping[str, Sequence[str]],
+    z: float = 2.0,
+    random_state: int = 0,
+) -> FeatureSelection:
+    """Keep one column of each group of alternatives, chosen on the training runs by run-wise CV.
+
+    Every group (e.g. relaxed slips of several relaxation lengths, reference
+    first) is scored by out-of-fold predictions of gradient-boosted trees on
+    the other kept features plus one member, with whole runs as folds
+    (``ALTERNATIVE_FOLDS``, so no run is predicted from its own rows). The
+    reference stays unless a member's per-run mean squared error is lower by
+    more than ``z`` standard errors of the paired per-run difference; among
+    such members the lowest CV error wins. Every member's CV RMSE and its
+    difference from the reference are written into ``reasons``. ``table`` is
+    the training split (``run_id`` gives the folds).
+    """
+    from sklearn.ensemble import HistGradientBoostingRegressor
+    from sklearn.model_selection import GroupKFold
+
+    kept = list(selection.features)
+    reasons = selection.reasons.set_index("column")
+    runs = table[RUN_ID].astype(str).to_numpy()
+    folds = min(ALTERNATIVE_FOLDS, len(np.unique(runs)))
+    y = table[selection.target].to_numpy(dtype=float)
+    for group, members in groups.items():
+        present = [c for c in members if c in kept]
+        if len(present) < 2 or folds < 2:
+            continue
+        others = [c for c in kept if c not in present]
+        per_run = {}
+        for column in present:
+            X = table[[*others, column]].to_numpy(dtype=float)
+            predicted = np.empty_like(y)
+            for train, held in GroupKFold(folds).split(X, groups=runs):
+                model = HistGradientBoostingRegressor(
+                    max_iter=ALTERNATIVE_TREE_ITERATIONS,
+                    early_stopping=False,
+                    random_state=random_state,
+                )
+                predicted[held] = model.fit(X[train], y[train]).predict(X[held])
+            per_run[column] = pd.Series((y - predicted) ** 2).groupby(runs).mean()
+        reference = present[0]
+        winner, scores = reference, {}
+        for column in present:
+            diff = per_run[column] - per_run[reference]
+            se = float(diff.std(ddof=1) / np.sqrt(len(diff)))
+            scores[column] = (float(np.sqrt(per_run[column].mean())), float(diff.mean()), se)
+            better = column != reference and diff.mean() + z * se < 0
+            if better and per_run[column].mean() < per_run[winner].mean():
+                winner = column
+        for column in present:
+            cv, diff, se = scores[column]
+            detail = (
+                f"run-wise {folds}-fold CV RMSE {cv:.4g}; MSE minus the reference's"
+                f" {diff:+.4g} (standard error {se:.3g})"
+            )
+            if column == winner:
+                role = "the reference" if column == reference else "significantly better"
+                reasons.loc[column, "reason"] = f"selected ({group} alternative, {role}; {detail})"
+            else:
+                kept.remove(column)
+                reasons.loc[column, "kept"] = False
+                reasons.loc[column, "reason"] = f"{group} alternative, {winner} kept ({detail})"
+    return FeatureSelection(kept, selection.target, reasons.reset_index())
 
 
 def correlation_matrix(table: pd.DataFrame, columns: list[str]) -> pd.DataFrame:
