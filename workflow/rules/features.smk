@@ -67,6 +67,8 @@ rule select_features:
         correlation=repeat_path("features/correlation.parquet"),
     log:
         repeat_log("select_features"),
+    benchmark:
+        repeat_benchmark("select_features")
     conda:
         "../envs/wheelgp.yaml"
     params:
