@@ -61,13 +61,16 @@ def test_the_identities_hold_numerically():
     assert np.allclose(_gram(twice, X), _gram(one, X))
 
 
-def test_inputs_at_the_length_scale_bound_leave_an_ard_kernel():
+def test_inputs_with_too_long_a_length_scale_leave_an_ard_kernel():
     c = Base("Constant", params={"constant_value": 1.0})
     se_ard = c * _ard("RBF", [0.8, 1.5, 1e3, 1e3])
     assert same_family(se_ard, parse_kernel("Constant*RBF(d0)*RBF(d1)"), 4)
     assert not same_family(se_ard, parse_kernel("Constant*RBF(d0)"), 4)
-    # long but not at the bound: the input still counts
-    assert not same_family(c * _ard("RBF", [0.8, 1.5, 50.0, 1e3]), se_ard, 4)
+    # past IRRELEVANT_LENGTH_SCALE (the factor moves < 1 % over standardised data) but not at
+    # the bound, where an optimiser on a flat likelihood may stop: irrelevant too
+    assert same_family(c * _ard("RBF", [0.8, 1.5, 51.0, 1e3]), se_ard, 4)
+    # long but shaping the kernel (a 5 % change over the data): the input still counts
+    assert not same_family(c * _ard("RBF", [0.8, 1.5, 10.0, 1e3]), se_ard, 4)
     # a Matern-ARD on the relevant inputs is not an SE, nor a product of Materns
     m = c * _ard("Matern52", [0.8, 1e3, 1.2, 1e3])
     assert not same_family(m, parse_kernel("Constant*RBF(d0)*RBF(d2)"), 4)

@@ -13,12 +13,17 @@ expression to a key that is equal exactly for these cases (rules in
    inputs is ``SE(d0) × … × SE(d{D−1})`` (an identity, not an approximation).
    An isotropic SE on several inputs (one shared length scale) is a smaller
    family and stays distinct.
-2. *An input whose ARD length scale is at its upper bound is irrelevant.* Fitted
-   or generating values at or above 99 % of the bound (1000 by default, on inputs
-   of unit scale: the factor differs from 1 by less than 1e-5 over the data) drop
-   that input from the kernel: an SE-ARD with two such inputs is an SE on the
-   others (rule 1 then applies), a Matern-ARD one is a Matern-ARD on the others,
-   and an ARD kernel with no relevant input is the constant 1.
+2. *An input whose ARD length scale is too long to shape the kernel is
+   irrelevant.* The search standardises its inputs, so the data lie within
+   about ±1.75 of 0 on every input (a uniform input spans ±√3). A length scale
+   of at least 25 (:data:`IRRELEVANT_LENGTH_SCALE`) moves an SE factor by less
+   than 1 % over that span (3.5² / (2·25²) < 0.01; a Matern-5/2 factor by less
+   than 1.7 %), below the noise of every benchmark draw; so does one at 99 % of
+   its upper bound. Such an input is dropped from the kernel: an SE-ARD with two
+   such inputs is an SE on the others (rule 1 then applies), a Matern-ARD one is
+   a Matern-ARD on the others, and an ARD kernel with no relevant input is the
+   constant 1. (An optimiser on a flat likelihood stops anywhere past that
+   length, not necessarily at the bound.)
 3. *A rational quadratic whose alpha is at its upper bound is a squared
    exponential* (the limit α → ∞).
 4. *Amplitudes:* ``Constant × Constant`` is one Constant, a sum of Constants one
@@ -39,6 +44,8 @@ from wheelgp.kernels import Base, KernelExpr, Product, Sum
 
 #: A length scale (or RQ alpha) at or above this share of its upper bound is "at the bound".
 AT_BOUND = 0.99
+#: An ARD length scale at or above this, on standardised inputs, leaves its input irrelevant.
+IRRELEVANT_LENGTH_SCALE = 25.0
 
 _ONE = ("one",)  # the constant-1 factor (an ARD kernel without a relevant input)
 
@@ -58,7 +65,8 @@ def _relevant_inputs(base: Base, n_features):
     ls = np.atleast_1d(np.asarray(base.params["length_scale"], dtype=float))
     if ls.size == 1 and n_features is not None and n_features > 1:
         ls = np.full(n_features, float(ls[0]))
-    return frozenset(int(d) for d in np.flatnonzero(~_at_bound(base, "length_scale", ls)))
+    irrelevant = _at_bound(base, "length_scale", ls) | (ls >= IRRELEVANT_LENGTH_SCALE)
+    return frozenset(int(d) for d in np.flatnonzero(~irrelevant))
 
 
 def _base_factors(base: Base, n_features) -> list:
