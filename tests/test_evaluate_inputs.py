@@ -8,6 +8,7 @@ from threadpoolctl import threadpool_limits
 from wheelgp.evaluate.inputs import (
     best_method,
     compare_inputs,
+    inputs_markdown_frame,
     inputs_table,
     paired_difference,
     thesis_columns,
@@ -97,6 +98,12 @@ def test_table_marks_derived_better_only_when_both_intervals_exclude_zero():
     assert table.loc[("hgb", "derived"), "derived_better"] == "yes"
     assert pd.isna(table.loc[("best_search", "derived"), "rmse_vs_thesis"])
     assert table.loc[("hgb", "thesis"), "rmse"] > table.loc[("hgb", "derived"), "rmse"]
+    for metric in ("rmse", "r2", "nlpd", "coverage95"):  # every metric with its interval
+        row = table.loc[("hgb", "derived")]
+        assert row[f"{metric}_low"] <= row[metric] <= row[f"{metric}_high"]
+    shown = inputs_markdown_frame(table.reset_index()).set_index(["model", "inputs"])
+    assert shown.loc[("hgb", "derived"), "rmse"].count("[") == 1
+    assert shown.loc[("best_search", "derived"), "rmse_vs_thesis"] == ""
 
 
 def test_time_series_runs_span_calm_to_wild():
@@ -172,20 +179,14 @@ def test_compare_inputs_takes_the_derived_peers_from_the_evaluations_predictions
     assert "linear" not in derived.index
 
 
-def test_above_the_exact_row_limit_the_derived_se_ard_is_the_exact_subsample_fit():
-    # the thesis side's se_ard is fitted on the GP subsample; so is the evaluation's
-    # se_ard_exact, while its se_ard is then a sparse GP on every row
-    train, validation, test = splits()
-    peers = pd.concat(
-        [
-            test[["run_id", "step"]].assign(model=m, mean=float(i), std=1.0 + i)
-            for i, m in enumerate(("hgb", "se_ard", "se_ard_exact"))
-        ]
-    )
+def test_above_the_exact_row_limit_both_sides_are_the_sparse_models_the_evaluation_reports():
+    train, validation, test = splits()  # 100 training rows
+    settings = {**SMALL, "sparse": {"exact_row_limit": 60, "inducing": 20}}
     with threadpool_limits(1):
-        out = compare_inputs(
-            train, validation, test, ["a", "slip"], ["a"], "force_x", SMALL, peer_predictions=peers
+        out = compare_inputs(train, validation, test, ["a", "slip"], ["a"], "force_x", settings)
+        *_, peers = evaluate_peers(
+            train, validation, test, ["a"], "force_x", settings, return_predictions=True
         )
-    derived = out[out["inputs"] == "derived"].set_index("model")
-    assert derived.loc["se_ard", "mean"].tolist() == [2.0] * len(test)
-    assert "se_ard_exact" not in derived.index
+    thesis = out[(out["inputs"] == "thesis") & (out["model"] == "se_ard")]
+    np.testing.assert_allclose(thesis["mean"], peers["se_ard"][0])  # sparse, every row
+    assert not np.allclose(thesis["mean"], peers["se_ard_exact"][0])

@@ -11,12 +11,16 @@ on the test runs:
   subsample; the trees on every training row, their grid point chosen and
   early-stopped on the peers' validation rows), so both tables mean the same
   models by those names (on the derived inputs the pipeline passes the peers'
-  own predictions instead of refitting them; above the exact-row limit that is
-  ``se_ard_exact``, the evaluation's fit on the same GP subsample, not its
-  sparse refit on every row);
+  own predictions instead of refitting them);
 * ``best_search``: on the derived inputs only, the searched kernel whose final
   model had the lowest *validation* RMSE, refitted with its chosen options
   (the thesis inputs' searches are not run: that would double the study).
+
+Every GP is the model the evaluation reports: with more training rows than
+``sparse.exact_row_limit``, the exact fit on the GP subsample refitted as a
+sparse GP on every training row (:func:`wheelgp.evaluate.evaluate.refit_sparse`),
+on both input sets, so this table and the overall table agree on the models
+they share.
 
 For every model present on both sides, the paired by-run bootstrap interval
 of (derived - thesis) RMSE and NLPD says whether the difference is real: the
@@ -32,8 +36,7 @@ import numpy as np
 import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
-from wheelgp.evaluate.intervals import N_RESAMPLES, bootstrap_from_predictions
-from wheelgp.evaluate.metrics import regression_metrics
+from wheelgp.evaluate.intervals import N_RESAMPLES, bootstrap_from_predictions, format_interval
 from wheelgp.evaluate.models import (
     PROTOCOL,
     FitConfig,
@@ -43,8 +46,9 @@ from wheelgp.evaluate.models import (
     predict_gp,
     subsample_rows,
 )
-from wheelgp.evaluate.peers import fit_peer, fit_se_ard, predict_peer
-from wheelgp.evaluate.settings import resolve_settings
+from wheelgp.evaluate.evaluate import refit_sparse
+from wheelgp.evaluate.peers import fit_peer, fit_se_ard, predict_peer, se_ard_on_all_rows
+from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 
 #: The models of the comparison, in table order.
 COMPARED_MODELS = ("basic", "best_search", "se_ard", "hgb")
@@ -125,18 +129,22 @@ def compare_inputs(
         gps = {"basic": (basic_kernel(len(columns)), PROTOCOL)}
         if inputs == "derived" and best_kernel is not None:
             gps["best_search"] = (best_kernel, FitConfig(**(best_config or {})))
+        sparse = beyond_exact_limit(len(y_all), settings)
         predictions = {}
         for name, (kernel, config) in gps.items():
             model = fit_gp(kernel, X_all[rows], y_all[rows], config, random_state)
+            if model.ok and sparse:
+                model = refit_sparse(model, X_all, y_all, settings, random_state)
             if model.ok:
                 predictions[name] = predict_gp(model, X_test, settings["predict_chunk"])
         if inputs == "derived" and peer_predictions is not None:
             predictions.update(_peers_on(test, peer_predictions))
         else:  # SE-ARD and HGB exactly as the evaluation's peers of the same names
+            se_ard = fit_se_ard(X_all[rows], y_all[rows], X_val, y_val, settings, random_state)
+            if sparse:
+                se_ard = se_ard_on_all_rows(se_ard, X_all, y_all, settings, random_state)
             peers = {
-                "se_ard": fit_se_ard(
-                    X_all[rows], y_all[rows], X_val, y_val, settings, random_state
-                ),
+                "se_ard": se_ard,
                 "hgb": fit_peer("hgb", X_all, y_all, X_val, y_val, settings, random_state),
             }
             for name, peer in peers.items():
@@ -165,10 +173,9 @@ def _peers_on(test: pd.DataFrame, peer_predictions: pd.DataFrame) -> dict:
     out = {}
     present = set(peer_predictions["model"])
     for name in ("se_ard", "hgb"):
-        # above the exact-row limit the evaluation's se_ard is sparse on every row; the
-        # thesis side is fitted on the GP subsample, so its exact twin is the match
-        source = f"{name}_exact" if f"{name}_exact" in present else name
-        block = peer_predictions[peer_predictions["model"] == source]
+        if name not in present:
+            continue
+        block = peer_predictions[peer_predictions["model"] == name]
         block = block[[RUN_ID, STEP, "mean", "std"]].astype({RUN_ID: str})
         rows = keys.merge(block, on=[RUN_ID, STEP], how="left", validate="one_to_one")
         if rows["mean"].isna().all():
@@ -207,37 +214,66 @@ def paired_difference(
     return {m: tuple(float(diff.loc[m, k]) for k in ("value", "low", "high")) for m in DIFFERENCES}
 
 
+#: Metrics of the comparison table, each with its by-run interval (``<metric>_low/_high``).
+TABLE_METRICS = ("rmse", "mae", "r2", "nlpd", "coverage95")
+
+
 def inputs_table(predictions: pd.DataFrame, seed: int = 0) -> pd.DataFrame:
-    """Metrics per (model, inputs) with the paired (derived - thesis) intervals.
+    """Metrics per (model, inputs) with their intervals and the paired (derived - thesis) ones.
+
+    One by-run bootstrap (:func:`~wheelgp.evaluate.intervals.bootstrap_from_predictions`)
+    resamples the same test runs for every model and input set, so each
+    metric's interval and each difference's come from the same draws.
 
     Returns
     -------
-    DataFrame ``model, inputs, rmse, mae, r2, nlpd, coverage95,
-    rmse_vs_thesis, rmse_vs_thesis_low/high, nlpd_vs_thesis(_low/_high),
-    derived_better`` (only on derived rows: ``yes`` when both intervals lie
-    below zero, ``no`` when one lies above, ``not significant`` otherwise).
+    DataFrame ``model, inputs``, then per metric of :data:`TABLE_METRICS` its
+    value on all test rows and ``<metric>_low/_high``, then
+    ``rmse_vs_thesis(_low/_high), nlpd_vs_thesis(_low/_high), derived_better``
+    (only on derived rows: ``yes`` when both intervals lie below zero, ``no``
+    when one lies above, ``not significant`` otherwise).
     """
+    keyed = predictions.assign(model=predictions["model"] + "|" + predictions["inputs"])
+    boot = bootstrap_from_predictions(keyed, N_RESAMPLES, seed)
     rows = []
     for model in COMPARED_MODELS:
         for inputs in INPUT_SETS:
-            part = predictions[(predictions["model"] == model) & (predictions["inputs"] == inputs)]
-            if part.empty:
+            key = f"{model}|{inputs}"
+            if key not in boot.points:
                 continue
             row = {"model": model, "inputs": inputs}
-            row.update(regression_metrics(part["y"], part["mean"], part["std"]))
-            other = predictions[
-                (predictions["model"] == model) & (predictions["inputs"] == "thesis")
-            ]
-            if inputs == "derived" and not other.empty:
-                diff = paired_difference(part, other, seed=seed)
-                for metric, (value, low, high) in diff.items():
-                    row[f"{metric}_vs_thesis"] = value
-                    row[f"{metric}_vs_thesis_low"] = low
-                    row[f"{metric}_vs_thesis_high"] = high
-                highs = [diff[m][2] for m in diff]
-                lows = [diff[m][1] for m in diff]
+            intervals = boot.intervals(key).set_index("metric")
+            for metric in TABLE_METRICS:
+                row[metric] = float(intervals.loc[metric, "value"])
+                row[f"{metric}_low"] = float(intervals.loc[metric, "low"])
+                row[f"{metric}_high"] = float(intervals.loc[metric, "high"])
+            reference = f"{model}|thesis"
+            if inputs == "derived" and reference in boot.points:
+                diff = boot.difference(key, reference).set_index("metric")
+                for metric in DIFFERENCES:
+                    row[f"{metric}_vs_thesis"] = float(diff.loc[metric, "value"])
+                    row[f"{metric}_vs_thesis_low"] = float(diff.loc[metric, "low"])
+                    row[f"{metric}_vs_thesis_high"] = float(diff.loc[metric, "high"])
+                highs = [row[f"{m}_vs_thesis_high"] for m in DIFFERENCES]
+                lows = [row[f"{m}_vs_thesis_low"] for m in DIFFERENCES]
                 row["derived_better"] = (
                     "yes" if max(highs) < 0 else ("no" if max(lows) > 0 else "not significant")
                 )
             rows.append(row)
     return pd.DataFrame(rows)
+
+
+def inputs_markdown_frame(table: pd.DataFrame) -> pd.DataFrame:
+    """The table as printed: every metric and difference as ``value [low, high]``."""
+    out = table.drop(columns=[c for c in table.columns if c.endswith(("_low", "_high"))]).astype(
+        object
+    )
+    for column in [*TABLE_METRICS, *(f"{m}_vs_thesis" for m in DIFFERENCES)]:
+        if column in table:
+            out[column] = [
+                "" if pd.isna(v) else format_interval(v, lo, hi)
+                for v, lo, hi in zip(
+                    table[column], table[f"{column}_low"], table[f"{column}_high"], strict=True
+                )
+            ]
+    return out

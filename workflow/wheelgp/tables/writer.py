@@ -19,18 +19,21 @@ def write_table_files(
     sort_by: Sequence[str] | None = None,
     floatfmt: str = ".4g",
     footer: str | None = None,
+    display: pd.DataFrame | None = None,
 ) -> None:
     """Write ``table`` as Parquet (the cached value), CSV and a Markdown page.
 
     ``title`` becomes the Markdown page's heading and ``footer`` a paragraph
     under the table; the rows keep the builder's order unless ``sort_by`` is
-    given (builders already return a fixed order).
+    given (builders already return a fixed order). ``display``: the rows as
+    the page prints them (e.g. intervals as ``value [low, high]`` cells), in
+    the table's order; default the table itself.
     """
     if sort_by:
         table = table.sort_values(list(sort_by), kind="stable", ignore_index=True)
     write_parquet(table, parquet)
     write_csv(table, csv)
-    text = markdown_table(table, floatfmt=floatfmt)
+    text = markdown_table(table if display is None else display, floatfmt=floatfmt)
     if title:
         text = f"# {title}\n\n{text}"
     if footer:
