@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
+from wheelgp.evaluate.evaluate import refit_sparse
 from wheelgp.evaluate.intervals import N_RESAMPLES, bootstrap_from_predictions, format_interval
 from wheelgp.evaluate.models import (
     PROTOCOL,
@@ -46,7 +47,6 @@ from wheelgp.evaluate.models import (
     predict_gp,
     subsample_rows,
 )
-from wheelgp.evaluate.evaluate import refit_sparse
 from wheelgp.evaluate.peers import fit_peer, fit_se_ard, predict_peer, se_ard_on_all_rows
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 
