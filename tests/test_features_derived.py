@@ -13,9 +13,10 @@ from wheelgp.features.derived import (
     lagged,
     read_height_maps,
     relaxed_slip,
-    relaxed_slip_variants,
+    mobilised_slip,
     resolve_derived_settings,
     rim_clearance_height,
+    shear_memory_variants,
     slip_ratio,
     terrain_features,
     trailing_mean,
@@ -135,8 +136,8 @@ def test_no_derived_column_changes_when_the_target_and_leak_columns_do():
     perturbed[LEAKS] = rng.normal(scale=100.0, size=(len(frame), len(LEAKS)))
     second, _ = derive_inputs(perturbed, batches(perturbed, maps), settings, LEAKS)
     derived = [m["column"] for m in made if m["column"]]
-    # slip, four relaxed slips (two lengths x two unloadings), terrain, sinkage, history
-    assert len(derived) == 1 + 4 + len(TERRAIN_COLUMNS) + 1 + 2 * 3
+    # slip, four relaxed and two mobilised slips, terrain, sinkage, history
+    assert len(derived) == 1 + 6 + len(TERRAIN_COLUMNS) + 1 + 2 * 3
     pd.testing.assert_frame_equal(first[derived], second[derived])
     pd.testing.assert_frame_equal(second[LEAKS], perturbed[LEAKS])
 
@@ -200,19 +201,37 @@ def test_a_reversal_releases_the_stored_shear_faster_with_stiff_unloading():
     assert symmetric[-1] == pytest.approx(-0.5, abs=1e-3)
 
 
-def test_one_relaxed_slip_keeps_its_plain_name_and_several_are_alternatives():
-    one = resolve_derived_settings({"relaxation_length": 0.05, "shear_unloading": 1})
-    assert relaxed_slip_variants(one) == {"slip_relaxed": (0.05, 1.0)}
+def test_one_shear_memory_keeps_its_plain_name_and_several_are_alternatives():
+    one = resolve_derived_settings(
+        {"relaxation_length": 0.05, "shear_unloading": 1, "mobilised_slip": False}
+    )
+    assert shear_memory_variants(one) == {
+        "slip_relaxed": {"model": "relaxed", "length": 0.05, "unloading": 1.0}
+    }
     assert alternative_columns(one) == {}
     several = resolve_derived_settings()
-    assert list(relaxed_slip_variants(several)) == [
+    assert list(shear_memory_variants(several)) == [
         "slip_relaxed_50mm_u1",
         "slip_relaxed_50mm_u10",
         "slip_relaxed_20mm_u1",
         "slip_relaxed_20mm_u10",
+        "slip_mobilised_50mm",
+        "slip_mobilised_20mm",
     ]
-    assert alternative_columns(several)["slip_relaxed"][0] == "slip_relaxed_50mm_u1"
-    assert relaxed_slip_variants(resolve_derived_settings({"relaxation_length": None})) == {}
+    assert alternative_columns(several)["shear_memory"][0] == "slip_relaxed_50mm_u1"
+    assert shear_memory_variants(resolve_derived_settings({"relaxation_length": None})) == {}
+
+
+def test_mobilised_slip_turns_at_once_and_remembers_only_the_magnitude():
+    omega = np.r_[np.full(300, 2.0), np.full(300, 0.5)]  # slip +0.5, then braking at -0.5
+    v = np.full(len(omega), 0.125)
+    sigma, dt = 0.025, 1 / 300
+    s = mobilised_slip(omega, v, np.array([0]), 0.125, sigma, dt)
+    relaxed = relaxed_slip(omega, v, np.array([0]), 0.125, sigma, dt)
+    assert s[299] == pytest.approx(np.tanh(10) * 0.5, abs=1e-3)  # steady: the slip itself
+    assert s[300] < -0.4  # the direction turns with the slip at once ...
+    assert relaxed[300] > 0.4  # ... where the signed memory still pushes forwards
+    assert s[-1] == pytest.approx(-0.5, abs=1e-3)
 
 
 @pytest.mark.parametrize(

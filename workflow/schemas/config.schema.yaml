@@ -77,6 +77,8 @@ definitions:
         items: {type: number, minimum: 1}
         minItems: 1
         description: "stored shear released this many times faster than built up (default [1, 10]: alternatives)"
+      mobilised_slip: {type: boolean, description: "also offer slip_mobilised_<mm>mm per relaxation length (default true)"}
+      slip_direction_scale: {type: number, exclusiveMinimum: 0, description: "slip over which slip_mobilised turns its direction (default 0.05)"}
       time_step: {type: number, exclusiveMinimum: 0, description: "s between rows (default 1/300)"}
       history:
         type: object

@@ -57,6 +57,14 @@ from wheelgp.contract import (
 #:     reference, and the feature filter keeps one of them, chosen by
 #:     cross-validation on the training runs
 #:     (:func:`wheelgp.features.select.choose_alternatives`).
+#: ``mobilised_slip``
+#:     also offer, per relaxation length, ``slip_mobilised_<mm>mm``: the
+#:     shear's direction follows the slip at once and only its magnitude
+#:     remembers (Janosi-Hanamoto as in SCM, see :func:`mobilised_slip`), as
+#:     another alternative of the same group.
+#: ``slip_direction_scale``
+#:     the slip over which ``slip_mobilised`` turns its direction
+#:     (``tanh(s / scale)``), 0.05.
 #: ``time_step``
 #:     seconds between two rows of a run (the contract's 300 Hz).
 #: ``history``
@@ -85,6 +93,8 @@ DEFAULT_DERIVED_SETTINGS: dict = {
     "slip_speed_floor": 0.01,
     "relaxation_length": [0.05, 0.02],
     "shear_unloading": [1, 10],
+    "mobilised_slip": True,
+    "slip_direction_scale": 0.05,
     "time_step": 1 / 300,
     "history": {"columns": ["slip"], "lags": [], "windows": [30]},
     "terrain": [],
@@ -136,6 +146,7 @@ def resolve_derived_settings(*layers: Mapping | None, where: str = "features.der
         "slip_speed_floor",
         "contact_half_length",
         "time_step",
+        "slip_direction_scale",
     ):
         if not settings[key] > 0:
             raise DerivedError(f"config: {where}.{key} must be > 0, got {settings[key]!r}")
@@ -173,29 +184,50 @@ def _check_numbers(settings: dict, key: str, ok, what: str, where: str) -> None:
         )
 
 
-def relaxed_slip_variants(settings: Mapping) -> dict[str, tuple[float, float]]:
-    """``{column: (relaxation length, unloading)}`` of the relaxed slips to derive, reference first.
+def shear_memory_variants(settings: Mapping) -> dict[str, dict]:
+    """The shear-memory slips to derive, reference first: ``{column: {model, length, unloading}}``.
 
-    One pair gives the column ``slip_relaxed``; several give one column per
-    pair, ``slip_relaxed_<mm>mm_u<unloading>`` (the filter keeps one). No
-    relaxation length: none.
+    ``model`` is ``relaxed`` (:func:`relaxed_slip`, one per relaxation length x
+    unloading) or ``mobilised`` (:func:`mobilised_slip`, one per relaxation
+    length, with ``mobilised_slip``). One variant in all gives the column
+    ``slip_relaxed``; several give ``slip_relaxed_<mm>mm_u<u>`` and
+    ``slip_mobilised_<mm>mm`` (the filter keeps one). No relaxation length: none.
     """
     if settings["relaxation_length"] is None:
         return {}
     lengths, ratios = (
-        v if isinstance(v, list) else [v]
+        list(dict.fromkeys(float(x) for x in (v if isinstance(v, list) else [v])))
         for v in (settings["relaxation_length"], settings["shear_unloading"])
     )
-    pairs = list(dict.fromkeys((float(s), float(u)) for s in lengths for u in ratios))
-    if len(pairs) == 1:
-        return {"slip_relaxed": pairs[0]}
-    return {f"slip_relaxed_{s * 1000:g}mm_u{u:g}": (s, u) for s, u in pairs}
+    variants = {
+        f"slip_relaxed_{length * 1000:g}mm_u{u:g}": {
+            "model": "relaxed",
+            "length": length,
+            "unloading": u,
+        }
+        for length in lengths
+        for u in ratios
+    }
+    if settings["mobilised_slip"]:
+        variants.update(
+            {
+                f"slip_mobilised_{length * 1000:g}mm": {
+                    "model": "mobilised",
+                    "length": length,
+                    "unloading": 1.0,
+                }
+                for length in lengths
+            }
+        )
+    if len(variants) == 1:
+        return {"slip_relaxed": next(iter(variants.values()))}
+    return variants
 
 
 def alternative_columns(settings: Mapping) -> dict[str, list[str]]:
     """Groups of derived columns of which the feature filter keeps one, reference first."""
-    variants = list(relaxed_slip_variants(settings))
-    return {"slip_relaxed": variants} if len(variants) > 1 else {}
+    variants = list(shear_memory_variants(settings))
+    return {"shear_memory": variants} if len(variants) > 1 else {}
 
 
 def slip_ratio(
@@ -245,13 +277,60 @@ def relaxed_slip(
     rim = np.asarray(omega, dtype=float) * radius
     v = np.asarray(velocity_x, dtype=float)
     rate = time_step / relaxation_length
-    drive = rate * (rim - v)
     decay = 1.0 + rate * np.maximum(np.maximum(np.abs(rim), np.abs(v)), speed_floor)
     steady = slip_ratio(omega, velocity_x, radius, speed_floor)
-    out = np.empty_like(v)
-    bounds = np.r_[starts, len(v)]
+    return _first_order(rate * (rim - v), decay, steady, starts, unloading)
+
+
+def mobilised_slip(
+    omega: np.ndarray,
+    velocity_x: np.ndarray,
+    starts: np.ndarray,
+    radius: float,
+    relaxation_length: float,
+    time_step: float,
+    speed_floor: float = 0.01,
+    direction_scale: float = 0.05,
+) -> np.ndarray:
+    r"""Slip whose direction is instantaneous and whose magnitude remembers: SCM's shear state.
+
+    .. math:: \sigma \, \dot{m} = |\omega r - v_x| - m \max(|\omega r|, |v_x|, v_0),
+              \qquad s_m = \tanh(s / s_0) \, m
+
+    In the Soil Contact Model (Krenn & Hirzinger; Chrono's ``SCMTerrain``)
+    every soil node under the wheel accumulates the *magnitude* of its slip
+    displacement, and the shear stress points against the current slip
+    velocity: after a reversal the soil is at once mobilised the other way.
+    So ``m``, the slip's magnitude relaxed over ``sigma`` metres of travel
+    (steady rolling: ``|s|``), carries the memory, and the sign comes from the
+    current slip ``s``, turned smoothly over ``s_0 = direction_scale``.
+    Integrated like :func:`relaxed_slip`, clipped to [-1, 1].
+    """
+    rim = np.asarray(omega, dtype=float) * radius
+    v = np.asarray(velocity_x, dtype=float)
+    rate = time_step / relaxation_length
+    decay = 1.0 + rate * np.maximum(np.maximum(np.abs(rim), np.abs(v)), speed_floor)
+    steady = slip_ratio(omega, velocity_x, radius, speed_floor)
+    magnitude = _first_order(rate * np.abs(rim - v), decay, np.abs(steady), starts)
+    return np.clip(np.tanh(steady / direction_scale) * magnitude, -1.0, 1.0)
+
+
+def _first_order(
+    drive: np.ndarray,
+    decay: np.ndarray,
+    initial: np.ndarray,
+    starts: np.ndarray,
+    unloading: float = 1.0,
+) -> np.ndarray:
+    """Backward Euler of ``x_i = (x_{i-1} + drive_i) / decay_i`` within each run, clipped to [-1, 1].
+
+    Each run starts at ``initial`` of its first row; ``drive`` against the
+    state's sign is scaled by ``unloading``.
+    """
+    out = np.empty_like(drive)
+    bounds = np.r_[starts, len(drive)]
     for first, stop in zip(bounds[:-1], bounds[1:], strict=True):
-        state = steady[first]
+        state = initial[first]
         out[first] = state
         for i in range(first + 1, stop):
             push = drive[i] * unloading if drive[i] * state < 0 else drive[i]
@@ -472,17 +551,27 @@ def derive_inputs(
                 settings["slip_speed_floor"],
             )
             made.append({"column": "slip", "kind": "slip", "from": ", ".join(SLIP_INPUTS)})
-            for name, (length, unloading) in relaxed_slip_variants(settings).items():
-                derived[name] = relaxed_slip(
-                    inputs["angular_velocity_y"].to_numpy(),
-                    inputs["velocity_x"].to_numpy(),
-                    _run_groups(inputs),
-                    settings["wheel_radius"],
-                    length,
+            kinematics = (
+                inputs["angular_velocity_y"].to_numpy(),
+                inputs["velocity_x"].to_numpy(),
+                _run_groups(inputs),
+                settings["wheel_radius"],
+            )
+            for name, variant in shear_memory_variants(settings).items():
+                length, step, floor = (
+                    variant["length"],
                     settings["time_step"],
                     settings["slip_speed_floor"],
-                    unloading,
                 )
+                if variant["model"] == "relaxed":
+                    values = relaxed_slip(
+                        *kinematics, length, step, floor, unloading=variant["unloading"]
+                    )
+                else:
+                    values = mobilised_slip(
+                        *kinematics, length, step, floor, settings["slip_direction_scale"]
+                    )
+                derived[name] = values
                 made.append({"column": name, "kind": "slip", "from": ", ".join(SLIP_INPUTS)})
 
     if settings["terrain"] or settings["sinkage"]:
