@@ -322,7 +322,7 @@ def _first_order(
     starts: np.ndarray,
     unloading: float = 1.0,
 ) -> np.ndarray:
-    """Backward Euler of ``x_i = (x_{i-1} + drive_i) / decay_i`` within each run, clipped to [-1, 1].
+    """Backward Euler of ``x_i = (x_{i-1} + drive_i) / decay_i`` per run, clipped to [-1, 1].
 
     Each run starts at ``initial`` of its first row; ``drive`` against the
     state's sign is scaled by ``unloading``.
