@@ -35,7 +35,6 @@ import json
 import time
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -115,14 +114,8 @@ def limits_grid(
     """
     from wheelgp.evaluate.evaluate import refit_sparse
     from wheelgp.evaluate.metrics import nlpd, r2, rmse
-    from wheelgp.evaluate.models import (
-        PROTOCOL,
-        basic_kernel,
-        design_matrix,
-        fit_gp,
-        predict_gp,
-        subsample_rows,
-    )
+    from wheelgp.evaluate.models import design_matrix, predict_gp, subsample_rows
+    from wheelgp.evaluate.peers import fit_se_ard
     from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 
     base = resolve_settings(settings)
@@ -139,11 +132,8 @@ def limits_grid(
         sparse = beyond_exact_limit(len(y_all), base)
         for size, floor in itertools.product(subsamples, noise_floors):
             picked = subsample_rows(len(y_all), size, random_state)
-            config = replace(
-                PROTOCOL, n_restarts=base["peers"]["se_ard_restarts"], noise_floor=floor
-            )
-            kernel = basic_kernel(len(columns), ard=True)
-            exact = fit_gp(kernel, X_all[picked], y_all[picked], config, random_state)
+            peer = fit_se_ard(X_all[picked], y_all[picked], X_val, y_val, base, random_state, floor)
+            exact = peer.estimator
             fits = [("exact", None, exact)]
             if sparse and exact.ok:
                 for m in inducing:

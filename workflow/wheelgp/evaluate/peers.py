@@ -196,9 +196,17 @@ def fit_se_ard(
     y_validation: np.ndarray,
     settings: Mapping,
     random_state=0,
+    noise_floor: float | None = None,
 ) -> FittedPeer:
-    """The plain SE-ARD GP ``C * RBF(ARD) + White``, with restarts, on the GP rows given."""
-    config = replace(PROTOCOL, n_restarts=settings["peers"]["se_ard_restarts"])
+    """The plain SE-ARD GP ``C * RBF(ARD) + White``, with restarts, on the GP rows given.
+
+    ``noise_floor``: a lower bound of its noise level (``FitConfig.noise_floor``);
+    the evaluation's peer keeps the kernel's own (None), ``wheelgp.bench.gp_limits``
+    varies it.
+    """
+    config = replace(
+        PROTOCOL, n_restarts=settings["peers"]["se_ard_restarts"], noise_floor=noise_floor
+    )
     model = fit_gp(basic_kernel(X_train.shape[1], ard=True), X_train, y_train, config, random_state)
     choice = {"config": config.to_dict()}
     if model.ok:
