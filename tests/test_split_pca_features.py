@@ -3,6 +3,7 @@
 import numpy as np
 import pandas as pd
 import pytest
+from threadpoolctl import threadpool_limits
 
 from wheelgp.features import choose_alternatives, positional_statistics, select_features
 from wheelgp.pca import PCAModel, components_for_threshold, fit_pca
@@ -144,7 +145,8 @@ def _alternatives_table(seed=3, runs=30, rows=40):
 def test_a_significantly_better_alternative_replaces_the_reference():
     table = _alternatives_table()
     chosen = select_features(table, "y")
-    chosen = choose_alternatives(table, chosen, {"hidden": ["ref", "same", "good"]})
+    with threadpool_limits(1):  # the trees' OpenMP threads crawl on a busy machine
+        chosen = choose_alternatives(table, chosen, {"hidden": ["ref", "same", "good"]})
     assert chosen.features == ["x", "good"]
     reasons = chosen.reasons.set_index("column")
     assert not reasons.loc["ref", "kept"] and not reasons.loc["same", "kept"]
@@ -154,7 +156,10 @@ def test_a_significantly_better_alternative_replaces_the_reference():
 
 def test_an_alternative_no_better_than_the_reference_leaves_it():
     table = _alternatives_table().drop(columns="good")
-    chosen = choose_alternatives(table, select_features(table, "y"), {"hidden": ["ref", "same"]})
+    with threadpool_limits(1):
+        chosen = choose_alternatives(
+            table, select_features(table, "y"), {"hidden": ["ref", "same"]}
+        )
     assert chosen.features == ["x", "ref"]  # 'same' is the reference again, with other noise
     assert "the reference" in chosen.reasons.set_index("column").loc["ref", "reason"]
 
