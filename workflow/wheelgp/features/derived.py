@@ -185,7 +185,7 @@ def _check_numbers(settings: dict, key: str, ok, what: str, where: str) -> None:
 
 
 def shear_memory_variants(settings: Mapping) -> dict[str, dict]:
-    """The shear-memory slips to derive, reference first: ``{column: {model, length, unloading}}``.
+    """The shear-memory slips to derive, reference first: ``{column: {model, length, ...}}``.
 
     ``model`` is ``relaxed`` (:func:`relaxed_slip`, one per relaxation length x
     unloading) or ``mobilised`` (:func:`mobilised_slip`, one per relaxation
@@ -211,11 +211,7 @@ def shear_memory_variants(settings: Mapping) -> dict[str, dict]:
     if settings["mobilised_slip"]:
         variants.update(
             {
-                f"slip_mobilised_{length * 1000:g}mm": {
-                    "model": "mobilised",
-                    "length": length,
-                    "unloading": 1.0,
-                }
+                f"slip_mobilised_{length * 1000:g}mm": {"model": "mobilised", "length": length}
                 for length in lengths
             }
         )
@@ -274,12 +270,10 @@ def relaxed_slip(
     ``sigma / unloading``. Each run starts at its first row's slip, i.e. in
     steady state. The result is clipped to [-1, 1].
     """
-    rim = np.asarray(omega, dtype=float) * radius
-    v = np.asarray(velocity_x, dtype=float)
-    rate = time_step / relaxation_length
-    decay = 1.0 + rate * np.maximum(np.maximum(np.abs(rim), np.abs(v)), speed_floor)
-    steady = slip_ratio(omega, velocity_x, radius, speed_floor)
-    return _first_order(rate * (rim - v), decay, steady, starts, unloading)
+    drive, decay, steady = _relaxation(
+        omega, velocity_x, radius, relaxation_length, time_step, speed_floor
+    )
+    return _first_order(drive, decay, steady, starts, unloading)
 
 
 def mobilised_slip(
@@ -306,13 +300,24 @@ def mobilised_slip(
     current slip ``s``, turned smoothly over ``s_0 = direction_scale``.
     Integrated like :func:`relaxed_slip`, clipped to [-1, 1].
     """
+    drive, decay, steady = _relaxation(
+        omega, velocity_x, radius, relaxation_length, time_step, speed_floor
+    )
+    magnitude = _first_order(np.abs(drive), decay, np.abs(steady), starts)
+    return np.clip(np.tanh(steady / direction_scale) * magnitude, -1.0, 1.0)
+
+
+def _relaxation(omega, velocity_x, radius, relaxation_length, time_step, speed_floor):
+    """The backward-Euler step of a relaxation over ``relaxation_length`` of travel.
+
+    Returns ``(drive, decay, steady)``: the slip velocity times ``dt / sigma``,
+    ``1 + dt / sigma * max(|omega r|, |v_x|, v_0)`` and the steady (instant) slip.
+    """
     rim = np.asarray(omega, dtype=float) * radius
     v = np.asarray(velocity_x, dtype=float)
     rate = time_step / relaxation_length
     decay = 1.0 + rate * np.maximum(np.maximum(np.abs(rim), np.abs(v)), speed_floor)
-    steady = slip_ratio(omega, velocity_x, radius, speed_floor)
-    magnitude = _first_order(rate * np.abs(rim - v), decay, np.abs(steady), starts)
-    return np.clip(np.tanh(steady / direction_scale) * magnitude, -1.0, 1.0)
+    return rate * (rim - v), decay, slip_ratio(omega, velocity_x, radius, speed_floor)
 
 
 def _first_order(
@@ -557,21 +562,17 @@ def derive_inputs(
                 _run_groups(inputs),
                 settings["wheel_radius"],
             )
+            step, floor = settings["time_step"], settings["slip_speed_floor"]
             for name, variant in shear_memory_variants(settings).items():
-                length, step, floor = (
-                    variant["length"],
-                    settings["time_step"],
-                    settings["slip_speed_floor"],
-                )
                 if variant["model"] == "relaxed":
-                    values = relaxed_slip(
-                        *kinematics, length, step, floor, unloading=variant["unloading"]
+                    derived[name] = relaxed_slip(
+                        *kinematics, variant["length"], step, floor, variant["unloading"]
                     )
                 else:
-                    values = mobilised_slip(
-                        *kinematics, length, step, floor, settings["slip_direction_scale"]
+                    scale = settings["slip_direction_scale"]
+                    derived[name] = mobilised_slip(
+                        *kinematics, variant["length"], step, floor, scale
                     )
-                derived[name] = values
                 made.append({"column": name, "kind": "slip", "from": ", ".join(SLIP_INPUTS)})
 
     if settings["terrain"] or settings["sinkage"]:
