@@ -12,8 +12,8 @@
 # Cost (2 cores): with the four other methods alone, 14 min 20 s wall for repeats 1-4 and the
 # tables, repeat 0 already built by a default-study run (about 3.5 min per repeat, measured with
 # a low-priority test run beside it). With compositional added (about 60 s more per repeat):
-# 28 min 56 s for repeats 1-4 and the tables after a default-study run, measured with the full
-# test suite running beside it for its first 16 minutes; expect about 19-20 min quiet.
+# 24 min 24 s for repeats 1-4 and the tables after a default-study run, measured with the full
+# test suite running beside it for its first 17 minutes; expect about 19-20 min quiet.
 # The seeds of search and evaluation stay fixed; only the split changes between repeats.
 
 datasets:
