@@ -220,6 +220,7 @@ def test_one_shear_memory_keeps_its_plain_name_and_several_are_alternatives():
     ]
     assert alternative_columns(several)["shear_memory"][0] == "slip_relaxed_50mm_u1"
     assert shear_memory_variants(resolve_derived_settings({"relaxation_length": None})) == {}
+    assert alternative_columns(resolve_derived_settings({"enabled": False})) == {}
 
 
 def test_mobilised_slip_turns_at_once_and_remembers_only_the_magnitude():

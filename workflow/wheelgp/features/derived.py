@@ -222,6 +222,8 @@ def shear_memory_variants(settings: Mapping) -> dict[str, dict]:
 
 def alternative_columns(settings: Mapping) -> dict[str, list[str]]:
     """Groups of derived columns of which the feature filter keeps one, reference first."""
+    if not (settings["enabled"] and settings["slip"]):
+        return {}
     variants = list(shear_memory_variants(settings))
     return {"shear_memory": variants} if len(variants) > 1 else {}
 
