@@ -10,7 +10,6 @@ from wheelgp.evaluate.inputs import (
     compare_inputs,
     inputs_markdown_frame,
     inputs_table,
-    paired_difference,
     thesis_columns,
     time_series_runs,
 )
@@ -53,9 +52,19 @@ def test_best_method_is_chosen_on_validation_rmse_of_the_final_models_choice():
     assert best_method(fitted) == "b"  # a's 1.0 belongs to a candidate it did not choose
 
 
+def _difference(derived, thesis, metric):
+    """(value, low, high) of ``metric``'s derived - thesis difference for model hgb."""
+    frame = pd.concat(
+        [derived.assign(inputs="derived", model="hgb"), thesis.assign(inputs="thesis", model="hgb")]
+    )
+    row = inputs_table(frame).set_index(["model", "inputs"]).loc[("hgb", "derived")]
+    return tuple(row[f"{metric}_vs_thesis{s}"] for s in ("", "_low", "_high"))
+
+
 def test_a_model_against_itself_differs_by_exactly_zero():
     frame = predictions(np.random.default_rng(1).normal(size=60))
-    for value, low, high in paired_difference(frame, frame).values():
+    for metric in ("rmse", "nlpd"):
+        value, low, high = _difference(frame, frame, metric)
         assert value == low == high == 0.0
 
 
@@ -65,8 +74,8 @@ def test_a_uniformly_better_model_has_an_interval_below_zero():
     better = worse.copy()
     better["mean"] = better["y"] + 0.5 * (worse["mean"] - worse["y"])
     better["std"] = 1.0
-    diff = paired_difference(better, worse)
-    assert diff["rmse"][2] < 0 and diff["nlpd"][2] < 0
+    assert _difference(better, worse, "rmse")[2] < 0
+    assert _difference(better, worse, "nlpd")[2] < 0
 
 
 def test_the_bootstrap_resamples_runs_not_rows():
@@ -74,9 +83,7 @@ def test_the_bootstrap_resamples_runs_not_rows():
     # which resampling rows (60 nearly independent draws) would not
     errors = np.zeros(60)
     errors[:10] = 3.0
-    a = predictions(errors)
-    b = predictions(np.zeros(60))
-    _, low, high = paired_difference(a, b)["rmse"]
+    _, low, high = _difference(predictions(errors), predictions(np.zeros(60)), "rmse")
     assert low == pytest.approx(0.0, abs=1e-12)  # some resamples leave the bad run out
     assert high > 1.5
 

@@ -197,23 +197,6 @@ def time_series_runs(predictions: pd.DataFrame, n: int = 3) -> list:
     return [spread.index[i] for i in picks]
 
 
-def paired_difference(
-    a: pd.DataFrame, b: pd.DataFrame, n_resamples: int = N_RESAMPLES, seed: int = 0
-) -> dict[str, tuple[float, float, float]]:
-    """(a - b) of RMSE and NLPD with a 95 % by-run bootstrap interval.
-
-    ``a`` and ``b`` are predictions of the same test rows (``run_id, step, y,
-    mean, std``), scored on the same resampled runs by
-    :func:`wheelgp.evaluate.intervals.bootstrap_from_predictions`. Returns
-    ``{metric: (value, low, high)}``; the interval is NaN with one test run.
-    """
-    columns = [RUN_ID, STEP, "y", "mean", "std"]
-    both = pd.concat([a[columns].assign(model="a"), b[columns].assign(model="b")])
-    diff = bootstrap_from_predictions(both, n_resamples, seed).difference("a", "b")
-    diff = diff.set_index("metric")
-    return {m: tuple(float(diff.loc[m, k]) for k in ("value", "low", "high")) for m in DIFFERENCES}
-
-
 #: Metrics of the comparison table, each with its by-run interval (``<metric>_low/_high``).
 TABLE_METRICS = ("rmse", "mae", "r2", "nlpd", "coverage95")
 
