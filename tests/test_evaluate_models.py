@@ -5,7 +5,13 @@ import inspect
 import numpy as np
 import pytest
 from evaluate_splits import FEATURES, TARGET, one_blas_thread, split_frame  # noqa: F401
-from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+from sklearn.gaussian_process.kernels import (
+    RBF,
+    ConstantKernel,
+    ExpSineSquared,
+    Matern,
+    WhiteKernel,
+)
 
 from wheelgp.evaluate.models import (
     PROTOCOL,
@@ -18,6 +24,7 @@ from wheelgp.evaluate.models import (
     subsample_rows,
     tune_final,
     tuning_candidates,
+    with_length_scale_floor,
     with_noise_floor,
 )
 from wheelgp.evaluate.settings import resolve_settings
@@ -47,6 +54,28 @@ def test_noise_floor_reaches_a_white_kernel_inside_a_wrapper():
     kernels = pytest.importorskip("wheelgp.kernels")
     kernel = RBF() + kernels.OnDimension(WhiteKernel(1e-6, (1e-8, 1.0)), 0)
     assert with_noise_floor(kernel, 1e-2).k2.kernel.noise_level_bounds == (1e-2, 1.0)
+
+
+def test_length_scale_floor_bounds_every_distance_kernel_but_not_a_periodic_one():
+    kernel = RBF([0.05, 3.0]) + Matern(0.01, nu=2.5) * ExpSineSquared(0.01, 1.0)
+    floored = with_length_scale_floor(kernel, 0.2)
+    np.testing.assert_allclose(floored.k1.length_scale, [0.2, 3.0])  # raised to the floor
+    assert floored.k1.length_scale_bounds[0] == 0.2
+    assert floored.k2.k1.length_scale == 0.2 and floored.k2.k1.length_scale_bounds[0] == 0.2
+    assert floored.k2.k2.length_scale == 0.01  # a periodic length scale is not a distance
+    assert kernel.k1.length_scale[0] == 0.05  # the original is untouched
+    assert with_length_scale_floor(kernel, None).k1.length_scale_bounds == (1e-5, 1e5)
+
+
+def test_a_fit_with_a_length_scale_floor_keeps_every_length_scale_above_it():
+    X = np.linspace(-2, 2, 60)[:, None]
+    y = np.sign(X[:, 0]) + 0.01 * np.random.default_rng(0).normal(size=60)  # a step: short ls
+    free = fit_gp(ConstantKernel() * RBF() + WhiteKernel(), X, y)
+    floored = fit_gp(
+        ConstantKernel() * RBF() + WhiteKernel(), X, y, FitConfig(length_scale_floor=0.5)
+    )
+    assert free.kernel_.k1.k2.length_scale < 0.5 <= floored.kernel_.k1.k2.length_scale
+    assert "length_scale_floor=0.5" in floored.config.label()
 
 
 def test_subsample_is_seeded_sorted_and_of_the_requested_size():
@@ -84,6 +113,11 @@ def test_one_at_a_time_tuning_varies_one_option_from_the_protocol():
         FitConfig(noise_floor=1e-3),
         FitConfig(input_scaling="rank_gauss"),
     ]
+
+
+def test_a_length_scale_floor_is_one_more_tuning_candidate_when_listed():
+    tuning = resolve_settings({"tuning": {"length_scale_floor": [None, 0.2]}})["tuning"]
+    assert tuning_candidates(tuning)[-1] == FitConfig(length_scale_floor=0.2)
 
 
 def test_grid_tuning_tries_the_full_product():

@@ -41,6 +41,7 @@ from wheelgp.gp.fit import (
     fit_sparse,
     jitter_from,
     subsample_rows,
+    with_length_scale_floor,
     with_noise_floor,
 )
 
@@ -71,6 +72,7 @@ def final_model_spec(kernel_expr, fitted: Mapping) -> tuple[object, FitConfig, f
     config = FitConfig(**final["config"])
     n_features = len(fitted["feature_columns"])
     kernel = with_noise_floor(as_sklearn_kernel(kernel_expr, n_features), config.noise_floor)
+    kernel = with_length_scale_floor(kernel, config.length_scale_floor)
     if final.get("status") == "ok":
         kernel = kernel.clone_with_theta(np.asarray(final["theta"], dtype=float))
     return kernel, config, float(final.get("alpha", DEFAULT_JITTER[0]))

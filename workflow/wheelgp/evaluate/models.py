@@ -47,6 +47,7 @@ from wheelgp.gp.fit import (
     make_scaler,
     predict_gp,
     subsample_rows,
+    with_length_scale_floor,
     with_noise_floor,
 )
 
@@ -65,6 +66,7 @@ __all__ = [
     "subsample_rows",
     "tune_final",
     "tuning_candidates",
+    "with_length_scale_floor",
     "with_noise_floor",
 ]
 
@@ -121,7 +123,7 @@ def tuning_candidates(tuning: Mapping, protocol: FitConfig = PROTOCOL) -> list[F
     :data:`PROTOCOL`, or its input scaling replaced by the search's input
     transform).
     """
-    axes = ("n_restarts", "noise_floor", "input_scaling", "normalize_y")
+    axes = ("n_restarts", "noise_floor", "input_scaling", "normalize_y", "length_scale_floor")
     candidates = [protocol]
     if tuning["search"] == "grid":
         for values in itertools.product(*(tuning[a] for a in axes)):

@@ -51,7 +51,13 @@ from collections.abc import Mapping
 #:       (median/IQR), ``"rank_gauss"`` (each input through its training-row
 #:       CDF to a standard normal: slip and other sharply nonlinear derived
 #:       inputs) or ``"none"``;
-#:     * ``normalize_y``: standardise the target before fitting.
+#:     * ``normalize_y``: standardise the target before fitting;
+#:     * ``length_scale_floor``: lower bound of every RBF, Matern and
+#:       rational-quadratic length scale, in units of the scaled inputs
+#:       (``None``: the kernel's own). Off by default (``[null]``, no extra
+#:       candidate); ``[null, 0.2]`` lets the tuning rule out length scales
+#:       that follow one run's own rows (docs/derived_inputs.md, "Where the
+#:       SCM-like fit collapses").
 #: ``learning_curve``
 #:     ``sizes`` of the nested training subsets fitted by exact GPs (capped at
 #:     the training rows) and the number of ``seeds`` (independent subset
@@ -103,6 +109,7 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
         "noise_floor": [None, 1e-3],
         "input_scaling": ["standard", "rank_gauss"],
         "normalize_y": [True],
+        "length_scale_floor": [None],
     },
     "learning_curve": {
         "sizes": [20, 50, 100, 200, 400],
@@ -222,11 +229,12 @@ def resolve_settings(settings: Mapping | None = None) -> dict:
     for value in _nonempty_list(tuning["n_restarts"], "tuning.n_restarts"):
         if not (_is_int(value) and value >= 0):
             _fail("tuning.n_restarts", "a list of integers >= 0", value)
-    for value in _nonempty_list(tuning["noise_floor"], "tuning.noise_floor"):
-        if value is None:
-            continue
-        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-            _fail("tuning.noise_floor", "a list of positive numbers or nulls", value)
+    for key in ("noise_floor", "length_scale_floor"):
+        for value in _nonempty_list(tuning[key], f"tuning.{key}"):
+            if value is None:
+                continue
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                _fail(f"tuning.{key}", "a list of positive numbers or nulls", value)
     for value in _nonempty_list(tuning["input_scaling"], "tuning.input_scaling"):
         if value not in INPUT_SCALINGS:
             _fail("tuning.input_scaling", f"a list of {INPUT_SCALINGS}", value)

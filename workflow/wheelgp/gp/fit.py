@@ -31,7 +31,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import scipy.optimize
 from sklearn.exceptions import ConvergenceWarning
-from sklearn.gaussian_process.kernels import Kernel, WhiteKernel
+from sklearn.gaussian_process.kernels import RBF, Kernel, RationalQuadratic, WhiteKernel
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import (
     FunctionTransformer,
@@ -167,6 +167,10 @@ class FitConfig:
     noise_floor : float or None
         lower bound of every ``WhiteKernel`` noise level (standardised target
         variance units when ``normalize_y``); ``None`` keeps the kernel's own.
+    length_scale_floor : float or None
+        lower bound of every RBF, Matern and rational-quadratic length scale,
+        in units of the scaled inputs (:func:`with_length_scale_floor`);
+        ``None`` keeps the kernel's own.
     input_scaling : {"standard", "robust", "rank_gauss", "none"}
         ``rank_gauss``: each input mapped through its empirical CDF on the
         training rows to a standard normal (for heavy-tailed or sharply
@@ -178,16 +182,20 @@ class FitConfig:
     noise_floor: float | None = None
     input_scaling: str = "standard"
     normalize_y: bool = True
+    length_scale_floor: float | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
 
     def label(self) -> str:
         floor = "own" if self.noise_floor is None else f"{self.noise_floor:g}"
-        return (
+        label = (
             f"restarts={self.n_restarts}, noise_floor={floor}, "
             f"scaling={self.input_scaling}, normalize_y={self.normalize_y}"
         )
+        if self.length_scale_floor is not None:
+            label += f", length_scale_floor={self.length_scale_floor:g}"
+        return label
 
 
 #: The protocol of the basic and found models (and the tuning's first candidate).
@@ -290,6 +298,34 @@ def with_noise_floor(kernel: Kernel, floor: float | None) -> Kernel:
     return kernel
 
 
+def with_length_scale_floor(kernel: Kernel, floor: float | None) -> Kernel:
+    """A copy of ``kernel`` whose RBF, Matern and rational-quadratic length scales are >= ``floor``.
+
+    In units of the scaled inputs (the fit's ``input_scaling``). Starting values
+    below the floor are raised to it; fixed length scales and periodic kernels
+    (whose length scale is not a distance) are left alone. Rows of one run lie
+    close together in every input, and a length scale much shorter than the
+    spread between runs lets ML-II follow each run's own rows
+    (docs/derived_inputs.md); the floor rules that out. ``floor=None``
+    returns an unchanged copy.
+    """
+    kernel = copy.deepcopy(kernel)
+    if floor is None:
+        return kernel
+    for part in _kernel_parts(kernel):
+        if not isinstance(part, RBF | RationalQuadratic) or part.length_scale_bounds == "fixed":
+            continue  # Matern is an RBF subclass
+        low, high = np.asarray(part.length_scale_bounds, dtype=float).reshape(-1, 2)[0]
+        if floor >= high:
+            raise ValueError(
+                f"length_scale_floor {floor:g} is not below the length-scale upper bound {high:g}"
+            )
+        part.length_scale_bounds = (max(float(low), float(floor)), float(high))
+        value = np.maximum(np.asarray(part.length_scale, dtype=float), floor)
+        part.length_scale = float(value) if value.ndim == 0 else value
+    return kernel
+
+
 def make_scaler(input_scaling: str):
     """The input transformer of a fit, fitted on the training rows it is given.
 
@@ -357,6 +393,7 @@ def fit_gp(
         ``alpha`` is the rung that worked.
     """
     kernel = with_noise_floor(as_sklearn_kernel(kernel, X.shape[1]), config.noise_floor)
+    kernel = with_length_scale_floor(kernel, config.length_scale_floor)
 
     def make(alpha):
         gp = regressor(
