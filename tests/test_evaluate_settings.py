@@ -40,8 +40,6 @@ def test_an_invalid_tuning_value_is_an_error_naming_the_option():
         resolve_settings({"tuning": {"input_scaling": ["minmax"]}})
     with pytest.raises(ValueError, match="'tuning.noise_floor'"):
         resolve_settings({"tuning": {"noise_floor": [-1.0]}})
-    with pytest.raises(ValueError, match="'tuning.length_scale_floor'"):
-        resolve_settings({"tuning": {"length_scale_floor": [0.0]}})
 
 
 def test_train_subsample_may_be_null_but_not_zero():

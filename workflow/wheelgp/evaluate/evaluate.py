@@ -28,11 +28,11 @@ import pandas as pd
 
 from wheelgp.evaluate.metrics import METRIC_COLUMNS, regression_metrics
 from wheelgp.evaluate.models import (
-    PROTOCOL,
     FittedGP,
     as_sklearn_kernel,
     basic_kernel,
     design_matrix,
+    evaluation_protocol,
     fit_gp,
     fit_sparse,
     predict_gp,
@@ -107,11 +107,11 @@ def fit_models(
         basic_kernel(X_train.shape[1], ard=settings["basic_ard"]),
         X_train,
         y_train,
-        PROTOCOL,
+        evaluation_protocol(settings),
         random_state,
     )
     jitter = jitter_from(alpha)
-    protocol = replace(PROTOCOL, input_scaling=input_scaling)
+    protocol = evaluation_protocol(settings, input_scaling)
     found = fit_gp(found_kernel, X_train, y_train, protocol, random_state, jitter)
     final, trace = tune_final(
         found_kernel,

@@ -39,10 +39,10 @@ from wheelgp.contract import RUN_ID, STEP
 from wheelgp.evaluate.evaluate import refit_sparse
 from wheelgp.evaluate.intervals import N_RESAMPLES, bootstrap_from_predictions, format_interval
 from wheelgp.evaluate.models import (
-    PROTOCOL,
     FitConfig,
     basic_kernel,
     design_matrix,
+    evaluation_protocol,
     fit_gp,
     predict_gp,
     subsample_rows,
@@ -126,7 +126,7 @@ def compare_inputs(
         val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
         X_val, y_val = X_val[val_rows], y_val[val_rows]
         X_test, y_test = design_matrix(test, columns, target, "test")
-        gps = {"basic": (basic_kernel(len(columns)), PROTOCOL)}
+        gps = {"basic": (basic_kernel(len(columns)), evaluation_protocol(settings))}
         if inputs == "derived" and best_kernel is not None:
             gps["best_search"] = (best_kernel, FitConfig(**(best_config or {})))
         sparse = beyond_exact_limit(len(y_all), settings)

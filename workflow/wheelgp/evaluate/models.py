@@ -53,6 +53,7 @@ from wheelgp.gp.fit import (
 
 __all__ = [
     "PROTOCOL",
+    "evaluation_protocol",
     "FitConfig",
     "FittedGP",
     "as_sklearn_kernel",
@@ -113,6 +114,17 @@ def design_matrix(
     return out[0], out[1][:, 0]
 
 
+def evaluation_protocol(settings: Mapping, input_scaling: str = "standard") -> FitConfig:
+    """:data:`PROTOCOL` with the evaluation's ``length_scale_floor`` and ``input_scaling``.
+
+    The fit options every evaluation GP starts from (basic, found, the SE-ARD
+    peer, the first tuning candidate), so one setting reaches all of them alike.
+    """
+    return replace(
+        PROTOCOL, input_scaling=input_scaling, length_scale_floor=settings["length_scale_floor"]
+    )
+
+
 def tuning_candidates(tuning: Mapping, protocol: FitConfig = PROTOCOL) -> list[FitConfig]:
     """The final model's candidate fit options, protocol first, duplicates removed.
 
@@ -123,11 +135,11 @@ def tuning_candidates(tuning: Mapping, protocol: FitConfig = PROTOCOL) -> list[F
     :data:`PROTOCOL`, or its input scaling replaced by the search's input
     transform).
     """
-    axes = ("n_restarts", "noise_floor", "input_scaling", "normalize_y", "length_scale_floor")
+    axes = ("n_restarts", "noise_floor", "input_scaling", "normalize_y")
     candidates = [protocol]
     if tuning["search"] == "grid":
         for values in itertools.product(*(tuning[a] for a in axes)):
-            candidates.append(FitConfig(**dict(zip(axes, values, strict=True))))
+            candidates.append(replace(protocol, **dict(zip(axes, values, strict=True))))
     else:
         for axis in axes:
             for value in tuning[axis]:

@@ -58,10 +58,10 @@ from wheelgp.evaluate.evaluate import (
 )
 from wheelgp.evaluate.metrics import rmse
 from wheelgp.evaluate.models import (
-    PROTOCOL,
     FittedGP,
     basic_kernel,
     design_matrix,
+    evaluation_protocol,
     fit_gp,
     predict_gp,
     subsample_rows,
@@ -205,7 +205,9 @@ def fit_se_ard(
     varies it.
     """
     config = replace(
-        PROTOCOL, n_restarts=settings["peers"]["se_ard_restarts"], noise_floor=noise_floor
+        evaluation_protocol(settings),
+        n_restarts=settings["peers"]["se_ard_restarts"],
+        noise_floor=noise_floor,
     )
     model = fit_gp(basic_kernel(X_train.shape[1], ard=True), X_train, y_train, config, random_state)
     choice = {"config": config.to_dict()}

@@ -30,6 +30,14 @@ from collections.abc import Mapping
 #: ``criterion``
 #:     how the final model's tuning candidate is chosen on the validation split:
 #:     ``"validation_rmse"`` or ``"validation_nlpd"`` (lowest wins).
+#: ``length_scale_floor``
+#:     lower bound of every RBF, Matern and rational-quadratic length scale of
+#:     every evaluation GP fit (basic, found, final, the SE-ARD peer, the inputs
+#:     comparison, and through the final model's options the learning curves),
+#:     in units of the scaled inputs; ``None`` (default): the kernels' own
+#:     bounds. On run-structured data a length scale far below the spread
+#:     between runs lets ML-II follow each run's own rows (docs/derived_inputs.md,
+#:     "Where the SCM-like fit collapses"). Every tuning candidate keeps it.
 #: ``basic_ard``
 #:     ``False``: the basic kernel ``C * RBF + White`` has one length scale, as
 #:     a user would write it; ``True``: one per input dimension.
@@ -51,13 +59,7 @@ from collections.abc import Mapping
 #:       (median/IQR), ``"rank_gauss"`` (each input through its training-row
 #:       CDF to a standard normal: slip and other sharply nonlinear derived
 #:       inputs) or ``"none"``;
-#:     * ``normalize_y``: standardise the target before fitting;
-#:     * ``length_scale_floor``: lower bound of every RBF, Matern and
-#:       rational-quadratic length scale, in units of the scaled inputs
-#:       (``None``: the kernel's own). Off by default (``[null]``, no extra
-#:       candidate); ``[null, 0.2]`` lets the tuning rule out length scales
-#:       that follow one run's own rows (docs/derived_inputs.md, "Where the
-#:       SCM-like fit collapses").
+#:     * ``normalize_y``: standardise the target before fitting.
 #: ``learning_curve``
 #:     ``sizes`` of the nested training subsets fitted by exact GPs (capped at
 #:     the training rows) and the number of ``seeds`` (independent subset
@@ -103,13 +105,13 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
     "validation_subsample": None,
     "criterion": "validation_rmse",
     "basic_ard": False,
+    "length_scale_floor": None,
     "tuning": {
         "search": "one_at_a_time",
         "n_restarts": [0, 1],
         "noise_floor": [None, 1e-3],
         "input_scaling": ["standard", "rank_gauss"],
         "normalize_y": [True],
-        "length_scale_floor": [None],
     },
     "learning_curve": {
         "sizes": [20, 50, 100, 200, 400],
@@ -222,6 +224,11 @@ def resolve_settings(settings: Mapping | None = None) -> dict:
     if s["criterion"] not in CRITERIA:
         _fail("criterion", f"one of {CRITERIA}", s["criterion"])
     _boolean(s["basic_ard"], "basic_ard")
+    floor = s["length_scale_floor"]
+    if floor is not None and not (
+        isinstance(floor, int | float) and math.isfinite(floor) and floor > 0
+    ):
+        _fail("length_scale_floor", "a positive number or null", floor)
 
     tuning = s["tuning"]
     if tuning["search"] not in TUNING_SEARCHES:
@@ -229,12 +236,11 @@ def resolve_settings(settings: Mapping | None = None) -> dict:
     for value in _nonempty_list(tuning["n_restarts"], "tuning.n_restarts"):
         if not (_is_int(value) and value >= 0):
             _fail("tuning.n_restarts", "a list of integers >= 0", value)
-    for key in ("noise_floor", "length_scale_floor"):
-        for value in _nonempty_list(tuning[key], f"tuning.{key}"):
-            if value is None:
-                continue
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                _fail(f"tuning.{key}", "a list of positive numbers or nulls", value)
+    for value in _nonempty_list(tuning["noise_floor"], "tuning.noise_floor"):
+        if value is None:
+            continue
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            _fail("tuning.noise_floor", "a list of positive numbers or nulls", value)
     for value in _nonempty_list(tuning["input_scaling"], "tuning.input_scaling"):
         if value not in INPUT_SCALINGS:
             _fail("tuning.input_scaling", f"a list of {INPUT_SCALINGS}", value)
