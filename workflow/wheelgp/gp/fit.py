@@ -276,26 +276,40 @@ def has_white_noise(kernel: Kernel) -> bool:
     return any(isinstance(part, WhiteKernel) for part in _kernel_parts(kernel))
 
 
+def _with_lower_bound(kernel: Kernel, floor, kinds, name: str, label: str, what: str) -> Kernel:
+    """A copy of ``kernel`` with the ``name`` of every part of type ``kinds`` bounded by ``floor``.
+
+    Raises the lower bound to ``floor`` and clips the starting value into the
+    new bounds; fixed hyperparameters are left alone. ``floor=None`` returns an
+    unchanged copy. ``label`` and ``what`` name the option and the kernel in
+    the error a floor at or above the upper bound raises.
+    """
+    kernel = copy.deepcopy(kernel)
+    if floor is None:
+        return kernel
+    for part in _kernel_parts(kernel):
+        bounds = getattr(part, f"{name}_bounds", None)
+        if not isinstance(part, kinds) or isinstance(bounds, str):  # "fixed"
+            continue
+        low, high = np.asarray(bounds, dtype=float).reshape(-1, 2)[0]
+        if floor >= high:
+            raise ValueError(f"{label} {floor:g} is not below the {what} upper bound {high:g}")
+        low = max(float(low), float(floor))
+        setattr(part, f"{name}_bounds", (low, float(high)))
+        value = np.clip(np.asarray(getattr(part, name), dtype=float), low, high)
+        setattr(part, name, float(value) if value.ndim == 0 else value)
+    return kernel
+
+
 def with_noise_floor(kernel: Kernel, floor: float | None) -> Kernel:
     """A copy of ``kernel`` whose ``WhiteKernel`` noise levels are bounded below by ``floor``.
 
     The starting noise level is raised to the floor when below it; a fixed
     noise level is left alone. ``floor=None`` returns an unchanged copy.
     """
-    kernel = copy.deepcopy(kernel)
-    if floor is None:
-        return kernel
-    for part in _kernel_parts(kernel):
-        if not isinstance(part, WhiteKernel) or part.noise_level_bounds == "fixed":
-            continue
-        low, high = np.asarray(part.noise_level_bounds, dtype=float)
-        if floor >= high:
-            raise ValueError(
-                f"noise_floor {floor:g} is not below the WhiteKernel upper bound {high:g}"
-            )
-        part.noise_level_bounds = (max(float(low), float(floor)), float(high))
-        part.noise_level = float(np.clip(part.noise_level, part.noise_level_bounds[0], high))
-    return kernel
+    return _with_lower_bound(
+        kernel, floor, WhiteKernel, "noise_level", "noise_floor", "WhiteKernel"
+    )
 
 
 def with_length_scale_floor(kernel: Kernel, floor: float | None) -> Kernel:
@@ -303,27 +317,15 @@ def with_length_scale_floor(kernel: Kernel, floor: float | None) -> Kernel:
 
     In units of the scaled inputs (the fit's ``input_scaling``). Starting values
     below the floor are raised to it; fixed length scales and periodic kernels
-    (whose length scale is not a distance) are left alone. Rows of one run lie
-    close together in every input, and a length scale much shorter than the
-    spread between runs lets ML-II follow each run's own rows
-    (docs/derived_inputs.md); the floor rules that out. ``floor=None``
-    returns an unchanged copy.
+    (whose length scale is not a distance) are left alone (Matern is an RBF
+    subclass). Rows of one run lie close together in every input, and a length
+    scale much shorter than the spread between runs lets ML-II follow each
+    run's own rows (docs/derived_inputs.md); the floor rules that out.
+    ``floor=None`` returns an unchanged copy.
     """
-    kernel = copy.deepcopy(kernel)
-    if floor is None:
-        return kernel
-    for part in _kernel_parts(kernel):
-        if not isinstance(part, RBF | RationalQuadratic) or part.length_scale_bounds == "fixed":
-            continue  # Matern is an RBF subclass
-        low, high = np.asarray(part.length_scale_bounds, dtype=float).reshape(-1, 2)[0]
-        if floor >= high:
-            raise ValueError(
-                f"length_scale_floor {floor:g} is not below the length-scale upper bound {high:g}"
-            )
-        part.length_scale_bounds = (max(float(low), float(floor)), float(high))
-        value = np.maximum(np.asarray(part.length_scale, dtype=float), floor)
-        part.length_scale = float(value) if value.ndim == 0 else value
-    return kernel
+    return _with_lower_bound(
+        kernel, floor, RBF | RationalQuadratic, "length_scale", "length_scale_floor", "length-scale"
+    )
 
 
 def make_scaler(input_scaling: str):
