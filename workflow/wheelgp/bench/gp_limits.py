@@ -67,15 +67,14 @@ def with_slip_lags(frame: pd.DataFrame, lags: Sequence[int]) -> tuple[pd.DataFra
     (:func:`wheelgp.features.derived.lagged`).
     """
     from wheelgp.contract import RUN_ID, STEP
-    from wheelgp.features.derived import lagged
+    from wheelgp.features.derived import lagged, run_starts
 
     if not lags:
         return frame, []
     if "slip" not in frame.columns:
         raise ValueError("gp_limits: slip lags need a 'slip' column (features.derived.slip)")
     frame = frame.sort_values([RUN_ID, STEP], kind="stable").reset_index(drop=True)
-    ids = frame[RUN_ID].to_numpy()
-    starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
+    starts = run_starts(frame)
     names = []
     for lag in lags:
         name = f"slip_lag{int(lag)}"

@@ -346,7 +346,7 @@ def _first_order(
     return np.clip(out, -1.0, 1.0)
 
 
-def _run_groups(frame: pd.DataFrame) -> np.ndarray:
+def run_starts(frame: pd.DataFrame) -> np.ndarray:
     """Start index of every run in a frame sorted by (run_id, step)."""
     ids = frame[RUN_ID].to_numpy()
     return np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
@@ -561,7 +561,7 @@ def derive_inputs(
             kinematics = (
                 inputs["angular_velocity_y"].to_numpy(),
                 inputs["velocity_x"].to_numpy(),
-                _run_groups(inputs),
+                run_starts(inputs),
                 settings["wheel_radius"],
             )
             step, floor = settings["time_step"], settings["slip_speed_floor"]
@@ -608,7 +608,7 @@ def derive_inputs(
 
     history = settings["history"]
     if history["lags"] or history["windows"]:
-        starts = _run_groups(inputs)
+        starts = run_starts(inputs)
         for column in history["columns"]:
             if column in excluded:
                 raise DerivedError(
