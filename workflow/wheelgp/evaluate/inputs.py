@@ -37,7 +37,7 @@ import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
 from wheelgp.evaluate.evaluate import refit_sparse
-from wheelgp.evaluate.intervals import N_RESAMPLES, bootstrap_from_predictions, format_interval
+from wheelgp.evaluate.intervals import N_RESAMPLES, bootstrap_from_predictions, interval_cells
 from wheelgp.evaluate.models import (
     FitConfig,
     basic_kernel,
@@ -253,10 +253,5 @@ def inputs_markdown_frame(table: pd.DataFrame) -> pd.DataFrame:
     )
     for column in [*TABLE_METRICS, *(f"{m}_vs_thesis" for m in DIFFERENCES)]:
         if column in table:
-            out[column] = [
-                "" if pd.isna(v) else format_interval(v, lo, hi)
-                for v, lo, hi in zip(
-                    table[column], table[f"{column}_low"], table[f"{column}_high"], strict=True
-                )
-            ]
+            out[column] = interval_cells(table, column, missing="")
     return out

@@ -359,6 +359,22 @@ def format_interval(value: float, low: float, high: float, fmt: str = ".3g") -> 
     return f"{value:{fmt}} [{low:{fmt}}, {high:{fmt}}]"
 
 
+def interval_cells(
+    frame: pd.DataFrame, column: str, fmt: str = ".3g", missing: str | None = None
+) -> list[str]:
+    """``frame[column]`` with its ``_low``/``_high`` columns as :func:`format_interval` cells.
+
+    ``missing``: the cell of a row without a value (default ``format_interval``'s
+    ``n/a``), e.g. ``""`` where a difference does not apply to the row.
+    """
+    return [
+        missing if missing is not None and pd.isna(v) else format_interval(v, lo, hi, fmt)
+        for v, lo, hi in zip(
+            frame[column], frame[f"{column}_low"], frame[f"{column}_high"], strict=True
+        )
+    ]
+
+
 def intervals_frame(boot: RunBootstrap, names: Sequence[str] | None = None) -> pd.DataFrame:
     """Tidy ``model, metric, value, low, high`` of several models of one bootstrap."""
     frames = [boot.intervals(n).assign(model=n) for n in (names or list(boot.points))]

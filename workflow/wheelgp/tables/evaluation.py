@@ -21,6 +21,7 @@ from wheelgp.evaluate.intervals import (
     bootstrap_from_predictions,
     coverage_name,
     format_interval,
+    interval_cells,
 )
 
 #: Display names of the thesis's three models (Tables 3.3-3.8).
@@ -449,12 +450,7 @@ def _formatted(block: pd.DataFrame, metrics, suffix="", fmt=".3g") -> pd.DataFra
     out = pd.DataFrame({"entry": block["entry"], "kind": block["kind"]})
     for metric in metrics:
         column = f"{metric}{suffix}"
-        out[column] = [
-            format_interval(v, lo, hi, fmt)
-            for v, lo, hi in zip(
-                block[column], block[f"{column}_low"], block[f"{column}_high"], strict=True
-            )
-        ]
+        out[column] = interval_cells(block, column, fmt)
     return out
 
 
