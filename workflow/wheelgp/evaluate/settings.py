@@ -188,6 +188,10 @@ def _is_number(value) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
+def _is_positive_or_none(value) -> bool:
+    return value is None or (_is_number(value) and value > 0)
+
+
 def _positive_int_or_none(value, name: str) -> None:
     if value is not None and not (_is_int(value) and value >= 1):
         _fail(name, "a positive integer or null", value)
@@ -224,11 +228,8 @@ def resolve_settings(settings: Mapping | None = None) -> dict:
     if s["criterion"] not in CRITERIA:
         _fail("criterion", f"one of {CRITERIA}", s["criterion"])
     _boolean(s["basic_ard"], "basic_ard")
-    floor = s["length_scale_floor"]
-    if floor is not None and not (
-        isinstance(floor, int | float) and math.isfinite(floor) and floor > 0
-    ):
-        _fail("length_scale_floor", "a positive number or null", floor)
+    if not _is_positive_or_none(s["length_scale_floor"]):
+        _fail("length_scale_floor", "a positive number or null", s["length_scale_floor"])
 
     tuning = s["tuning"]
     if tuning["search"] not in TUNING_SEARCHES:
@@ -237,9 +238,7 @@ def resolve_settings(settings: Mapping | None = None) -> dict:
         if not (_is_int(value) and value >= 0):
             _fail("tuning.n_restarts", "a list of integers >= 0", value)
     for value in _nonempty_list(tuning["noise_floor"], "tuning.noise_floor"):
-        if value is None:
-            continue
-        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+        if not _is_positive_or_none(value):
             _fail("tuning.noise_floor", "a list of positive numbers or nulls", value)
     for value in _nonempty_list(tuning["input_scaling"], "tuning.input_scaling"):
         if value not in INPUT_SCALINGS:
