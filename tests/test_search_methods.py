@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 from sklearn.gaussian_process import GaussianProcessRegressor
 
-from wheelgp.kernels import KernelExpr, parse_kernel
+from wheelgp.kernels import Base, KernelExpr, parse_kernel
 from wheelgp.kernels.functions import kernel_function
 from wheelgp.search import DEFAULT_SETTINGS, METHODS, candidates, runner, search, standardise_inputs
 from wheelgp.search.halving import halving_criterion
@@ -290,6 +290,35 @@ def test_compositional_grammar_replaces_an_ard_kernel_by_the_same_family_on_one_
     assert parse_kernel("Constant × Matern52(ard) × DotProduct(d1) + White").key in keys
 
 
+def test_compositional_grammar_offers_linear_on_all_inputs_and_trades_it_for_one_input():
+    from wheelgp.search.compositional import atoms, expansions
+
+    assert Base("DotProduct", None) in atoms(["RBF"], [0, 1], (), 2, ["DotProduct"])
+    # on one input the all-input atom is the one-input atom again
+    assert Base("DotProduct", None) not in atoms(["RBF"], [0], (), 1, ["DotProduct"])
+    start = parse_kernel("Constant × DotProduct + White")
+    keys = {e.key for e in expansions(start, ["DotProduct"], [0, 1], (), 2, ["DotProduct"])}
+    assert parse_kernel("Constant × DotProduct(d1) + White").key in keys
+    back = expansions(parse_kernel("Constant × DotProduct(d1) + White"), ["DotProduct"], [0, 1])
+    assert parse_kernel("Constant × DotProduct + White").key not in {e.key for e in back}
+    back = expansions(
+        parse_kernel("Constant × DotProduct(d1) + White"),
+        ["DotProduct"],
+        [0, 1],
+        (),
+        2,
+        ["DotProduct"],
+    )
+    assert parse_kernel("Constant × DotProduct + White").key in {e.key for e in back}
+
+
+def test_compositional_rejects_an_invalid_all_input_base():
+    X, y, Xv, yv = linear_data(n=30)
+    X, Xv = np.column_stack([X, X[:, ::-1]]), np.column_stack([Xv, Xv[:, ::-1]])
+    with pytest.raises(ValueError, match="all_input_bases.*Periodic"):
+        search("compositional", X, y, Xv, yv, {"all_input_bases": ["Periodic"], "n_jobs": 1})
+
+
 def test_compositional_grammar_acts_on_every_subexpression():
     from wheelgp.search.compositional import expansions
 
@@ -445,6 +474,27 @@ def test_validation_veto_needs_a_significant_paired_difference():
     # switched off, or no per-row densities
     assert not worse_on_validation(_fit_with_lpd(base - 1.0), incumbent, None)
     assert not worse_on_validation(_fit_with_lpd(base - 1.0), _fit_with_lpd([]), 2)
+
+
+def test_compositional_veto_acts_on_the_first_depth_too():
+    """A depth-1 kernel the validation rows reject is not chosen even when nothing deeper
+    is tried (before, depth 1 was chosen by BIC alone)."""
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-2, 2, size=(70, 1))
+    y = 0.1 * rng.normal(size=70)
+    y[:50] += 0.6 * np.sin(8 * X[:50, 0])
+    settings = {
+        "n_jobs": 1,
+        "max_depth": 1,
+        "max_iter": 30,
+        "base_kernels": ["Periodic", "DotProduct"],
+    }
+    args = (X[:50], y[:50], X[50:], y[50:])
+    plain = search("compositional", *args, {**settings, "val_guard": None})
+    guarded = search("compositional", *args, settings)
+    was, now = (r.trace[r.trace["chosen"]].iloc[0] for r in (plain, guarded))
+    assert "Periodic" in was["expression"] and "Periodic" not in now["expression"]
+    assert guarded.info["n_vetoed"] > 0 and plain.info["n_vetoed"] == 0
 
 
 def test_compositional_veto_keeps_a_cycle_the_validation_rows_lack_out_of_the_choice():

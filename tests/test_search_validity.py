@@ -48,10 +48,17 @@ def test_every_summand_and_the_full_sum_of_the_thesis_style_methods_is_psd(metho
 
 def test_every_compositional_kernel_up_to_depth_two_is_psd():
     s = DEFAULT_SETTINGS["compositional"]
-    grammar = (s["base_kernels"], list(range(N_FEATURES)), s["ard_bases"], N_FEATURES)
+    grammar = (
+        s["base_kernels"],
+        list(range(N_FEATURES)),
+        s["ard_bases"],
+        N_FEATURES,
+        s["all_input_bases"],
+    )
     depth1 = [with_white([t]) for t in new_summands(*grammar)]
     depth2 = list(itertools.chain.from_iterable(expansions(e, *grammar) for e in depth1))
     assert len(depth2) > 500
+    assert any(b.dim is None and not b.ard for e in depth2 for b in e.bases() if b.name != "White")
     assert all(is_valid(e, N_FEATURES) for e in depth2)
     assert_psd(depth1 + depth2[::7])
 

@@ -242,6 +242,7 @@ RECOVERY_METHODS = [
             "max_depth": 3,
             "base_kernels": ["RBF", "Periodic", "DotProduct"],
             "ard_bases": [],
+            "all_input_bases": [],
             "restarts": 0,
             "data_starts": False,
             "data_fresh_start": False,

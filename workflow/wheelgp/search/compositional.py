@@ -11,9 +11,13 @@ The grammar (CKS's) acts on every subexpression S of a kernel:
 
 B ranges over the *atoms*: each of ``base_kernels`` (default SE, Periodic, Linear,
 RQ — CKS's four) on each input, plus ``ard_bases`` (default SE-ARD and
-Matern-5/2-ARD) on all inputs with one length scale per input. An ARD atom is
-a depth-1 candidate, where CKS would need a product of D one-input SEs; on one
-input they repeat the one-input atoms and are left out. Noise is a ``White``
+Matern-5/2-ARD) on all inputs with one length scale per input, and
+``all_input_bases`` (default Linear: a linear function of every input, Bayesian
+ridge regression on standardised inputs) on all inputs with shared
+hyperparameters. An ARD atom is a depth-1 candidate, where CKS would need a
+product of D one-input SEs, and the all-input Linear one where CKS would need a
+sum of D terms, each charged by BIC; on one input these atoms repeat the
+one-input atoms and are left out. Noise is a ``White``
 summand outside the grammar (CKS's Gaussian likelihood). Every kernel the
 grammar emits is a valid covariance: Periodic acts on one input only.
 
@@ -37,15 +41,16 @@ their optimum and ``restarts`` random draws of their new hyperparameters. The tr
 and the validation NLPD and RMSE of every fit (``stage``: screen or polish;
 ``parent``: the candidate expanded); ``criterion`` chooses: ``"bic"`` (default,
 CKS's), ``"aic"`` or ``"val_nlpd"`` (held-out likelihood of the validation rows).
-From depth 2 on, ``val_guard`` vetoes a candidate the validation rows reject
-against the incumbent or against the best validation fit so far (a significantly
-lower per-row log predictive density, or a loss on the validation rows larger than
-its BIC gain; :func:`worse_on_validation`): it is neither chosen nor kept in the beam.
+At every depth ``val_guard`` vetoes a candidate the validation rows reject
+against the best validation fit so far and, from depth 2 on, against the
+incumbent (a significantly lower per-row log predictive density, or a loss on
+the validation rows larger than its BIC gain; :func:`worse_on_validation`): it
+is neither chosen nor kept in the beam.
 
-Differences from CKS: a beam instead of one path, data-driven starts, ARD atoms,
-RQ kept (ABCD drops it), and ``B → B'`` keeps the input (or trades an ARD
-kernel for one input of it). GPy-ABCD (pip) is 1-D only; this works on any
-number of inputs (``dims`` limits the inputs if set).
+Differences from CKS: a beam instead of one path, data-driven starts, atoms on
+all inputs (ARD and Linear), RQ kept (ABCD drops it), and ``B → B'`` keeps the
+input (or trades a kernel on all inputs for one input of it). GPy-ABCD (pip) is
+1-D only; this works on any number of inputs (``dims`` limits the inputs if set).
 """
 
 from __future__ import annotations
@@ -54,7 +59,7 @@ import time
 
 import numpy as np
 
-from wheelgp.kernels import Base, KernelExpr, Product, Sum
+from wheelgp.kernels import Base, KernelExpr, Product, Sum, base_kernel_name
 from wheelgp.search.candidates import candidate_seed, new_parameter_mask
 from wheelgp.search.selection import criterion_value
 from wheelgp.search.settings import COMMON_SETTINGS
@@ -71,6 +76,9 @@ DEFAULTS = {
     "restarts": 2,
     "base_kernels": ["RBF", "Periodic", "DotProduct", "RationalQuadratic"],
     "ard_bases": ["RBF", "Matern52"],
+    # isotropic atoms on every input; DotProduct: a linear function of all inputs (on
+    # standardised inputs, Bayesian ridge regression)
+    "all_input_bases": ["DotProduct"],
     "beam": 3,
     "max_depth": 8,
     "max_candidates": 300,
@@ -97,21 +105,24 @@ _FAMILIES_ARD = ("RBF", "Matern12", "Matern32", "Matern52")
 
 
 # --------------------------------------------------------------------------- grammar
-def atoms(bases, dims, ard_bases=(), n_features=None):
-    """The grammar's base kernels: each of ``bases`` on each input, plus ``ard_bases`` (ARD).
+def atoms(bases, dims, ard_bases=(), n_features=None, all_input_bases=()):
+    """The grammar's base kernels: each of ``bases`` on each input, plus ``ard_bases``
+    (ARD: one length scale per input) and ``all_input_bases`` (isotropic, on every input).
 
-    ARD atoms are left out on one input (``n_features == 1``), where they are the
-    one-input atoms again.
+    The atoms on all inputs are left out on one input (``n_features == 1``), where they
+    are the one-input atoms again.
     """
     out = [Base(b, d) for b in bases for d in dims]
     if n_features != 1:
         out += [Base(b, None, ard=True) for b in ard_bases]
+        out += [Base(b, None) for b in all_input_bases]
     return out
 
 
-def new_summands(bases, dims, ard_bases=(), n_features=None):
+def new_summands(bases, dims, ard_bases=(), n_features=None, all_input_bases=()):
     """Terms ``S → S + B`` may add, each with its own amplitude."""
-    return [Base("Constant") * a for a in atoms(bases, dims, ard_bases, n_features)]
+    grammar = atoms(bases, dims, ard_bases, n_features, all_input_bases)
+    return [Base("Constant") * a for a in grammar]
 
 
 def _paths(expr, path=()):
@@ -173,15 +184,15 @@ def is_redundant(expr: KernelExpr) -> bool:
     return False
 
 
-def expansions(expr, bases, dims, ard_bases=(), n_features=None):
+def expansions(expr, bases, dims, ard_bases=(), n_features=None, all_input_bases=()):
     """Every one-step grammar expansion of ``expr`` (fitted values kept, new bases unfitted).
 
     ``expr`` is a sum of terms plus a White summand; the grammar acts on every
     subexpression of the non-noise part.
     """
     terms, white = [t for t in expr.summands() if not is_white(t)], white_of(expr)
-    grammar = atoms(bases, dims, ard_bases, n_features)
-    adds = new_summands(bases, dims, ard_bases, n_features)
+    grammar = atoms(bases, dims, ard_bases, n_features, all_input_bases)
+    adds = [Base("Constant") * a for a in grammar]
     if not terms:
         return [with_white([t], white) for t in adds]
     body = Sum(terms) if len(terms) > 1 else terms[0]
@@ -192,21 +203,33 @@ def expansions(expr, bases, dims, ard_bases=(), n_features=None):
         out += [_replace(body, path, Sum([node, a])) for a in adds]
         out += [_replace(body, path, Product([node, b])) for b in grammar]
         if isinstance(node, Base):
+            several = n_features != 1
             out += [
                 _replace(body, path, b)
-                for b in _alternatives(node, bases, ard_bases if n_features != 1 else (), dims)
+                for b in _alternatives(
+                    node,
+                    bases,
+                    ard_bases if several else (),
+                    dims,
+                    all_input_bases if several else (),
+                )
             ]
     return [with_white(normalise(e).summands(), white) for e in out]
 
 
-def _alternatives(base, bases, ard_bases, dims):
-    """``B → B'``: another family on the same inputs, and between an ARD kernel and the
-    same family on one input (SE-ARD whose other length scales ran long is SE(d))."""
-    if base.ard:
-        out = [Base(b, None, ard=True) for b in ard_bases if b != base.name]
+def _alternatives(base, bases, ard_bases, dims, all_input_bases=()):
+    """``B → B'``: another family on the same inputs, and between a kernel on all inputs
+    (ARD or isotropic) and the same family on one input (SE-ARD whose other length
+    scales ran long is SE(d))."""
+    if base.dim is None:
+        if base.ard:
+            out = [Base(b, None, ard=True) for b in ard_bases if b != base.name]
+        else:
+            out = [Base(b, None) for b in all_input_bases if b != base.name]
         return out + ([Base(base.name, d) for d in dims] if base.name in bases else [])
     out = [Base(b, base.dim) for b in bases if b != base.name]
-    return out + ([Base(base.name, None, ard=True)] if base.name in ard_bases else [])
+    out += [Base(base.name, None, ard=True)] if base.name in ard_bases else []
+    return out + ([Base(base.name, None)] if base.name in all_input_bases else [])
 
 
 # --------------------------------------------------------------------------- search
@@ -228,10 +251,17 @@ def run(data, settings, runner, random_state):
         if int(settings[key]) < 1:
             raise ValueError(f"search method 'compositional': setting {key!r} must be at least 1")
     bases, ard_bases = settings["base_kernels"], list(settings["ard_bases"])
+    all_input_bases = [base_kernel_name(b) for b in settings["all_input_bases"]]
+    invalid = [b for b in all_input_bases if not valid_base(b, None, data.n_features)]
+    if invalid:
+        raise ValueError(
+            f"search method 'compositional': setting 'all_input_bases' has {invalid}, "
+            "which is not a valid covariance on several inputs (put it in base_kernels)"
+        )
     guard = settings["val_guard"]
     if guard is not None and float(guard) < 0:
         raise ValueError("search method 'compositional': setting 'val_guard' must be >= 0 or null")
-    grammar = (bases, dims, ard_bases, data.n_features)
+    grammar = (bases, dims, ard_bases, data.n_features, all_input_bases)
     budget, width = int(settings["max_candidates"]), int(settings["beam"])
     seconds = settings["max_seconds"]
     deadline = None if seconds is None else time.monotonic() + float(seconds)
@@ -337,10 +367,14 @@ def run(data, settings, runner, random_state):
     info = {"criterion": criterion, "depth_reached": 1, "stopped": "max_depth"}
     level = fit_level([None], 1) or []
     level += polish(level, 1)
-    beam = _distinct(ranked(level))[:width]
+    champion = validation_champion(level)
+    candidates = ranked(level)
+    kept = [r for r in candidates if not worse_on_validation(r, champion, guard)]
+    info["n_vetoed"] = len(candidates) - len(kept)
+    beam = _distinct(kept)[:width]
     if not beam:
         return None, None, {**info, "fallback": "every depth-1 candidate failed"}
-    best, champion = beam[0], validation_champion(level)
+    best = beam[0]
     runner.log(f"[compositional] depth 1 best: {best.row['expression']}")
     for depth in range(2, int(settings["max_depth"]) + 1):
         level = fit_level(beam, depth)
@@ -362,7 +396,7 @@ def run(data, settings, runner, random_state):
             for r in candidates
             if not any(worse_on_validation(r, ref, guard) for ref in (best, champion))
         ]
-        info["n_vetoed"] = info.get("n_vetoed", 0) + len(candidates) - len(kept)
+        info["n_vetoed"] += len(candidates) - len(kept)
         if kept and criterion_value(kept[0].row, criterion) < criterion_value(best.row, criterion):
             best = kept[0]
             runner.log(f"[compositional] depth {depth} best: {best.row['expression']}")
