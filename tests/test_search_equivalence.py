@@ -99,3 +99,24 @@ def test_benchmark_truth_with_two_irrelevant_inputs_is_an_se_on_the_other_two():
         truth, d = BENCHMARK_CASES[name]
         assert recovered(truth.unfitted(), truth, d)
         assert not recovered(parse_kernel("Constant*RBF(d0) + White"), truth, d)
+
+
+def test_a_product_distributes_over_a_sum_whose_terms_keep_their_own_amplitudes():
+    truth = parse_kernel("C*RBF(d0) + C*Periodic(d0)*RBF(d0) + White")
+    for text in [
+        "(C*Periodic(d0) + C*RBF(d0)) * RBF(d0) + White",
+        # the outer amplitude serves the one term without its own
+        "C * (C*RBF(d0) + Periodic(d0)) * RBF(d0) + White",
+    ]:
+        assert same_family(parse_kernel(text), truth, 1), text
+    for text in [
+        "C * (RBF(d0) + Periodic(d0)) * RBF(d0) + White",  # two terms, one amplitude
+        "(RBF(d0) + C*Periodic(d0)) * RBF(d0) + White",  # a term with amplitude 1
+    ]:
+        assert not same_family(parse_kernel(text), truth, 1), text
+    # nested: the expansion goes all the way down, on several inputs too
+    nested = parse_kernel("((C*RBF(d0) + C*Periodic(d1)) * DotProduct(d2) + C*RBF(d3)) * RBF(d0)")
+    flat = parse_kernel(
+        "C*RBF(d0)*DotProduct(d2) + C*Periodic(d1)*DotProduct(d2)*RBF(d0) + C*RBF(d3)*RBF(d0)"
+    )
+    assert same_family(nested, flat, 4)

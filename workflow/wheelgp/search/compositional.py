@@ -369,12 +369,15 @@ def run(data, settings, runner, random_state):
     level += polish(level, 1)
     champion = validation_champion(level)
     candidates = ranked(level)
-    kept = [r for r in candidates if not worse_on_validation(r, champion, guard)]
-    info["n_vetoed"] = len(candidates) - len(kept)
-    beam = _distinct(kept)[:width]
+    # depth 1 seeds the beam by the criterion alone (a one-input atom that explains
+    # part of the signal is a building block even where an ARD atom predicts the
+    # validation rows better); the veto only keeps it from being the incumbent
+    beam = _distinct(candidates)[:width]
     if not beam:
         return None, None, {**info, "fallback": "every depth-1 candidate failed"}
-    best = beam[0]
+    kept = [r for r in candidates if not worse_on_validation(r, champion, guard)]
+    info["n_vetoed"] = len(candidates) - len(kept)
+    best = kept[0]
     runner.log(f"[compositional] depth 1 best: {best.row['expression']}")
     for depth in range(2, int(settings["max_depth"]) + 1):
         level = fit_level(beam, depth)

@@ -31,6 +31,13 @@ expression to a key that is equal exactly for these cases (rules in
 5. *On one input* dimension labels carry nothing: ``Periodic(d0)`` is ``Periodic``
    and an ARD kernel is the one-input kernel.
 
+6. *A product distributes over a sum whose terms keep their own amplitudes.*
+   ``(C·a + C·b) × c`` is ``C·a×c + C·b×c``, and so is ``C × (a + C·b) × c``
+   (the outer amplitude scales ``a``): every term of the expansion still has an
+   amplitude of its own, so both sides are the same set of covariances. Where
+   two terms would share one amplitude (``C × (a + b)``) the product stays as
+   it is: that is a smaller family.
+
 Nothing else is identified: ``Matern52(d0) × Matern52(d1)`` is not a
 ``Matern52(ard)``, ``Linear × Linear`` is not ``Linear``, ``C × (a + b)`` (one
 amplitude) is not ``C·a + C·b`` (two).
@@ -138,10 +145,38 @@ def _key(expr: KernelExpr, n_features):
     raise TypeError(f"{expr!r} is not a kernel expression")  # pragma: no cover
 
 
+def _is_constant(expr: KernelExpr) -> bool:
+    return isinstance(expr, Base) and expr.name == "Constant"
+
+
+def _own_amplitude(term: KernelExpr) -> bool:
+    """``term`` is a Constant or a product with a Constant factor."""
+    return _is_constant(term) or (
+        isinstance(term, Product) and any(_is_constant(c) for c in term.children)
+    )
+
+
+def _distribute(expr: KernelExpr) -> KernelExpr:
+    """Rule 6: products over sums expanded wherever every term keeps its own amplitude."""
+    if isinstance(expr, Base):
+        return expr
+    children = [_distribute(c) for c in expr.children]
+    if isinstance(expr, Sum):
+        return Sum(children)
+    sums = [c for c in children if isinstance(c, Sum)]
+    for inner in sums:
+        others = [c for c in children if c is not inner]
+        # the outer amplitude can serve one term that has none of its own
+        spare = 1 if any(_is_constant(c) for c in others) else 0
+        if sum(not _own_amplitude(t) for t in inner.children) <= spare:
+            return _distribute(Sum([Product([*others, t]) for t in inner.children]))
+    return Product(children)
+
+
 def family_key(expr: KernelExpr, n_features: int | None = None):
     """A hashable key, equal for two expressions exactly when the rules above make them
     the same kernel family (values matter only through rules 2 and 3)."""
-    return _key(expr, n_features)
+    return _key(_distribute(expr), n_features)
 
 
 def same_family(a: KernelExpr, b: KernelExpr, n_features: int | None = None) -> bool:
