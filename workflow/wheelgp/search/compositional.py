@@ -41,11 +41,12 @@ their optimum and ``restarts`` random draws of their new hyperparameters. The tr
 and the validation NLPD and RMSE of every fit (``stage``: screen or polish;
 ``parent``: the candidate expanded); ``criterion`` chooses: ``"bic"`` (default,
 CKS's), ``"aic"`` or ``"val_nlpd"`` (held-out likelihood of the validation rows).
-At every depth ``val_guard`` vetoes a candidate the validation rows reject
-against the best validation fit so far and, from depth 2 on, against the
-incumbent (a significantly lower per-row log predictive density, or a loss on
-the validation rows larger than its BIC gain; :func:`worse_on_validation`): it
-is neither chosen nor kept in the beam.
+From depth 2 on, ``val_guard`` vetoes a candidate the validation rows reject
+against the incumbent or against the best validation fit so far (a significantly
+lower per-row log predictive density, or a loss on the validation rows larger than
+its BIC gain; :func:`worse_on_validation`): it is neither chosen nor kept in the
+beam. At depth 1 the veto only chooses the first incumbent (the best atom the
+validation champion does not reject); the beam is the criterion's best atoms.
 
 Differences from CKS: a beam instead of one path, data-driven starts, atoms on
 all inputs (ARD and Linear), RQ kept (ABCD drops it), and ``B → B'`` keeps the
