@@ -127,3 +127,32 @@ def test_without_iterations_a_sparse_model_keeps_its_exact_start_and_its_input_s
     )
     for name in ("basic", "found", "final"):
         assert fitted["models"][name]["theta"] == fitted["models"][f"{name}_exact"]["theta"]
+
+
+def test_pipeline_comparison_refits_the_pipelines_final_and_se_ard_models(tmp_path):
+    """``bench.search --pipeline-comparison`` scores the models the pipeline reports: its
+    test RMSE/NLPD are evaluate_method's (final) and evaluate_peers' (se_ard)."""
+    from wheelgp.bench.search import pipeline_comparison
+    from wheelgp.io import write_json
+    from wheelgp.kernels import KernelExpr
+
+    train, validation, test = splits()
+    (tmp_path / "split").mkdir()
+    for name, frame in (("train", train), ("validation", validation), ("test", test)):
+        frame.to_parquet(tmp_path / "split" / f"{name}.parquet")
+    write_json({"features": FEATURES, "target": TARGET}, tmp_path / "features" / "features.json")
+    expr = KernelExpr.from_sklearn(found_kernel())
+    kernel = {**expr.to_json(), "expression": str(expr), "alpha": 1e-10}
+    write_json(kernel, tmp_path / "search" / "m" / "kernel.json")
+
+    rows = pipeline_comparison(tmp_path, method="m", evaluation=SETTINGS).set_index("split")
+    method, _, _ = evaluate_method(expr, train, validation, test, FEATURES, TARGET, SETTINGS)
+    peers, _, _ = evaluate_peers(train, validation, test, FEATURES, TARGET, SETTINGS)
+    final = method.set_index("model").loc["final"]
+    se_ard = peers.set_index("model").loc["se_ard"]
+    assert rows.loc["test", "final_rmse"] == pytest.approx(final["rmse"], rel=1e-6)
+    assert rows.loc["test", "final_nlpd"] == pytest.approx(final["nlpd"], rel=1e-6)
+    assert rows.loc["test", "se_ard_rmse"] == pytest.approx(se_ard["rmse"], rel=1e-6)
+    assert rows.loc["test", "d_rmse"] == pytest.approx(final["rmse"] - se_ard["rmse"], abs=1e-9)
+    low, high = rows.loc["validation", ["d_nlpd_low", "d_nlpd_high"]]
+    assert low <= rows.loc["validation", "d_nlpd"] <= high

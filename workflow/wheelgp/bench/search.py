@@ -11,6 +11,12 @@ Parts (all by default, or pick with flags):
                   synthetic data of that size);
 ``--recovery``    structure-recovery rates over ``--seeds`` seeds.
 
+Comparisons with the plain SE-ARD GP (not part of the default run):
+``--ard-comparison SPLIT_DIR FEATURES_JSON`` runs a search and compares exact
+600-row fits; ``--pipeline-comparison results/<dataset>/repeat_<r> ...`` refits a
+finished pipeline's final model of ``--method`` and its SE-ARD peer as the
+evaluation stage does and scores both on the validation and test splits.
+
 Timings are the minimum over ``--repeats`` runs; the load average is printed
 because other jobs on the machine inflate every figure.
 """
@@ -458,7 +464,7 @@ def ard_comparison(
     paired difference (found − ARD) with its by-run bootstrap interval. ``result``:
     a search already run on these splits (else ``method`` runs here).
     """
-    from wheelgp.evaluate.models import basic_kernel, fit_gp, predict_gp, subsample_rows
+    from wheelgp.evaluate.models import basic_kernel, fit_gp, subsample_rows
     from wheelgp.evaluate.settings import DEFAULT_EVALUATION_SETTINGS as EVAL_DEFAULTS
     from wheelgp.io import read_json
     from wheelgp.search import search
@@ -486,13 +492,23 @@ def ard_comparison(
             random_state=seed,
         ),
     }
+    about = {"kernel": str(result.kernel), "search_seconds": search_seconds}
+    return _paired_splits(models, X, y, frames, about, seed)
+
+
+def _paired_splits(models, X, y, frames, about, seed, chunk=2000):
+    """Validation and test scores of two fitted GPs (``models``: a first, b second) and
+    their paired difference a − b with its by-run bootstrap interval; one row per split."""
+    from wheelgp.evaluate.models import predict_gp
+
+    (a, _), (b, _) = models.items()
     out = []
     for split in ("validation", "test"):
-        pred = {m: predict_gp(fit, X[split]) for m, fit in models.items()}
+        pred = {m: predict_gp(fit, X[split], chunk) for m, fit in models.items()}
         diff = run_bootstrap_difference(
-            y[split], *pred["found"], *pred["ard"], frames[split]["run_id"].to_numpy(), seed=seed
+            y[split], *pred[a], *pred[b], frames[split]["run_id"].to_numpy(), seed=seed
         )
-        row = {"split": split, "kernel": str(result.kernel), "search_seconds": search_seconds}
+        row = {"split": split, **about}
         for m, (mean, std) in pred.items():
             row[f"{m}_rmse"] = float(np.sqrt(np.mean((y[split] - mean) ** 2)))
             row[f"{m}_nlpd"] = float(
@@ -503,6 +519,65 @@ def ard_comparison(
             row[f"d_{metric}"], row[f"d_{metric}_low"], row[f"d_{metric}_high"] = d, low, high
         out.append(row)
     return pd.DataFrame(out)
+
+
+def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, seed=0):
+    """A method's final model against the SE-ARD peer, as the pipeline fits them, on the
+    validation and the test split.
+
+    ``repeat_dir`` is a pipeline result, ``results/<dataset>/repeat_<r>``: its split,
+    its ``features/features.json`` and the search's ``search/<method>/kernel.json``.
+    Both models are refitted exactly as the evaluation stage fits them
+    (:func:`wheelgp.evaluate.evaluate.fit_method_models`, and the peer's
+    :func:`~wheelgp.evaluate.peers.fit_se_ard`), sparse on every training row past
+    the exact-row limit, with the ``evaluation`` settings (None: the defaults, those
+    of ``config/config.yaml``); ``seed`` is ``evaluate.seed``. Every validation and
+    test row is scored. The pipeline's tables score the test split; this also gives
+    the validation half of "final − SE-ARD" (difference and by-run interval).
+    """
+    from wheelgp.evaluate.evaluate import fit_method_models
+    from wheelgp.evaluate.models import design_matrix, subsample_rows
+    from wheelgp.evaluate.peers import fit_se_ard, se_ard_on_all_rows
+    from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
+    from wheelgp.io import read_json
+
+    settings = resolve_settings(evaluation)
+    chosen = read_json(f"{repeat_dir}/features/features.json")
+    features, target = chosen["features"], chosen["target"]
+    splits = ("train", "validation", "test")
+    frames = {s: pd.read_parquet(f"{repeat_dir}/split/{s}.parquet") for s in splits}
+    kernel = read_json(f"{repeat_dir}/search/{method}/kernel.json")
+    t0 = time.perf_counter()
+    models, _, _ = fit_method_models(
+        kernel,
+        frames["train"],
+        frames["validation"],
+        features,
+        target,
+        settings,
+        seed,
+        kernel.get("alpha"),
+        kernel.get("input_transform", "standard"),
+    )
+    final_seconds = time.perf_counter() - t0
+    X, y = {}, {}
+    for s in splits:
+        X[s], y[s] = design_matrix(frames[s], features, target, s)
+    rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
+    val = subsample_rows(len(y["validation"]), settings["validation_subsample"], seed)
+    peer = fit_se_ard(
+        X["train"][rows],
+        y["train"][rows],
+        X["validation"][val],
+        y["validation"][val],
+        settings,
+        seed,
+    )
+    if beyond_exact_limit(len(y["train"]), settings):
+        peer = se_ard_on_all_rows(peer, X["train"], y["train"], settings, seed)
+    about = {"method": method, "kernel": kernel["expression"], "final_seconds": final_seconds}
+    fits = {"final": models["final"], "se_ard": peer.estimator}
+    return _paired_splits(fits, X, y, frames, about, seed, settings["predict_chunk"])
 
 
 def main(argv=None):
@@ -535,8 +610,28 @@ def main(argv=None):
         metavar=("SPLIT_DIR", "FEATURES_JSON"),
         help="searched kernel vs a plain C·RBF(ARD)+White GP on a study's splits",
     )
+    parser.add_argument(
+        "--pipeline-comparison",
+        nargs="+",
+        metavar="REPEAT_DIR",
+        help="a method's final model vs the SE-ARD peer as the pipeline fits them, on the "
+        "validation and test splits of results/<dataset>/repeat_<r> (one or more)",
+    )
     parser.add_argument("--method", default="compositional")
     args = parser.parse_args(argv)
+    if args.pipeline_comparison:
+        with threadpool_limits(limits=2, user_api="blas"):
+            df = pd.concat(
+                [
+                    pipeline_comparison(d, method=args.method).assign(repeat_dir=d)
+                    for d in args.pipeline_comparison
+                ],
+                ignore_index=True,
+            )
+        print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+        if args.out:
+            df.to_csv(args.out, index=False)
+        return
     if args.ard_comparison:
         with threadpool_limits(limits=2, user_api="blas"):
             df = ard_comparison(*args.ard_comparison, method=args.method)

@@ -220,6 +220,41 @@ def score_models(
     return frame, pd.Series(seconds), predictions
 
 
+def fit_method_models(
+    kernel_expr,
+    train: pd.DataFrame,
+    validation: pd.DataFrame,
+    feature_columns: Sequence[str],
+    target: str,
+    settings: Mapping,
+    random_state=0,
+    alpha: float | None = None,
+    input_scaling: str = "standard",
+) -> tuple[dict[str, FittedGP], pd.DataFrame, dict]:
+    """The fitted models of :func:`evaluate_method`, before any test row is read.
+
+    ``settings`` resolved. Returns ``(models, tuning trace, sizes)``: the models
+    as :func:`on_all_rows` gives them, and ``sizes`` the ``train_rows``,
+    ``train_subsample`` and ``validation_rows`` they used.
+    """
+    X_all, y_all = design_matrix(train, feature_columns, target, "train")
+    rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
+    X_train, y_train = X_all[rows], y_all[rows]
+    X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
+    val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
+    X_val, y_val = X_val[val_rows], y_val[val_rows]
+    exact, trace = fit_models(
+        kernel_expr, X_train, y_train, X_val, y_val, settings, random_state, alpha, input_scaling
+    )
+    models = on_all_rows(exact, X_all, y_all, settings, random_state)
+    sizes = {
+        "train_rows": int(len(y_all)),
+        "train_subsample": int(len(y_train)),
+        "validation_rows": int(len(y_val)),
+    }
+    return models, trace, sizes
+
+
 def evaluate_method(
     kernel_expr,
     train: pd.DataFrame,
@@ -275,17 +310,17 @@ def evaluate_method(
         arrays of the test rows in ``test``'s order.
     """
     settings = resolve_settings(settings)
-    X_all, y_all = design_matrix(train, feature_columns, target, "train")
-    rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
-    X_train, y_train = X_all[rows], y_all[rows]
-    X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
-    val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
-    X_val, y_val = X_val[val_rows], y_val[val_rows]
-
-    exact, trace = fit_models(
-        kernel_expr, X_train, y_train, X_val, y_val, settings, random_state, alpha, input_scaling
+    models, trace, sizes = fit_method_models(
+        kernel_expr,
+        train,
+        validation,
+        feature_columns,
+        target,
+        settings,
+        random_state,
+        alpha,
+        input_scaling,
     )
-    models = on_all_rows(exact, X_all, y_all, settings, random_state)
 
     # the test split is read here and nowhere else, after every fit is done
     X_test, y_test = design_matrix(test, feature_columns, target, "test")
@@ -311,9 +346,7 @@ def evaluate_method(
     fitted = {
         "feature_columns": list(feature_columns),
         "target": target,
-        "train_rows": int(len(y_all)),
-        "train_subsample": int(len(y_train)),
-        "validation_rows": int(len(y_val)),
+        **sizes,
         "random_state": random_state,
         "criterion": settings["criterion"],
         "search_input_transform": input_scaling,
