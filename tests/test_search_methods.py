@@ -497,6 +497,29 @@ def test_compositional_veto_acts_on_the_first_depth_too():
     assert guarded.info["n_vetoed"] > 0 and plain.info["n_vetoed"] == 0
 
 
+def test_compositional_expands_the_depth_1_incumbent_even_outside_the_criterions_beam():
+    """With a beam of one, BIC's best atom (a cycle the validation rows lack) is vetoed
+    as the incumbent; the incumbent (Linear) is the one expanded at depth 2."""
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-2, 2, size=(70, 1))
+    y = 0.1 * rng.normal(size=70)
+    y[:50] += 0.6 * np.sin(8 * X[:50, 0])
+    settings = {
+        "n_jobs": 1,
+        "max_depth": 2,
+        "beam": 1,
+        "max_iter": 30,
+        "base_kernels": ["Periodic", "DotProduct"],
+    }
+    result = search("compositional", X[:50], y[:50], X[50:], y[50:], settings)
+    trace = result.trace
+    depth1 = trace[trace["step"] == 1]
+    parents = set(trace.loc[(trace["step"] == 2) & (trace["stage"] == "screen"), "parent"])
+    expanded = set(depth1.loc[depth1["candidate"].isin(parents), "expression"])
+    assert expanded and all("Periodic" not in e for e in expanded)
+    assert "Periodic" in depth1.sort_values("bic").iloc[0]["expression"]
+
+
 def test_compositional_veto_keeps_a_cycle_the_validation_rows_lack_out_of_the_choice():
     """Training rows carry a cycle the validation rows do not: BIC alone adds it, the
     veto (default: two standard errors) keeps the kernel without it."""

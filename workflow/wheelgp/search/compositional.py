@@ -46,7 +46,8 @@ against the incumbent or against the best validation fit so far (a significantly
 lower per-row log predictive density, or a loss on the validation rows larger than
 its BIC gain; :func:`worse_on_validation`): it is neither chosen nor kept in the
 beam. At depth 1 the veto only chooses the first incumbent (the best atom the
-validation champion does not reject); the beam is the criterion's best atoms.
+validation champion does not reject); the beam is the criterion's best atoms,
+the incumbent among them.
 
 Differences from CKS: a beam instead of one path, data-driven starts, atoms on
 all inputs (ARD and Linear), RQ kept (ABCD drops it), and ``B → B'`` keeps the
@@ -379,6 +380,9 @@ def run(data, settings, runner, random_state):
     kept = [r for r in candidates if not worse_on_validation(r, champion, guard)]
     info["n_vetoed"] = len(candidates) - len(kept)
     best = kept[0]
+    if all(r.expr.key != best.expr.key for r in beam):
+        # the incumbent is always expanded, as from depth 2 on
+        beam = [*beam[: width - 1], best]
     runner.log(f"[compositional] depth 1 best: {best.row['expression']}")
     for depth in range(2, int(settings["max_depth"]) + 1):
         level = fit_level(beam, depth)
