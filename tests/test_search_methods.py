@@ -476,20 +476,23 @@ def test_validation_veto_needs_a_significant_paired_difference():
     assert not worse_on_validation(_fit_with_lpd(base - 1.0), _fit_with_lpd([]), 2)
 
 
-def test_compositional_veto_acts_on_the_first_depth_too():
-    """A depth-1 kernel the validation rows reject is not chosen even when nothing deeper
-    is tried (before, depth 1 was chosen by BIC alone)."""
+#: Periodic and Linear atoms only, fast fits.
+CYCLE_SETTINGS = {"n_jobs": 1, "max_iter": 30, "base_kernels": ["Periodic", "DotProduct"]}
+
+
+def cycle_only_in_training():
+    """(X, y, X_val, y_val): noise, plus a cycle on the 50 training rows only."""
     rng = np.random.default_rng(0)
     X = rng.uniform(-2, 2, size=(70, 1))
     y = 0.1 * rng.normal(size=70)
     y[:50] += 0.6 * np.sin(8 * X[:50, 0])
-    settings = {
-        "n_jobs": 1,
-        "max_depth": 1,
-        "max_iter": 30,
-        "base_kernels": ["Periodic", "DotProduct"],
-    }
-    args = (X[:50], y[:50], X[50:], y[50:])
+    return X[:50], y[:50], X[50:], y[50:]
+
+
+def test_compositional_veto_acts_on_the_first_depth_too():
+    """A depth-1 kernel the validation rows reject is not chosen even when nothing deeper
+    is tried (before, depth 1 was chosen by BIC alone)."""
+    args, settings = cycle_only_in_training(), {**CYCLE_SETTINGS, "max_depth": 1}
     plain = search("compositional", *args, {**settings, "val_guard": None})
     guarded = search("compositional", *args, settings)
     was, now = (r.trace[r.trace["chosen"]].iloc[0] for r in (plain, guarded))
@@ -500,18 +503,8 @@ def test_compositional_veto_acts_on_the_first_depth_too():
 def test_compositional_expands_the_depth_1_incumbent_even_outside_the_criterions_beam():
     """With a beam of one, BIC's best atom (a cycle the validation rows lack) is vetoed
     as the incumbent; the incumbent (Linear) is the one expanded at depth 2."""
-    rng = np.random.default_rng(0)
-    X = rng.uniform(-2, 2, size=(70, 1))
-    y = 0.1 * rng.normal(size=70)
-    y[:50] += 0.6 * np.sin(8 * X[:50, 0])
-    settings = {
-        "n_jobs": 1,
-        "max_depth": 2,
-        "beam": 1,
-        "max_iter": 30,
-        "base_kernels": ["Periodic", "DotProduct"],
-    }
-    result = search("compositional", X[:50], y[:50], X[50:], y[50:], settings)
+    settings = {**CYCLE_SETTINGS, "max_depth": 2, "beam": 1}
+    result = search("compositional", *cycle_only_in_training(), settings)
     trace = result.trace
     depth1 = trace[trace["step"] == 1]
     parents = set(trace.loc[(trace["step"] == 2) & (trace["stage"] == "screen"), "parent"])
