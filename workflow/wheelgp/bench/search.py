@@ -529,7 +529,7 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     its ``features/features.json`` and the search's ``search/<method>/kernel.json``.
     Both models are refitted exactly as the evaluation stage fits them
     (:func:`wheelgp.evaluate.evaluate.fit_method_models`, and the peer's
-    :func:`~wheelgp.evaluate.peers.fit_se_ard`), sparse on every training row past
+    :func:`~wheelgp.evaluate.peers.fit_se_ard_peer`), sparse on every training row past
     the exact-row limit, with the ``evaluation`` settings (None: the defaults, those
     of ``config/config.yaml``); ``seed`` is ``evaluate.seed``. Every validation and
     test row is scored. The pipeline's tables score the test split; this also gives
@@ -537,8 +537,8 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     """
     from wheelgp.evaluate.evaluate import fit_method_models
     from wheelgp.evaluate.models import design_matrix, subsample_rows
-    from wheelgp.evaluate.peers import fit_se_ard, se_ard_on_all_rows
-    from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
+    from wheelgp.evaluate.peers import fit_se_ard_peer
+    from wheelgp.evaluate.settings import resolve_settings
     from wheelgp.io import read_json
 
     settings = resolve_settings(evaluation)
@@ -565,16 +565,9 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
         X[s], y[s] = design_matrix(frames[s], features, target, s)
     rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
     val = subsample_rows(len(y["validation"]), settings["validation_subsample"], seed)
-    peer = fit_se_ard(
-        X["train"][rows],
-        y["train"][rows],
-        X["validation"][val],
-        y["validation"][val],
-        settings,
-        seed,
-    )
-    if beyond_exact_limit(len(y["train"]), settings):
-        peer = se_ard_on_all_rows(peer, X["train"], y["train"], settings, seed)
+    peer = fit_se_ard_peer(
+        X["train"], y["train"], X["validation"][val], y["validation"][val], rows, settings, seed
+    )["se_ard"]
     about = {"method": method, "kernel": kernel["expression"], "final_seconds": final_seconds}
     fits = {"final": models["final"], "se_ard": peer.estimator}
     return _paired_splits(fits, X, y, frames, about, seed, settings["predict_chunk"])

@@ -47,7 +47,7 @@ from wheelgp.evaluate.models import (
     predict_gp,
     subsample_rows,
 )
-from wheelgp.evaluate.peers import fit_peer, fit_se_ard, predict_peer, se_ard_on_all_rows
+from wheelgp.evaluate.peers import fit_peer, fit_se_ard_peer, predict_peer
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 
 #: The models of the comparison, in table order.
@@ -140,11 +140,9 @@ def compare_inputs(
         if inputs == "derived" and peer_predictions is not None:
             predictions.update(_peers_on(test, peer_predictions))
         else:  # SE-ARD and HGB exactly as the evaluation's peers of the same names
-            se_ard = fit_se_ard(X_all[rows], y_all[rows], X_val, y_val, settings, random_state)
-            if sparse:
-                se_ard = se_ard_on_all_rows(se_ard, X_all, y_all, settings, random_state)
+            se_ard = fit_se_ard_peer(X_all, y_all, X_val, y_val, rows, settings, random_state)
             peers = {
-                "se_ard": se_ard,
+                "se_ard": se_ard["se_ard"],
                 "hgb": fit_peer("hgb", X_all, y_all, X_val, y_val, settings, random_state),
             }
             for name, peer in peers.items():

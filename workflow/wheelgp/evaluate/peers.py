@@ -239,6 +239,32 @@ def se_ard_on_all_rows(
     return FittedPeer(model, float("nan"), len(y_all), seconds, model.status, choice=choice)
 
 
+def fit_se_ard_peer(
+    X_train: np.ndarray,
+    y_train: np.ndarray,
+    X_validation: np.ndarray,
+    y_validation: np.ndarray,
+    gp_rows: np.ndarray,
+    settings: Mapping,
+    random_state=0,
+) -> dict[str, FittedPeer]:
+    """The SE-ARD peer as the evaluation reports it, by the GP models' rule.
+
+    Fitted exactly on the GP subsample ``gp_rows`` of the training rows
+    (:func:`fit_se_ard`): ``{"se_ard": exact}``. With more training rows than
+    ``sparse.exact_row_limit``, refitted as a sparse GP on every training row
+    (:func:`se_ard_on_all_rows`) and the exact fit kept beside it:
+    ``{"se_ard": sparse, "se_ard_exact": exact}``.
+    """
+    exact = fit_se_ard(
+        X_train[gp_rows], y_train[gp_rows], X_validation, y_validation, settings, random_state
+    )
+    if not beyond_exact_limit(len(y_train), settings):
+        return {"se_ard": exact}
+    sparse = se_ard_on_all_rows(exact, X_train, y_train, settings, random_state)
+    return {"se_ard": sparse, "se_ard_exact": exact}
+
+
 def predict_peer(model: FittedPeer, X: np.ndarray, chunk: int = 2000):
     """Mean and std of a peer: a GP peer's own, else a constant std (the validation RMSE)."""
     if isinstance(model.estimator, FittedGP):
@@ -260,20 +286,17 @@ def fit_peers(
     names = [n for n in PEER_MODELS if settings["peers"]["on_subsample"] or "_subsample" not in n]
     models = {}
     for name in names:
-        rows = gp_rows if name.endswith("_subsample") or name in GP_PEERS else slice(None)
-        X_fit, y_fit = X_train[rows], y_train[rows]
-        if name == "se_ard":
-            exact = fit_se_ard(X_fit, y_fit, X_validation, y_validation, settings, random_state)
-            if not beyond_exact_limit(len(y_train), settings):
-                models[name] = exact
-            else:
-                # the GP models' rule: sparse on every row, the exact fit kept beside it
-                models[name] = se_ard_on_all_rows(exact, X_train, y_train, settings, random_state)
-                models[f"{name}_exact"] = exact
-        else:
-            models[name] = fit_peer(
-                name, X_fit, y_fit, X_validation, y_validation, settings, random_state
+        if name == "se_ard":  # on the GP rows, sparse on every training row past the limit
+            models.update(
+                fit_se_ard_peer(
+                    X_train, y_train, X_validation, y_validation, gp_rows, settings, random_state
+                )
             )
+            continue
+        rows = gp_rows if name.endswith("_subsample") else slice(None)
+        models[name] = fit_peer(
+            name, X_train[rows], y_train[rows], X_validation, y_validation, settings, random_state
+        )
     return models
 
 

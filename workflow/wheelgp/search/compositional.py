@@ -194,7 +194,7 @@ def expansions(expr, bases, dims, ard_bases=(), n_features=None, all_input_bases
     """
     terms, white = [t for t in expr.summands() if not is_white(t)], white_of(expr)
     grammar = atoms(bases, dims, ard_bases, n_features, all_input_bases)
-    adds = [Base("Constant") * a for a in grammar]
+    adds = new_summands(bases, dims, ard_bases, n_features, all_input_bases)
     if not terms:
         return [with_white([t], white) for t in adds]
     body = Sum(terms) if len(terms) > 1 else terms[0]
