@@ -49,7 +49,7 @@ predictions = compare_inputs(
     thesis,
     chosen["target"],
     snakemake.params.settings,
-    best_kernel=read_json(kernels[best]) if best else None,
+    best_kernel=(fitted[best].get("final_kernel") or read_json(kernels[best])) if best else None,
     best_config=fitted[best]["chosen"] if best else None,
     random_state=snakemake.params.seed,
     peer_predictions=pd.read_parquet(snakemake.input.peers),

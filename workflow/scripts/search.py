@@ -4,7 +4,7 @@ import pandas as pd
 
 from wheelgp.io import read_json, write_json, write_parquet
 from wheelgp.logs import log_to, notice
-from wheelgp.search import search
+from wheelgp.search import kernel_record, search
 
 log = log_to(snakemake.log[0], "search")
 
@@ -24,15 +24,11 @@ result = search(
     settings=settings,
     random_state=snakemake.params.seed,
     log=log.info,
+    groups_val=validation["run_id"].to_numpy(),
 )
-# the diagonal jitter the chosen kernel needed and the input transform its hyperparameters
-# refer to travel with it: evaluation starts there
-kernel = {
-    **result.kernel.to_json(),
-    "alpha": result.info["chosen_alpha"],
-    "input_transform": result.info["input_transform"],
-}
-write_json(kernel, snakemake.output.kernel)
+# the chosen kernel with its jitter, input transform and (compositional) path: evaluation
+# starts there
+write_json(kernel_record(result), snakemake.output.kernel)
 write_parquet(result.trace, snakemake.output.trace)
 info = dict(result.info)
 # Wall time is in the benchmark file; keeping it out of info.json keeps reruns identical.

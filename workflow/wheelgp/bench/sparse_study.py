@@ -79,7 +79,7 @@ def main(argv=None) -> None:
     from wheelgp.bench.evaluate import study_splits
     from wheelgp.contract import RUN_ID, TARGET
     from wheelgp.evaluate import resolve_settings
-    from wheelgp.evaluate.evaluate import fit_models, on_all_rows
+    from wheelgp.evaluate.evaluate import Deployment, fit_models, on_all_rows
     from wheelgp.evaluate.models import design_matrix, fit_gp, predict_gp, subsample_rows
     from wheelgp.evaluate.peers import fit_peer, predict_peer
     from wheelgp.evaluate.settings import beyond_exact_limit
@@ -109,7 +109,7 @@ def main(argv=None) -> None:
             exact, _ = fit_models(expr, X_all[subset], y_all[subset], X_val, y_val, settings, 0)
             exact_s = time.process_time() - start
             start = time.process_time()
-            models = on_all_rows(exact, X_all, y_all, settings, 0)
+            models = on_all_rows(exact, Deployment(X_all, y_all, settings, 0))
             sparse_s = time.process_time() - start
             stats = {}
             for name in ("final", "final_exact", "basic", "basic_exact"):

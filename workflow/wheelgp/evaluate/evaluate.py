@@ -7,7 +7,14 @@ The thesis's three models (section 3.7), fitted by one protocol
   user would write without a search;
 * ``found``: the method's kernel, fitted the same way, nothing tuned;
 * ``final``: the method's kernel with its fit options chosen on the
-  validation split (:func:`~wheelgp.evaluate.models.tune_final`).
+  validation split (:func:`~wheelgp.evaluate.models.tune_final`). A search
+  that records its path (``kernel.json``'s ``path``: the compositional
+  search's incumbent at each depth) lets the final model also choose the
+  depth on the validation split (:func:`choose_kernel`).
+
+Every validation score is the deployed model's (:class:`Deployment`): with
+more training rows than ``sparse.exact_row_limit``, the sparse GP on every
+row that an exact fit becomes.
 
 All three are fitted by :func:`fit_models`, which has no test-set argument;
 :func:`evaluate_method` reads the test rows only afterwards, to score them.
@@ -35,9 +42,11 @@ from wheelgp.evaluate.models import (
     evaluation_protocol,
     fit_gp,
     fit_sparse,
+    lowest,
     predict_gp,
     subsample_rows,
     tune_final,
+    validation_scores,
 )
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import jitter_from
@@ -75,6 +84,8 @@ def fit_models(
     random_state=0,
     alpha: float | None = None,
     input_scaling: str = "standard",
+    path: Sequence = (),
+    deploy=None,
 ) -> tuple[dict[str, FittedGP], pd.DataFrame]:
     """Fit the basic, found and final GP models (no test set involved).
 
@@ -96,11 +107,19 @@ def fit_models(
         ``input_transform``): the found model's, and the first tuning candidate's,
         input scaling, so the kernel's length scales mean what they meant in the
         search. The basic model keeps the standard scaling.
+    path : sequence of ``(kernel, alpha)``
+        the search's other candidates for the final model (``kernel.json``'s
+        ``path``, :func:`search_path`), tried by :func:`choose_kernel` when
+        ``tuning.search_path`` is on.
+    deploy : callable ``FittedGP -> FittedGP``, optional
+        what a fit is scored as on the validation rows (:class:`Deployment`).
 
     Returns
     -------
     models : dict ``{"basic", "found", "final"} -> FittedGP``
-    tuning_trace : DataFrame, one row per tuning candidate.
+    tuning_trace : DataFrame, one row per tuning candidate (column ``kernel``:
+        its structure; the path's other kernels first, then the chosen kernel's
+        fit options).
     """
     found_kernel = as_sklearn_kernel(kernel, X_train.shape[1])
     basic = fit_gp(
@@ -113,19 +132,122 @@ def fit_models(
     jitter = jitter_from(alpha)
     protocol = evaluation_protocol(settings, input_scaling)
     found = fit_gp(found_kernel, X_train, y_train, protocol, random_state, jitter)
-    final, trace = tune_final(
-        found_kernel,
+    options = [(found_kernel, jitter, found)]
+    if settings["tuning"]["search_path"]:
+        options += [(as_sklearn_kernel(k, X_train.shape[1]), jitter_from(a), None) for k, a in path]
+    start = time.perf_counter()
+    index, fit, kernel_trace = choose_kernel(
+        options,
         X_train,
         y_train,
         X_validation,
         y_validation,
         settings,
         random_state,
-        known_fits={protocol: found},
-        jitter=jitter,
-        protocol=protocol,
+        protocol,
+        deploy,
     )
+    choose_seconds = time.perf_counter() - start
+    chosen_kernel, chosen_jitter = options[index][:2]
+    final, trace = tune_final(
+        chosen_kernel,
+        X_train,
+        y_train,
+        X_validation,
+        y_validation,
+        settings,
+        random_state,
+        known_fits={protocol: fit},
+        jitter=chosen_jitter,
+        protocol=protocol,
+        deploy=deploy,
+    )
+    final.info["kernel_index"] = index
+    # the kernel choice is part of the tuning (the found fit it reused counted once)
+    final.info["tuning_seconds"] += choose_seconds + found.fit_seconds - fit.fit_seconds
+    trace.insert(0, "kernel", str(chosen_kernel))
+    others = [r for i, r in enumerate(kernel_trace) if i != index]
+    if others:
+        trace = pd.concat([pd.DataFrame(others).assign(chosen=False), trace], ignore_index=True)
     return {"basic": basic, "found": found, "final": final}, trace
+
+
+def choose_kernel(
+    options: Sequence,
+    X_train: np.ndarray,
+    y_train: np.ndarray,
+    X_validation: np.ndarray,
+    y_validation: np.ndarray,
+    settings: Mapping,
+    random_state=0,
+    protocol=None,
+    deploy=None,
+) -> tuple[int, FittedGP, list[dict]]:
+    """The final model's kernel: the lowest validation ``criterion`` among ``options``.
+
+    ``options`` are ``(kernel, jitter, fit or None)``; each is fitted with
+    ``protocol`` (a given fit is reused) and scored as deployed. The first
+    (the method's found kernel) wins ties, so one option is no choice at all.
+    Returns ``(index, its protocol fit, one trace row per option)``.
+    """
+    deploy = deploy or (lambda model: model)
+    fits, rows = [], []
+    for kernel, jitter, fit in options:
+        if fit is None:
+            fit = fit_gp(kernel, X_train, y_train, protocol, random_state, jitter)
+        fits.append(fit)
+        scores = validation_scores(deploy(fit), X_validation, y_validation, settings)
+        rows.append({"kernel": str(kernel), **protocol.to_dict(), **scores})
+    if len(options) == 1:
+        return 0, fits[0], rows
+    index = lowest([r[settings["criterion"]] for r in rows])
+    return index, fits[index], rows
+
+
+def search_path(kernel_json: Mapping) -> list[tuple[dict, float | None]]:
+    """``(kernel, alpha)`` of each entry of a ``kernel.json``'s ``path`` other than the
+    kernel itself (none for a method that records no path)."""
+    own = kernel_json.get("expression")
+    return [(k, k.get("alpha")) for k in kernel_json.get("path", ()) if k["expression"] != own]
+
+
+class Deployment:
+    """The model an exact fit becomes on every training row, memoised.
+
+    With at most ``sparse.exact_row_limit`` training rows (or no limit): the fit
+    itself. With more: its sparse refit on every row (:func:`refit_sparse`),
+    computed once per fit, so the final model's tuning and :func:`on_all_rows`
+    share it.
+    """
+
+    def __init__(self, X_all: np.ndarray, y_all: np.ndarray, settings: Mapping, random_state=0):
+        self.X_all, self.y_all, self.settings = X_all, y_all, settings
+        self.random_state = random_state
+        self.sparse = beyond_exact_limit(len(y_all), settings)
+        self._memo: dict[int, tuple[FittedGP, FittedGP]] = {}
+
+    def __call__(self, model: FittedGP) -> FittedGP:
+        if not self.sparse:
+            return model
+        key = id(model.pipeline) if model.pipeline is not None else id(model)
+        if key not in self._memo:
+            if model.ok:
+                sparse = refit_sparse(
+                    model, self.X_all, self.y_all, self.settings, self.random_state
+                )
+            else:
+                m = min(self.settings["sparse"]["inducing"], len(self.y_all))
+                sparse = FittedGP(
+                    None,
+                    model.config,
+                    len(self.y_all),
+                    0.0,
+                    status=model.status,
+                    kind="sparse",
+                    inducing=m,
+                )
+            self._memo[key] = (model, sparse)  # the fit is kept: its id stays unique
+        return self._memo[key][1]
 
 
 def refit_sparse(
@@ -142,40 +264,22 @@ def refit_sparse(
     )
 
 
-def on_all_rows(
-    models: Mapping[str, FittedGP],
-    X_all: np.ndarray,
-    y_all: np.ndarray,
-    settings: Mapping,
-    random_state=0,
-) -> dict[str, FittedGP]:
+def on_all_rows(models: Mapping[str, FittedGP], deploy: Deployment) -> dict[str, FittedGP]:
     """The one place that chooses the model kind: exact on the subsample, or sparse on all rows.
 
     With at most ``sparse.exact_row_limit`` training rows (or no limit) the
     exact models are the result. With more, each of basic, found and final is
-    refitted as a sparse GP on every training row, started from its exact fit
-    (:func:`~wheelgp.evaluate.models.fit_sparse`; a final model that is the
-    found fit reuses the found model's sparse fit), and the exact fits stay
-    as ``basic_exact``, ``found_exact``, ``final_exact`` for the comparison.
-    No test set is involved.
+    its sparse refit on every training row (``deploy``, started from the exact
+    fit, :func:`~wheelgp.evaluate.models.fit_sparse`; the tuning's own refits
+    are reused), and the exact fits stay as ``basic_exact``, ``found_exact``,
+    ``final_exact`` for the comparison. No test set is involved.
     """
-    if not beyond_exact_limit(len(y_all), settings):
+    if not deploy.sparse:
         return dict(models)
     sparse: dict[str, FittedGP] = {}
     for name in GP_MODELS:
-        start = models[name]
-        same = [
-            o for o in sparse if start.pipeline is not None and models[o].pipeline is start.pipeline
-        ]
-        if same:
-            sparse[name] = replace(sparse[same[0]], info=dict(sparse[same[0]].info))
-        elif start.ok:
-            sparse[name] = refit_sparse(start, X_all, y_all, settings, random_state)
-        else:
-            m = min(settings["sparse"]["inducing"], len(y_all))
-            sparse[name] = FittedGP(
-                None, start.config, len(y_all), 0.0, status=start.status, kind="sparse", inducing=m
-            )
+        fit = deploy(models[name])
+        sparse[name] = replace(fit, info=dict(fit.info))
         # the start is part of the cost of the sparse model
         sparse[name].info["start_seconds"] = models[name].info.get(
             "tuning_seconds", models[name].fit_seconds
@@ -233,9 +337,11 @@ def fit_method_models(
 ) -> tuple[dict[str, FittedGP], pd.DataFrame, dict]:
     """The fitted models of :func:`evaluate_method`, before any test row is read.
 
-    ``settings`` resolved. Returns ``(models, tuning trace, sizes)``: the models
-    as :func:`on_all_rows` gives them, and ``sizes`` the ``train_rows``,
-    ``train_subsample`` and ``validation_rows`` they used.
+    ``settings`` resolved. Returns ``(models, tuning trace, record)``: the models
+    as :func:`on_all_rows` gives them, and ``record`` the ``train_rows``,
+    ``train_subsample`` and ``validation_rows`` they used and ``final_kernel``,
+    the structure the final model fitted (``kernel_expr`` or an entry of its
+    ``path``; None for a kernel given as an sklearn object).
     """
     X_all, y_all = design_matrix(train, feature_columns, target, "train")
     rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
@@ -243,16 +349,35 @@ def fit_method_models(
     X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
     val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
     X_val, y_val = X_val[val_rows], y_val[val_rows]
+    deploy = Deployment(X_all, y_all, settings, random_state)
+    path = search_path(kernel_expr) if isinstance(kernel_expr, Mapping) else ()
     exact, trace = fit_models(
-        kernel_expr, X_train, y_train, X_val, y_val, settings, random_state, alpha, input_scaling
+        kernel_expr,
+        X_train,
+        y_train,
+        X_val,
+        y_val,
+        settings,
+        random_state,
+        alpha,
+        input_scaling,
+        path,
+        deploy,
     )
-    models = on_all_rows(exact, X_all, y_all, settings, random_state)
-    sizes = {
+    models = on_all_rows(exact, deploy)
+    if isinstance(kernel_expr, Mapping):
+        kernels = [kernel_expr, *(k for k, _ in path)]
+        final_kernel = {k: v for k, v in kernels[exact["final"].info["kernel_index"]].items()}
+        final_kernel.pop("path", None)
+    else:
+        final_kernel = kernel_expr.to_json() if hasattr(kernel_expr, "to_json") else None
+    record = {
         "train_rows": int(len(y_all)),
         "train_subsample": int(len(y_train)),
         "validation_rows": int(len(y_val)),
+        "final_kernel": final_kernel,
     }
-    return models, trace, sizes
+    return models, trace, record
 
 
 def evaluate_method(
@@ -273,7 +398,9 @@ def evaluate_method(
     Parameters
     ----------
     kernel_expr : KernelExpr, its JSON dict, or an sklearn kernel
-        the method's chosen kernel (hyperparameters on standardised inputs).
+        the method's chosen kernel (hyperparameters on standardised inputs);
+        a ``kernel.json`` dict with a ``path`` also offers the final model the
+        search's earlier incumbents (:func:`fit_models`).
     train, validation, test : DataFrame
         the splits, each with ``feature_columns`` and ``target`` (other
         columns such as ``run_id``/``step`` are ignored).
@@ -305,12 +432,14 @@ def evaluate_method(
         a sparse model's ``train_seconds`` include its exact start's.
     fitted : dict
         JSON-ready: fitted kernels and log-hyperparameters per model, the
-        tuning trace and choice, the subsample size.
+        tuning trace and choice, the subsample size, and ``final_kernel``: the
+        structure the final model fitted (the method's kernel, or the entry of
+        its ``path`` the validation rows chose), with its starting values.
     predictions : dict ``model -> (mean, std)``, only with ``return_predictions``
         arrays of the test rows in ``test``'s order.
     """
     settings = resolve_settings(settings)
-    models, trace, sizes = fit_method_models(
+    models, trace, record = fit_method_models(
         kernel_expr,
         train,
         validation,
@@ -346,12 +475,12 @@ def evaluate_method(
     fitted = {
         "feature_columns": list(feature_columns),
         "target": target,
-        **sizes,
+        **record,
         "random_state": random_state,
         "criterion": settings["criterion"],
         "search_input_transform": input_scaling,
         "models": {name: model.summary() for name, model in models.items()},
-        "tuning": trace.drop(columns=["chosen"]).to_dict(orient="records"),
+        "tuning": trace.to_dict(orient="records"),
         "chosen": models["final"].config.to_dict(),
     }
     if return_predictions:

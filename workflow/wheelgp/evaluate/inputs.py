@@ -67,7 +67,9 @@ def best_method(fitted: Mapping[str, Mapping]) -> str | None:
     """The method whose final model scored the lowest validation RMSE in its tuning."""
     scores = {}
     for method, record in fitted.items():
-        chosen = [row for row in record.get("tuning", []) if _same(row, record["chosen"])]
+        rows = record.get("tuning", [])
+        chosen = [row for row in rows if row.get("chosen")]
+        chosen = chosen or [row for row in rows if _same(row, record["chosen"])]
         values = [row.get("validation_rmse") for row in chosen]
         values = [v for v in values if v is not None and np.isfinite(v)]
         if values:

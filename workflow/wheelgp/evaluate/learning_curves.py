@@ -64,10 +64,13 @@ def final_model_spec(kernel_expr, fitted: Mapping) -> tuple[object, FitConfig, f
     Parameters
     ----------
     kernel_expr : KernelExpr, its JSON dict, or an sklearn kernel
-        the method's kernel (the structure the final model was fitted with).
+        the method's kernel; the structure the final model was fitted with is
+        ``fitted["final_kernel"]`` where recorded (another entry of the search's
+        path, :func:`~wheelgp.evaluate.evaluate.fit_models`), else this.
     fitted : mapping
         the ``fitted`` dict of ``evaluate_method``.
     """
+    kernel_expr = fitted.get("final_kernel") or kernel_expr
     final = fitted["models"]["final"]
     config = FitConfig(**final["config"])
     n_features = len(fitted["feature_columns"])

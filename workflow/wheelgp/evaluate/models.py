@@ -151,6 +151,25 @@ def tuning_candidates(tuning: Mapping, protocol: FitConfig = PROTOCOL) -> list[F
     return unique
 
 
+def validation_scores(model: FittedGP, X_validation, y_validation, settings: Mapping) -> dict:
+    """``status``, ``scored_kind``, ``validation_rmse`` and ``validation_nlpd`` of a fit
+    (NaN scores for a failed one)."""
+    row = {"status": model.status, "scored_kind": model.kind}
+    if model.ok:
+        mean, std = predict_gp(model, X_validation, settings["predict_chunk"])
+        row["validation_rmse"] = rmse(y_validation, mean)
+        row["validation_nlpd"] = nlpd(y_validation, mean, std)
+    else:
+        row["validation_rmse"] = row["validation_nlpd"] = float("nan")
+    return row
+
+
+def lowest(scores: Sequence[float]) -> int:
+    """Index of the lowest score (the first of ties; 0 when every score is NaN)."""
+    scores = np.asarray(scores, dtype=float)
+    return 0 if np.all(np.isnan(scores)) else int(np.nanargmin(scores))
+
+
 def tune_final(
     kernel,
     X_train: np.ndarray,
@@ -162,6 +181,7 @@ def tune_final(
     known_fits: Mapping[FitConfig, FittedGP] | None = None,
     jitter: Sequence[float] = DEFAULT_JITTER,
     protocol: FitConfig = PROTOCOL,
+    deploy=None,
 ) -> tuple[FittedGP, pd.DataFrame]:
     """Choose the final model's fit options on the validation split.
 
@@ -169,6 +189,10 @@ def tune_final(
     rows given and scored on the validation rows by RMSE and NLPD; the one
     with the lowest ``settings["criterion"]`` is kept (ties: the earlier
     candidate, so the untuned protocol wins unless something is better).
+    The score is the *deployed* model's, ``deploy(fit)``: with more training
+    rows than the exact-row limit, the sparse GP on every row that the fit
+    becomes (:class:`wheelgp.evaluate.evaluate.Deployment`); a short length
+    scale that helps 600 rows can hurt that model. ``deploy`` None: the fit.
     This function has no test-set argument by design.
 
     Parameters
@@ -185,17 +209,22 @@ def tune_final(
         the alpha ladder of every fit (see :func:`wheelgp.gp.fit.jitter_from`).
     protocol : FitConfig
         the first candidate, from which ``one_at_a_time`` varies one option.
+    deploy : callable ``FittedGP -> FittedGP``, optional
+        the model a fit is scored as (see above).
 
     Returns
     -------
     best : FittedGP
-        the chosen model (a copy); ``info["tuning_seconds"]`` is the time of
-        the whole tuning, reused fits' own fit time included.
+        the chosen model (a copy; the exact fit, not its deployed form);
+        ``info["tuning_seconds"]`` is the time of the whole tuning, reused
+        fits' own fit time included.
     trace : DataFrame
-        one row per candidate: options, status, validation_rmse, validation_nlpd,
-        chosen.
+        one row per candidate: options, status, scored_kind (``exact`` or
+        ``sparse``: the deployed model scored), validation_rmse,
+        validation_nlpd, chosen.
     """
     start = time.perf_counter()
+    deploy = deploy or (lambda model: model)
     kernel = as_sklearn_kernel(kernel, X_train.shape[1])
     known_fits = dict(known_fits or {})
     white = has_white_noise(kernel)
@@ -209,21 +238,15 @@ def tune_final(
             model = fit_gp(kernel, X_train, y_train, config, random_state, jitter)
         else:
             reused_seconds += model.fit_seconds
-        row = {**config.to_dict(), "status": model.status}
-        if model.ok:
-            mean, std = predict_gp(model, X_validation, settings["predict_chunk"])
-            row["validation_rmse"] = rmse(y_validation, mean)
-            row["validation_nlpd"] = nlpd(y_validation, mean, std)
-        else:
-            row["validation_rmse"] = row["validation_nlpd"] = float("nan")
-        rows.append(row)
+        rows.append(
+            {
+                **config.to_dict(),
+                **validation_scores(deploy(model), X_validation, y_validation, settings),
+            }
+        )
         models.append(model)
     trace = pd.DataFrame(rows)
-    scores = trace[settings["criterion"]].to_numpy(dtype=float)
-    if np.all(np.isnan(scores)):
-        best_index = 0
-    else:
-        best_index = int(np.nanargmin(scores))
+    best_index = lowest(trace[settings["criterion"]])
     trace["chosen"] = np.arange(len(trace)) == best_index
     # the final model's cost is the whole tuning, including a reused fit's own time
     tuning_seconds = time.perf_counter() - start + reused_seconds

@@ -59,7 +59,19 @@ from collections.abc import Mapping
 #:       (median/IQR), ``"rank_gauss"`` (each input through its training-row
 #:       CDF to a standard normal: slip and other sharply nonlinear derived
 #:       inputs) or ``"none"``;
-#:     * ``normalize_y``: standardise the target before fitting.
+#:     * ``normalize_y``: standardise the target before fitting;
+#:     * ``search_path``: ``true``: before the options, the final model's *kernel*
+#:       is chosen on the validation split among the method's kernel and the
+#:       earlier incumbents its search records (``kernel.json``'s ``path``: the
+#:       compositional search's best kernel at each depth; the thesis methods
+#:       record none), each fitted with the found model's protocol. The search
+#:       chose on a few hundred rows; the deployed model has every row, and a
+#:       structure that helped the few (a second, short-scale term) can lose
+#:       there. ``false``: the method's kernel only.
+#:
+#:     Every candidate is scored as it is deployed: with more training rows
+#:     than ``sparse.exact_row_limit``, as the sparse GP on every row that its
+#:     exact fit becomes.
 #: ``learning_curve``
 #:     ``sizes`` of the nested training subsets fitted by exact GPs (capped at
 #:     the training rows) and the number of ``seeds`` (independent subset
@@ -112,6 +124,7 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
         "noise_floor": [None, 1e-3],
         "input_scaling": ["standard", "rank_gauss"],
         "normalize_y": [True],
+        "search_path": True,
     },
     "learning_curve": {
         "sizes": [20, 50, 100, 200, 400],
@@ -245,6 +258,7 @@ def resolve_settings(settings: Mapping | None = None) -> dict:
             _fail("tuning.input_scaling", f"a list of {INPUT_SCALINGS}", value)
     for value in _nonempty_list(tuning["normalize_y"], "tuning.normalize_y"):
         _boolean(value, "tuning.normalize_y")
+    _boolean(tuning["search_path"], "tuning.search_path")
 
     curve = s["learning_curve"]
     for value in _nonempty_list(curve["sizes"], "learning_curve.sizes"):

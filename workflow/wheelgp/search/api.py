@@ -120,6 +120,7 @@ def search(
     settings: dict | None = None,
     random_state: int = 0,
     log=None,
+    groups_val=None,
 ) -> SearchResult:
     """Choose a GP kernel for (X_train, y_train) with ``method``.
 
@@ -141,6 +142,11 @@ def search(
         optimiser restart: the same inputs give the same trace and kernel.
     log : None, callable or logging.Logger
         Receives one line per candidate (expression, score, seconds).
+    groups_val : array-like of shape (n_val,), optional
+        A label per validation row: the simulation run it belongs to. Rows of one
+        run are correlated, so the compositional search's validation veto clusters
+        its paired test by these labels (``compositional.paired_evidence``); None
+        treats the rows as independent.
 
     Notes
     -----
@@ -163,12 +169,19 @@ def search(
     transform = cfg["input_transform"]
     if transform == "auto":
         data, probe = choose_transform(
-            X_train, y_train, X_val, y_val, cfg, random_state, make_logger(log), method
+            X_train, y_train, X_val, y_val, cfg, random_state, make_logger(log), method, groups_val
         )
     else:
         probe = None
         data = prepare_data(
-            X_train, y_train, X_val, y_val, int(cfg["subsample"]), random_state, transform
+            X_train,
+            y_train,
+            X_val,
+            y_val,
+            int(cfg["subsample"]),
+            random_state,
+            transform,
+            groups_val,
         )
     with CandidateRunner(method, data, cfg, random_state, log, spec.criterion) as runner:
         chosen, kernel, extra = spec.run(data, cfg, runner, random_state)
@@ -187,6 +200,7 @@ def search(
         "n_train_given": int(data.n_train_given),
         "n_train_used": int(data.n),
         "n_val": int(len(data.y_val)),
+        "n_val_groups": None if data.val_groups is None else int(len(np.unique(data.val_groups))),
         "n_features": int(data.n_features),
         "input_transform": data.input_transform,
         "input_transform_probe": probe,
@@ -216,8 +230,39 @@ def search(
     return SearchResult(kernel, trace, info, data.transformer)
 
 
+def kernel_record(result: SearchResult) -> dict:
+    """What ``kernel.json`` holds: the chosen kernel's JSON, the diagonal jitter it
+    needed (``alpha``), the input transform its hyperparameters refer to and, for a
+    method that records one (compositional: ``info["path_candidates"]``), its
+    ``path``: the fitted incumbent of each depth, simplest first, each with its own
+    ``alpha``. Evaluation starts from these."""
+    record = {
+        **result.kernel.to_json(),
+        "alpha": result.info["chosen_alpha"],
+        "input_transform": result.info["input_transform"],
+    }
+    candidates = result.info.get("path_candidates")
+    if candidates:
+        record["path"] = [
+            {
+                **json.loads(result.trace.loc[c, "kernel_json"]),
+                "alpha": float(result.trace.loc[c, "alpha"]),
+            }
+            for c in candidates
+        ]
+    return record
+
+
 def choose_transform(
-    X_train, y_train, X_val, y_val, cfg: dict, random_state: int, log=None, method: str = ""
+    X_train,
+    y_train,
+    X_val,
+    y_val,
+    cfg: dict,
+    random_state: int,
+    log=None,
+    method: str = "",
+    groups_val=None,
 ) -> tuple[SearchData, dict]:
     """``input_transform: auto``: the transform whose SE-ARD probe predicts validation best.
 
@@ -235,7 +280,14 @@ def choose_transform(
     probe, prepared = {}, {}
     for transform in INPUT_TRANSFORMS:
         data = prepared[transform] = prepare_data(
-            X_train, y_train, X_val, y_val, int(cfg["subsample"]), random_state, transform
+            X_train,
+            y_train,
+            X_val,
+            y_val,
+            int(cfg["subsample"]),
+            random_state,
+            transform,
+            groups_val,
         )
         res = fit_candidate(
             TRANSFORM_PROBE,

@@ -49,6 +49,12 @@ beam. At depth 1 the veto only chooses the first incumbent (the best atom the
 validation champion does not reject); the beam is the criterion's best atoms,
 the incumbent among them.
 
+The incumbents of the depths (``info["path_candidates"]``, simplest first) are
+the search's *path*: ``kernel.json`` records them, and the evaluation's final
+model may choose among them on the validation split with every training row
+(evaluation setting ``tuning.search_path``): the search chooses on a few
+hundred rows, where a second term can help that does not help the deployed model.
+
 Differences from CKS: a beam instead of one path, data-driven starts, atoms on
 all inputs (ARD and Linear), RQ kept (ABCD drops it), and ``B → B'`` keeps the
 input (or trades a kernel on all inputs for one input of it). GPy-ABCD (pip) is
@@ -261,6 +267,7 @@ def run(data, settings, runner, random_state):
             "which is not a valid covariance on several inputs (put it in base_kernels)"
         )
     guard = settings["val_guard"]
+    groups = data.val_groups
     if guard is not None and float(guard) < 0:
         raise ValueError("search method 'compositional': setting 'val_guard' must be >= 0 or null")
     grammar = (bases, dims, ard_bases, data.n_features, all_input_bases)
@@ -377,12 +384,13 @@ def run(data, settings, runner, random_state):
     beam = _distinct(candidates)[:width]
     if not beam:
         return None, None, {**info, "fallback": "every depth-1 candidate failed"}
-    kept = [r for r in candidates if not worse_on_validation(r, champion, guard)]
+    kept = [r for r in candidates if not worse_on_validation(r, champion, guard, groups)]
     info["n_vetoed"] = len(candidates) - len(kept)
     best = kept[0]
     if all(r.expr.key != best.expr.key for r in beam):
         # the incumbent is always expanded, as from depth 2 on
         beam = [*beam[: width - 1], best]
+    path = [best]
     runner.log(f"[compositional] depth 1 best: {best.row['expression']}")
     for depth in range(2, int(settings["max_depth"]) + 1):
         level = fit_level(beam, depth)
@@ -402,11 +410,12 @@ def run(data, settings, runner, random_state):
         kept = [
             r
             for r in candidates
-            if not any(worse_on_validation(r, ref, guard) for ref in (best, champion))
+            if not any(worse_on_validation(r, ref, guard, groups) for ref in (best, champion))
         ]
         info["n_vetoed"] += len(candidates) - len(kept)
         if kept and criterion_value(kept[0].row, criterion) < criterion_value(best.row, criterion):
             best = kept[0]
+            path.append(best)
             runner.log(f"[compositional] depth {depth} best: {best.row['expression']}")
         else:
             runner.log(f"[compositional] depth {depth}: no expansion improves {criterion}")
@@ -414,10 +423,13 @@ def run(data, settings, runner, random_state):
             break
         beam = _distinct(kept)[:width]
     info["n_expansions_fitted"] = state["spent"]
+    # the incumbent of each depth, simplest first: the final model may choose the depth
+    # with every training row (evaluation setting tuning.search_path)
+    info["path_candidates"] = [int(r.row["candidate"]) for r in path]
     return best.row["candidate"], best.expr, info
 
 
-def worse_on_validation(candidate, reference, z) -> bool:
+def worse_on_validation(candidate, reference, z, groups=None) -> bool:
     """True when the validation rows reject ``candidate`` against ``reference``
     (the incumbent or the validation champion).
 
@@ -437,6 +449,11 @@ def worse_on_validation(candidate, reference, z) -> bool:
       design); the margin keeps a few dozen validation rows from overruling a close
       BIC choice by chance.
 
+    ``groups`` (one label per validation row, e.g. its run) makes both tests count
+    correlated rows honestly (:func:`paired_evidence`): the standard error is
+    clustered by group, and the summed difference is discounted by the design
+    effect. Without it every row is independent.
+
     False when ``z`` is None (the veto is off), ``reference`` is None or either fit
     lacks per-row densities.
     """
@@ -445,13 +462,40 @@ def worse_on_validation(candidate, reference, z) -> bool:
     a, b = reference.extra.get("val_lpd"), candidate.extra.get("val_lpd")
     if z is None or a is None or b is None or len(a) < 2 or len(a) != len(b):
         return False
-    diff = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
-    mean = float(diff.mean())
-    se = float(diff.std(ddof=1) / np.sqrt(len(diff)))
+    mean, se, total = paired_evidence(np.asarray(a, float) - np.asarray(b, float), groups)
     if mean > 0 and mean > float(z) * se:
         return True
     gain = 0.5 * (float(reference.row.get("bic", np.nan)) - float(candidate.row.get("bic", np.nan)))
-    return bool(gain > 0 and float(diff.sum()) > gain + EVIDENCE_MARGIN)
+    return bool(gain > 0 and total > gain + EVIDENCE_MARGIN)
+
+
+def paired_evidence(diff: np.ndarray, groups=None) -> tuple[float, float, float]:
+    """``(mean, standard error, effective sum)`` of per-row differences ``diff``.
+
+    Without ``groups``: the sample mean, its standard error ``s / sqrt(n)`` and the
+    plain sum. With ``groups`` (a label per row): the standard error is the
+    cluster-robust one, ``sqrt(G / (G − 1) · Σ_g (Σ_{i∈g} (d_i − mean))²) / n`` over
+    the G groups, and the sum is discounted by Kish's design effect (the ratio of
+    the clustered to the independent-rows variance of the mean, at least 1): rows of
+    one simulation run are near copies of their neighbours, and counting each as
+    independent evidence makes every small difference look decisive. Singleton
+    groups give the independent-rows figures exactly; so does a single group
+    (one validation run), where there is no spread between groups to measure.
+    """
+    diff = np.asarray(diff, dtype=float)
+    n = len(diff)
+    mean = float(diff.mean())
+    iid_se = float(diff.std(ddof=1) / np.sqrt(n))
+    if groups is None:
+        return mean, iid_se, float(diff.sum())
+    _, codes = np.unique(np.asarray(groups), return_inverse=True)
+    n_groups = int(codes.max()) + 1
+    if n_groups < 2:
+        return mean, iid_se, float(diff.sum())
+    sums = np.bincount(codes, weights=diff - mean, minlength=n_groups)
+    se = float(np.sqrt(n_groups / (n_groups - 1) * np.sum(sums**2)) / n)
+    design_effect = max(1.0, (se / iid_se) ** 2) if iid_se > 0 else 1.0
+    return mean, se, float(diff.sum()) / design_effect
 
 
 def validation_champion(results):
@@ -484,6 +528,7 @@ __all__ = [
     "is_valid",
     "new_summands",
     "normalise",
+    "paired_evidence",
     "run",
     "validation_champion",
     "worse_on_validation",

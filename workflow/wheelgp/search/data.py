@@ -43,6 +43,8 @@ class SearchData:
     input_transform: str = "standard"
     #: the fitted transformer (``transform(X_raw)`` gives the search's units)
     transformer: object | None = None
+    #: a label per validation row (its simulation run), or None: rows independent
+    val_groups: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -61,10 +63,11 @@ def prepare_data(
     subsample: int,
     random_state: int,
     input_transform: str = "standard",
+    val_groups=None,
 ) -> SearchData:
     """Check the arrays, draw the seeded subsample (:func:`wheelgp.gp.fit.subsample_rows`)
     and transform X by ``input_transform`` (one of :data:`INPUT_TRANSFORMS`) fitted on
-    the subsample."""
+    the subsample. ``val_groups``: a label per validation row (its run), or None."""
     if input_transform not in INPUT_TRANSFORMS:
         raise ValueError(
             f"unknown input_transform {input_transform!r}; known: {', '.join(INPUT_TRANSFORMS)}"
@@ -75,6 +78,10 @@ def prepare_data(
     y_val = _as_1d(y_val, "y_val", len(X_val))
     if X_train.shape[1] != X_val.shape[1]:
         raise ValueError(f"X_train has {X_train.shape[1]} columns but X_val has {X_val.shape[1]}")
+    if val_groups is not None:
+        val_groups = np.asarray(val_groups).ravel()
+        if len(val_groups) != len(X_val):
+            raise ValueError(f"val_groups has {len(val_groups)} labels for {len(X_val)} rows")
     n = len(X_train)
     rows = subsample_rows(n, int(subsample), random_state)
     X, y = X_train[rows], y_train[rows]
@@ -88,7 +95,18 @@ def prepare_data(
     else:
         Xt, X_val_t = transformer.transform(X), transformer.transform(X_val)
     return SearchData(
-        Xt, y, X_val_t, y_val, mean, scale, rows, n, random_state, input_transform, transformer
+        Xt,
+        y,
+        X_val_t,
+        y_val,
+        mean,
+        scale,
+        rows,
+        n,
+        random_state,
+        input_transform,
+        transformer,
+        val_groups,
     )
 
 
