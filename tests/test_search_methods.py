@@ -350,6 +350,30 @@ def test_compositional_budget_caps_the_candidates_and_the_trace_has_both_criteri
     assert np.isfinite(result.trace["val_nlpd"]).all() and np.isfinite(result.trace["bic"]).all()
 
 
+def test_compositional_records_its_path_of_incumbents_for_the_final_model():
+    from wheelgp.search import kernel_record
+
+    rng = np.random.default_rng(2)
+    X = rng.uniform(-2, 2, size=(70, 1))
+    y = np.sin(3 * X[:, 0]) + 0.5 * X[:, 0] + 0.1 * rng.normal(size=70)
+    settings = {"n_jobs": 1, "max_candidates": 20, "max_iter": 30, "beam": 2, "restarts": 0}
+    groups = np.repeat(np.arange(3), 10)
+    result = search("compositional", X[:40], y[:40], X[40:], y[40:], settings, groups_val=groups)
+    assert result.info["n_val_groups"] == 3
+    record = kernel_record(result)
+    path = record["path"]
+    assert len(path) == len(result.info["path_candidates"]) >= 1
+    assert path[-1]["expression"] == record["expression"] == str(result.kernel)
+    # each depth's incumbent, ever better by the criterion, each with its own jitter
+    bics = [result.trace.loc[c, "bic"] for c in result.info["path_candidates"]]
+    assert bics == sorted(bics, reverse=True)
+    assert all(entry["alpha"] > 0 for entry in path)
+    with pytest.raises(ValueError, match="val_groups has 29 labels for 30 rows"):
+        search("compositional", X[:40], y[:40], X[40:], y[40:], settings, groups_val=groups[:-1])
+    # the thesis methods record no path
+    assert "path" not in kernel_record(search("greedy_bic", X[:40], y[:40], X[40:], y[40:], FAST))
+
+
 def test_compositional_can_choose_by_validation_nlpd():
     rng = np.random.default_rng(1)
     X = rng.uniform(-2, 2, size=(50, 1))
@@ -474,6 +498,45 @@ def test_validation_veto_needs_a_significant_paired_difference():
     # switched off, or no per-row densities
     assert not worse_on_validation(_fit_with_lpd(base - 1.0), incumbent, None)
     assert not worse_on_validation(_fit_with_lpd(base - 1.0), _fit_with_lpd([]), 2)
+
+
+def test_validation_veto_counts_the_rows_of_one_run_as_correlated():
+    from wheelgp.search.compositional import worse_on_validation
+
+    rng = np.random.default_rng(3)
+    # 6 validation runs of 40 rows; the candidate is worse by a run-level offset that is
+    # positive in four runs and negative in two: consistent row by row, not run by run
+    runs = np.repeat(np.arange(6), 40)
+    offset = np.array([0.6, 0.5, 0.7, 0.4, -0.5, -0.6])[runs]
+    base = rng.normal(scale=0.05, size=runs.size)
+    incumbent, candidate = _fit_with_lpd(base), _fit_with_lpd(base - offset)
+    assert worse_on_validation(candidate, incumbent, 2)
+    assert not worse_on_validation(candidate, incumbent, 2, groups=runs)
+    # worse in every run: vetoed either way
+    steady = _fit_with_lpd(base - 0.5 - 0.1 * rng.random(6)[runs])
+    assert worse_on_validation(steady, incumbent, 2, groups=runs)
+
+
+def test_paired_evidence_by_groups():
+    from wheelgp.search.compositional import paired_evidence
+
+    rng = np.random.default_rng(4)
+    diff = rng.normal(size=50)
+    iid = paired_evidence(diff)
+    assert iid == pytest.approx((diff.mean(), diff.std(ddof=1) / np.sqrt(50), diff.sum()))
+    # singleton groups, or one group, give the independent-rows figures
+    assert paired_evidence(diff, np.arange(50)) == pytest.approx(iid)
+    assert paired_evidence(diff, np.zeros(50)) == pytest.approx(iid)
+    # rows that repeat their run's value: the clustered standard error is the runs' one,
+    # and the evidence counts about one row per run (a design effect near 10)
+    runs = np.repeat(np.arange(5), 10)
+    level = rng.normal(size=5)[runs]
+    mean, se, total = paired_evidence(level, runs)
+    per_run = level[::10]
+    assert mean == pytest.approx(per_run.mean())
+    assert se == pytest.approx(per_run.std(ddof=1) / np.sqrt(5))
+    assert total == pytest.approx(level.sum() / (se / paired_evidence(level)[1]) ** 2)
+    assert abs(total) < abs(level.sum())
 
 
 #: Periodic and Linear atoms only, fast fits.

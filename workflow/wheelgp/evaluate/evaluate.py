@@ -132,9 +132,10 @@ def fit_models(
     jitter = jitter_from(alpha)
     protocol = evaluation_protocol(settings, input_scaling)
     found = fit_gp(found_kernel, X_train, y_train, protocol, random_state, jitter)
-    options = [(found_kernel, jitter, found)]
+    options = [(found_kernel, jitter, found, structure(kernel))]
     if settings["tuning"]["search_path"]:
-        options += [(as_sklearn_kernel(k, X_train.shape[1]), jitter_from(a), None) for k, a in path]
+        d = X_train.shape[1]
+        options += [(as_sklearn_kernel(k, d), jitter_from(a), None, structure(k)) for k, a in path]
     start = time.perf_counter()
     index, fit, kernel_trace = choose_kernel(
         options,
@@ -165,7 +166,7 @@ def fit_models(
     final.info["kernel_index"] = index
     # the kernel choice is part of the tuning (the found fit it reused counted once)
     final.info["tuning_seconds"] += choose_seconds + found.fit_seconds - fit.fit_seconds
-    trace.insert(0, "kernel", str(chosen_kernel))
+    trace.insert(0, "kernel", options[index][3])
     others = [r for i, r in enumerate(kernel_trace) if i != index]
     if others:
         trace = pd.concat([pd.DataFrame(others).assign(chosen=False), trace], ignore_index=True)
@@ -185,23 +186,31 @@ def choose_kernel(
 ) -> tuple[int, FittedGP, list[dict]]:
     """The final model's kernel: the lowest validation ``criterion`` among ``options``.
 
-    ``options`` are ``(kernel, jitter, fit or None)``; each is fitted with
+    ``options`` are ``(kernel, jitter, fit or None, label)``; each is fitted with
     ``protocol`` (a given fit is reused) and scored as deployed. The first
     (the method's found kernel) wins ties, so one option is no choice at all.
     Returns ``(index, its protocol fit, one trace row per option)``.
     """
     deploy = deploy or (lambda model: model)
     fits, rows = [], []
-    for kernel, jitter, fit in options:
+    for kernel, jitter, fit, label in options:
         if fit is None:
             fit = fit_gp(kernel, X_train, y_train, protocol, random_state, jitter)
         fits.append(fit)
         scores = validation_scores(deploy(fit), X_validation, y_validation, settings)
-        rows.append({"kernel": str(kernel), **protocol.to_dict(), **scores})
+        rows.append({"kernel": label, **protocol.to_dict(), **scores})
     if len(options) == 1:
         return 0, fits[0], rows
     index = lowest([r[settings["criterion"]] for r in rows])
     return index, fits[index], rows
+
+
+def structure(kernel) -> str:
+    """A kernel's structure as the trace names it: the expression of a ``KernelExpr`` or
+    of its JSON, else the sklearn kernel's own text."""
+    if isinstance(kernel, Mapping):
+        return str(kernel.get("expression", kernel))
+    return str(kernel)
 
 
 def search_path(kernel_json: Mapping) -> list[tuple[dict, float | None]]:

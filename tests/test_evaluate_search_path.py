@@ -1,0 +1,96 @@
+"""The final model's kernel chosen along the search's path, and every score as deployed."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, one_blas_thread, splits  # noqa: F401
+
+from wheelgp.evaluate import evaluate_method, final_model_spec, resolve_settings
+from wheelgp.evaluate.evaluate import Deployment, search_path
+from wheelgp.evaluate.models import design_matrix, evaluation_protocol, fit_gp
+from wheelgp.kernels import parse_kernel
+
+#: force_x = 2 sin(velocity_x) + gravity_x: a linear kernel on velocity_x alone misses both
+POOR = "Constant * DotProduct(d0) + White"
+GOOD = "Constant * RBF(ard) + White"
+
+
+def kernel_json(poor_first=True):
+    """A ``kernel.json`` whose search chose ``POOR`` after passing ``GOOD`` on its path."""
+    record = {**parse_kernel(POOR).to_json(), "alpha": 1e-10, "input_transform": "standard"}
+    record["path"] = [
+        {**parse_kernel(GOOD).to_json(), "alpha": 1e-10},
+        {**parse_kernel(POOR).to_json(), "alpha": 1e-10},
+    ]
+    return record
+
+
+def evaluate(settings):
+    train, validation, test = splits()
+    return evaluate_method(kernel_json(), train, validation, test, FEATURES, TARGET, settings)
+
+
+def test_search_path_lists_the_other_incumbents_with_their_jitter():
+    path = search_path(kernel_json())
+    assert [k["expression"] for k, _ in path] == [str(parse_kernel(GOOD))]
+    assert [a for _, a in path] == [1e-10]
+    assert search_path({**kernel_json(), "path": []}) == []
+    assert search_path(parse_kernel(POOR).to_json()) == []
+
+
+def test_the_final_model_takes_the_path_kernel_the_validation_rows_prefer():
+    results, _, fitted = evaluate(FAST_SETTINGS)
+    by_model = results.set_index("model")
+    assert fitted["final_kernel"]["expression"] == str(parse_kernel(GOOD))
+    assert "path" not in fitted["final_kernel"]
+    assert "RBF" in fitted["models"]["final"]["kernel"]
+    assert by_model.loc["final", "rmse"] < 0.5 * by_model.loc["found", "rmse"]
+    trace = pd.DataFrame(fitted["tuning"])
+    # the passed-over kernel's row first, then the chosen kernel's fit options
+    assert trace["kernel"].iloc[0] == str(parse_kernel(POOR))
+    assert trace["chosen"].sum() == 1
+    chosen = trace[trace["chosen"]].iloc[0]
+    assert chosen["kernel"] == str(parse_kernel(GOOD))
+    assert chosen["validation_rmse"] < trace["validation_rmse"].iloc[0]
+
+
+def test_without_search_path_the_final_model_keeps_the_methods_kernel():
+    settings = {**FAST_SETTINGS, "tuning": {**FAST_SETTINGS["tuning"], "search_path": False}}
+    _, _, fitted = evaluate(settings)
+    assert fitted["final_kernel"]["expression"] == str(parse_kernel(POOR))
+    assert "RBF" not in fitted["models"]["final"]["kernel"]
+    assert set(pd.DataFrame(fitted["tuning"])["kernel"]) == {fitted["tuning"][0]["kernel"]}
+
+
+def test_the_learning_curve_refits_the_final_models_own_kernel():
+    _, _, fitted = evaluate(FAST_SETTINGS)
+    kernel, config, _ = final_model_spec(kernel_json(), fitted)
+    assert "RBF" in str(kernel)
+    assert len(kernel.theta) == len(fitted["models"]["final"]["theta"])
+
+
+def test_search_path_must_be_a_boolean():
+    with pytest.raises(ValueError, match="tuning.search_path"):
+        resolve_settings({"tuning": {"search_path": "yes"}})
+
+
+def test_above_the_row_limit_every_candidate_is_scored_as_the_sparse_model_it_becomes():
+    settings = {**FAST_SETTINGS, "sparse": {"exact_row_limit": 100, "inducing": 16}}
+    _, _, fitted = evaluate(settings)
+    assert {row["scored_kind"] for row in fitted["tuning"]} == {"sparse"}
+    _, _, exact = evaluate(FAST_SETTINGS)
+    assert {row["scored_kind"] for row in exact["tuning"]} == {"exact"}
+
+
+def test_a_deployment_refits_each_fit_once_and_is_the_fit_itself_below_the_limit():
+    train, _, _ = splits()
+    X, y = design_matrix(train, FEATURES, TARGET, "train")
+    settings = resolve_settings({"sparse": {"exact_row_limit": 100, "inducing": 16}})
+    fit = fit_gp(parse_kernel(GOOD).to_sklearn(3), X[:60], y[:60], evaluation_protocol(settings))
+    deploy = Deployment(X, y, settings)
+    sparse = deploy(fit)
+    assert sparse.kind == "sparse" and sparse.n_train == len(y)
+    assert deploy(fit) is sparse
+    below = Deployment(X, y, resolve_settings({"sparse": {"exact_row_limit": None}}))
+    assert below(fit) is fit
+    assert np.isfinite(sparse.pipeline[-1].log_marginal_likelihood_value_)
