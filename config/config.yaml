@@ -46,6 +46,7 @@ search:
   seed: 0
   defaults:                  # input_transform auto: standard or rank-Gauss inputs, whichever gives
     input_transform: auto    # the plain SE-ARD GP the lower validation NLPD (info.json, kernels table)
+    n_jobs: 1                # one process per search: with -j2 two jobs share the cores (config/README.md)
   # Periodic is left out of the thesis methods' bases in this study. On several inputs the only
   # valid periodic summand is a product of one-input factors (ExpSineSquared on the Euclidean
   # distance is not positive semi-definite, docs/search.md): on these 9-10 inputs that is

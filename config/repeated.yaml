@@ -39,7 +39,7 @@ split:
 
 search:
   seed: 0
-  defaults: {input_transform: auto}   # as the default study
+  defaults: {input_transform: auto, n_jobs: 1}   # as the default study
   methods:                   # the default study's settings (config/config.yaml says why no Periodic)
     halving:
       settings: {base_kernels: &bases [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct, Constant]}

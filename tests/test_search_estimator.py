@@ -2,6 +2,7 @@
 
 import numpy as np
 import pandas as pd
+import pytest
 from sklearn.base import clone
 from sklearn.gaussian_process.kernels import Kernel
 from sklearn.utils.estimator_checks import parametrize_with_checks
@@ -48,6 +49,20 @@ def test_explicit_validation_set_is_used():
     model = KernelSearchRegressor("pc_compare", SETTINGS).fit(X[:50], y[:50], X[50:], y[50:])
     assert model.search_info_["n_val"] == 30
     assert model.search_info_["n_train_used"] == 50
+
+
+def test_groups_hold_out_whole_runs_and_reach_the_search():
+    X, y = data()
+    runs = np.repeat(np.arange(10), 8)  # 10 runs of 8 rows
+    model = KernelSearchRegressor("forward_bic", SETTINGS).fit(X, y, groups=runs)
+    assert model.search_info_["n_val"] == 16  # validation_fraction 0.2 of 10 runs: 2 runs
+    assert model.search_info_["n_val_groups"] == 2
+    assert model.n_rows_final_ == 80
+    explicit = KernelSearchRegressor("forward_bic", SETTINGS)
+    explicit.fit(X[:60], y[:60], X[60:], y[60:], groups_val=runs[60:])
+    assert explicit.search_info_["n_val_groups"] == 3
+    with pytest.raises(ValueError, match="groups has 79 labels for 80 rows"):
+        KernelSearchRegressor("forward_bic", SETTINGS).fit(X, y, groups=runs[1:])
 
 
 def test_same_random_state_gives_the_same_predictions():

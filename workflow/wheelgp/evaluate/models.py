@@ -164,6 +164,12 @@ def validation_scores(model: FittedGP, X_validation, y_validation, settings: Map
     return row
 
 
+def same_units(a: FitConfig, b: FitConfig) -> bool:
+    """Two fit options whose hyperparameters mean the same: same input scaling and
+    target normalisation."""
+    return a.input_scaling == b.input_scaling and a.normalize_y == b.normalize_y
+
+
 def lowest(scores: Sequence[float]) -> int:
     """Index of the lowest score (the first of ties; 0 when every score is NaN)."""
     scores = np.asarray(scores, dtype=float)
@@ -189,7 +195,10 @@ def tune_final(
     rows given and scored on the validation rows by RMSE and NLPD; the one
     with the lowest ``settings["criterion"]`` is kept (ties: the earlier
     candidate, so the untuned protocol wins unless something is better).
-    The score is the *deployed* model's, ``deploy(fit)``: with more training
+    A candidate in the protocol's units (same input scaling and target
+    normalisation) starts from the protocol fit's optimum when ``known_fits``
+    holds it, the others from ``kernel``'s values. The score is the *deployed*
+    model's, ``deploy(fit)``: with more training
     rows than the exact-row limit, the sparse GP on every row that the fit
     becomes (:class:`wheelgp.evaluate.evaluate.Deployment`); a short length
     scale that helps 600 rows can hurt that model. ``deploy`` None: the fit.
@@ -228,6 +237,10 @@ def tune_final(
     kernel = as_sklearn_kernel(kernel, X_train.shape[1])
     known_fits = dict(known_fits or {})
     white = has_white_noise(kernel)
+    # options in the protocol's units start from its optimum (a warm start: fewer
+    # iterations, and restarts that can only improve on it)
+    warm = known_fits.get(protocol)
+    warm = warm if warm is not None and warm.ok else None
     rows, models = [], []
     reused_seconds = 0.0
     for config in tuning_candidates(settings["tuning"], protocol):
@@ -235,7 +248,10 @@ def tune_final(
             continue  # a noise floor without a noise term is the protocol again
         model = known_fits.get(config)
         if model is None:
-            model = fit_gp(kernel, X_train, y_train, config, random_state, jitter)
+            start_from = (
+                warm.kernel_ if warm is not None and same_units(config, protocol) else kernel
+            )
+            model = fit_gp(start_from, X_train, y_train, config, random_state, jitter)
         else:
             reused_seconds += model.fit_seconds
         rows.append(

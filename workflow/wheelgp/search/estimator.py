@@ -17,7 +17,8 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
 
     ``fit`` runs :func:`wheelgp.search.search` (with a validation set:
     ``X_val``/``y_val`` if given, else a seeded ``validation_fraction`` of the
-    rows), then fits a GP with the chosen kernel on *every* row it was given
+    rows or, with ``groups``, of the groups: whole simulation runs held out),
+    then fits a GP with the chosen kernel on *every* row it was given
     (training and validation rows, up to ``max_rows``): the search's subsample
     only limits the candidate fits. Inputs go through the search's fitted
     input transform (``settings["input_transform"]``); the target is
@@ -72,25 +73,42 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.max_rows = max_rows
         self.random_state = random_state
 
-    def fit(self, X, y, X_val=None, y_val=None):
+    def fit(self, X, y, X_val=None, y_val=None, groups=None, groups_val=None):
+        """Search a kernel and fit the final GP.
+
+        ``groups`` (a label per row of ``X``, e.g. its simulation run): without
+        ``X_val``, the held-out rows are whole groups, and the search's validation
+        veto treats the rows of one group as correlated. ``groups_val``: the labels
+        of ``X_val``'s rows, for the same purpose.
+        """
         from wheelgp.search.api import search, transform_inputs
 
         X, y = validate_data(self, X, y, y_numeric=True)
+        if groups is not None:
+            groups = np.asarray(groups).ravel()
+            if len(groups) != len(X):
+                raise ValueError(f"groups has {len(groups)} labels for {len(X)} rows")
         if X_val is None:
-            rng = np.random.default_rng(self.random_state)
-            order = rng.permutation(len(X))
-            n_val = max(1, int(round(self.validation_fraction * len(X))))
-            if n_val >= len(X):
-                raise ValueError(f"n_samples={len(X)}: validation_fraction leaves no training rows")
-            val, train = np.sort(order[:n_val]), np.sort(order[n_val:])
+            val = self._held_out(len(X), groups)
+            train = np.setdiff1d(np.arange(len(X)), val)
             X_tr, y_tr, X_val, y_val = X[train], y[train], X[val], y[val]
+            groups_val = None if groups is None else groups[val]
             X_all, y_all = X, y
         else:
             X_val = validate_data(self, X_val, reset=False)
             y_val = np.asarray(y_val, dtype=float).ravel()
             X_tr, y_tr = X, y
             X_all, y_all = np.vstack([X, X_val]), np.concatenate([y, y_val])
-        result = search(self.method, X_tr, y_tr, X_val, y_val, self.settings, self.random_state)
+        result = search(
+            self.method,
+            X_tr,
+            y_tr,
+            X_val,
+            y_val,
+            self.settings,
+            self.random_state,
+            groups_val=groups_val,
+        )
         if result.kernel is None:
             raise RuntimeError(
                 f"{self.method}: every candidate failed; see trace_ ({result.info.get('fallback')})"
@@ -117,6 +135,18 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             self.gpr_.fit(Xs, y_all[rows])
         self.kernel_ = self.gpr_.kernel_
         return self
+
+    def _held_out(self, n: int, groups) -> np.ndarray:
+        """Sorted rows of the seeded validation share: rows, or whole groups."""
+        rng = np.random.default_rng(self.random_state)
+        labels = np.arange(n) if groups is None else np.unique(groups)
+        order = rng.permutation(len(labels))
+        n_val = max(1, int(round(self.validation_fraction * len(labels))))
+        if n_val >= len(labels):
+            what = "n_samples" if groups is None else "groups"
+            raise ValueError(f"{what}={len(labels)}: validation_fraction leaves no training rows")
+        held = labels[order[:n_val]]
+        return np.sort(held) if groups is None else np.flatnonzero(np.isin(groups, held))
 
     def predict(self, X, return_std=False, return_cov=False):
         from wheelgp.search.api import transform_inputs
