@@ -180,8 +180,8 @@ def choose_kernel(
     X_validation: np.ndarray,
     y_validation: np.ndarray,
     settings: Mapping,
-    random_state=0,
-    protocol=None,
+    random_state,
+    protocol,
     deploy=None,
 ) -> tuple[int, FittedGP, list[dict]]:
     """The final model's kernel: the lowest validation ``criterion`` among ``options``.
@@ -199,8 +199,6 @@ def choose_kernel(
         fits.append(fit)
         scores = validation_scores(deploy(fit), X_validation, y_validation, settings)
         rows.append({"kernel": label, **protocol.to_dict(), **scores})
-    if len(options) == 1:
-        return 0, fits[0], rows
     index = lowest([r[settings["criterion"]] for r in rows])
     return index, fits[index], rows
 

@@ -198,10 +198,10 @@ def tune_final(
     A candidate in the protocol's units (same input scaling and target
     normalisation) starts from the protocol fit's optimum when ``known_fits``
     holds it, the others from ``kernel``'s values. The score is the *deployed*
-    model's, ``deploy(fit)``: with more training
-    rows than the exact-row limit, the sparse GP on every row that the fit
-    becomes (:class:`wheelgp.evaluate.evaluate.Deployment`); a short length
-    scale that helps 600 rows can hurt that model. ``deploy`` None: the fit.
+    model's, ``deploy(fit)``: with more training rows than the exact-row
+    limit, the sparse GP on every row that the fit becomes
+    (:class:`wheelgp.evaluate.evaluate.Deployment`); a short length scale that
+    helps 600 rows can hurt that model. ``deploy`` None: the fit itself.
     This function has no test-set argument by design.
 
     Parameters
