@@ -136,26 +136,16 @@ def fit_models(
     if settings["tuning"]["search_path"]:
         d = X_train.shape[1]
         options += [(as_sklearn_kernel(k, d), jitter_from(a), None, structure(k)) for k, a in path]
+    rows = (X_train, y_train, X_validation, y_validation)
     start = time.perf_counter()
     index, fit, kernel_trace = choose_kernel(
-        options,
-        X_train,
-        y_train,
-        X_validation,
-        y_validation,
-        settings,
-        random_state,
-        protocol,
-        deploy,
+        options, *rows, settings, random_state, protocol, deploy
     )
     choose_seconds = time.perf_counter() - start
     chosen_kernel, chosen_jitter = options[index][:2]
     final, trace = tune_final(
         chosen_kernel,
-        X_train,
-        y_train,
-        X_validation,
-        y_validation,
+        *rows,
         settings,
         random_state,
         known_fits={protocol: fit},

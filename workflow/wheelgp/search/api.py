@@ -173,16 +173,8 @@ def search(
         )
     else:
         probe = None
-        data = prepare_data(
-            X_train,
-            y_train,
-            X_val,
-            y_val,
-            int(cfg["subsample"]),
-            random_state,
-            transform,
-            groups_val,
-        )
+        arrays = (X_train, y_train, X_val, y_val)
+        data = prepare_data(*arrays, int(cfg["subsample"]), random_state, transform, groups_val)
     with CandidateRunner(method, data, cfg, random_state, log, spec.criterion) as runner:
         chosen, kernel, extra = spec.run(data, cfg, runner, random_state)
         fell_back = chosen is None
@@ -278,16 +270,10 @@ def choose_transform(
     """
     log = log or (lambda line: None)
     probe, prepared = {}, {}
+    arrays = (X_train, y_train, X_val, y_val)
     for transform in INPUT_TRANSFORMS:
         data = prepared[transform] = prepare_data(
-            X_train,
-            y_train,
-            X_val,
-            y_val,
-            int(cfg["subsample"]),
-            random_state,
-            transform,
-            groups_val,
+            *arrays, int(cfg["subsample"]), random_state, transform, groups_val
         )
         res = fit_candidate(
             TRANSFORM_PROBE,
