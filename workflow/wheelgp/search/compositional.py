@@ -47,7 +47,8 @@ lower per-row log predictive density, or a loss on the validation rows larger th
 its BIC gain; :func:`worse_on_validation`): it is neither chosen nor kept in the
 beam. At depth 1 the veto only chooses the first incumbent (the best atom the
 validation champion does not reject); the beam is the criterion's best atoms,
-the incumbent among them.
+the incumbent among them. With a label per validation row (``groups_val``: its
+simulation run) both tests of the veto count runs, not rows (:func:`paired_evidence`).
 
 The incumbents of the depths (``info["path_candidates"]``, simplest first) are
 the search's *path*: ``kernel.json`` records them, and the evaluation's final
