@@ -364,8 +364,8 @@ def fit_method_models(
     models = on_all_rows(exact, deploy)
     if isinstance(kernel_expr, Mapping):
         kernels = [kernel_expr, *(k for k, _ in path)]
-        final_kernel = {k: v for k, v in kernels[exact["final"].info["kernel_index"]].items()}
-        final_kernel.pop("path", None)
+        chosen = kernels[exact["final"].info["kernel_index"]]
+        final_kernel = {k: v for k, v in chosen.items() if k != "path"}
     else:
         final_kernel = kernel_expr.to_json() if hasattr(kernel_expr, "to_json") else None
     record = {
