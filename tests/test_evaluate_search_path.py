@@ -6,7 +6,7 @@ import pytest
 from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, one_blas_thread, splits  # noqa: F401
 
 from wheelgp.evaluate import evaluate_method, final_model_spec, resolve_settings
-from wheelgp.evaluate.evaluate import Deployment, search_path
+from wheelgp.evaluate.evaluate import Deployment, search_path, simplest_not_beaten
 from wheelgp.evaluate.models import design_matrix, evaluation_protocol, fit_gp
 from wheelgp.kernels import parse_kernel
 
@@ -94,3 +94,68 @@ def test_a_deployment_refits_each_fit_once_and_is_the_fit_itself_below_the_limit
     below = Deployment(X, y, resolve_settings({"sparse": {"exact_row_limit": None}}))
     assert below(fit) is fit
     assert np.isfinite(sparse.pipeline[-1].log_marginal_likelihood_value_)
+
+
+def test_prefer_simpler_must_be_a_boolean():
+    with pytest.raises(ValueError, match="tuning.prefer_simpler"):
+        resolve_settings({"tuning": {"prefer_simpler": 1}})
+
+
+def _predictions(errors, std=1.0):
+    """``(mean, std)`` whose errors against y = 0 are ``errors``."""
+    return (np.asarray(errors, float), np.full(len(errors), std))
+
+
+def test_the_simplest_option_wins_unless_the_lowest_beats_it_by_run():
+    rng = np.random.default_rng(0)
+    runs = np.repeat(np.arange(20), 30)
+    y = np.zeros(len(runs))
+    noise = rng.normal(size=len(y))
+    # option 0: 9 hyperparameters; option 1: 4, as good up to the noise of the rows
+    close = [_predictions(noise + 0.3 * rng.normal(size=len(y))), _predictions(noise)]
+    index, beaten = simplest_not_beaten(0, close, [9, 4], y, runs, "rmse")
+    assert (index, beaten) == (1, [False, False])
+    # option 0 halves the error on every run: it beats option 1, which is not chosen
+    far = [_predictions(0.5 * noise), _predictions(noise)]
+    index, beaten = simplest_not_beaten(0, far, [9, 4], y, runs, "rmse")
+    assert (index, beaten) == (0, [False, True])
+    # a failed option is never chosen, however small
+    index, _ = simplest_not_beaten(0, [far[0], None], [9, 4], y, runs, "rmse")
+    assert index == 0
+
+
+def test_correlated_rows_of_one_run_count_as_one_run():
+    rng = np.random.default_rng(1)
+    runs = np.repeat(np.arange(8), 200)
+    y = np.zeros(len(runs))
+    # the simple option is better on some runs and worse on others, by run-level factors
+    # that every row of a run shares: worse on average, but by runs not beaten
+    scale = np.array([0.7, 1.3, 0.8, 1.35, 0.75, 1.3, 0.85, 1.25])[runs]
+    errors = rng.normal(size=len(y))
+    best, simple = _predictions(errors), _predictions(scale * errors)
+    _, by_row = simplest_not_beaten(0, [best, simple], [9, 4], y, None, "nlpd")
+    _, by_run = simplest_not_beaten(0, [best, simple], [9, 4], y, runs, "nlpd")
+    assert by_row == [False, True] and by_run == [False, False]
+    # one validation run: no interval, so nothing is beaten and the simplest wins
+    one_run = np.zeros(len(y), int)
+    assert simplest_not_beaten(0, [best, simple], [9, 4], y, one_run, "nlpd") == (1, [False, False])
+
+
+def test_the_final_model_drops_a_term_the_validation_runs_do_not_support():
+    doubled = "Constant * RBF(ard) + Constant * RBF(ard) + White"
+    record = {**parse_kernel(doubled).to_json(), "alpha": 1e-10, "input_transform": "standard"}
+    record["path"] = [{**parse_kernel(GOOD).to_json(), "alpha": 1e-10}, dict(record)]
+    train, validation, test = splits()
+    _, _, fitted = evaluate_method(record, train, validation, test, FEATURES, TARGET, FAST_SETTINGS)
+    assert fitted["final_kernel"]["expression"] == str(parse_kernel(GOOD))
+    trace = pd.DataFrame(fitted["tuning"])
+    kernels = trace.drop_duplicates("kernel").set_index("kernel")
+    assert kernels.loc[str(parse_kernel(doubled)), "hyperparameters"] == 9
+    assert kernels.loc[str(parse_kernel(GOOD)), "hyperparameters"] == 5
+    assert not kernels["beaten_by_lowest"].any()
+    lowest = {**FAST_SETTINGS, "tuning": {**FAST_SETTINGS["tuning"], "prefer_simpler": False}}
+    _, _, plain = evaluate_method(record, train, validation, test, FEATURES, TARGET, lowest)
+    rows = pd.DataFrame(plain["tuning"]).drop_duplicates("kernel")
+    chosen = rows.loc[rows["validation_rmse"].idxmin(), "kernel"]
+    assert plain["final_kernel"]["expression"] == chosen
+    assert "beaten_by_lowest" not in rows

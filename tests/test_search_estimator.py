@@ -63,6 +63,10 @@ def test_groups_hold_out_whole_runs_and_reach_the_search():
     assert explicit.search_info_["n_val_groups"] == 3
     with pytest.raises(ValueError, match="groups has 79 labels for 80 rows"):
         KernelSearchRegressor("forward_bic", SETTINGS).fit(X, y, groups=runs[1:])
+    with pytest.raises(ValueError, match="no X_val was given"):
+        KernelSearchRegressor("forward_bic", SETTINGS).fit(X, y, groups_val=runs)
+    with pytest.raises(ValueError, match="groups_val has 19 labels for 20 rows"):
+        explicit.fit(X[:60], y[:60], X[60:], y[60:], groups_val=runs[61:])
 
 
 def test_same_random_state_gives_the_same_predictions():

@@ -374,6 +374,22 @@ def test_compositional_records_its_path_of_incumbents_for_the_final_model():
     assert "path" not in kernel_record(search("greedy_bic", X[:40], y[:40], X[40:], y[40:], FAST))
 
 
+def test_on_several_inputs_the_path_starts_with_the_ard_atoms():
+    from wheelgp.search import kernel_record
+
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-2, 2, size=(70, 3))
+    y = np.sin(2 * X[:, 0]) + 0.5 * X[:, 1] + 0.1 * rng.normal(size=70)
+    settings = {"n_jobs": 1, "max_candidates": 30, "max_iter": 30, "beam": 2, "restarts": 0}
+    result = search("compositional", X[:50], y[:50], X[50:], y[50:], settings)
+    path = [entry["expression"] for entry in kernel_record(result)["path"]]
+    atoms = ["Constant × Matern52(ard) + White", "Constant × RBF(ard) + White"]
+    # both ARD atoms, each once (one of them may be the depth-1 incumbent), ahead of
+    # every deeper incumbent; the found kernel last
+    assert sorted(path[:2]) == atoms and len(set(path)) == len(path) > 2
+    assert path[-1] == str(result.kernel)
+
+
 def test_compositional_can_choose_by_validation_nlpd():
     rng = np.random.default_rng(1)
     X = rng.uniform(-2, 2, size=(50, 1))

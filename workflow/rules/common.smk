@@ -15,6 +15,10 @@ from wheelgp.features.derived import alternative_columns
 from wheelgp.ingest import discover_runs
 from wheelgp.simulate import run_file_name
 from wheelgp.split import SPLITS, repeat_seed
+from wheelgp.threads import one_thread_per_job
+
+# Jobs inherit this environment: one BLAS/OpenMP thread each (wheelgp/threads.py says why).
+one_thread_per_job()
 
 # Everything the config (and a look at the raw folders) decides fails here, before any job.
 try:

@@ -548,7 +548,7 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     frames = {s: pd.read_parquet(f"{repeat_dir}/split/{s}.parquet") for s in splits}
     kernel = read_json(f"{repeat_dir}/search/{method}/kernel.json")
     t0 = time.perf_counter()
-    models, _, _ = fit_method_models(
+    models, _, record = fit_method_models(
         kernel,
         frames["train"],
         frames["validation"],
@@ -568,7 +568,12 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     peer = fit_se_ard_peer(
         X["train"], y["train"], X["validation"][val], y["validation"][val], rows, settings, seed
     )["se_ard"]
-    about = {"method": method, "kernel": kernel["expression"], "final_seconds": final_seconds}
+    about = {
+        "method": method,
+        "kernel": kernel["expression"],
+        "final_kernel": (record["final_kernel"] or {}).get("expression"),
+        "final_seconds": final_seconds,
+    }
     fits = {"final": models["final"], "se_ard": peer.estimator}
     return _paired_splits(fits, X, y, frames, about, seed, settings["predict_chunk"])
 

@@ -33,6 +33,8 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 
+from wheelgp.contract import RUN_ID
+from wheelgp.evaluate.intervals import RunBootstrap
 from wheelgp.evaluate.metrics import METRIC_COLUMNS, regression_metrics
 from wheelgp.evaluate.models import (
     FittedGP,
@@ -46,6 +48,7 @@ from wheelgp.evaluate.models import (
     predict_gp,
     subsample_rows,
     tune_final,
+    validation_prediction,
     validation_scores,
 )
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
@@ -86,6 +89,7 @@ def fit_models(
     input_scaling: str = "standard",
     path: Sequence = (),
     deploy=None,
+    groups_validation=None,
 ) -> tuple[dict[str, FittedGP], pd.DataFrame]:
     """Fit the basic, found and final GP models (no test set involved).
 
@@ -113,6 +117,9 @@ def fit_models(
         ``tuning.search_path`` is on.
     deploy : callable ``FittedGP -> FittedGP``, optional
         what a fit is scored as on the validation rows (:class:`Deployment`).
+    groups_validation : array of shape (m,), optional
+        the run of each validation row: the unit :func:`choose_kernel`'s
+        intervals resample (``None``: every row its own).
 
     Returns
     -------
@@ -139,7 +146,7 @@ def fit_models(
     rows = (X_train, y_train, X_validation, y_validation)
     start = time.perf_counter()
     index, fit, kernel_trace = choose_kernel(
-        options, *rows, settings, random_state, protocol, deploy
+        options, *rows, settings, random_state, protocol, deploy, groups_validation
     )
     choose_seconds = time.perf_counter() - start
     chosen_kernel, chosen_jitter = options[index][:2]
@@ -157,6 +164,9 @@ def fit_models(
     # the kernel choice is part of the tuning (the found fit it reused counted once)
     final.info["tuning_seconds"] += choose_seconds + found.fit_seconds - fit.fit_seconds
     trace.insert(0, "kernel", options[index][3])
+    for key in ("hyperparameters", "beaten_by_lowest"):  # the kernel's, on its every option
+        if key in kernel_trace[index]:
+            trace.insert(1, key, kernel_trace[index][key])
     others = [r for i, r in enumerate(kernel_trace) if i != index]
     if others:
         trace = pd.concat([pd.DataFrame(others).assign(chosen=False), trace], ignore_index=True)
@@ -173,24 +183,71 @@ def choose_kernel(
     random_state,
     protocol,
     deploy=None,
+    groups_validation=None,
 ) -> tuple[int, FittedGP, list[dict]]:
-    """The final model's kernel: the lowest validation ``criterion`` among ``options``.
+    """The final model's kernel among ``options``, chosen on the validation rows.
 
     ``options`` are ``(kernel, jitter, fit or None, label)``; each is fitted with
-    ``protocol`` (a given fit is reused) and scored as deployed. The first
-    (the method's found kernel) wins ties, so one option is no choice at all.
-    Returns ``(index, its protocol fit, one trace row per option)``.
+    ``protocol`` (a given fit is reused) and scored as deployed. The lowest
+    validation ``criterion`` wins; with ``tuning.prefer_simpler``, the kernel
+    with the fewest hyperparameters that the lowest does not beat wins instead
+    (:func:`simplest_not_beaten`). The first option (the method's found kernel)
+    wins ties, so one option is no choice at all. Returns ``(index, its
+    protocol fit, one trace row per option)``.
     """
     deploy = deploy or (lambda model: model)
-    fits, rows = [], []
+    fits, rows, predictions = [], [], []
     for kernel, jitter, fit, label in options:
         if fit is None:
             fit = fit_gp(kernel, X_train, y_train, protocol, random_state, jitter)
         fits.append(fit)
-        scores = validation_scores(deploy(fit), X_validation, y_validation, settings)
-        rows.append({"kernel": label, **protocol.to_dict(), **scores})
+        model = deploy(fit)
+        prediction = validation_prediction(model, X_validation, settings)
+        predictions.append(prediction)
+        scores = validation_scores(model, X_validation, y_validation, settings, prediction)
+        rows.append(
+            {"kernel": label, "hyperparameters": int(kernel.n_dims), **protocol.to_dict(), **scores}
+        )
     index = lowest([r[settings["criterion"]] for r in rows])
+    if settings["tuning"]["prefer_simpler"] and len(options) > 1:
+        sizes = [r["hyperparameters"] for r in rows]
+        metric = settings["criterion"].removeprefix("validation_")
+        index, beaten = simplest_not_beaten(
+            index, predictions, sizes, y_validation, groups_validation, metric
+        )
+        for row, flag in zip(rows, beaten, strict=True):
+            row["beaten_by_lowest"] = flag
     return index, fits[index], rows
+
+
+def simplest_not_beaten(
+    best: int, predictions: Sequence, sizes: Sequence[int], y, groups, metric: str
+) -> tuple[int, list[bool]]:
+    """The option with the fewest hyperparameters that option ``best`` does not beat.
+
+    ``best`` beats an option when the by-run 95 % bootstrap interval of the
+    paired difference in ``metric`` (option − best, :class:`RunBootstrap` over
+    ``groups``, the validation rows' runs; every row its own run without them)
+    lies wholly above zero: the claim rule of every comparison in the project.
+    An option the validation rows cannot tell from the best costs the deployed
+    model nothing on them, and fewer hyperparameters fitted on a few hundred
+    rows are less to get wrong on the rest. With fewer than two validation runs
+    the intervals are undefined and nothing is beaten: the simplest option wins.
+    Ties in size go to the lower ``metric``, then to the earlier option. A failed
+    option (prediction None) is never chosen. Returns ``(index, beaten per option)``.
+    """
+    groups = np.arange(len(y)) if groups is None else np.asarray(groups)
+    boot = RunBootstrap(y, groups)
+    scored = [i for i, p in enumerate(predictions) if p is not None]
+    for i in scored:
+        boot.add(str(i), *predictions[i])
+    beaten = [True] * len(predictions)
+    for i in scored:
+        difference = boot.difference(str(i), str(best)).set_index("metric")
+        beaten[i] = bool(i != best and difference.loc[metric, "low"] > 0)
+    level = [i for i in scored if not beaten[i]] or [best]
+    points = {i: boot.points[str(i)][metric] for i in scored}
+    return min(level, key=lambda i: (sizes[i], points.get(i, np.inf), i)), beaten
 
 
 def structure(kernel) -> str:
@@ -346,6 +403,7 @@ def fit_method_models(
     X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
     val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
     X_val, y_val = X_val[val_rows], y_val[val_rows]
+    groups_val = validation[RUN_ID].to_numpy()[val_rows] if RUN_ID in validation else None
     deploy = Deployment(X_all, y_all, settings, random_state)
     path = search_path(kernel_expr) if isinstance(kernel_expr, Mapping) else ()
     exact, trace = fit_models(
@@ -360,6 +418,7 @@ def fit_method_models(
         input_scaling,
         path,
         deploy,
+        groups_val,
     )
     models = on_all_rows(exact, deploy)
     if isinstance(kernel_expr, Mapping):

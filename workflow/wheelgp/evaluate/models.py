@@ -67,6 +67,8 @@ __all__ = [
     "subsample_rows",
     "tune_final",
     "tuning_candidates",
+    "validation_prediction",
+    "validation_scores",
     "with_length_scale_floor",
     "with_noise_floor",
 ]
@@ -151,17 +153,27 @@ def tuning_candidates(tuning: Mapping, protocol: FitConfig = PROTOCOL) -> list[F
     return unique
 
 
-def validation_scores(model: FittedGP, X_validation, y_validation, settings: Mapping) -> dict:
+def validation_scores(
+    model: FittedGP, X_validation, y_validation, settings: Mapping, prediction=None
+) -> dict:
     """``status``, ``scored_kind``, ``validation_rmse`` and ``validation_nlpd`` of a fit
-    (NaN scores for a failed one)."""
+    (NaN scores for a failed one). ``prediction``: its ``(mean, std)`` of the
+    validation rows, if already computed (:func:`validation_prediction`)."""
     row = {"status": model.status, "scored_kind": model.kind}
-    if model.ok:
-        mean, std = predict_gp(model, X_validation, settings["predict_chunk"])
+    if prediction is None:
+        prediction = validation_prediction(model, X_validation, settings)
+    if prediction is not None:
+        mean, std = prediction
         row["validation_rmse"] = rmse(y_validation, mean)
         row["validation_nlpd"] = nlpd(y_validation, mean, std)
     else:
         row["validation_rmse"] = row["validation_nlpd"] = float("nan")
     return row
+
+
+def validation_prediction(model: FittedGP, X_validation, settings: Mapping):
+    """A fit's ``(mean, std)`` of the validation rows; None for a failed fit."""
+    return predict_gp(model, X_validation, settings["predict_chunk"]) if model.ok else None
 
 
 def same_units(a: FitConfig, b: FitConfig) -> bool:

@@ -67,7 +67,13 @@ from collections.abc import Mapping
 #:       record none), each fitted with the found model's protocol. The search
 #:       chose on a few hundred rows; the deployed model has every row, and a
 #:       structure that helped the few (a second, short-scale term) can lose
-#:       there. ``false``: the method's kernel only.
+#:       there. ``false``: the method's kernel only;
+#:     * ``prefer_simpler``: ``true``: of those kernels, the one with the
+#:       fewest hyperparameters whose validation ``criterion`` the lowest
+#:       does not beat (the by-run 95 % interval of their difference includes
+#:       zero), the rule every comparison in the project claims by; the
+#:       lowest needs the validation runs' support to add structure.
+#:       ``false``: the lowest criterion.
 #:
 #:     Every candidate is scored as it is deployed: with more training rows
 #:     than ``sparse.exact_row_limit``, as the sparse GP on every row that its
@@ -125,6 +131,7 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
         "input_scaling": ["standard", "rank_gauss"],
         "normalize_y": [True],
         "search_path": True,
+        "prefer_simpler": True,
     },
     "learning_curve": {
         "sizes": [20, 50, 100, 200, 400],
@@ -259,6 +266,7 @@ def resolve_settings(settings: Mapping | None = None) -> dict:
     for value in _nonempty_list(tuning["normalize_y"], "tuning.normalize_y"):
         _boolean(value, "tuning.normalize_y")
     _boolean(tuning["search_path"], "tuning.search_path")
+    _boolean(tuning["prefer_simpler"], "tuning.prefer_simpler")
 
     curve = s["learning_curve"]
     for value in _nonempty_list(curve["sizes"], "learning_curve.sizes"):

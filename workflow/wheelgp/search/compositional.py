@@ -50,11 +50,13 @@ validation champion does not reject); the beam is the criterion's best atoms,
 the incumbent among them. With a label per validation row (``groups_val``: its
 simulation run) both tests of the veto count runs, not rows (:func:`paired_evidence`).
 
-The incumbents of the depths (``info["path_candidates"]``, simplest first) are
-the search's *path*: ``kernel.json`` records them, and the evaluation's final
-model may choose among them on the validation split with every training row
-(evaluation setting ``tuning.search_path``): the search chooses on a few
-hundred rows, where a second term can help that does not help the deployed model.
+The best fit of each ARD atom and the incumbents of the depths
+(``info["path_candidates"]``, simplest first) are the search's *path*:
+``kernel.json`` records them, and the evaluation's final model may choose among
+them on the validation split with every training row (evaluation settings
+``tuning.search_path`` and ``tuning.prefer_simpler``): the search chooses on a
+few hundred rows, where a second term can help that does not help the deployed
+model, and the plain SE-ARD kernel a user would write stays one of the options.
 
 Differences from CKS: a beam instead of one path, data-driven starts, atoms on
 all inputs (ARD and Linear), RQ kept (ABCD drops it), and ``B → B'`` keeps the
@@ -391,7 +393,12 @@ def run(data, settings, runner, random_state):
     if all(r.expr.key != best.expr.key for r in beam):
         # the incumbent is always expanded, as from depth 2 on
         beam = [*beam[: width - 1], best]
-    path = [best]
+    # the path starts with the best fit of each ARD atom (SE-ARD, Matern-ARD): the kernel
+    # a user writes by hand is always one of the final model's options
+    path = [
+        r for r in _distinct(candidates) if _is_ard_atom(r.expr) and r.expr.key != best.expr.key
+    ]
+    path.append(best)
     runner.log(f"[compositional] depth 1 best: {best.row['expression']}")
     for depth in range(2, int(settings["max_depth"]) + 1):
         level = fit_level(beam, depth)
@@ -424,8 +431,8 @@ def run(data, settings, runner, random_state):
             break
         beam = _distinct(kept)[:width]
     info["n_expansions_fitted"] = state["spent"]
-    # the incumbent of each depth, simplest first: the final model may choose the depth
-    # with every training row (evaluation setting tuning.search_path)
+    # the ARD atoms and the incumbent of each depth, simplest first: the final model may
+    # choose among them with every training row (evaluation setting tuning.search_path)
     info["path_candidates"] = [int(r.row["candidate"]) for r in path]
     return best.row["candidate"], best.expr, info
 
@@ -508,6 +515,11 @@ def validation_champion(results):
     if not scored:
         return None
     return max(scored, key=lambda r: (float(np.mean(r.extra["val_lpd"])), -r.row["candidate"]))
+
+
+def _is_ard_atom(expr) -> bool:
+    """A depth-1 candidate whose atom is an ARD kernel (one length scale per input)."""
+    return any(getattr(b, "ard", False) for b in expr.bases())
 
 
 def _distinct(results):

@@ -89,6 +89,11 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             if len(groups) != len(X):
                 raise ValueError(f"groups has {len(groups)} labels for {len(X)} rows")
         if X_val is None:
+            if groups_val is not None:
+                raise ValueError(
+                    "groups_val labels the rows of X_val, and no X_val was given; "
+                    "without X_val, pass groups (the labels of X's rows)"
+                )
             val = self._held_out(len(X), groups)
             train = np.setdiff1d(np.arange(len(X)), val)
             X_tr, y_tr, X_val, y_val = X[train], y[train], X[val], y[val]
@@ -97,6 +102,10 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         else:
             X_val = validate_data(self, X_val, reset=False)
             y_val = np.asarray(y_val, dtype=float).ravel()
+            if groups_val is not None and len(np.ravel(groups_val)) != len(X_val):
+                raise ValueError(
+                    f"groups_val has {len(np.ravel(groups_val))} labels for {len(X_val)} rows"
+                )
             X_tr, y_tr = X, y
             X_all, y_all = np.vstack([X, X_val]), np.concatenate([y, y_val])
         result = search(
