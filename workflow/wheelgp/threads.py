@@ -4,10 +4,12 @@ OpenBLAS (numpy's linear algebra) and OpenMP (scikit-learn's gradient-boosted
 trees) start one thread per core in every process unless told otherwise.
 Snakemake tells them only for ``shell:`` rules; a ``script:`` job inherits the
 workflow's environment. Under ``snakemake -j2`` on two cores that is two jobs
-of two threads each, and spinning threads that wait for a core are costly: on
-the 2-core machines this project is measured on, a 200-iteration tree fit of
-700 rows took 1.2 s on one thread and 11.7 s on two while two other processes
-held the cores (measured in ``docs/architecture.md``, section 5).
+of two threads each, and threads that spin while waiting for a core are
+costly. On the 2-core machines this project is measured on, two processes side
+by side took 4.6 s per 200-iteration tree fit of 700 rows with two OpenMP
+threads each and 0.31 s with one, and 225 ms against 80 ms per Matern-5/2
+likelihood-and-gradient step of a 600-row GP with two BLAS threads each and
+with one (``docs/architecture.md``, section 5).
 
 The pipeline's own parallelism is processes: the simulator's workers and a
 search's ``n_jobs`` candidate workers (which limit their BLAS to one thread

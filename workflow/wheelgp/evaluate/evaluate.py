@@ -9,8 +9,9 @@ The thesis's three models (section 3.7), fitted by one protocol
 * ``final``: the method's kernel with its fit options chosen on the
   validation split (:func:`~wheelgp.evaluate.models.tune_final`). A search
   that records its path (``kernel.json``'s ``path``: the compositional
-  search's incumbent at each depth) lets the final model also choose the
-  depth on the validation split (:func:`choose_kernel`).
+  search's ARD atoms and its incumbent at each depth) lets the final model
+  also choose the kernel on the validation split: the simplest one the
+  lowest does not beat (:func:`choose_kernel`).
 
 Every validation score is the deployed model's (:class:`Deployment`): with
 more training rows than ``sparse.exact_row_limit``, the sparse GP on every
@@ -456,7 +457,8 @@ def evaluate_method(
     kernel_expr : KernelExpr, its JSON dict, or an sklearn kernel
         the method's chosen kernel (hyperparameters on standardised inputs);
         a ``kernel.json`` dict with a ``path`` also offers the final model the
-        search's earlier incumbents (:func:`fit_models`).
+        search's other kernels, its ARD atoms and earlier incumbents
+        (:func:`fit_models`).
     train, validation, test : DataFrame
         the splits, each with ``feature_columns`` and ``target`` (other
         columns such as ``run_id``/``step`` are ignored).

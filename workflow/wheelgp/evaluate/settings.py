@@ -62,9 +62,10 @@ from collections.abc import Mapping
 #:     * ``normalize_y``: standardise the target before fitting;
 #:     * ``search_path``: ``true``: before the options, the final model's *kernel*
 #:       is chosen on the validation split among the method's kernel and the
-#:       earlier incumbents its search records (``kernel.json``'s ``path``: the
-#:       compositional search's best kernel at each depth; the thesis methods
-#:       record none), each fitted with the found model's protocol. The search
+#:       others its search records (``kernel.json``'s ``path``: the
+#:       compositional search's SE-ARD and Matern-ARD atoms and its best
+#:       kernel at each depth; the thesis methods record none), each fitted
+#:       with the found model's protocol. The search
 #:       chose on a few hundred rows; the deployed model has every row, and a
 #:       structure that helped the few (a second, short-scale term) can lose
 #:       there. ``false``: the method's kernel only;

@@ -226,8 +226,8 @@ def kernel_record(result: SearchResult) -> dict:
     """What ``kernel.json`` holds: the chosen kernel's JSON, the diagonal jitter it
     needed (``alpha``), the input transform its hyperparameters refer to and, for a
     method that records one (compositional: ``info["path_candidates"]``), its
-    ``path``: the fitted incumbent of each depth, simplest first, each with its own
-    ``alpha``. Evaluation starts from these."""
+    ``path``: its fitted ARD atoms and the incumbent of each depth, simplest first,
+    each with its own ``alpha``. Evaluation starts from these."""
     record = {
         **result.kernel.to_json(),
         "alpha": result.info["chosen_alpha"],
