@@ -44,3 +44,6 @@ multifidelity:               # one tiny curve: checks the stage's wiring
   train_subsample: 100
   nargp_samples: 4
   n_bootstrap: 200
+
+features:                    # two shear-memory alternatives instead of six: the choice still runs
+  derived: {relaxation_length: [0.05], mobilised_slip: false}
