@@ -115,7 +115,7 @@ def study(tmp_path_factory):
                 input={
                     "metrics": str(root / f"{method}_metrics.parquet"),
                     "timings": str(root / f"{method}_timings.parquet"),
-                    "predictions": str(root / f"{method}_predictions.parquet"),
+                    "fitted": str(root / f"{method}_fitted.json"),
                 },
                 output={
                     **tables(f"{method}_table"),

@@ -43,6 +43,11 @@ def test_the_final_model_takes_the_path_kernel_the_validation_rows_prefer():
     by_model = results.set_index("model")
     assert fitted["final_kernel"]["expression"] == str(parse_kernel(GOOD))
     assert "path" not in fitted["final_kernel"]
+    assert fitted["structures"] == {
+        "basic": "Constant × RBF + White",
+        "found": str(parse_kernel(POOR)),
+        "final": str(parse_kernel(GOOD)),
+    }
     assert "RBF" in fitted["models"]["final"]["kernel"]
     assert by_model.loc["final", "rmse"] < 0.5 * by_model.loc["found", "rmse"]
     trace = pd.DataFrame(fitted["tuning"])

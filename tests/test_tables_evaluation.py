@@ -73,6 +73,10 @@ def test_method_table_has_the_thesis_rows_and_columns():
     assert list(table.columns) == ["Model", "RMSE", "MAE"]
     assert list(table["Model"]) == ["Basic model", "Found model", "Final model"]
     assert list(table["RMSE"]) == [2.0, 1.0, 1.0]
+    structures = {"basic": "Constant × RBF + White", "found": "A", "final": "B"}
+    named = method_table(results, structures)
+    assert list(named.columns) == ["Model", "Kernel", "RMSE", "MAE"]
+    assert list(named["Kernel"]) == ["Constant × RBF + White", "A", "B"]
     times = method_timings(timings)
     assert list(times.columns) == ["Model", "Training time [s]"]
     assert list(times["Training time [s]"]) == [1.0, 2.0, 30.0]

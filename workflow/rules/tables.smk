@@ -6,6 +6,7 @@ rule table_method:
     input:
         metrics=repeat_path("evaluate/{method}/metrics.parquet"),
         timings=repeat_path("evaluate/{method}/timings.parquet"),
+        fitted=repeat_path("evaluate/{method}/fitted.json"),
     output:
         parquet=repeat_table("{dataset}/models_{method}.parquet"),
         csv=repeat_table("{dataset}/models_{method}.csv"),

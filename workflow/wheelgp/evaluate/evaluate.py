@@ -54,6 +54,7 @@ from wheelgp.evaluate.models import (
 )
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import jitter_from
+from wheelgp.kernels.expr import KernelExpr
 
 #: The three GP models of every method, in table order.
 GP_MODELS = ("basic", "found", "final")
@@ -394,9 +395,10 @@ def fit_method_models(
 
     ``settings`` resolved. Returns ``(models, tuning trace, record)``: the models
     as :func:`on_all_rows` gives them, and ``record`` the ``train_rows``,
-    ``train_subsample`` and ``validation_rows`` they used and ``final_kernel``,
-    the structure the final model fitted (``kernel_expr`` or an entry of its
-    ``path``; None for a kernel given as an sklearn object).
+    ``train_subsample`` and ``validation_rows`` they used, ``final_kernel``,
+    the kernel the final model fitted (``kernel_expr`` or an entry of its
+    ``path``; None for a kernel given as an sklearn object), and ``structures``,
+    the structure of each of basic, found and final (:func:`structure`).
     """
     X_all, y_all = design_matrix(train, feature_columns, target, "train")
     rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
@@ -428,11 +430,17 @@ def fit_method_models(
         final_kernel = {k: v for k, v in chosen.items() if k != "path"}
     else:
         final_kernel = kernel_expr.to_json() if hasattr(kernel_expr, "to_json") else None
+    basic = KernelExpr.from_sklearn(basic_kernel(X_all.shape[1], ard=settings["basic_ard"]))
     record = {
         "train_rows": int(len(y_all)),
         "train_subsample": int(len(y_train)),
         "validation_rows": int(len(y_val)),
         "final_kernel": final_kernel,
+        "structures": {
+            "basic": str(basic),
+            "found": structure(kernel_expr),
+            "final": structure(final_kernel if final_kernel is not None else kernel_expr),
+        },
     }
     return models, trace, record
 

@@ -49,27 +49,31 @@ def _by_model(frame: pd.DataFrame, what: str) -> pd.DataFrame:
     return frame.set_index("model").loc[list(MODEL_LABELS)].reset_index()
 
 
-def method_table(results: pd.DataFrame) -> pd.DataFrame:
+def method_table(results: pd.DataFrame, structures: Mapping | None = None) -> pd.DataFrame:
     """One method on one dataset as the thesis prints it (Tables 3.3-3.8), times aside.
 
     Parameters
     ----------
     results : DataFrame from ``evaluate_method`` (``model, rmse, mae, ...``).
+    structures : mapping, optional
+        each model's kernel structure (``fitted.json``'s ``structures``): adds a
+        ``Kernel`` column. The final model's kernel can differ from the found
+        one: it may take another entry of the search's path.
 
     Returns
     -------
     DataFrame with rows Basic/Found/Final model and columns ``Model, RMSE,
-    MAE``: reruns give equal contents. The thesis's training-time column is
-    :func:`method_timings`, a table of its own.
+    MAE`` (``Model, Kernel, RMSE, MAE`` with ``structures``): reruns give equal
+    contents. The thesis's training-time column is :func:`method_timings`, a
+    table of its own.
     """
     frame = _by_model(results[["model", "rmse", "mae"]], "results")
-    return pd.DataFrame(
-        {
-            "Model": frame["model"].map(MODEL_LABELS),
-            "RMSE": frame["rmse"].to_numpy(dtype=float),
-            "MAE": frame["mae"].to_numpy(dtype=float),
-        }
-    )
+    columns = {"Model": frame["model"].map(MODEL_LABELS)}
+    if structures is not None:
+        columns["Kernel"] = frame["model"].map(lambda m: structures.get(m, ""))
+    columns["RMSE"] = frame["rmse"].to_numpy(dtype=float)
+    columns["MAE"] = frame["mae"].to_numpy(dtype=float)
+    return pd.DataFrame(columns)
 
 
 def method_timings(timings: pd.DataFrame) -> pd.DataFrame:
