@@ -258,6 +258,10 @@ def test_table_scripts_write_all_three_formats(study):
     assert list(kernels_table["Method"]) == ["greedy_bic", "halving"]
     assert list(kernels_table["Fallback"]) == ["", "every candidate failed; ..."]
     assert "Training time" not in pd.read_csv(study / "halving_table.csv").columns
+    method = pd.read_csv(study / "greedy_bic_table.csv").set_index("Model")
+    kernel = json.loads((study / "greedy_bic.json").read_text())["expression"]
+    assert method.loc["Found model", "Kernel"] == method.loc["Final model", "Kernel"] == kernel
+    assert method.loc["Basic model", "Kernel"] == "Constant × RBF + White"
     assert list(pd.read_csv(study / "halving_times.csv").columns) == ["Model", "Training time [s]"]
     overall = pd.read_parquet(study / "overall.parquet")
     assert list(overall["entry"]) == [
