@@ -102,10 +102,12 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         else:
             X_val = validate_data(self, X_val, reset=False)
             y_val = np.asarray(y_val, dtype=float).ravel()
-            if groups_val is not None and len(np.ravel(groups_val)) != len(X_val):
-                raise ValueError(
-                    f"groups_val has {len(np.ravel(groups_val))} labels for {len(X_val)} rows"
-                )
+            if groups_val is not None:
+                groups_val = np.asarray(groups_val).ravel()
+                if len(groups_val) != len(X_val):
+                    raise ValueError(
+                        f"groups_val has {len(groups_val)} labels for {len(X_val)} rows"
+                    )
             X_tr, y_tr = X, y
             X_all, y_all = np.vstack([X, X_val]), np.concatenate([y, y_val])
         result = search(
