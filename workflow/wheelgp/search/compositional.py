@@ -384,7 +384,8 @@ def run(data, settings, runner, random_state):
     # depth 1 seeds the beam by the criterion alone (a one-input atom that explains
     # part of the signal is a building block even where an ARD atom predicts the
     # validation rows better); the veto only keeps it from being the incumbent
-    beam = _distinct(candidates)[:width]
+    distinct = _distinct(candidates)
+    beam = distinct[:width]
     if not beam:
         return None, None, {**info, "fallback": "every depth-1 candidate failed"}
     kept = [r for r in candidates if not worse_on_validation(r, champion, guard, groups)]
@@ -395,9 +396,7 @@ def run(data, settings, runner, random_state):
         beam = [*beam[: width - 1], best]
     # the path starts with the best fit of each ARD atom (SE-ARD, Matern-ARD): the kernel
     # a user writes by hand is always one of the final model's options
-    path = [
-        r for r in _distinct(candidates) if _is_ard_atom(r.expr) and r.expr.key != best.expr.key
-    ]
+    path = [r for r in distinct if _is_ard_atom(r.expr) and r.expr.key != best.expr.key]
     path.append(best)
     runner.log(f"[compositional] depth 1 best: {best.row['expression']}")
     for depth in range(2, int(settings["max_depth"]) + 1):
@@ -519,7 +518,7 @@ def validation_champion(results):
 
 def _is_ard_atom(expr) -> bool:
     """A depth-1 candidate whose atom is an ARD kernel (one length scale per input)."""
-    return any(getattr(b, "ard", False) for b in expr.bases())
+    return any(b.ard for b in expr.bases())
 
 
 def _distinct(results):
