@@ -88,6 +88,27 @@ def test_rq_with_alpha_at_its_bound_is_an_se():
     assert not same_family(rq_small, Base("RBF", 0), 1)
 
 
+def test_a_periodic_with_its_period_at_the_bound_is_an_se():
+    """SE-ARD draw 7 of the recovery benchmark: ``Periodic(d1)`` with p = 100 (the bound)
+    and ℓ = 0.0861 is, over standardised data, an SE with length scale p·ℓ / 2π = 1.37."""
+    ell, p = 0.0861, 100.0
+    per = Base("Periodic", 1, {"length_scale": ell, "periodicity": p})
+    se = Base("RBF", 1, {"length_scale": p * ell / (2 * np.pi)})
+    X = np.random.default_rng(0).uniform(-1.75, 1.75, size=(40, 2))
+    assert np.abs(_gram(per, X) - _gram(se, X)).max() < 0.005
+    found = parse_kernel("Constant*RBF(d0)") * per + Base("White")
+    truth, d = BENCHMARK_CASES["se_ard_two_irrelevant_4d"]
+    assert recovered(found, truth, d)
+    # a period inside its range is a cycle, not an SE
+    cycle = Base("Periodic", 1, {"length_scale": 1.0, "periodicity": 0.65})
+    assert not same_family(cycle, Base("RBF", 1), 2)
+    # at the bound and long enough to be flat over the data: no input at all
+    flat = Base("Periodic", 1, {"length_scale": 2.0, "periodicity": p})
+    assert family_key(parse_kernel("Constant*RBF(d0)") * flat, 2) == family_key(
+        parse_kernel("Constant*RBF(d0)"), 2
+    )
+
+
 def test_benchmark_truth_with_two_irrelevant_inputs_is_an_se_on_the_other_two():
     truth, d = BENCHMARK_CASES["se_ard_two_irrelevant_4d"]
     assert recovered(parse_kernel("Constant*RBF(d1)*RBF(d0) + White"), truth, d)

@@ -609,3 +609,47 @@ def test_compositional_veto_keeps_a_cycle_the_validation_rows_lack_out_of_the_ch
     assert guarded.info["n_vetoed"] > 0
     with pytest.raises(ValueError, match="val_guard"):
         search("compositional", *args, {**settings, "val_guard": -1})
+
+
+def test_a_periodic_finer_than_the_input_spacing_is_unresolved():
+    from wheelgp.search.compositional import unresolved_periodic
+
+    spacings = [0.03, 0.5]
+    # the comb of the recovery benchmark's SE(d0) x Linear(d1) draw 8: period 0.131,
+    # length scale 0.078, on an input whose median spacing is 0.03
+    comb = Base("Periodic", 0, {"length_scale": 0.078, "periodicity": 0.131})
+    assert "Periodic(d0)" in unresolved_periodic(comb * Base("RBF", 1), spacings)
+    # a smooth cycle on the same input: local length scale 0.8 * 1 / 2pi = 0.13
+    smooth = Base("Periodic", 0, {"length_scale": 1.0, "periodicity": 0.8})
+    assert unresolved_periodic(smooth + Base("RBF", 1, {"length_scale": 0.01}), spacings) is None
+    # the limit is spacing / pi: the same comb on the coarser input 1 is unresolved too,
+    # a cycle just above that input's limit (0.5 / pi = 0.159) is not
+    assert unresolved_periodic(
+        Base("Periodic", 1, {"length_scale": 1.0, "periodicity": 0.8}), spacings
+    )
+    above = Base("Periodic", 1, {"length_scale": 1.0, "periodicity": 1.01})
+    assert unresolved_periodic(above, spacings) is None
+    # unfitted kernels have no values to judge
+    assert unresolved_periodic(Base("Periodic", 0), spacings) is None
+
+
+def test_compositional_never_chooses_an_unresolved_periodic():
+    """On the benchmark draw where BIC chose a comb-like Periodic(d1), the comb fits are
+    marked ``unresolved`` in the trace and the search recovers SE(d0) x Linear(d1)."""
+    from wheelgp.search.compositional import unresolved_periodic
+    from wheelgp.search.starts import sample_spacing
+    from wheelgp.search.synthetic import recovered, sample_benchmark_case
+
+    d = sample_benchmark_case("se_d0_x_linear_d1_2d", 160, 8)
+    args = (d["X_train"], d["y_train"], d["X_val"], d["y_val"])
+    result = search("compositional", *args, {"n_jobs": 1}, 8)
+    trace = result.trace
+    flagged = trace[trace["status"] == "unresolved"]
+    assert len(flagged) > 0 and flagged["message"].str.contains("median spacing").all()
+    assert not flagged["chosen"].any()
+    assert recovered(result.kernel, d["truth"], 2), str(result.kernel)
+    X = standardise_inputs(d["X_train"], result.info)
+    spacings = [sample_spacing(X[:, j]) for j in range(2)]
+    for candidate in result.info["path_candidates"]:
+        kernel = KernelExpr.from_json(json.loads(trace.loc[candidate, "kernel_json"]))
+        assert unresolved_periodic(kernel, spacings) is None

@@ -74,7 +74,12 @@ from wheelgp.kernels import Base, KernelExpr, Product, Sum, base_kernel_name
 from wheelgp.search.candidates import candidate_seed, new_parameter_mask
 from wheelgp.search.selection import criterion_value
 from wheelgp.search.settings import COMMON_SETTINGS
-from wheelgp.search.starts import data_driven_theta, random_starts, with_data_driven_values
+from wheelgp.search.starts import (
+    data_driven_theta,
+    random_starts,
+    sample_spacing,
+    with_data_driven_values,
+)
 from wheelgp.search.terms import is_white, valid_base, white_of, with_white
 
 CRITERIA = ("bic", "aic", "val_nlpd")
@@ -106,6 +111,9 @@ DEFAULTS = {
     # (not only the new ones); without it, from the inherited values alone
     "data_fresh_start": True,
     "fresh_start": False,  # (the runner's) one more start from sklearn's defaults
+    # reject a fit whose Periodic varies faster than the design resolves in its input
+    # (a comb: correlates rows a whole number of periods apart; unresolved_periodic)
+    "periodic_resolution": True,
 }
 
 #: nats by which the validation rows must take back more than a candidate's BIC gain
@@ -274,6 +282,9 @@ def run(data, settings, runner, random_state):
     if guard is not None and float(guard) < 0:
         raise ValueError("search method 'compositional': setting 'val_guard' must be >= 0 or null")
     grammar = (bases, dims, ard_bases, data.n_features, all_input_bases)
+    spacings = None
+    if settings["periodic_resolution"]:
+        spacings = [sample_spacing(data.X[:, j]) for j in range(data.n_features)]
     budget, width = int(settings["max_candidates"]), int(settings["beam"])
     seconds = settings["max_seconds"]
     deadline = None if seconds is None else time.monotonic() + float(seconds)
@@ -342,6 +353,17 @@ def run(data, settings, runner, random_state):
         )
         for res, mask in zip(results, masks, strict=True):
             new_masks[res.row["candidate"]] = mask
+        return screen_resolution(results)
+
+    def screen_resolution(results):
+        """Mark fits with an unresolved Periodic (status ``unresolved``): never chosen."""
+        if spacings is None:
+            return results
+        for res in results:
+            why = unresolved_periodic(res.expr, spacings) if res.row["status"] == "ok" else None
+            if why:
+                res.row.update(status="unresolved", message=why)
+                runner.log(f"[compositional] #{res.row['candidate']} unresolved: {why}")
         return results
 
     def _first_starts(unfitted, filled, seed):
@@ -370,7 +392,9 @@ def run(data, settings, runner, random_state):
             exprs.append(res.expr)
             starts.append(random_starts(kernel.theta, mask, kernel.bounds, restarts, seed))
             parents.append({"parent": int(res.row["candidate"]), "stage": "polish"})
-        return runner.fit(exprs, step=depth, restarts=0, starts=starts, extra=parents)
+        return screen_resolution(
+            runner.fit(exprs, step=depth, restarts=0, starts=starts, extra=parents)
+        )
 
     def ranked(results):
         ok = [r for r in results if r.row["status"] == "ok"]
@@ -434,6 +458,36 @@ def run(data, settings, runner, random_state):
     # choose among them with every training row (evaluation setting tuning.search_path)
     info["path_candidates"] = [int(r.row["candidate"]) for r in path]
     return best.row["candidate"], best.expr, info
+
+
+def unresolved_periodic(expr: KernelExpr, spacings) -> str | None:
+    """Why the fitted ``expr`` holds a Periodic its training inputs cannot resolve, or None.
+
+    Near zero distance ``ExpSineSquared`` is a squared exponential with the local
+    length scale ``λ = p·ℓ / (2π)`` (period p, length scale ℓ): its spectral standard
+    deviation is ``1 / (2πλ)``. Sampled with the median spacing ``h`` of its input
+    (``spacings``, one per input), frequencies above ``1 / (2h)`` (Nyquist) alias, so a
+    Periodic with ``λ < h / π`` describes no function the rows can show. Such a fit
+    (a *comb*: a short period with ``ℓ`` of a few hundredths, correlating the rows a
+    whole number of periods apart and no others) can still win on BIC by
+    interpolating the training rows, and it predicts new rows badly: on the recovery
+    benchmark's SE(d0) × Linear(d1) draw 8, ``Periodic(d1)`` with p = 0.131,
+    ℓ = 0.078 (λ = 0.0016 against h = 0.06) was chosen by 3.8 BIC and was 0.81
+    nats per held-out row worse than the true structure.
+    """
+    for base in expr.bases():
+        if base.name != "Periodic" or base.params is None:
+            continue
+        dim = base.dim if base.dim is not None else 0
+        p, ell = float(base.params["periodicity"]), float(base.params["length_scale"])
+        local = p * ell / (2.0 * np.pi)
+        limit = float(spacings[dim]) / np.pi
+        if local < limit:
+            return (
+                f"Periodic(d{dim}) varies over {local:.3g} (period {p:.3g} × length scale "
+                f"{ell:.3g} / 2π), finer than its input's median spacing / π = {limit:.3g}"
+            )
+    return None
 
 
 def worse_on_validation(candidate, reference, z, groups=None) -> bool:
@@ -542,6 +596,7 @@ __all__ = [
     "normalise",
     "paired_evidence",
     "run",
+    "unresolved_periodic",
     "validation_champion",
     "worse_on_validation",
 ]

@@ -38,6 +38,13 @@ expression to a key that is equal exactly for these cases (rules in
    two terms would share one amplitude (``C × (a + b)``) the product stays as
    it is: that is a smaller family.
 
+7. *A Periodic whose period is at its upper bound is a squared exponential* with
+   the length scale ``p·ℓ / 2π`` (the limit p → ∞ at fixed p·ℓ, where
+   ``sin(πr/p) → πr/p``). At the bound (100) and over standardised data
+   (|r| below about 3.5) the exponents differ by less than 0.5 %
+   (``1 − sin²u / u²`` with ``u = 3.5π / 100``). That SE follows rules 1 and 2:
+   past :data:`IRRELEVANT_LENGTH_SCALE` its input is irrelevant.
+
 Nothing else is identified: ``Matern52(d0) × Matern52(d1)`` is not a
 ``Matern52(ard)``, ``Linear × Linear`` is not ``Linear``, ``C × (a + b)`` (one
 amplitude) is not ``C·a + C·b`` (two).
@@ -85,6 +92,13 @@ def _base_factors(base: Base, n_features) -> list:
     if name == "RationalQuadratic" and base.params is not None and "alpha" in base.params:
         if bool(_at_bound(base, "alpha", base.params["alpha"]).all()):
             name = "RBF"  # rule 3: RQ with alpha -> infinity
+    if name == "Periodic" and base.params is not None and "periodicity" in base.params:
+        if bool(_at_bound(base, "periodicity", base.params["periodicity"]).all()):
+            # rule 7: a period at its bound is an SE with length scale p·ℓ / 2π
+            p, ell = float(base.params["periodicity"]), float(base.params["length_scale"])
+            if p * ell / (2.0 * np.pi) >= IRRELEVANT_LENGTH_SCALE:
+                return [_ONE]
+            name = "RBF"
     if base.ard:
         inputs = _relevant_inputs(base, n_features)
         if inputs is None:
@@ -175,7 +189,7 @@ def _distribute(expr: KernelExpr) -> KernelExpr:
 
 def family_key(expr: KernelExpr, n_features: int | None = None):
     """A hashable key, equal for two expressions exactly when the rules above make them
-    the same kernel family (values matter only through rules 2 and 3)."""
+    the same kernel family (values matter only through rules 2, 3 and 7)."""
     return _key(_distribute(expr), n_features)
 
 

@@ -38,6 +38,12 @@ def median_spread(x, max_points: int = 300) -> float:
     return value if value > 0 else 1.0
 
 
+def sample_spacing(x) -> float:
+    """Median gap between consecutive distinct values of ``x``; 0 for a constant column."""
+    values = np.unique(np.asarray(x, dtype=float))
+    return float(np.median(np.diff(values))) if len(values) > 1 else 0.0
+
+
 def residual_period(x, residual) -> float | None:
     """Period (units of x) at the Lomb-Scargle peak of ``residual`` against ``x``.
 
@@ -51,7 +57,7 @@ def residual_period(x, residual) -> float | None:
     span = float(x.max() - x.min()) if len(x) else 0.0
     if span <= 0 or len(x) < 8 or not np.any(r != r[0]):
         return None
-    spacing = float(np.median(np.diff(np.unique(x)))) if len(np.unique(x)) > 1 else span
+    spacing = sample_spacing(x) or span
     low, high = max(4.0 * spacing, span / 200.0), span / 2.0
     if not low < high:
         return None

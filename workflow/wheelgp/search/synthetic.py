@@ -147,7 +147,8 @@ def recovered(found: KernelExpr, truth: KernelExpr, n_features: int | None = Non
     """Same kernel family (:func:`wheelgp.search.equivalence.same_family`).
 
     Hyperparameter values matter only where they change the family: an ARD length
-    scale or an RQ alpha at its upper bound. With one input (``n_features=1``)
+    scale past the irrelevance threshold, or an RQ alpha or a period at its upper
+    bound. With one input (``n_features=1``)
     ``Periodic(d0)`` and ``Periodic`` are the same kernel.
     """
     if found is None:
