@@ -49,6 +49,9 @@ beam. At depth 1 the veto only chooses the first incumbent (the best atom the
 validation champion does not reject); the beam is the criterion's best atoms,
 the incumbent among them. With a label per validation row (``groups_val``: its
 simulation run) both tests of the veto count runs, not rows (:func:`paired_evidence`).
+With ``periodic_resolution`` (default) a fit whose Periodic varies faster than the
+median spacing of its input can show (:func:`unresolved_periodic`, a comb) is traced
+with status ``unresolved`` and is never chosen, kept in the beam or put on the path.
 
 The best fit of each ARD atom and the incumbents of the depths
 (``info["path_candidates"]``, simplest first) are the search's *path*:
@@ -472,7 +475,7 @@ def unresolved_periodic(expr: KernelExpr, spacings) -> str | None:
     whole number of periods apart and no others) can still win on BIC by
     interpolating the training rows, and it predicts new rows badly: on the recovery
     benchmark's SE(d0) × Linear(d1) draw 8, ``Periodic(d1)`` with p = 0.131,
-    ℓ = 0.078 (λ = 0.0016 against h = 0.06) was chosen by 3.8 BIC and was 0.81
+    ℓ = 0.078 (λ = 0.0016 against h / π = 0.0096) was chosen by 3.8 BIC and was 0.81
     nats per held-out row worse than the true structure.
     """
     for base in expr.bases():
