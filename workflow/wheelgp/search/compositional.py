@@ -83,7 +83,13 @@ from wheelgp.search.starts import (
     sample_spacing,
     with_data_driven_values,
 )
-from wheelgp.search.terms import is_white, valid_base, white_of, with_white
+from wheelgp.search.terms import (
+    is_white,
+    periodic_local_length_scale,
+    valid_base,
+    white_of,
+    with_white,
+)
 
 CRITERIA = ("bic", "aic", "val_nlpd")
 
@@ -482,10 +488,10 @@ def unresolved_periodic(expr: KernelExpr, spacings) -> str | None:
         if base.name != "Periodic" or base.params is None:
             continue
         dim = base.dim if base.dim is not None else 0
-        p, ell = float(base.params["periodicity"]), float(base.params["length_scale"])
-        local = p * ell / (2.0 * np.pi)
+        local = periodic_local_length_scale(base)
         limit = float(spacings[dim]) / np.pi
         if local < limit:
+            p, ell = base.params["periodicity"], base.params["length_scale"]
             return (
                 f"Periodic(d{dim}) varies over {local:.3g} (period {p:.3g} × length scale "
                 f"{ell:.3g} / 2π), finer than its input's median spacing / π = {limit:.3g}"

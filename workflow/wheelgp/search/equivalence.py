@@ -55,6 +55,7 @@ from __future__ import annotations
 import numpy as np
 
 from wheelgp.kernels import Base, KernelExpr, Product, Sum
+from wheelgp.search.terms import periodic_local_length_scale
 
 #: A length scale (or RQ alpha) at or above this share of its upper bound is "at the bound".
 AT_BOUND = 0.99
@@ -95,8 +96,7 @@ def _base_factors(base: Base, n_features) -> list:
     if name == "Periodic" and base.params is not None and "periodicity" in base.params:
         if bool(_at_bound(base, "periodicity", base.params["periodicity"]).all()):
             # rule 7: a period at its bound is an SE with length scale p·ℓ / 2π
-            p, ell = float(base.params["periodicity"]), float(base.params["length_scale"])
-            if p * ell / (2.0 * np.pi) >= IRRELEVANT_LENGTH_SCALE:
+            if periodic_local_length_scale(base) >= IRRELEVANT_LENGTH_SCALE:
                 return [_ONE]
             name = "RBF"
     if base.ard:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 
 from wheelgp.kernels import BASE_KERNELS, Base, KernelExpr, Product, Sum
 
@@ -37,6 +38,15 @@ def valid_base(name: str, dim: int | None, n_features: int | None) -> bool:
     factors.
     """
     return not (name == "Periodic" and dim is None and n_features is not None and n_features > 1)
+
+
+def periodic_local_length_scale(base: Base) -> float:
+    """A fitted Periodic's length scale near zero distance, ``p·ℓ / 2π``.
+
+    ``exp(−2 sin²(πr/p) / ℓ²)`` is ``exp(−r² / 2λ²)`` with ``λ = p·ℓ / 2π`` to second
+    order in r, and exactly so in the limit p → ∞ at fixed p·ℓ.
+    """
+    return float(base.params["periodicity"]) * float(base.params["length_scale"]) / (2 * math.pi)
 
 
 def is_white(term: KernelExpr) -> bool:
