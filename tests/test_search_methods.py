@@ -653,3 +653,29 @@ def test_compositional_never_chooses_an_unresolved_periodic():
     for candidate in result.info["path_candidates"]:
         kernel = KernelExpr.from_json(json.loads(trace.loc[candidate, "kernel_json"]))
         assert unresolved_periodic(kernel, spacings) is None
+
+
+def test_a_periodic_start_at_twice_the_periodogram_period_finds_the_fundamental():
+    """A cycle whose second harmonic is stronger than its fundamental: the periodogram
+    peaks at half the period, and the Periodic atom still ends at the true period."""
+    from wheelgp.search.starts import data_driven_theta, residual_period, subharmonic_theta
+
+    rng = np.random.default_rng(0)
+    x, period = np.linspace(0.0, 10.0, 120), 1.3
+    y = 0.6 * np.sin(2 * np.pi * x / period) + np.sin(4 * np.pi * x / period + 0.7)
+    y += 0.1 * rng.normal(size=len(x))
+    rows = rng.permutation(len(x))
+    train, val = np.sort(rows[:90]), np.sort(rows[90:])
+    assert residual_period(x[train], y[train]) == pytest.approx(period / 2, rel=0.05)
+    X = x[:, None]
+    atom = parse_kernel("Constant * Periodic(d0) + White")
+    theta = data_driven_theta(atom, X[train], y[train] - y[train].mean(), y[train])
+    doubled = subharmonic_theta(atom, X[train], y[train] - y[train].mean(), y[train])
+    assert np.allclose(doubled - theta, [0.0, 0.0, np.log(2.0), 0.0])
+    assert subharmonic_theta(parse_kernel("Constant * RBF(d0) + White"), X, y, y) is None
+    only_periodic = {"max_depth": 1, "base_kernels": ["Periodic"], "ard_bases": []}
+    settings = {**only_periodic, "all_input_bases": [], "n_jobs": 1}
+    result = search("compositional", X[train], y[train], X[val], y[val], settings, 0)
+    (fitted,) = [b for b in result.kernel.bases() if b.name == "Periodic"]
+    found = fitted.params["periodicity"] * result.info["x_scale"][0]
+    assert found == pytest.approx(period, rel=0.02)

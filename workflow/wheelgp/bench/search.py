@@ -279,13 +279,15 @@ def _scores(expr, alpha, s, Xs):
 
 def fit_truth(truth, X, y, X_val, y_val, seed, restarts=3):
     """The generating structure fitted by ML-II as a search fits a candidate: the same
-    jitter ladder and normalisation, from its defaults, data-driven values and
-    ``restarts`` random draws."""
+    jitter ladder and normalisation, from its defaults, data-driven values (and, with a
+    Periodic, twice the periodogram's period) and ``restarts`` random draws."""
     from wheelgp.search.candidates import fit_candidate
     from wheelgp.search.settings import COMMON_SETTINGS
-    from wheelgp.search.starts import data_driven_theta
+    from wheelgp.search.starts import data_driven_theta, subharmonic_theta
 
     expr = truth.unfitted().canonical()
+    centred = y - y.mean()
+    starts = [data_driven_theta(expr, X, centred, y), subharmonic_theta(expr, X, centred, y)]
     return fit_candidate(
         expr,
         X,
@@ -298,7 +300,7 @@ def fit_truth(truth, X, y, X_val, y_val, seed, restarts=3):
         jitter=COMMON_SETTINGS["jitter"],
         blas_threads=1,
         fresh_start=False,
-        starts=[data_driven_theta(expr, X, y - y.mean(), y)],
+        starts=[t for t in starts if t is not None],
     )
 
 

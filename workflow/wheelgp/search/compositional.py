@@ -81,6 +81,7 @@ from wheelgp.search.starts import (
     data_driven_theta,
     random_starts,
     sample_spacing,
+    subharmonic_theta,
     with_data_driven_values,
 )
 from wheelgp.search.terms import (
@@ -341,9 +342,11 @@ def run(data, settings, runner, random_state):
             ]
             if depth == 1:
                 # nothing to inherit, and every deeper kernel inherits from these few:
-                # also start from sklearn's defaults and from random draws
+                # also start from sklearn's defaults, from random draws and (a Periodic)
+                # from twice the periodogram's period
                 starts = [
-                    _first_starts(u, e, random_state) for u, e in zip(unfitted, exprs, strict=True)
+                    [*_first_starts(u, e, random_state), *_subharmonic(u, r)]
+                    for u, e, r in zip(unfitted, exprs, residuals, strict=True)
                 ]
             elif settings["data_fresh_start"]:
                 # inherited values can hold a candidate in its parent's basin (an SE
@@ -351,7 +354,11 @@ def run(data, settings, runner, random_state):
                 # also start every hyperparameter afresh from data-driven values
                 centred = data.y - data.y.mean()
                 starts = [
-                    [data_driven_theta(u.unfitted(), data.X, centred, data.y)] for u in unfitted
+                    [
+                        data_driven_theta(u.unfitted(), data.X, centred, data.y),
+                        *_subharmonic(u.unfitted(), centred),
+                    ]
+                    for u in unfitted
                 ]
         results = runner.fit(
             exprs,
@@ -374,6 +381,11 @@ def run(data, settings, runner, random_state):
                 res.row.update(status="unresolved", message=why)
                 runner.log(f"[compositional] #{res.row['candidate']} unresolved: {why}")
         return results
+
+    def _subharmonic(unfitted, residual):
+        """The data-driven start with its periods doubled, for a new Periodic (or none)."""
+        theta = subharmonic_theta(unfitted, data.X, residual, data.y)
+        return [] if theta is None else [theta]
 
     def _first_starts(unfitted, filled, seed):
         kernel = filled.to_sklearn(data.n_features)

@@ -12,7 +12,9 @@ each new base kernel values read from the data instead:
   ``sqrt(D)``, so the scaled squared distance is about one);
 * periods from the Lomb-Scargle periodogram against the input of the parent's
   residual (for a new summand: what it is to explain) or of the target (for a new
-  factor of a fitted term), periodic length scale 1;
+  factor of a fitted term), periodic length scale 1; :func:`subharmonic_theta`
+  gives a second start at twice that period, because the periodogram of a cycle
+  that is not a sinusoid can peak at its second harmonic;
 * the amplitude of a new summand from the residual's variance over the target's
   (the target is normalised, so that is the share of the variance left over);
 * a new noise level at a tenth of the residual variance.
@@ -66,8 +68,11 @@ def residual_period(x, residual) -> float | None:
     return float(periods[int(np.argmax(power))])
 
 
-def data_driven_values(base: Base, X, residual, y_var: float, new_summand: bool) -> dict:
-    """Hyperparameter values for an unfitted ``base`` read from (X, residual)."""
+def data_driven_values(
+    base: Base, X, residual, y_var: float, new_summand: bool, period_factor: float = 1.0
+) -> dict:
+    """Hyperparameter values for an unfitted ``base`` read from (X, residual); a
+    periodogram period is multiplied by ``period_factor``."""
     n_features = X.shape[1]
     share = float(np.var(residual) / y_var) if y_var > 0 else 1.0
     share = min(max(share, 1e-3), 1.0)
@@ -82,7 +87,8 @@ def data_driven_values(base: Base, X, residual, y_var: float, new_summand: bool)
         column = base.dim if base.dim is not None else 0
         period = residual_period(X[:, column], residual)
         spread = float(np.ptp(X[:, column])) or 1.0
-        return {"length_scale": 1.0, "periodicity": period if period else spread / 4.0}
+        period = period_factor * period if period else spread / 4.0
+        return {"length_scale": 1.0, "periodicity": period}
     if name in _STATIONARY:
         if base.ard:
             scale = np.sqrt(n_features)
@@ -97,7 +103,9 @@ def data_driven_values(base: Base, X, residual, y_var: float, new_summand: bool)
     return {}  # pragma: no cover - every base kernel is handled above
 
 
-def with_data_driven_values(expr: KernelExpr, X, residual, y) -> KernelExpr:
+def with_data_driven_values(
+    expr: KernelExpr, X, residual, y, period_factor: float = 1.0
+) -> KernelExpr:
     """``expr`` with every unfitted base kernel at data-driven values (fitted ones kept).
 
     Base kernels of a new summand read the parent's ``residual`` (what the summand
@@ -120,16 +128,33 @@ def with_data_driven_values(expr: KernelExpr, X, residual, y) -> KernelExpr:
         # reshapes a fitted term, so its period and scale come from the target itself
         new_term = id(base) in in_new_term
         source = residual if new_term else y - y.mean()
-        params = data_driven_values(base, X, source, y_var, new_term)
+        params = data_driven_values(base, X, source, y_var, new_term, period_factor)
         return Base(base.name, base.dim, params, base.bounds, base.ard)
 
     return _map_bases(expr, fill)
 
 
-def data_driven_theta(expr: KernelExpr, X, residual, y) -> np.ndarray:
+def data_driven_theta(expr: KernelExpr, X, residual, y, period_factor: float = 1.0) -> np.ndarray:
     """sklearn theta of :func:`with_data_driven_values` (``expr`` in the fit's order)."""
     X = np.asarray(X, dtype=float)
-    return with_data_driven_values(expr, X, residual, y).to_sklearn(X.shape[1]).theta
+    filled = with_data_driven_values(expr, X, residual, y, period_factor)
+    return filled.to_sklearn(X.shape[1]).theta
+
+
+def subharmonic_theta(expr: KernelExpr, X, residual, y) -> np.ndarray | None:
+    """:func:`data_driven_theta` with every periodogram period doubled; None when
+    ``expr`` has no unfitted ``Periodic``.
+
+    A periodic function that is not a sinusoid has power at its harmonics. In one
+    sample the second harmonic (half the period) can carry more of it than the
+    fundamental: on the recovery benchmark's trend + Periodic × SE draw 9 the
+    periodogram peaked at half the true period, and every fit started there kept
+    that period, adding a second Periodic for the fundamental. The likelihood has one
+    basin per sub-harmonic; a start in each of the two likeliest lets it choose.
+    """
+    if not any(b.name == "Periodic" and b.params is None for b in expr.bases()):
+        return None
+    return data_driven_theta(expr, X, residual, y, period_factor=2.0)
 
 
 def random_starts(theta, mask, bounds, n: int, seed: int) -> list[np.ndarray]:
