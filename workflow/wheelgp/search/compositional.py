@@ -583,9 +583,15 @@ def paired_evidence(diff: np.ndarray, groups=None) -> tuple[float, float, float]
 def validation_champion(results):
     """The fit of ``results`` with the highest mean validation log predictive density.
 
-    None where no fit has per-row densities (None entries are skipped).
+    Only fits with status ``ok`` count: an ``unresolved`` one is never chosen, so it
+    is no reference for the veto either. None where no fit has per-row densities
+    (None entries are skipped).
     """
-    scored = [r for r in results if r is not None and len(r.extra.get("val_lpd", ())) > 0]
+    scored = [
+        r
+        for r in results
+        if r is not None and r.row.get("status") == "ok" and len(r.extra.get("val_lpd", ())) > 0
+    ]
     if not scored:
         return None
     return max(scored, key=lambda r: (float(np.mean(r.extra["val_lpd"])), -r.row["candidate"]))
