@@ -7,6 +7,7 @@ from sklearn.base import clone
 from sklearn.gaussian_process.kernels import Kernel
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
+from wheelgp.kernels import parse_kernel
 from wheelgp.search import KernelSearchRegressor
 
 SETTINGS = {"n_jobs": 1, "max_iter": 60, "base_kernels": ["RBF", "DotProduct"]}
@@ -119,3 +120,25 @@ def test_refit_re_optimises_the_found_hyperparameters_on_all_rows():
     assert kept.kernel_.theta.tolist() == kept.expression_.to_sklearn().theta.tolist()
     assert refit.kernel_.theta.tolist() != kept.kernel_.theta.tolist()
     assert refit.gpr_.log_marginal_likelihood_value_ >= kept.gpr_.log_marginal_likelihood_value_
+
+
+def test_choose_path_keeps_the_path_kernel_with_the_lowest_validation_nlpd():
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-2, 2, size=(120, 3))
+    y = np.sin(2 * X[:, 0]) + 0.5 * X[:, 1] ** 2 + 0.1 * rng.normal(size=120)
+    settings = {"n_jobs": 1, "max_candidates": 40}
+    model = KernelSearchRegressor("compositional", settings).fit(X, y)
+    path = model.path_trace_
+    # the searched kernel first, then the ARD atoms and incumbents of the search's path
+    assert path["candidate"].iloc[0] == model.search_info_["chosen_candidate"]
+    assert set(path["candidate"][1:]) <= set(model.search_info_["path_candidates"])
+    assert len(path) > 1 and path["chosen"].sum() == 1
+    best = path.loc[path["chosen"]].iloc[0]
+    assert best["val_nlpd"] == path["val_nlpd"].min()
+    assert str(model.expression_.unfitted()) == str(parse_kernel(best["expression"]).unfitted())
+    plain = KernelSearchRegressor("compositional", settings, choose_path=False).fit(X, y)
+    assert plain.path_trace_ is None
+    assert str(plain.expression_) == plain.search_info_["chosen_expression"]
+    # a method without a path has nothing to choose among
+    greedy = KernelSearchRegressor("forward_bic", SETTINGS).fit(X, y)
+    assert greedy.path_trace_ is None

@@ -497,6 +497,10 @@ def test_the_validation_champion_is_the_best_mean_validation_density_so_far():
     fits = [_fit_with_lpd([0.1, 0.2], 0), _fit_with_lpd([0.5, 0.4], 1), _fit_with_lpd([], 2)]
     assert validation_champion([None, *fits]).row["candidate"] == 1
     assert validation_champion([None, fits[2]]) is None
+    # a fit the search may not choose (an unresolved Periodic) is no reference either
+    comb = _fit_with_lpd([0.9, 0.9], 3)
+    comb.row["status"] = "unresolved"
+    assert validation_champion([*fits, comb]).row["candidate"] == 1
 
 
 def test_validation_veto_needs_a_significant_paired_difference():

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import json
 import warnings
 
 import numpy as np
+import pandas as pd
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from wheelgp.gp import FastGaussianProcessRegressor
+from wheelgp.kernels import KernelExpr
 
 
 class KernelSearchRegressor(RegressorMixin, BaseEstimator):
@@ -20,7 +23,12 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     rows or, with ``groups``, of the groups: whole simulation runs held out),
     then fits a GP with the chosen kernel on *every* row it was given
     (training and validation rows, up to ``max_rows``): the search's subsample
-    only limits the candidate fits. Inputs go through the search's fitted
+    only limits the candidate fits. For a method that records a *path*
+    (compositional: its ARD atoms, among them the plain SE-ARD kernel, and the
+    incumbent of each depth), ``choose_path`` first refits each path kernel on
+    every training row and keeps the one whose validation NLPD is lowest: the
+    search chose by BIC on its subsample, where a term can help that the rows it
+    left out do not confirm. Inputs go through the search's fitted
     input transform (``settings["input_transform"]``); the target is
     normalised (``normalize_y=True``).
 
@@ -39,7 +47,11 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         (the posterior still conditions on every row).
     max_rows : int, default=3000
         The final model's rows: all of them up to ``max_rows`` (exact GP regression
-        is cubic in their number), else a seeded subsample of ``max_rows``.
+        is cubic in their number), else a seeded subsample of ``max_rows``. The same
+        cap holds for the training rows of ``choose_path``'s fits.
+    choose_path : bool, default=True
+        Choose the final kernel among the search's path on the validation rows
+        (above); the searched kernel wins ties. False: the searched kernel.
     random_state : int, default=0
 
     Attributes
@@ -47,6 +59,11 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     kernel_ : sklearn Kernel
         The chosen kernel with fitted hyperparameters.
     expression_ : KernelExpr
+        The final model's kernel structure and the values its fit started from.
+    path_trace_ : pandas.DataFrame or None
+        ``choose_path``'s options (``candidate``: the search trace's row, the
+        searched kernel first), their validation NLPD and RMSE and which was chosen;
+        None where the method records no path or ``choose_path`` is off.
     trace_ : pandas.DataFrame
         One row per candidate the search tried.
     search_info_ : dict
@@ -64,6 +81,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         validation_fraction=0.2,
         refit=True,
         max_rows=3000,
+        choose_path=True,
         random_state=0,
     ):
         self.method = method
@@ -71,6 +89,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.validation_fraction = validation_fraction
         self.refit = refit
         self.max_rows = max_rows
+        self.choose_path = choose_path
         self.random_state = random_state
 
     def fit(self, X, y, X_val=None, y_val=None, groups=None, groups_val=None):
@@ -124,28 +143,91 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             raise RuntimeError(
                 f"{self.method}: every candidate failed; see trace_ ({result.info.get('fallback')})"
             )
-        self.expression_ = result.kernel
         self.trace_ = result.trace
         self.search_info_ = result.info
         self.search_result_ = result
-        rows = np.arange(len(X_all))
-        if len(rows) > int(self.max_rows):
-            rng = np.random.default_rng(self.random_state)
-            rows = np.sort(rng.choice(len(rows), size=int(self.max_rows), replace=False))
+        self.expression_, alpha = result.kernel, result.info["chosen_alpha"]
+        self.path_trace_ = None
+        path = self._path(result)
+        if len(path) > 1:
+            rows = self._rows(len(X_tr))
+            self.path_trace_ = self._path_scores(path, result, X_tr[rows], y_tr[rows], X_val, y_val)
+            best = self.path_trace_.loc[self.path_trace_["chosen"]].iloc[0]
+            chosen = result.trace.loc[int(best["candidate"])]
+            self.expression_ = KernelExpr.from_json(json.loads(chosen["kernel_json"]))
+            alpha = float(chosen["alpha"])
+        rows = self._rows(len(X_all))
         self.n_rows_final_ = len(rows)
-        Xs = transform_inputs(X_all[rows], result)
-        alpha = result.info["chosen_alpha"]
-        self.gpr_ = FastGaussianProcessRegressor(
-            result.kernel.to_sklearn(),
-            alpha=alpha,
-            normalize_y=True,
-            optimizer="fmin_l_bfgs_b" if self.refit else None,
-        )
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            self.gpr_.fit(Xs, y_all[rows])
+        self.gpr_ = self._gp(self.expression_, alpha, self.refit)
+        self._fit_quietly(self.gpr_, transform_inputs(X_all[rows], result), y_all[rows])
         self.kernel_ = self.gpr_.kernel_
         return self
+
+    def _path(self, result) -> list[int]:
+        """Trace rows of ``choose_path``'s options: the searched kernel, then its path."""
+        chosen = int(result.info["chosen_candidate"])
+        path = result.info.get("path_candidates") or ()
+        if not self.choose_path:
+            return [chosen]
+        return [chosen, *(int(c) for c in path if int(c) != chosen)]
+
+    def _path_scores(self, path, result, X_tr, y_tr, X_val, y_val) -> pd.DataFrame:
+        """Each path kernel refitted by ML-II on ``X_tr`` and scored on the validation rows."""
+        from wheelgp.search.api import transform_inputs
+
+        Xt, Xv = transform_inputs(X_tr, result), transform_inputs(X_val, result)
+        rows = []
+        for candidate in path:
+            row = result.trace.loc[candidate]
+            expr = KernelExpr.from_json(json.loads(row["kernel_json"]))
+            gpr = self._gp(expr, float(row["alpha"]), refit=True)
+            try:
+                self._fit_quietly(gpr, Xt, y_tr)
+                mean, std = gpr.predict(Xv, return_std=True)
+                var = np.maximum(std, 1e-12) ** 2
+                nlpd = float(
+                    np.mean(0.5 * np.log(2 * np.pi * var) + (y_val - mean) ** 2 / (2 * var))
+                )
+                rmse = float(np.sqrt(np.mean((y_val - mean) ** 2)))
+            except (np.linalg.LinAlgError, ValueError):  # a path kernel that fails is skipped
+                nlpd = rmse = np.nan
+            rows.append(
+                {
+                    "candidate": int(candidate),
+                    "expression": str(expr),
+                    "val_nlpd": nlpd,
+                    "val_rmse": rmse,
+                }
+            )
+        frame = pd.DataFrame(rows)
+        scores = frame["val_nlpd"].fillna(np.inf).to_numpy()
+        # the searched kernel (first) keeps ties, and wins when every refit failed
+        frame["chosen"] = np.arange(len(frame)) == (
+            int(np.argmin(scores)) if np.isfinite(scores).any() else 0
+        )
+        return frame
+
+    def _rows(self, n: int) -> np.ndarray:
+        """All ``n`` rows up to ``max_rows``, else a seeded subsample of ``max_rows``."""
+        if n <= int(self.max_rows):
+            return np.arange(n)
+        rng = np.random.default_rng(self.random_state)
+        return np.sort(rng.choice(n, size=int(self.max_rows), replace=False))
+
+    @staticmethod
+    def _gp(expr, alpha, refit):
+        return FastGaussianProcessRegressor(
+            expr.to_sklearn(),
+            alpha=alpha,
+            normalize_y=True,
+            optimizer="fmin_l_bfgs_b" if refit else None,
+        )
+
+    @staticmethod
+    def _fit_quietly(gpr, X, y):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            gpr.fit(X, y)
 
     def _held_out(self, n: int, groups) -> np.ndarray:
         """Sorted rows of the seeded validation share: rows, or whole groups."""
