@@ -173,6 +173,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
 
     def _path_scores(self, path, result, X_tr, y_tr, X_val, y_val) -> pd.DataFrame:
         """Each path kernel refitted by ML-II on ``X_tr`` and scored on the validation rows."""
+        from wheelgp.evaluate.metrics import nlpd, rmse
         from wheelgp.search.api import transform_inputs
 
         Xt, Xv = transform_inputs(X_tr, result), transform_inputs(X_val, result)
@@ -184,19 +185,15 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             try:
                 self._fit_quietly(gpr, Xt, y_tr)
                 mean, std = gpr.predict(Xv, return_std=True)
-                var = np.maximum(std, 1e-12) ** 2
-                nlpd = float(
-                    np.mean(0.5 * np.log(2 * np.pi * var) + (y_val - mean) ** 2 / (2 * var))
-                )
-                rmse = float(np.sqrt(np.mean((y_val - mean) ** 2)))
+                scores = (nlpd(y_val, mean, np.maximum(std, 1e-12)), rmse(y_val, mean))
             except (np.linalg.LinAlgError, ValueError):  # a path kernel that fails is skipped
-                nlpd = rmse = np.nan
+                scores = (np.nan, np.nan)
             rows.append(
                 {
                     "candidate": int(candidate),
                     "expression": str(expr),
-                    "val_nlpd": nlpd,
-                    "val_rmse": rmse,
+                    "val_nlpd": scores[0],
+                    "val_rmse": scores[1],
                 }
             )
         frame = pd.DataFrame(rows)
