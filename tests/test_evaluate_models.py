@@ -202,31 +202,3 @@ def test_rank_gauss_inputs_are_standard_normal_on_the_training_rows_and_keep_ord
     assert np.all(np.abs(Z) < 6)  # the Cauchy column's tails are pulled in
     order = np.argsort(X[:, 0])
     assert np.all(np.diff(Z[order, 0]) >= 0)
-
-
-def test_rank_gauss_keeps_the_extreme_rows_beside_their_neighbours_and_extends_linearly():
-    from scipy.stats import norm
-
-    rng = np.random.default_rng(1)
-    x = rng.normal(size=600)
-    X = np.column_stack([x, np.round(x), np.full(600, 3.0)])  # ties; a constant column
-    scaler = make_scaler("rank_gauss").fit(X)
-    Z = scaler.transform(X)
-    # the extremes at the plotting positions 1/2n and 1 - 1/2n, not at sklearn's clip +-5.2
-    assert Z[:, 0].min() == pytest.approx(norm.ppf(0.5 / 600))
-    assert Z[:, 0].max() == pytest.approx(-norm.ppf(0.5 / 600))
-    gaps = np.diff(np.sort(Z[:, 0]))
-    assert gaps[0] < 0.5 and gaps[-1] < 0.5
-    # tied rows share one score, the middle of their ranks
-    for value in np.unique(X[:, 1]):
-        tied = X[:, 1] == value
-        below = np.sum(X[:, 1] < value)
-        assert np.all(Z[tied, 1] == pytest.approx(norm.ppf((below + tied.sum() / 2) / 600)))
-    np.testing.assert_allclose(Z[:, 2], 0.0)
-    # beyond the training range: straight on, with the slope of the outer knots
-    top = x.max()
-    beyond = scaler.transform(np.array([[top + 1.0, 0.0, 3.0], [top + 2.0, 0.0, 3.0]]))[:, 0]
-    assert Z[:, 0].max() < beyond[0] < beyond[1]
-    assert beyond[1] - beyond[0] == pytest.approx(beyond[0] - Z[:, 0].max())
-    with pytest.raises(ValueError, match="3 columns"):
-        scaler.transform(X[:, :2])

@@ -7,11 +7,10 @@ import pandas as pd
 import pytest
 from scipy import stats
 from sklearn.gaussian_process import GaussianProcessRegressor
-from sklearn.preprocessing import StandardScaler
+from sklearn.preprocessing import QuantileTransformer, StandardScaler
 
 from wheelgp.evaluate.evaluate import evaluate_method, fit_models
 from wheelgp.evaluate.settings import resolve_settings
-from wheelgp.gp.fit import RankGauss
 from wheelgp.kernels import KernelExpr
 from wheelgp.search import KernelSearchRegressor, search, standardise_inputs, transform_inputs
 
@@ -34,14 +33,14 @@ def test_rank_gauss_search_records_the_transform_and_fits_on_normal_scores():
     result = search("forward_bic", X, y, Xv, yv, {**FAST, "input_transform": "rank_gauss"})
     assert result.info["input_transform"] == "rank_gauss"
     assert result.info["input_transform_probe"] is None
-    assert isinstance(result.transformer, RankGauss)
+    assert isinstance(result.transformer, QuantileTransformer)
     Z = transform_inputs(X, result)
     # the training column through its own ranks: the normal scores, not a rescaled x
     assert abs(stats.skew(Z[:, 0])) < 0.2 and stats.skew(X[:, 0]) > 2
     assert stats.spearmanr(Z[:, 0], X[:, 0]).statistic == pytest.approx(1.0)
-    # the normal scores at Hazen's plotting positions (rank - 1/2) / n
-    ranks = (stats.rankdata(X[:, 0]) - 0.5) / len(X)
-    np.testing.assert_allclose(Z[:, 0], stats.norm.ppf(ranks))
+    inner = (Z[:, 0] > Z[:, 0].min()) & (Z[:, 0] < Z[:, 0].max())  # the ends map to +-5.2
+    ranks = stats.rankdata(X[inner, 0]) / (inner.sum() + 1)
+    assert np.corrcoef(Z[inner, 0], stats.norm.ppf(ranks))[0, 1] > 0.99
     # the traced likelihood is the one of the chosen kernel on those scores
     row = result.trace[result.trace["chosen"]].iloc[0]
     kernel = KernelExpr.from_json(json.loads(row["kernel_json"])).to_sklearn()
@@ -100,7 +99,7 @@ def test_evaluation_fits_the_found_model_under_the_search_transform():
     models, trace = fit_models(
         result.kernel, X, y, Xv, yv, settings, 0, result.info["chosen_alpha"], "rank_gauss"
     )
-    assert isinstance(models["found"].pipeline[0], RankGauss)
+    assert isinstance(models["found"].pipeline[0], QuantileTransformer)
     assert models["found"].config.input_scaling == "rank_gauss"
     assert isinstance(models["basic"].pipeline[0], StandardScaler)
     # the tuning starts from the found model's protocol and still tries the standard scaling

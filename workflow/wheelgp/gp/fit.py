@@ -30,11 +30,15 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import scipy.optimize
-from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process.kernels import RBF, Kernel, RationalQuadratic, WhiteKernel
 from sklearn.pipeline import Pipeline
-from sklearn.preprocessing import FunctionTransformer, RobustScaler, StandardScaler
+from sklearn.preprocessing import (
+    FunctionTransformer,
+    QuantileTransformer,
+    RobustScaler,
+    StandardScaler,
+)
 
 from wheelgp.gp.likelihood import FastGaussianProcessRegressor
 
@@ -328,16 +332,17 @@ def make_scaler(input_scaling: str):
     """The input transformer of a fit, fitted on the training rows it is given.
 
     ``standard`` (mean/std), ``robust`` (median/IQR), ``rank_gauss`` (each
-    column through its empirical CDF to a standard normal, :class:`RankGauss`:
-    new rows map through the training rows' knots, and continue linearly beyond
-    their range) or ``none``.
+    column through its empirical CDF to a standard normal: sklearn's
+    ``QuantileTransformer(output_distribution="normal")`` with at most one
+    quantile per training row, so new rows map through the training
+    quantiles) or ``none``.
     """
     if input_scaling == "standard":
         return StandardScaler()
     if input_scaling == "robust":
         return RobustScaler()
     if input_scaling == "rank_gauss":
-        return RankGauss()
+        return _RankGauss()
     if input_scaling == "none":
         return FunctionTransformer(None)
     raise ValueError(
@@ -345,64 +350,15 @@ def make_scaler(input_scaling: str):
     )
 
 
-class RankGauss(TransformerMixin, BaseEstimator):
-    """Each column through its training rows' empirical CDF to a standard normal.
+class _RankGauss(QuantileTransformer):
+    """Rank-Gauss with as many quantiles as the training rows allow (at most 1000)."""
 
-    Knots: the distinct training values (at most ``max_knots``, evenly spaced in
-    rank) at their mid-rank positions ``(rank − ½) / n`` (Hazen's plotting
-    position; tied rows share the middle of their ranks), mapped by ``Φ⁻¹``, and
-    linear in between. So the most extreme of n training rows lands at
-    ``Φ⁻¹(1 / 2n)`` (−3.1 for n = 600), next to its neighbours. sklearn's
-    ``QuantileTransformer`` puts it at its clip, ±5.2, more than two standard units
-    from its neighbour (−2.9), which a GP with unit length scales reads as a
-    different regime.
-
-    Beyond the training range each column continues on the straight line through
-    its outermost knot and the knot 5 % of the distinct values in, instead of
-    collapsing onto the boundary (as ``QuantileTransformer`` does): a test input
-    beyond the range keeps its distance from it, as under standard scaling.
-    """
-
-    max_knots = 1000
-    tail_share = 0.05
+    def __init__(self):
+        super().__init__(output_distribution="normal", n_quantiles=1000, subsample=None)
 
     def fit(self, X, y=None):
-        X = np.asarray(X, dtype=float)
-        if X.ndim != 2 or len(X) == 0:
-            raise ValueError(f"rank_gauss: expected a non-empty 2-D array, got shape {X.shape}")
-        self.n_features_in_ = X.shape[1]
-        self.knots_ = [self._column_knots(X[:, j]) for j in range(X.shape[1])]
-        return self
-
-    def _column_knots(self, column):
-        from scipy.stats import norm
-
-        values, counts = np.unique(column, return_counts=True)
-        position = (np.cumsum(counts) - counts / 2.0) / len(column)
-        scores = norm.ppf(position)
-        if len(values) > self.max_knots:
-            keep = np.unique(np.linspace(0, len(values) - 1, self.max_knots).round().astype(int))
-            values, scores = values[keep], scores[keep]
-        if len(values) < 2:
-            return values, scores, 0.0, 0.0
-        inner = max(1, int(round(self.tail_share * (len(values) - 1))))
-        low = (scores[inner] - scores[0]) / (values[inner] - values[0])
-        high = (scores[-1] - scores[-1 - inner]) / (values[-1] - values[-1 - inner])
-        return values, scores, float(low), float(high)
-
-    def transform(self, X):
-        X = np.asarray(X, dtype=float)
-        if X.ndim != 2 or X.shape[1] != self.n_features_in_:
-            raise ValueError(
-                f"rank_gauss: fitted on {self.n_features_in_} columns, got shape {X.shape}"
-            )
-        out = np.empty_like(X)
-        for j, (values, scores, low, high) in enumerate(self.knots_):
-            x = X[:, j]
-            z = np.interp(x, values, scores)
-            z = np.where(x < values[0], scores[0] + low * (x - values[0]), z)
-            out[:, j] = np.where(x > values[-1], scores[-1] + high * (x - values[-1]), z)
-        return out
+        self.n_quantiles = int(min(1000, max(len(X), 2)))
+        return super().fit(X, y)
 
 
 def fit_gp(
