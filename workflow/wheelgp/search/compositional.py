@@ -36,11 +36,15 @@ hyperparameters (length scales from the input spreads, periods from a
 periodogram, amplitudes from the residual variance) and, with
 ``data_fresh_start``, from data-driven values for all of them (a way out of the
 parent's basin); depth-1 kernels from data-driven values, sklearn's defaults and
-``restarts`` random draws. *Polish*: the ``beam`` best of each depth again, from
-their optimum and ``restarts`` random draws of their new hyperparameters. The trace holds BIC, AIC
-and the validation NLPD and RMSE of every fit (``stage``: screen or polish;
-``parent``: the candidate expanded); ``criterion`` chooses: ``"bic"`` (default,
-CKS's), ``"aic"`` or ``"val_nlpd"`` (held-out likelihood of the validation rows).
+``restarts`` random draws. A new Periodic also starts, in the depth-1 and the
+fresh starts, from twice its periodogram period
+(:func:`~wheelgp.search.starts.subharmonic_theta`: the periodogram can peak at
+the second harmonic). *Polish*: the ``beam`` best of each depth again, from
+their optimum and ``restarts`` random draws of their new hyperparameters. The
+trace holds BIC, AIC and the validation NLPD and RMSE of every fit (``stage``:
+screen or polish; ``parent``: the candidate expanded); ``criterion`` chooses:
+``"bic"`` (default, CKS's), ``"aic"`` or ``"val_nlpd"`` (held-out likelihood of
+the validation rows).
 From depth 2 on, ``val_guard`` vetoes a candidate the validation rows reject
 against the incumbent or against the best validation fit so far (a significantly
 lower per-row log predictive density, or a loss on the validation rows larger than
