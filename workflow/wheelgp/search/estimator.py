@@ -12,6 +12,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from wheelgp.gp import FastGaussianProcessRegressor
+from wheelgp.gp.fit import subsample_rows
 from wheelgp.kernels import KernelExpr
 
 
@@ -150,13 +151,13 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.path_trace_ = None
         path = self._path(result)
         if len(path) > 1:
-            rows = self._rows(len(X_tr))
+            rows = subsample_rows(len(X_tr), int(self.max_rows), self.random_state)
             self.path_trace_ = self._path_scores(path, result, X_tr[rows], y_tr[rows], X_val, y_val)
             best = self.path_trace_.loc[self.path_trace_["chosen"]].iloc[0]
             chosen = result.trace.loc[int(best["candidate"])]
             self.expression_ = KernelExpr.from_json(json.loads(chosen["kernel_json"]))
             alpha = float(chosen["alpha"])
-        rows = self._rows(len(X_all))
+        rows = subsample_rows(len(X_all), int(self.max_rows), self.random_state)
         self.n_rows_final_ = len(rows)
         self.gpr_ = self._gp(self.expression_, alpha, self.refit)
         self._fit_quietly(self.gpr_, transform_inputs(X_all[rows], result), y_all[rows])
@@ -203,13 +204,6 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             int(np.argmin(scores)) if np.isfinite(scores).any() else 0
         )
         return frame
-
-    def _rows(self, n: int) -> np.ndarray:
-        """All ``n`` rows up to ``max_rows``, else a seeded subsample of ``max_rows``."""
-        if n <= int(self.max_rows):
-            return np.arange(n)
-        rng = np.random.default_rng(self.random_state)
-        return np.sort(rng.choice(n, size=int(self.max_rows), replace=False))
 
     @staticmethod
     def _gp(expr, alpha, refit):
