@@ -243,10 +243,11 @@ def simplest_not_beaten(
     scored = [i for i, p in enumerate(predictions) if p is not None]
     for i in scored:
         boot.add(str(i), *predictions[i])
-    beaten = [True] * len(predictions)
+    beaten = [i != best for i in range(len(predictions))]
     for i in scored:
-        difference = boot.difference(str(i), str(best)).set_index("metric")
-        beaten[i] = bool(i != best and difference.loc[metric, "low"] > 0)
+        if i != best:
+            difference = boot.difference(str(i), str(best)).set_index("metric")
+            beaten[i] = bool(difference.loc[metric, "low"] > 0)
     level = [i for i in scored if not beaten[i]] or [best]
     points = {i: boot.points[str(i)][metric] for i in scored}
     return min(level, key=lambda i: (sizes[i], points.get(i, np.inf), i)), beaten

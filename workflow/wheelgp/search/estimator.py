@@ -9,11 +9,16 @@ import numpy as np
 import pandas as pd
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.exceptions import ConvergenceWarning
+from scipy.stats import norm
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from wheelgp.gp import FastGaussianProcessRegressor
 from wheelgp.gp.fit import subsample_rows
 from wheelgp.kernels import KernelExpr
+
+#: ``choose_path``: a path kernel beats the reference where its mean gain in
+#: validation log density exceeds this many standard errors (a 95 % interval)
+PATH_Z = 1.96
 
 
 class KernelSearchRegressor(RegressorMixin, BaseEstimator):
@@ -27,9 +32,14 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     only limits the candidate fits. For a method that records a *path*
     (compositional: its ARD atoms, among them the plain SE-ARD kernel, and the
     incumbent of each depth), ``choose_path`` first refits each path kernel on
-    every training row and keeps the one whose validation NLPD is lowest: the
-    search chose by BIC on its subsample, where a term can help that the rows it
-    left out do not confirm. Inputs go through the search's fitted
+    every training row and scores it on the validation rows: the search chose by
+    BIC on its subsample, where a term can help that the rows it left out do not
+    confirm. The path's simplest kernel (the plain SE-ARD atom on several inputs,
+    the best single atom on one) is the reference; another replaces it only where
+    its validation log predictive density is higher with the 95 % interval of the
+    paired difference above zero (rows, or with ``groups`` whole groups, as the
+    units: :func:`wheelgp.search.compositional.paired_evidence`), and the lowest
+    validation NLPD among those wins. Inputs go through the search's fitted
     input transform (``settings["input_transform"]``); the target is
     normalised (``normalize_y=True``).
 
@@ -52,7 +62,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         cap holds for the training rows of ``choose_path``'s fits.
     choose_path : bool, default=True
         Choose the final kernel among the search's path on the validation rows
-        (above); the searched kernel wins ties. False: the searched kernel.
+        (above). False: the searched kernel.
     random_state : int, default=0
 
     Attributes
@@ -63,8 +73,11 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         The final model's kernel structure and the values its fit started from.
     path_trace_ : pandas.DataFrame or None
         ``choose_path``'s options (``candidate``: the search trace's row, the
-        searched kernel first), their validation NLPD and RMSE and which was chosen;
-        None where the method records no path or ``choose_path`` is off.
+        searched kernel first), their validation NLPD and RMSE, which is the
+        ``reference``, the mean gain in validation log density per row over it with
+        its standard error (``lpd_gain``, ``lpd_gain_se``), whether the gain is
+        significant (``beats_reference``) and which was ``chosen``; None where the
+        method records no path or ``choose_path`` is off.
     trace_ : pandas.DataFrame
         One row per candidate the search tried.
     search_info_ : dict
@@ -152,7 +165,9 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         path = self._path(result)
         if len(path) > 1:
             rows = subsample_rows(len(X_tr), int(self.max_rows), self.random_state)
-            self.path_trace_ = self._path_scores(path, result, X_tr[rows], y_tr[rows], X_val, y_val)
+            self.path_trace_ = self._path_scores(
+                path, result, X_tr[rows], y_tr[rows], X_val, y_val, groups_val
+            )
             best = self.path_trace_.loc[self.path_trace_["chosen"]].iloc[0]
             chosen = result.trace.loc[int(best["candidate"])]
             self.expression_ = KernelExpr.from_json(json.loads(chosen["kernel_json"]))
@@ -172,13 +187,16 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             return [chosen]
         return [chosen, *(int(c) for c in path if int(c) != chosen)]
 
-    def _path_scores(self, path, result, X_tr, y_tr, X_val, y_val) -> pd.DataFrame:
-        """Each path kernel refitted by ML-II on ``X_tr`` and scored on the validation rows."""
-        from wheelgp.evaluate.metrics import nlpd, rmse
+    def _path_scores(self, path, result, X_tr, y_tr, X_val, y_val, groups_val) -> pd.DataFrame:
+        """Each path kernel refitted by ML-II on ``X_tr``, scored on the validation rows
+        and compared with the reference (:meth:`_reference`; the searched kernel where
+        the reference's fit fails)."""
+        from wheelgp.evaluate.metrics import rmse
         from wheelgp.search.api import transform_inputs
+        from wheelgp.search.compositional import paired_evidence
 
         Xt, Xv = transform_inputs(X_tr, result), transform_inputs(X_val, result)
-        rows = []
+        rows, densities = [], []
         for candidate in path:
             row = result.trace.loc[candidate]
             expr = KernelExpr.from_json(json.loads(row["kernel_json"]))
@@ -186,24 +204,49 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             try:
                 self._fit_quietly(gpr, Xt, y_tr)
                 mean, std = gpr.predict(Xv, return_std=True)
-                scores = (nlpd(y_val, mean, np.maximum(std, 1e-12)), rmse(y_val, mean))
+                lpd = norm.logpdf(y_val, mean, np.maximum(std, 1e-12))
+                val_rmse = rmse(y_val, mean)
             except (np.linalg.LinAlgError, ValueError):  # a path kernel that fails is skipped
-                scores = (np.nan, np.nan)
+                lpd, val_rmse = None, np.nan
+            densities.append(lpd)
             rows.append(
                 {
                     "candidate": int(candidate),
                     "expression": str(expr),
-                    "val_nlpd": scores[0],
-                    "val_rmse": scores[1],
+                    "val_nlpd": np.nan if lpd is None else -float(np.mean(lpd)),
+                    "val_rmse": val_rmse,
                 }
             )
         frame = pd.DataFrame(rows)
-        scores = frame["val_nlpd"].fillna(np.inf).to_numpy()
-        # the searched kernel (first) keeps ties, and wins when every refit failed
-        frame["chosen"] = np.arange(len(frame)) == (
-            int(np.argmin(scores)) if np.isfinite(scores).any() else 0
-        )
+        reference = self._reference(path, result)
+        reference = reference if densities[reference] is not None else 0
+        frame["reference"] = np.arange(len(frame)) == reference
+        gains = [
+            (np.nan, np.nan)
+            if lpd is None or densities[reference] is None
+            else paired_evidence(lpd - densities[reference], groups_val)[:2]
+            for lpd in densities
+        ]
+        frame["lpd_gain"] = [g for g, _ in gains]
+        frame["lpd_gain_se"] = [se for _, se in gains]
+        frame["beats_reference"] = frame["lpd_gain"] > PATH_Z * frame["lpd_gain_se"]
+        # the reference stays unless a kernel beats it; the lowest NLPD of those wins
+        scores = frame["val_nlpd"].where(frame["beats_reference"]).fillna(np.inf).to_numpy()
+        chosen = int(np.argmin(scores)) if np.isfinite(scores).any() else reference
+        frame["chosen"] = np.arange(len(frame)) == chosen
         return frame
+
+    @staticmethod
+    def _reference(path, result) -> int:
+        """Index in ``path`` of ``choose_path``'s reference: the plain SE-ARD atom
+        ``C·SE(ard)`` where the path holds it, else the path's simplest kernel (the
+        first of ``info["path_candidates"]``; on one input, the best single atom)."""
+        for i, candidate in enumerate(path):
+            expr = KernelExpr.from_json(json.loads(result.trace.loc[candidate, "kernel_json"]))
+            kernels = [b for b in expr.bases() if b.name not in ("Constant", "White")]
+            if len(kernels) == 1 and kernels[0].name == "RBF" and kernels[0].ard:
+                return i
+        return path.index(int(result.info["path_candidates"][0]))
 
     @staticmethod
     def _gp(expr, alpha, refit):
