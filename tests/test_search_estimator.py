@@ -167,7 +167,7 @@ def test_choose_path_takes_a_path_kernel_that_beats_the_se_ard_atom():
     rng = np.random.default_rng(1)
     X = np.column_stack([rng.uniform(0, 40, 150), rng.uniform(-1, 1, 150)])
     y = np.sin(2 * np.pi * X[:, 0]) + 0.3 * X[:, 1] + 0.1 * rng.normal(size=150)
-    settings = {"n_jobs": 1, "max_candidates": 40}
+    settings = {"n_jobs": 1, "max_candidates": 20}
     model = KernelSearchRegressor("compositional", settings).fit(X, y)
     path, best = _check_path_choice(model)
     assert best["beats_reference"] and "Periodic(d0)" in best["expression"]
