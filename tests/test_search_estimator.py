@@ -123,9 +123,8 @@ def test_refit_re_optimises_the_found_hyperparameters_on_all_rows():
 
 
 def _check_path_choice(model):
-    """The path trace's rule: the SE-ARD atom is the reference, and it stays unless
-    another path kernel beats it (gain above 1.96 standard errors); then the lowest
-    validation NLPD of those wins."""
+    """The path trace: the lowest validation NLPD is chosen; each option's gain over
+    the SE-ARD atom (the reference) is significant above 1.96 standard errors."""
     path = model.path_trace_
     # the searched kernel first, then the ARD atoms and incumbents of the search's path
     assert path["candidate"].iloc[0] == model.search_info_["chosen_candidate"]
@@ -138,21 +137,22 @@ def _check_path_choice(model):
     assert np.allclose(path["lpd_gain"], gain)
     assert (path["beats_reference"] == (path["lpd_gain"] > 1.96 * path["lpd_gain_se"])).all()
     best = path.loc[path["chosen"]].iloc[0]
+    assert best["val_nlpd"] == path["val_nlpd"].min()
     assert str(model.expression_.unfitted()) == str(parse_kernel(best["expression"]).unfitted())
     return path, best
 
 
-def test_choose_path_keeps_the_se_ard_atom_unless_a_path_kernel_beats_it():
+def test_choose_path_keeps_the_path_kernel_with_the_lowest_validation_nlpd():
     rng = np.random.default_rng(0)
     X = rng.uniform(-2, 2, size=(120, 3))
     y = np.sin(2 * X[:, 0]) + 0.5 * X[:, 1] ** 2 + 0.1 * rng.normal(size=120)
     settings = {"n_jobs": 1, "max_candidates": 40}
     model = KernelSearchRegressor("compositional", settings).fit(X, y)
     path, best = _check_path_choice(model)
-    # 24 validation rows do not show the additive kernel's gain: the plain GP stays,
-    # although the searched kernel has the lowest validation NLPD
-    assert not path["beats_reference"].any() and best["reference"]
-    assert path["val_nlpd"].iloc[0] < best["val_nlpd"]
+    # the searched additive kernel predicts the 24 validation rows best, but not
+    # significantly better than the plain GP
+    assert best["candidate"] == path["candidate"].iloc[0] and not best["reference"]
+    assert best["lpd_gain"] > 0 and not path["beats_reference"].any()
     plain = KernelSearchRegressor("compositional", settings, choose_path=False).fit(X, y)
     assert plain.path_trace_ is None
     assert str(plain.expression_) == plain.search_info_["chosen_expression"]
@@ -161,7 +161,7 @@ def test_choose_path_keeps_the_se_ard_atom_unless_a_path_kernel_beats_it():
     assert greedy.path_trace_ is None
 
 
-def test_choose_path_takes_a_path_kernel_that_beats_the_se_ard_atom():
+def test_path_trace_says_where_a_path_kernel_beats_the_se_ard_atom():
     # a cycle of period 1 over 40 units, sampled 3 to 4 times per period: SE cannot
     # interpolate it, a Periodic can
     rng = np.random.default_rng(1)
@@ -171,4 +171,3 @@ def test_choose_path_takes_a_path_kernel_that_beats_the_se_ard_atom():
     model = KernelSearchRegressor("compositional", settings).fit(X, y)
     path, best = _check_path_choice(model)
     assert best["beats_reference"] and "Periodic(d0)" in best["expression"]
-    assert best["val_nlpd"] == path.loc[path["beats_reference"], "val_nlpd"].min()

@@ -7,16 +7,16 @@ import warnings
 
 import numpy as np
 import pandas as pd
+from scipy.stats import norm
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.exceptions import ConvergenceWarning
-from scipy.stats import norm
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from wheelgp.gp import FastGaussianProcessRegressor
 from wheelgp.gp.fit import subsample_rows
 from wheelgp.kernels import KernelExpr
 
-#: ``choose_path``: a path kernel beats the reference where its mean gain in
+#: ``path_trace_``: a path kernel beats the reference where its mean gain in
 #: validation log density exceeds this many standard errors (a 95 % interval)
 PATH_Z = 1.96
 
@@ -32,14 +32,16 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     only limits the candidate fits. For a method that records a *path*
     (compositional: its ARD atoms, among them the plain SE-ARD kernel, and the
     incumbent of each depth), ``choose_path`` first refits each path kernel on
-    every training row and scores it on the validation rows: the search chose by
-    BIC on its subsample, where a term can help that the rows it left out do not
-    confirm. The path's simplest kernel (the plain SE-ARD atom on several inputs,
-    the best single atom on one) is the reference; another replaces it only where
-    its validation log predictive density is higher with the 95 % interval of the
-    paired difference above zero (rows, or with ``groups`` whole groups, as the
-    units: :func:`wheelgp.search.compositional.paired_evidence`), and the lowest
-    validation NLPD among those wins. Inputs go through the search's fitted
+    every training row and keeps the one whose validation NLPD is lowest: the
+    search chose by BIC on its subsample, where a term can help that the rows it
+    left out do not confirm. ``path_trace_`` also says whether each option's gain
+    over the plain SE-ARD atom (on one input, the best single atom) is
+    significant: its 95 % interval of the paired difference in validation log
+    density above zero (rows, or with ``groups`` whole groups, as the units:
+    :func:`wheelgp.search.compositional.paired_evidence`). It does not decide:
+    random validation rows measure interpolation, and a structure that matters
+    for extrapolation (a cycle) rarely shows a significant gain there. Inputs go
+    through the search's fitted
     input transform (``settings["input_transform"]``); the target is
     normalised (``normalize_y=True``).
 
@@ -62,7 +64,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         cap holds for the training rows of ``choose_path``'s fits.
     choose_path : bool, default=True
         Choose the final kernel among the search's path on the validation rows
-        (above). False: the searched kernel.
+        (above); the searched kernel wins ties. False: the searched kernel.
     random_state : int, default=0
 
     Attributes
@@ -74,9 +76,9 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     path_trace_ : pandas.DataFrame or None
         ``choose_path``'s options (``candidate``: the search trace's row, the
         searched kernel first), their validation NLPD and RMSE, which is the
-        ``reference``, the mean gain in validation log density per row over it with
-        its standard error (``lpd_gain``, ``lpd_gain_se``), whether the gain is
-        significant (``beats_reference``) and which was ``chosen``; None where the
+        ``reference`` (above), the mean gain in validation log density per row over
+        it with its standard error (``lpd_gain``, ``lpd_gain_se``), whether the gain
+        is significant (``beats_reference``) and which was ``chosen``; None where the
         method records no path or ``choose_path`` is off.
     trace_ : pandas.DataFrame
         One row per candidate the search tried.
@@ -190,7 +192,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     def _path_scores(self, path, result, X_tr, y_tr, X_val, y_val, groups_val) -> pd.DataFrame:
         """Each path kernel refitted by ML-II on ``X_tr``, scored on the validation rows
         and compared with the reference (:meth:`_reference`; the searched kernel where
-        the reference's fit fails)."""
+        the reference's fit fails); the lowest validation NLPD is chosen."""
         from wheelgp.evaluate.metrics import rmse
         from wheelgp.search.api import transform_inputs
         from wheelgp.search.compositional import paired_evidence
@@ -230,15 +232,16 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         frame["lpd_gain"] = [g for g, _ in gains]
         frame["lpd_gain_se"] = [se for _, se in gains]
         frame["beats_reference"] = frame["lpd_gain"] > PATH_Z * frame["lpd_gain_se"]
-        # the reference stays unless a kernel beats it; the lowest NLPD of those wins
-        scores = frame["val_nlpd"].where(frame["beats_reference"]).fillna(np.inf).to_numpy()
-        chosen = int(np.argmin(scores)) if np.isfinite(scores).any() else reference
-        frame["chosen"] = np.arange(len(frame)) == chosen
+        scores = frame["val_nlpd"].fillna(np.inf).to_numpy()
+        # the searched kernel (first) keeps ties, and wins when every refit failed
+        frame["chosen"] = np.arange(len(frame)) == (
+            int(np.argmin(scores)) if np.isfinite(scores).any() else 0
+        )
         return frame
 
     @staticmethod
     def _reference(path, result) -> int:
-        """Index in ``path`` of ``choose_path``'s reference: the plain SE-ARD atom
+        """Index in ``path`` of ``path_trace_``'s reference: the plain SE-ARD atom
         ``C·SE(ard)`` where the path holds it, else the path's simplest kernel (the
         first of ``info["path_candidates"]``; on one input, the best single atom)."""
         for i, candidate in enumerate(path):
