@@ -156,3 +156,31 @@ def test_pipeline_comparison_refits_the_pipelines_final_and_se_ard_models(tmp_pa
     assert rows.loc["test", "d_rmse"] == pytest.approx(final["rmse"] - se_ard["rmse"], abs=1e-9)
     low, high = rows.loc["validation", ["d_nlpd_low", "d_nlpd_high"]]
     assert low <= rows.loc["validation", "d_nlpd"] <= high
+
+
+def test_structure_panel_scores_hand_written_structures_against_the_se_ard_peer(tmp_path):
+    """``bench.search --structure-panel``: its reference is the evaluation's se_ard peer
+    (the same test RMSE), and every structure is deployed sparse past the row limit."""
+    from wheelgp.bench.search import structure_panel
+    from wheelgp.io import write_json
+
+    train, validation, test = splits()
+    (tmp_path / "split").mkdir()
+    for name, frame in (("train", train), ("validation", validation), ("test", test)):
+        frame.to_parquet(tmp_path / "split" / f"{name}.parquet")
+    write_json({"features": FEATURES, "target": TARGET}, tmp_path / "features" / "features.json")
+    panel = ("Constant * Matern52(ard) + White", "Constant * RBF(ard) * DotProduct + White")
+
+    rows = structure_panel(tmp_path, panel, evaluation=SETTINGS)
+    peers, _, _ = evaluate_peers(train, validation, test, FEATURES, TARGET, SETTINGS)
+    se_ard = peers.set_index("model").loc["se_ard"]
+    assert list(rows["structure"].iloc[2:].unique()) == list(panel)
+    reference = rows.iloc[:2].set_index("split")
+    assert reference.loc["test", "rmse"] == pytest.approx(se_ard["rmse"], rel=1e-6)
+    assert (reference[["d_rmse", "d_nlpd"]] == 0).all().all()
+    assert (rows["kind"] == "sparse").all() and (rows["status"] == "ok").all()
+    test_rows = rows[rows["split"] == "test"].set_index("structure")
+    d = test_rows["rmse"] - test_rows["rmse"].iloc[0]
+    assert np.allclose(test_rows["d_rmse"], d)
+    assert (test_rows["d_rmse_low"] <= test_rows["d_rmse"] + 1e-12).all()
+    assert (test_rows["d_rmse"] <= test_rows["d_rmse_high"] + 1e-12).all()

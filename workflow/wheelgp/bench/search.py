@@ -15,7 +15,9 @@ Comparisons with the plain SE-ARD GP (not part of the default run):
 ``--ard-comparison SPLIT_DIR FEATURES_JSON`` runs a search and compares exact
 600-row fits; ``--pipeline-comparison results/<dataset>/repeat_<r> ...`` refits a
 finished pipeline's final model of ``--method`` and its SE-ARD peer as the
-evaluation stage does and scores both on the validation and test splits.
+evaluation stage does and scores both on the validation and test splits;
+``--structure-panel results/<dataset>/repeat_<r> ...`` fits hand-written structures
+(:data:`PANEL_STRUCTURES`) as that peer is fitted and compares each with it.
 
 Timings are the minimum over ``--repeats`` runs; the load average is printed
 because other jobs on the machine inflate every figure.
@@ -580,6 +582,82 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     return _paired_splits(fits, X, y, frames, about, seed, settings["predict_chunk"])
 
 
+#: ``--structure-panel``: structures a user would write by hand instead of the plain
+#: SE-ARD GP (which is the panel's reference, the evaluation's own ``se_ard`` peer)
+PANEL_STRUCTURES = (
+    "Constant * Matern52(ard) + White",
+    "Constant * RationalQuadratic + White",
+    "Constant * RBF(ard) + Constant * RBF(ard) + White",
+    "Constant * RBF(ard) + Constant * Matern52(ard) + White",
+    "Constant * RBF(ard) + Constant * DotProduct + White",
+    "Constant * RBF(ard) * DotProduct + White",
+)
+
+
+def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, seed=0):
+    """Hand-written structures, each fitted as the pipeline deploys a GP, against SE-ARD.
+
+    Is there structure to find under this deployment? The reference is the
+    evaluation's SE-ARD peer (:func:`wheelgp.evaluate.peers.fit_se_ard_peer`); each
+    of ``structures`` is fitted by the same protocol (ML-II with
+    ``peers.se_ard_restarts`` restarts on the seeded ``train_subsample`` training
+    rows, standard scaling) and deployed the same way
+    (:class:`~wheelgp.evaluate.evaluate.Deployment`: its sparse refit on every
+    training row past the exact-row limit). All are scored on the validation and
+    test splits of ``repeat_dir`` (``results/<dataset>/repeat_<r>``), each against
+    the reference with the by-run bootstrap interval of the difference. Returns one
+    row per structure and split, the reference's (differences zero) first.
+    """
+    from wheelgp.evaluate.evaluate import Deployment
+    from wheelgp.evaluate.models import design_matrix, fit_gp, predict_gp, subsample_rows
+    from wheelgp.evaluate.peers import fit_se_ard_peer
+    from wheelgp.evaluate.settings import resolve_settings
+    from wheelgp.io import read_json
+
+    settings = resolve_settings(evaluation)
+    chosen = read_json(f"{repeat_dir}/features/features.json")
+    features, target = chosen["features"], chosen["target"]
+    splits = ("train", "validation", "test")
+    frames = {s: pd.read_parquet(f"{repeat_dir}/split/{s}.parquet") for s in splits}
+    X, y = {}, {}
+    for s in splits:
+        X[s], y[s] = design_matrix(frames[s], features, target, s)
+    rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
+    val = subsample_rows(len(y["validation"]), settings["validation_subsample"], seed)
+    deploy = Deployment(X["train"], y["train"], settings, seed)
+    t0 = time.perf_counter()
+    peer = fit_se_ard_peer(
+        X["train"], y["train"], X["validation"][val], y["validation"][val], rows, settings, seed
+    )["se_ard"].estimator
+    fits = [("se_ard peer: Constant * RBF(ard) + White", peer, time.perf_counter() - t0)]
+    config = peer.config  # the peer's fit options: the protocol, its restarts
+    for text in structures:
+        t0 = time.perf_counter()
+        kernel = parse_kernel(text).to_sklearn(len(features))
+        model = deploy(fit_gp(kernel, X["train"][rows], y["train"][rows], config, seed))
+        fits.append((text, model, time.perf_counter() - t0))
+    chunk = settings["predict_chunk"]
+    reference = {s: predict_gp(peer, X[s], chunk) for s in ("validation", "test")}
+    out = []
+    for text, model, seconds in fits:
+        for split in ("validation", "test"):
+            mean, std = predict_gp(model, X[split], chunk)
+            diff = run_bootstrap_difference(
+                y[split], mean, std, *reference[split], frames[split]["run_id"], seed=seed
+            )
+            row = {"structure": text, "split": split, "kind": model.kind, "status": model.status}
+            row["rmse"] = float(np.sqrt(np.mean((y[split] - mean) ** 2)))
+            row["nlpd"] = float(
+                np.mean(0.5 * np.log(2 * np.pi * std**2) + (y[split] - mean) ** 2 / (2 * std**2))
+            )
+            for metric in ("rmse", "nlpd"):
+                d, low, high = diff[metric]
+                row[f"d_{metric}"], row[f"d_{metric}_low"], row[f"d_{metric}_high"] = d, low, high
+            row["fit_seconds"] = seconds
+            out.append(row)
+    return pd.DataFrame(out)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.search", description=__doc__)
     parser.add_argument("--likelihood", action="store_true")
@@ -617,8 +695,26 @@ def main(argv=None):
         help="a method's final model vs the SE-ARD peer as the pipeline fits them, on the "
         "validation and test splits of results/<dataset>/repeat_<r> (one or more)",
     )
+    parser.add_argument(
+        "--structure-panel",
+        nargs="+",
+        metavar="REPEAT_DIR",
+        help="hand-written structures (PANEL_STRUCTURES) fitted and deployed as the SE-ARD "
+        "peer is, each against the peer, on the validation and test splits of "
+        "results/<dataset>/repeat_<r> (one or more)",
+    )
     parser.add_argument("--method", default="compositional")
     args = parser.parse_args(argv)
+    if args.structure_panel:
+        with threadpool_limits(limits=2, user_api="blas"):
+            df = pd.concat(
+                [structure_panel(d).assign(repeat_dir=d) for d in args.structure_panel],
+                ignore_index=True,
+            )
+        print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+        if args.out:
+            df.to_csv(args.out, index=False)
+        return
     if args.pipeline_comparison:
         with threadpool_limits(limits=2, user_api="blas"):
             df = pd.concat(
