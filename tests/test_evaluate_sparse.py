@@ -129,6 +129,18 @@ def test_without_iterations_a_sparse_model_keeps_its_exact_start_and_its_input_s
         assert fitted["models"][name]["theta"] == fitted["models"][f"{name}_exact"]["theta"]
 
 
+def _write_repeat(repeat_dir):
+    """The splits and chosen inputs of a finished study's ``results/<dataset>/repeat_<r>``."""
+    from wheelgp.io import write_json
+
+    train, validation, test = splits()
+    (repeat_dir / "split").mkdir()
+    for name, frame in (("train", train), ("validation", validation), ("test", test)):
+        frame.to_parquet(repeat_dir / "split" / f"{name}.parquet")
+    write_json({"features": FEATURES, "target": TARGET}, repeat_dir / "features" / "features.json")
+    return train, validation, test
+
+
 def test_pipeline_comparison_refits_the_pipelines_final_and_se_ard_models(tmp_path):
     """``bench.search --pipeline-comparison`` scores the models the pipeline reports: its
     test RMSE/NLPD are evaluate_method's (final) and evaluate_peers' (se_ard)."""
@@ -136,11 +148,7 @@ def test_pipeline_comparison_refits_the_pipelines_final_and_se_ard_models(tmp_pa
     from wheelgp.io import write_json
     from wheelgp.kernels import KernelExpr
 
-    train, validation, test = splits()
-    (tmp_path / "split").mkdir()
-    for name, frame in (("train", train), ("validation", validation), ("test", test)):
-        frame.to_parquet(tmp_path / "split" / f"{name}.parquet")
-    write_json({"features": FEATURES, "target": TARGET}, tmp_path / "features" / "features.json")
+    train, validation, test = _write_repeat(tmp_path)
     expr = KernelExpr.from_sklearn(found_kernel())
     kernel = {**expr.to_json(), "expression": str(expr), "alpha": 1e-10}
     write_json(kernel, tmp_path / "search" / "m" / "kernel.json")
@@ -162,25 +170,18 @@ def test_structure_panel_scores_hand_written_structures_against_the_se_ard_peer(
     """``bench.search --structure-panel``: its reference is the evaluation's se_ard peer
     (the same test RMSE), and every structure is deployed sparse past the row limit."""
     from wheelgp.bench.search import structure_panel
-    from wheelgp.io import write_json
 
-    train, validation, test = splits()
-    (tmp_path / "split").mkdir()
-    for name, frame in (("train", train), ("validation", validation), ("test", test)):
-        frame.to_parquet(tmp_path / "split" / f"{name}.parquet")
-    write_json({"features": FEATURES, "target": TARGET}, tmp_path / "features" / "features.json")
+    train, validation, test = _write_repeat(tmp_path)
     panel = ("Constant * Matern52(ard) + White", "Constant * RBF(ard) * DotProduct + White")
 
     rows = structure_panel(tmp_path, panel, evaluation=SETTINGS)
     peers, _, _ = evaluate_peers(train, validation, test, FEATURES, TARGET, SETTINGS)
     se_ard = peers.set_index("model").loc["se_ard"]
-    assert list(rows["structure"].iloc[2:].unique()) == list(panel)
-    reference = rows.iloc[:2].set_index("split")
-    assert reference.loc["test", "rmse"] == pytest.approx(se_ard["rmse"], rel=1e-6)
-    assert (reference[["d_rmse", "d_nlpd"]] == 0).all().all()
+    assert list(rows["structure"].unique()) == list(panel)
+    assert list(rows["split"]) == ["validation", "test"] * len(panel)
     assert (rows["kind"] == "sparse").all() and (rows["status"] == "ok").all()
-    test_rows = rows[rows["split"] == "test"].set_index("structure")
-    d = test_rows["rmse"] - test_rows["rmse"].iloc[0]
-    assert np.allclose(test_rows["d_rmse"], d)
+    test_rows = rows[rows["split"] == "test"]
+    assert np.allclose(test_rows["se_ard_rmse"], se_ard["rmse"], rtol=1e-6)
+    assert np.allclose(test_rows["d_rmse"], test_rows["model_rmse"] - test_rows["se_ard_rmse"])
     assert (test_rows["d_rmse_low"] <= test_rows["d_rmse"] + 1e-12).all()
     assert (test_rows["d_rmse"] <= test_rows["d_rmse_high"] + 1e-12).all()

@@ -525,6 +525,22 @@ def _paired_splits(models, X, y, frames, about, seed, chunk=2000):
     return pd.DataFrame(out)
 
 
+def _repeat_splits(repeat_dir):
+    """``features, target, frames, X, y`` of a finished study's ``results/<dataset>/repeat_<r>``:
+    its chosen inputs, and its train, validation and test splits as tables and arrays."""
+    from wheelgp.evaluate.models import design_matrix
+    from wheelgp.io import read_json
+
+    chosen = read_json(f"{repeat_dir}/features/features.json")
+    features, target = chosen["features"], chosen["target"]
+    splits = ("train", "validation", "test")
+    frames = {s: pd.read_parquet(f"{repeat_dir}/split/{s}.parquet") for s in splits}
+    X, y = {}, {}
+    for s in splits:
+        X[s], y[s] = design_matrix(frames[s], features, target, s)
+    return features, target, frames, X, y
+
+
 def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, seed=0):
     """A method's final model against the SE-ARD peer, as the pipeline fits them, on the
     validation and the test split.
@@ -540,16 +556,13 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     the validation half of "final − SE-ARD" (difference and by-run interval).
     """
     from wheelgp.evaluate.evaluate import fit_method_models
-    from wheelgp.evaluate.models import design_matrix, subsample_rows
+    from wheelgp.evaluate.models import subsample_rows
     from wheelgp.evaluate.peers import fit_se_ard_peer
     from wheelgp.evaluate.settings import resolve_settings
     from wheelgp.io import read_json
 
     settings = resolve_settings(evaluation)
-    chosen = read_json(f"{repeat_dir}/features/features.json")
-    features, target = chosen["features"], chosen["target"]
-    splits = ("train", "validation", "test")
-    frames = {s: pd.read_parquet(f"{repeat_dir}/split/{s}.parquet") for s in splits}
+    features, target, frames, X, y = _repeat_splits(repeat_dir)
     kernel = read_json(f"{repeat_dir}/search/{method}/kernel.json")
     t0 = time.perf_counter()
     models, _, record = fit_method_models(
@@ -564,9 +577,6 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
         kernel.get("input_transform", "standard"),
     )
     final_seconds = time.perf_counter() - t0
-    X, y = {}, {}
-    for s in splits:
-        X[s], y[s] = design_matrix(frames[s], features, target, s)
     rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
     val = subsample_rows(len(y["validation"]), settings["validation_subsample"], seed)
     peer = fit_se_ard_peer(
@@ -583,7 +593,7 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
 
 
 #: ``--structure-panel``: structures a user would write by hand instead of the plain
-#: SE-ARD GP (which is the panel's reference, the evaluation's own ``se_ard`` peer)
+#: SE-ARD GP (the panel's reference: the evaluation's own ``se_ard`` peer)
 PANEL_STRUCTURES = (
     "Constant * Matern52(ard) + White",
     "Constant * RationalQuadratic + White",
@@ -603,59 +613,35 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     ``peers.se_ard_restarts`` restarts on the seeded ``train_subsample`` training
     rows, standard scaling) and deployed the same way
     (:class:`~wheelgp.evaluate.evaluate.Deployment`: its sparse refit on every
-    training row past the exact-row limit). All are scored on the validation and
-    test splits of ``repeat_dir`` (``results/<dataset>/repeat_<r>``), each against
-    the reference with the by-run bootstrap interval of the difference. Returns one
-    row per structure and split, the reference's (differences zero) first.
+    training row past the exact-row limit). Each is scored on the validation and
+    test splits of ``repeat_dir`` (``results/<dataset>/repeat_<r>``) against the
+    peer (:func:`_paired_splits`: ``model_*`` − ``se_ard_*`` with its by-run
+    interval). Returns one row per structure and split.
     """
     from wheelgp.evaluate.evaluate import Deployment
-    from wheelgp.evaluate.models import design_matrix, fit_gp, predict_gp, subsample_rows
+    from wheelgp.evaluate.models import fit_gp, subsample_rows
     from wheelgp.evaluate.peers import fit_se_ard_peer
     from wheelgp.evaluate.settings import resolve_settings
-    from wheelgp.io import read_json
 
     settings = resolve_settings(evaluation)
-    chosen = read_json(f"{repeat_dir}/features/features.json")
-    features, target = chosen["features"], chosen["target"]
-    splits = ("train", "validation", "test")
-    frames = {s: pd.read_parquet(f"{repeat_dir}/split/{s}.parquet") for s in splits}
-    X, y = {}, {}
-    for s in splits:
-        X[s], y[s] = design_matrix(frames[s], features, target, s)
+    features, _, frames, X, y = _repeat_splits(repeat_dir)
     rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
     val = subsample_rows(len(y["validation"]), settings["validation_subsample"], seed)
-    deploy = Deployment(X["train"], y["train"], settings, seed)
-    t0 = time.perf_counter()
     peer = fit_se_ard_peer(
         X["train"], y["train"], X["validation"][val], y["validation"][val], rows, settings, seed
     )["se_ard"].estimator
-    fits = [("se_ard peer: Constant * RBF(ard) + White", peer, time.perf_counter() - t0)]
-    config = peer.config  # the peer's fit options: the protocol, its restarts
+    deploy = Deployment(X["train"], y["train"], settings, seed)
+    out = []
     for text in structures:
         t0 = time.perf_counter()
         kernel = parse_kernel(text).to_sklearn(len(features))
-        model = deploy(fit_gp(kernel, X["train"][rows], y["train"][rows], config, seed))
-        fits.append((text, model, time.perf_counter() - t0))
-    chunk = settings["predict_chunk"]
-    reference = {s: predict_gp(peer, X[s], chunk) for s in ("validation", "test")}
-    out = []
-    for text, model, seconds in fits:
-        for split in ("validation", "test"):
-            mean, std = predict_gp(model, X[split], chunk)
-            diff = run_bootstrap_difference(
-                y[split], mean, std, *reference[split], frames[split]["run_id"], seed=seed
-            )
-            row = {"structure": text, "split": split, "kind": model.kind, "status": model.status}
-            row["rmse"] = float(np.sqrt(np.mean((y[split] - mean) ** 2)))
-            row["nlpd"] = float(
-                np.mean(0.5 * np.log(2 * np.pi * std**2) + (y[split] - mean) ** 2 / (2 * std**2))
-            )
-            for metric in ("rmse", "nlpd"):
-                d, low, high = diff[metric]
-                row[f"d_{metric}"], row[f"d_{metric}_low"], row[f"d_{metric}_high"] = d, low, high
-            row["fit_seconds"] = seconds
-            out.append(row)
-    return pd.DataFrame(out)
+        # the peer's fit options: the protocol and its restarts
+        model = deploy(fit_gp(kernel, X["train"][rows], y["train"][rows], peer.config, seed))
+        about = {"structure": text, "kind": model.kind, "status": model.status}
+        about["fit_seconds"] = time.perf_counter() - t0
+        fits = {"model": model, "se_ard": peer}
+        out.append(_paired_splits(fits, X, y, frames, about, seed, settings["predict_chunk"]))
+    return pd.concat(out, ignore_index=True)
 
 
 def main(argv=None):
