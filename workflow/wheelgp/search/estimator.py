@@ -47,8 +47,12 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
 
     Parameters
     ----------
-    method : str, default="greedy_bic"
-        One of :data:`wheelgp.search.METHODS`.
+    method : str, default="compositional"
+        One of :data:`wheelgp.search.METHODS`. The default is the project's
+        strongest search: on the two real series of ``wheelgp.bench.real`` it
+        extrapolates best, and on the two tables its error is within 1 % of
+        greedy_bic's. The thesis's methods (``halving``, ``pc_compare``,
+        ``greedy_bic``) are faster: greedy_bic by 1.2 to 30 times there.
     settings : dict or None
         Overrides of ``DEFAULT_SETTINGS[method]``.
     validation_fraction : float, default=0.2
@@ -92,7 +96,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
 
     def __init__(
         self,
-        method="greedy_bic",
+        method="compositional",
         settings=None,
         validation_fraction=0.2,
         refit=True,
