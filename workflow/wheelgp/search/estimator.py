@@ -202,11 +202,10 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         from wheelgp.search.compositional import paired_evidence
 
         Xt, Xv = transform_inputs(X_tr, result), transform_inputs(X_val, result)
+        exprs = [KernelExpr.from_json(json.loads(result.trace.loc[c, "kernel_json"])) for c in path]
         rows, densities = [], []
-        for candidate in path:
-            row = result.trace.loc[candidate]
-            expr = KernelExpr.from_json(json.loads(row["kernel_json"]))
-            gpr = self._gp(expr, float(row["alpha"]), refit=True)
+        for candidate, expr in zip(path, exprs, strict=True):
+            gpr = self._gp(expr, float(result.trace.loc[candidate, "alpha"]), refit=True)
             try:
                 self._fit_quietly(gpr, Xt, y_tr)
                 mean, std = gpr.predict(Xv, return_std=True)
@@ -224,7 +223,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
                 }
             )
         frame = pd.DataFrame(rows)
-        reference = self._reference(path, result)
+        reference = self._reference(path, exprs, result)
         reference = reference if densities[reference] is not None else 0
         frame["reference"] = np.arange(len(frame)) == reference
         gains = [
@@ -244,14 +243,16 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         return frame
 
     @staticmethod
-    def _reference(path, result) -> int:
-        """Index in ``path`` of ``path_trace_``'s reference: the plain SE-ARD atom
-        ``C·SE(ard)`` where the path holds it, else the path's simplest kernel (the
-        first of ``info["path_candidates"]``; on one input, the best single atom)."""
-        for i, candidate in enumerate(path):
-            expr = KernelExpr.from_json(json.loads(result.trace.loc[candidate, "kernel_json"]))
-            kernels = [b for b in expr.bases() if b.name not in ("Constant", "White")]
-            if len(kernels) == 1 and kernels[0].name == "RBF" and kernels[0].ard:
+    def _reference(path, exprs, result) -> int:
+        """Index in ``path`` (whose kernels are ``exprs``) of ``path_trace_``'s reference:
+        the plain SE-ARD GP ``C·SE(ard) + White`` (the transform probe's kernel) where the
+        path holds it, else the path's simplest kernel (the first of
+        ``info["path_candidates"]``; on one input, the best single atom)."""
+        from wheelgp.search.api import TRANSFORM_PROBE
+
+        plain = TRANSFORM_PROBE.canonical().key
+        for i, expr in enumerate(exprs):
+            if expr.unfitted().canonical().key == plain:
                 return i
         return path.index(int(result.info["path_candidates"][0]))
 
