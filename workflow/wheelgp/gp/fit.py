@@ -122,14 +122,22 @@ class RestartingLBFGS:
 
     def __call__(self, obj_func, initial_theta, bounds):
         rng = np.random.default_rng(self.seed)
+        initial_theta = np.asarray(initial_theta, float)
         mask = self.mask if self.mask is not None and self.mask.any() else None
-        starts = [np.asarray(initial_theta, float)]
+        # θ may carry trailing run-term hyperparameters (gp.runs) the mask and
+        # the extra starts do not know: those keep their start and are not perturbed
+        if mask is not None and len(mask) < len(initial_theta):
+            mask = np.concatenate([mask, np.zeros(len(initial_theta) - len(mask), bool)])
+        starts = [initial_theta]
         if self.period_starts:
             start = starts[0].copy()
             for index, log_period in self.period_starts.items():
                 start[index] = np.clip(log_period, bounds[index, 0], bounds[index, 1])
             starts.append(start)
-        starts.extend(np.clip(t, bounds[:, 0], bounds[:, 1]) for t in self.extra_starts)
+        for t in self.extra_starts:
+            t = np.asarray(t, float)
+            t = np.concatenate([t, initial_theta[len(t) :]])
+            starts.append(np.clip(t, bounds[:, 0], bounds[:, 1]))
         for _ in range(int(self.restarts)):
             step = rng.normal(size=len(initial_theta))
             if mask is not None:

@@ -48,6 +48,7 @@ from scipy.spatial.distance import pdist, squareform
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process import kernels as sk
 
+from wheelgp.gp.runs import RunBlocks, RunTerm
 from wheelgp.kernels.on_dimension import OnDimension
 from wheelgp.kernels.registry import (
     periodic_value,
@@ -505,7 +506,16 @@ def _triangle_weights(n):
     return _TRIANGLE_WEIGHTS[n]
 
 
-def fast_log_marginal_likelihood(kernel, X, y, alpha=1e-10, eval_gradient=False, distances=None):
+def fast_log_marginal_likelihood(
+    kernel,
+    X,
+    y,
+    alpha=1e-10,
+    eval_gradient=False,
+    distances=None,
+    run_blocks: RunBlocks | None = None,
+    run_term: RunTerm | None = None,
+):
     r"""Log marginal likelihood of ``kernel`` (at its current θ) for (X, y).
 
     Parameters
@@ -521,11 +531,15 @@ def fast_log_marginal_likelihood(kernel, X, y, alpha=1e-10, eval_gradient=False,
         Also return the gradient with respect to ``kernel.theta`` (log space).
     distances : _Distances, optional
         Cache of pairwise distances of X, reused across calls with the same X.
+    run_blocks, run_term : RunBlocks and RunTerm, optional
+        The rows' runs and the run term's hyperparameters
+        (:mod:`wheelgp.gp.runs`): the block-diagonal :math:`k_\text{run}` is
+        added to K and its three log hyperparameters are appended to the gradient.
 
     Returns
     -------
     lml : float
-    grad : ndarray of shape (n_dims,), only if eval_gradient
+    grad : ndarray of shape (n_dims,) (n_dims + 3 with a run term), only if eval_gradient
         ``(-inf, zeros)`` when K + alpha·I is not positive definite, as sklearn.
     """
     X = np.asarray(X, dtype=float)
@@ -534,13 +548,17 @@ def fast_log_marginal_likelihood(kernel, X, y, alpha=1e-10, eval_gradient=False,
     node = _build(kernel, dist, None, n)
     K = node.cov.dense(n, reuse=True)
     K[np.diag_indices(n)] += alpha
+    with_runs = run_blocks is not None and run_term is not None
+    if with_runs:
+        run_blocks.add_to(K, run_term)
+    n_grad = kernel.n_dims + (3 if with_runs else 0)
     # K is symmetric, so its C-contiguous buffer is also the Fortran-ordered K:
     # LAPACK factors it in place without a copy.
     # clean=0: zeroing the other triangle inside the wrapper costs a third of
     # the factorisation; the triangle mask below does it in one pass.
     c, info = lapack.dpotrf(K.T, lower=1, clean=0, overwrite_a=1)
     if info != 0:
-        return (-np.inf, np.zeros(kernel.n_dims)) if eval_gradient else -np.inf
+        return (-np.inf, np.zeros(n_grad)) if eval_gradient else -np.inf
     a, info = lapack.dpotrs(c, y, lower=1)
     diag_L = np.diagonal(c)
     lml = -0.5 * float(y @ a) - float(np.log(diag_L).sum()) - 0.5 * n * math.log(2.0 * math.pi)
@@ -548,14 +566,45 @@ def fast_log_marginal_likelihood(kernel, X, y, alpha=1e-10, eval_gradient=False,
         return lml
     inv, info = lapack.dpotri(c, lower=1, overwrite_c=1)
     if info != 0:
-        return -np.inf, np.zeros(kernel.n_dims)
+        return -np.inf, np.zeros(n_grad)
     # inv holds the lower (Fortran) triangle of K^-1 (the other triangle is
     # left over from K); W_hat = alpha alpha^T - (2 tril(K^-1) - diag(K^-1))
     # has the same inner product as W with every symmetric matrix.
     np.multiply(inv, _triangle_weights(n), out=inv)
     G = blas.dger(1.0, a, a, a=inv, overwrite_a=1)
     grad = 0.5 * np.asarray(node.grad(_Weight(G.T)), dtype=float)
+    if with_runs:
+        grad = np.concatenate([grad, 0.5 * run_blocks.gradient(G.T, run_term)])
     return lml, grad
+
+
+def _dense_log_marginal_likelihood(kernel, X, y, alpha, eval_gradient, run_blocks, run_term):
+    """The same value and gradient from the kernel's own K and gradient tensor
+    (kernels the fast path does not cover, with a run term)."""
+    if eval_gradient:
+        K, dK = kernel(X, eval_gradient=True)
+    else:
+        K = kernel(X)
+    K = np.array(K, dtype=float)
+    K[np.diag_indices_from(K)] += alpha
+    run_blocks.add_to(K, run_term)
+    n_grad = kernel.n_dims + 3
+    try:
+        L = np.linalg.cholesky(K)
+    except np.linalg.LinAlgError:
+        return (-np.inf, np.zeros(n_grad)) if eval_gradient else -np.inf
+    from scipy.linalg import cho_solve
+
+    a = cho_solve((L, True), y)
+    n = len(y)
+    lml = (
+        -0.5 * float(y @ a) - float(np.log(np.diagonal(L)).sum()) - 0.5 * n * math.log(2 * math.pi)
+    )
+    if not eval_gradient:
+        return lml
+    W = np.outer(a, a) - cho_solve((L, True), np.eye(n))
+    grad = 0.5 * np.einsum("ij,ijk->k", W, dK)
+    return lml, np.concatenate([grad, 0.5 * run_blocks.gradient(W, run_term)])
 
 
 # --------------------------------------------------------------------------- regressor
@@ -565,26 +614,147 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
     Same constructor, attributes and results (value and gradient equal to
     sklearn's to rounding); every GP fit in the project uses it. Kernels or
     targets the fast path does not cover use sklearn's computation.
+
+    ``run_term`` (a :class:`~wheelgp.gp.runs.RunTerm`, the start of its
+    hyperparameters) adds the block-diagonal run term of
+    :mod:`wheelgp.gp.runs` to the training covariance when ``fit`` is given the
+    rows' ``runs`` and ``steps``; its hyperparameters are optimised with the
+    kernel's (appended to θ, started from ``run_term`` at every optimiser
+    start) and the fitted ones are ``run_term_``. ``kernel_`` stays the
+    regression kernel. The posterior weights (``L_``, ``alpha_``) include the
+    term; :meth:`predict` treats every row as a row of a new run: the term adds
+    :attr:`new_run_variance` to the predictive variance and nothing to the mean.
     """
 
+    def __init__(
+        self,
+        kernel=None,
+        *,
+        alpha=1e-10,
+        optimizer="fmin_l_bfgs_b",
+        n_restarts_optimizer=0,
+        normalize_y=False,
+        copy_X_train=True,
+        n_targets=None,
+        random_state=None,
+        run_term: RunTerm | None = None,
+    ):
+        super().__init__(
+            kernel,
+            alpha=alpha,
+            optimizer=optimizer,
+            n_restarts_optimizer=n_restarts_optimizer,
+            normalize_y=normalize_y,
+            copy_X_train=copy_X_train,
+            n_targets=n_targets,
+            random_state=random_state,
+        )
+        self.run_term = run_term
+
+    def fit(self, X, y, runs=None, steps=None):
+        """Fit on (X, y); ``runs``/``steps`` (one per row) are needed with a ``run_term``."""
+        self._wheelgp_runs = None
+        self.run_term_ = None
+        if self.run_term is None:
+            return super().fit(X, y)
+        if runs is None or steps is None:
+            raise ValueError(
+                "FastGaussianProcessRegressor: run_term needs the rows' runs and steps"
+            )
+        if len(runs) != len(y) or len(steps) != len(y):
+            raise ValueError(
+                f"FastGaussianProcessRegressor: {len(y)} rows but {len(runs)} runs and "
+                f"{len(steps)} steps"
+            )
+        self._wheelgp_runs = RunBlocks(runs, steps)
+        self.run_term_ = self.run_term
+        self._wheelgp_best_run = None
+        super().fit(X, y)
+        if self._wheelgp_best_run is not None:
+            self.run_term_ = self.run_term.with_theta(self._wheelgp_best_run[1])
+        self._wheelgp_best_run = None
+        # the posterior weights with the run term in
+        K = self.kernel_(self.X_train_)
+        K[np.diag_indices_from(K)] += self.alpha
+        self._wheelgp_runs.add_to(K, self.run_term_)
+        self.L_ = np.linalg.cholesky(K)
+        from scipy.linalg import cho_solve
+
+        self.alpha_ = cho_solve((self.L_, True), self.y_train_, check_finite=False)
+        return self
+
+    def _constrained_optimization(self, obj_func, initial_theta, bounds):
+        runs = getattr(self, "_wheelgp_runs", None)
+        if runs is None:
+            return super()._constrained_optimization(obj_func, initial_theta, bounds)
+        k = len(initial_theta)
+        theta0 = np.concatenate([initial_theta, self.run_term.theta])
+        box = np.vstack([bounds, self.run_term.bounds])
+        theta, value = super()._constrained_optimization(obj_func, theta0, box)
+        best = self._wheelgp_best_run
+        if best is None or value < best[0]:
+            self._wheelgp_best_run = (float(value), np.asarray(theta[k:], dtype=float))
+        return theta[:k], value
+
+    @property
+    def new_run_variance(self) -> float:
+        r"""Prior variance of the fitted run term at a row of a new run, in target units
+        (0 without a run term): :math:`(\sigma_0^2 + \sigma_1^2)` times the target
+        variance when ``normalize_y``."""
+        term = getattr(self, "run_term_", None)
+        if term is None:
+            return 0.0
+        scale = float(np.ravel(self._y_train_std)[0]) ** 2
+        return term.new_run_variance * scale
+
+    def predict(self, X, return_std=False, return_cov=False):
+        out = super().predict(X, return_std=return_std, return_cov=return_cov)
+        extra = self.new_run_variance
+        if not extra or not (return_std or return_cov):
+            return out
+        mean, spread = out
+        if return_std:
+            return mean, np.sqrt(spread**2 + extra)
+        spread = np.array(spread, copy=True)
+        spread[np.diag_indices(spread.shape[0])] += extra
+        return mean, spread
+
     def log_marginal_likelihood(self, theta=None, eval_gradient=False, clone_kernel=True):
+        """sklearn's method; with a run term in the fit, ``theta`` is the kernel's θ
+        (the fitted run term is used) or θ followed by the run term's three log
+        hyperparameters (the gradient then covers them too)."""
         if theta is None:
             return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
+        runs = getattr(self, "_wheelgp_runs", None)
+        term, extended = None, False
+        if runs is not None:
+            theta = np.asarray(theta, dtype=float)
+            k = self.kernel_.n_dims
+            extended = len(theta) == k + 3
+            if extended:
+                theta, term = theta[:k], self.run_term.with_theta(theta[k:])
+            else:
+                term = self.run_term_
         y = self.y_train_
         if y.ndim == 2 and y.shape[1] == 1:
             y = y[:, 0]
-        kernel = self.kernel_
-        if y.ndim != 1 or not supports_fast_path(kernel):
+        if runs is None and (y.ndim != 1 or not supports_fast_path(self.kernel_)):
             return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
+        if runs is not None and y.ndim != 1:
+            raise ValueError("FastGaussianProcessRegressor: a run term needs a 1-D target")
         kernel, dist = self._kernel_and_distances(theta, clone_kernel)
-        return fast_log_marginal_likelihood(
-            kernel,
-            dist.X,
-            np.ascontiguousarray(y, dtype=float),
-            self.alpha,
-            eval_gradient,
-            dist,
-        )
+        y = np.ascontiguousarray(y, dtype=float)
+        if supports_fast_path(kernel):
+            out = fast_log_marginal_likelihood(
+                kernel, dist.X, y, self.alpha, eval_gradient, dist, runs, term
+            )
+        else:
+            out = _dense_log_marginal_likelihood(
+                kernel, dist.X, y, self.alpha, eval_gradient, runs, term
+            )
+        if eval_gradient and runs is not None and not extended:
+            return out[0], out[1][: kernel.n_dims]
+        return out
 
     def _kernel_and_distances(self, theta, clone_kernel: bool):
         """The fitted kernel at ``theta`` and the training inputs' cached distances."""
@@ -621,6 +791,7 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
         # caches: the distances are n×n, the plan refers to kernel_ by identity
         state.pop("_wheelgp_distances", None)
         state.pop("_wheelgp_theta_plan", None)
+        state.pop("_wheelgp_runs", None)
         return state
 
 

@@ -48,6 +48,8 @@ from scipy.linalg import blas, lapack, solve_triangular
 from scipy.optimize import minimize
 from sklearn.base import BaseEstimator, RegressorMixin
 
+from wheelgp.gp.runs import RunBlocks
+from wheelgp.sparse.blocknoise import BlockState, sgpr_bound_runs
 from wheelgp.sparse.covariance import cross_covariance
 from wheelgp.sparse.inducing import initial_inducing
 
@@ -201,11 +203,16 @@ class SparseGPRegressor(RegressorMixin, BaseEstimator):
         seeds the inducing-point initialisation.
     inducing_points : ndarray (m, d), optional
         start from these inducing inputs instead of ``inducing_init``.
+    run_term : RunTerm, optional
+        with the rows' ``runs`` and ``steps`` given to ``fit``, the noise is
+        blockdiag(σ² I + k_run) (:mod:`wheelgp.sparse.blocknoise`) and the run
+        term's hyperparameters are optimised with the kernel's, starting here.
 
     Attributes
     ----------
     kernel_, inducing_points_, log_marginal_likelihood_value_ (the bound F at
-    the fitted θ), n_evaluations_, n_iter_.
+    the fitted θ), n_evaluations_, n_iter_, run_term_ (the fitted run term or
+    None), new_run_variance (its prior variance at a row of a new run, in target units).
     """
 
     def __init__(
@@ -219,6 +226,7 @@ class SparseGPRegressor(RegressorMixin, BaseEstimator):
         normalize_y=True,
         random_state=0,
         inducing_points=None,
+        run_term=None,
     ):
         self.kernel = kernel
         self.n_inducing = n_inducing
@@ -229,12 +237,22 @@ class SparseGPRegressor(RegressorMixin, BaseEstimator):
         self.normalize_y = normalize_y
         self.random_state = random_state
         self.inducing_points = inducing_points
+        self.run_term = run_term
 
-    def fit(self, X, y):
+    def fit(self, X, y, runs=None, steps=None):
         X = np.asarray(X, dtype=float)
         y = np.asarray(y, dtype=float).ravel()
         if self.kernel is None:
             raise ValueError("SparseGPRegressor needs a kernel")
+        blocks = None
+        if self.run_term is not None:
+            if runs is None or steps is None:
+                raise ValueError("SparseGPRegressor: run_term needs the rows' runs and steps")
+            blocks = RunBlocks(runs, steps)
+            if blocks.n != len(y):
+                raise ValueError(f"SparseGPRegressor: {len(y)} rows but {blocks.n} runs/steps")
+        term0 = self.run_term
+        n_run = 3 if blocks is not None else 0
         if self.normalize_y:
             self._y_mean = float(y.mean())
             self._y_std = float(y.std()) or 1.0
@@ -248,27 +266,37 @@ class SparseGPRegressor(RegressorMixin, BaseEstimator):
             Z = initial_inducing(X, self.n_inducing, self.inducing_init, kernel, self.random_state)
         bounds = kernel.bounds
         n_theta = len(kernel.theta)
+        if n_run:
+            bounds = np.vstack([bounds, term0.bounds])
         shape = Z.shape
         self.n_evaluations_ = 0
 
         def objective(params):
             self.n_evaluations_ += 1
             k = kernel.clone_with_theta(params[:n_theta])
-            Zp = params[n_theta:].reshape(shape) if self.optimize_inducing else Z
+            start = n_theta + n_run
+            Zp = params[start:].reshape(shape) if self.optimize_inducing else Z
             try:
-                out = sgpr_bound(k, X, yn, Zp, self.jitter, True, self.optimize_inducing)
+                if n_run:
+                    term = term0.with_theta(params[n_theta:start])
+                    out = sgpr_bound_runs(
+                        k, X, yn, Zp, blocks, term, self.jitter, True, self.optimize_inducing
+                    )
+                else:
+                    out = sgpr_bound(k, X, yn, Zp, self.jitter, True, self.optimize_inducing)
             except np.linalg.LinAlgError:
                 return np.inf, np.zeros_like(params)
             g = out[1] if not self.optimize_inducing else np.concatenate([out[1], out[2].ravel()])
             return -out[0], -g
 
-        x0 = np.clip(kernel.theta, bounds[:, 0], bounds[:, 1])
+        theta0 = kernel.theta if not n_run else np.concatenate([kernel.theta, term0.theta])
+        x0 = np.clip(theta0, bounds[:, 0], bounds[:, 1])
         box = [tuple(b) for b in bounds]
         if self.optimize_inducing:
             x0 = np.concatenate([x0, Z.ravel()])
             box += [(None, None)] * Z.size
         self.n_iter_ = 0
-        if self.max_iter > 0 and n_theta + (Z.size if self.optimize_inducing else 0) > 0:
+        if self.max_iter > 0 and n_theta + n_run + (Z.size if self.optimize_inducing else 0) > 0:
             result = minimize(
                 objective,
                 x0,
@@ -282,11 +310,32 @@ class SparseGPRegressor(RegressorMixin, BaseEstimator):
         else:
             x = x0
         self.kernel_ = kernel.clone_with_theta(x[:n_theta])
-        self.inducing_points_ = x[n_theta:].reshape(shape) if self.optimize_inducing else Z
-        self._precompute(X, yn)
+        self.run_term_ = term0.with_theta(x[n_theta : n_theta + n_run]) if n_run else None
+        start = n_theta + n_run
+        self.inducing_points_ = x[start:].reshape(shape) if self.optimize_inducing else Z
+        if n_run:
+            self._precompute_runs(X, yn, blocks)
+        else:
+            self._precompute(X, yn)
         return self
 
+    @property
+    def new_run_variance(self) -> float:
+        """Prior variance of the fitted run term at a row of a new run (target units)."""
+        term = getattr(self, "run_term_", None)
+        return 0.0 if term is None else term.new_run_variance * self._y_std**2
+
+    def _precompute_runs(self, X, yn, blocks):
+        st = BlockState(
+            self.kernel_, X, yn, self.inducing_points_, blocks, self.run_term_, self.jitter, False
+        )
+        self._L, self._LB, self._noise = st.L, st.LB, st.s2
+        # mean weights: K_mm^-1 K_mn (Q + Sigma)^-1 y = L^-T B^-1 A Sigma^-1 y
+        self._mean_weights = solve_triangular(st.L, st.c, lower=True, trans="T")
+        self.log_marginal_likelihood_value_ = float(st.bound)
+
     def _precompute(self, X, yn):
+        self.run_term_ = None
         st = _State(self.kernel_, X, yn, self.inducing_points_, self.jitter)
         self._L, self._LB, self._noise = st.L, st.LB, st.s2
         # mean weights: Sigma^-1 b / sigma^2, Sigma^-1 = L^-T LB^-T LB^-1 L^-1
@@ -305,4 +354,7 @@ class SparseGPRegressor(RegressorMixin, BaseEstimator):
         b = solve_triangular(self._LB, a, lower=True)
         kxx = node.D if np.ndim(node.D) else np.full(X.shape[0], float(node.D))
         var = kxx - np.einsum("ij,ij->j", a, a) + np.einsum("ij,ij->j", b, b) + self._noise
+        term = getattr(self, "run_term_", None)
+        if term is not None:
+            var = var + term.new_run_variance
         return mean, np.sqrt(np.maximum(var, 0.0)) * self._y_std
