@@ -8,6 +8,7 @@ from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, one_blas_thread, sp
 from wheelgp.evaluate import evaluate_method, final_model_spec, resolve_settings
 from wheelgp.evaluate.evaluate import Deployment, search_path, simplest_not_beaten
 from wheelgp.evaluate.models import design_matrix, evaluation_protocol, fit_gp
+from wheelgp.gp.runs import RowRuns
 from wheelgp.kernels import parse_kernel
 
 #: force_x = 2 sin(velocity_x) + gravity_x: a linear kernel on velocity_x alone misses both
@@ -91,14 +92,22 @@ def test_a_deployment_refits_each_fit_once_and_is_the_fit_itself_below_the_limit
     train, _, _ = splits()
     X, y = design_matrix(train, FEATURES, TARGET, "train")
     settings = resolve_settings({"sparse": {"exact_row_limit": 100, "inducing": 16}})
-    fit = fit_gp(parse_kernel(GOOD).to_sklearn(3), X[:60], y[:60], evaluation_protocol(settings))
-    deploy = Deployment(X, y, settings)
+    runs = RowRuns.from_frame(train)
+    protocol = evaluation_protocol(settings)
+    fit = fit_gp(
+        parse_kernel(GOOD).to_sklearn(3), X[:60], y[:60], protocol, runs=runs.take(slice(60))
+    )
+    deploy = Deployment(X, y, settings, runs=runs)
     sparse = deploy(fit)
     assert sparse.kind == "sparse" and sparse.n_train == len(y)
     assert deploy(fit) is sparse
     below = Deployment(X, y, resolve_settings({"sparse": {"exact_row_limit": None}}))
     assert below(fit) is fit
     assert np.isfinite(sparse.pipeline[-1].log_marginal_likelihood_value_)
+    # the default residual model: the run term, carried from the exact start to its refit
+    assert fit.config.noise == "run" and fit.run_term_ is not None
+    assert sparse.run_term_ is not None and sparse.new_run_variance > 0
+    assert "run_term" in sparse.summary()
 
 
 def test_prefer_simpler_must_be_a_boolean():

@@ -559,6 +559,7 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     from wheelgp.evaluate.models import subsample_rows
     from wheelgp.evaluate.peers import fit_se_ard_peer
     from wheelgp.evaluate.settings import resolve_settings
+    from wheelgp.gp.runs import RowRuns
     from wheelgp.io import read_json
 
     settings = resolve_settings(evaluation)
@@ -579,8 +580,16 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     final_seconds = time.perf_counter() - t0
     rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
     val = subsample_rows(len(y["validation"]), settings["validation_subsample"], seed)
+    runs = RowRuns.from_frame(frames["train"])
     peer = fit_se_ard_peer(
-        X["train"], y["train"], X["validation"][val], y["validation"][val], rows, settings, seed
+        X["train"],
+        y["train"],
+        X["validation"][val],
+        y["validation"][val],
+        rows,
+        settings,
+        seed,
+        runs,
     )["se_ard"]
     about = {
         "method": method,
@@ -622,21 +631,32 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     from wheelgp.evaluate.models import fit_gp, subsample_rows
     from wheelgp.evaluate.peers import fit_se_ard_peer
     from wheelgp.evaluate.settings import resolve_settings
+    from wheelgp.gp.runs import RowRuns
 
     settings = resolve_settings(evaluation)
     features, _, frames, X, y = _repeat_splits(repeat_dir)
     rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
     val = subsample_rows(len(y["validation"]), settings["validation_subsample"], seed)
+    runs = RowRuns.from_frame(frames["train"])
     peer = fit_se_ard_peer(
-        X["train"], y["train"], X["validation"][val], y["validation"][val], rows, settings, seed
+        X["train"],
+        y["train"],
+        X["validation"][val],
+        y["validation"][val],
+        rows,
+        settings,
+        seed,
+        runs,
     )["se_ard"].estimator
-    deploy = Deployment(X["train"], y["train"], settings, seed)
+    deploy = Deployment(X["train"], y["train"], settings, seed, runs)
     out = []
     for text in structures:
         t0 = time.perf_counter()
         kernel = parse_kernel(text).to_sklearn(len(features))
         # the peer's fit options: the protocol and its restarts
-        model = deploy(fit_gp(kernel, X["train"][rows], y["train"][rows], peer.config, seed))
+        gp_runs = None if runs is None else runs.take(rows)
+        fit = fit_gp(kernel, X["train"][rows], y["train"][rows], peer.config, seed, runs=gp_runs)
+        model = deploy(fit)
         about = {"structure": text, "kind": model.kind, "status": model.status}
         about["fit_seconds"] = time.perf_counter() - t0
         fits = {"model": model, "se_ard": peer}

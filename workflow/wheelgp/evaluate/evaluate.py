@@ -54,6 +54,7 @@ from wheelgp.evaluate.models import (
 )
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import jitter_from
+from wheelgp.gp.runs import RowRuns
 from wheelgp.kernels.expr import KernelExpr
 
 #: The three GP models of every method, in table order.
@@ -92,6 +93,7 @@ def fit_models(
     path: Sequence = (),
     deploy=None,
     groups_validation=None,
+    runs: RowRuns | None = None,
 ) -> tuple[dict[str, FittedGP], pd.DataFrame]:
     """Fit the basic, found and final GP models (no test set involved).
 
@@ -122,6 +124,8 @@ def fit_models(
     groups_validation : array of shape (m,), optional
         the run of each validation row: the unit :func:`choose_kernel`'s
         intervals resample (``None``: every row its own).
+    runs : RowRuns, optional
+        the run and step of each training row (needed with ``noise: run``).
 
     Returns
     -------
@@ -137,10 +141,11 @@ def fit_models(
         y_train,
         evaluation_protocol(settings),
         random_state,
+        runs=runs,
     )
     jitter = jitter_from(alpha)
     protocol = evaluation_protocol(settings, input_scaling)
-    found = fit_gp(found_kernel, X_train, y_train, protocol, random_state, jitter)
+    found = fit_gp(found_kernel, X_train, y_train, protocol, random_state, jitter, runs=runs)
     options = [(found_kernel, jitter, found, structure(kernel))]
     if settings["tuning"]["search_path"]:
         d = X_train.shape[1]
@@ -148,7 +153,7 @@ def fit_models(
     rows = (X_train, y_train, X_validation, y_validation)
     start = time.perf_counter()
     index, fit, kernel_trace = choose_kernel(
-        options, *rows, settings, random_state, protocol, deploy, groups_validation
+        options, *rows, settings, random_state, protocol, deploy, groups_validation, runs
     )
     choose_seconds = time.perf_counter() - start
     chosen_kernel, chosen_jitter = options[index][:2]
@@ -161,6 +166,7 @@ def fit_models(
         jitter=chosen_jitter,
         protocol=protocol,
         deploy=deploy,
+        runs=runs,
     )
     final.info["kernel_index"] = index
     # the kernel choice is part of the tuning (the found fit it reused counted once)
@@ -186,6 +192,7 @@ def choose_kernel(
     protocol,
     deploy=None,
     groups_validation=None,
+    runs: RowRuns | None = None,
 ) -> tuple[int, FittedGP, list[dict]]:
     """The final model's kernel among ``options``, chosen on the validation rows.
 
@@ -201,7 +208,7 @@ def choose_kernel(
     fits, rows, predictions = [], [], []
     for kernel, jitter, fit, label in options:
         if fit is None:
-            fit = fit_gp(kernel, X_train, y_train, protocol, random_state, jitter)
+            fit = fit_gp(kernel, X_train, y_train, protocol, random_state, jitter, runs=runs)
         fits.append(fit)
         model = deploy(fit)
         prediction = validation_prediction(model, X_validation, settings)
@@ -277,8 +284,15 @@ class Deployment:
     share it.
     """
 
-    def __init__(self, X_all: np.ndarray, y_all: np.ndarray, settings: Mapping, random_state=0):
-        self.X_all, self.y_all, self.settings = X_all, y_all, settings
+    def __init__(
+        self,
+        X_all: np.ndarray,
+        y_all: np.ndarray,
+        settings: Mapping,
+        random_state=0,
+        runs: RowRuns | None = None,
+    ):
+        self.X_all, self.y_all, self.settings, self.runs = X_all, y_all, settings, runs
         self.random_state = random_state
         self.sparse = beyond_exact_limit(len(y_all), settings)
         self._memo: dict[int, tuple[FittedGP, FittedGP]] = {}
@@ -290,7 +304,7 @@ class Deployment:
         if key not in self._memo:
             if model.ok:
                 sparse = refit_sparse(
-                    model, self.X_all, self.y_all, self.settings, self.random_state
+                    model, self.X_all, self.y_all, self.settings, self.random_state, self.runs
                 )
             else:
                 m = min(self.settings["sparse"]["inducing"], len(self.y_all))
@@ -308,16 +322,30 @@ class Deployment:
 
 
 def refit_sparse(
-    start: FittedGP, X_all: np.ndarray, y_all: np.ndarray, settings: Mapping, random_state=0
+    start: FittedGP,
+    X_all: np.ndarray,
+    y_all: np.ndarray,
+    settings: Mapping,
+    random_state=0,
+    runs: RowRuns | None = None,
 ) -> FittedGP:
     """``start`` (an exact fit) refitted as a sparse GP on every row of (X_all, y_all).
 
-    Its hyperparameters, bounds and fit options are the start; so is its input
-    scaler, because its length scales were fitted on those inputs.
+    Its hyperparameters, bounds and fit options are the start (its run term
+    too, with ``runs`` the rows' runs and steps); so is its input scaler,
+    because its length scales were fitted on those inputs.
     """
     scaler = copy.deepcopy(start.pipeline[0])
     return fit_sparse(
-        start.kernel_, X_all, y_all, start.config, settings["sparse"], random_state, scaler
+        start.kernel_,
+        X_all,
+        y_all,
+        start.config,
+        settings["sparse"],
+        random_state,
+        scaler,
+        runs=runs,
+        run_term=start.run_term_,
     )
 
 
@@ -408,7 +436,9 @@ def fit_method_models(
     val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
     X_val, y_val = X_val[val_rows], y_val[val_rows]
     groups_val = validation[RUN_ID].to_numpy()[val_rows] if RUN_ID in validation else None
-    deploy = Deployment(X_all, y_all, settings, random_state)
+    runs_all = RowRuns.from_frame(train)
+    runs = runs_all.take(rows) if runs_all is not None else None
+    deploy = Deployment(X_all, y_all, settings, random_state, runs_all)
     path = search_path(kernel_expr) if isinstance(kernel_expr, Mapping) else ()
     exact, trace = fit_models(
         kernel_expr,
@@ -423,6 +453,7 @@ def fit_method_models(
         path,
         deploy,
         groups_val,
+        runs,
     )
     models = on_all_rows(exact, deploy)
     if isinstance(kernel_expr, Mapping):

@@ -49,6 +49,7 @@ from wheelgp.evaluate.models import (
 )
 from wheelgp.evaluate.peers import fit_peer, fit_se_ard_peer, predict_peer
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
+from wheelgp.gp.runs import RowRuns
 
 #: The models of the comparison, in table order.
 COMPARED_MODELS = ("basic", "best_search", "se_ard", "hgb")
@@ -123,6 +124,8 @@ def compare_inputs(
     for inputs, columns in (("derived", derived_features), ("thesis", thesis_features)):
         X_all, y_all = design_matrix(train, columns, target, "train")
         rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
+        runs = RowRuns.from_frame(train)
+        gp_runs = None if runs is None else runs.take(rows)
         X_val, y_val = design_matrix(validation, columns, target, "validation")
         # the peers' validation rows (as wheelgp.evaluate.peers.evaluate_peers)
         val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
@@ -134,15 +137,15 @@ def compare_inputs(
         sparse = beyond_exact_limit(len(y_all), settings)
         predictions = {}
         for name, (kernel, config) in gps.items():
-            model = fit_gp(kernel, X_all[rows], y_all[rows], config, random_state)
+            model = fit_gp(kernel, X_all[rows], y_all[rows], config, random_state, runs=gp_runs)
             if model.ok and sparse:
-                model = refit_sparse(model, X_all, y_all, settings, random_state)
+                model = refit_sparse(model, X_all, y_all, settings, random_state, runs)
             if model.ok:
                 predictions[name] = predict_gp(model, X_test, settings["predict_chunk"])
         if inputs == "derived" and peer_predictions is not None:
             predictions.update(_peers_on(test, peer_predictions))
         else:  # SE-ARD and HGB exactly as the evaluation's peers of the same names
-            se_ard = fit_se_ard_peer(X_all, y_all, X_val, y_val, rows, settings, random_state)
+            se_ard = fit_se_ard_peer(X_all, y_all, X_val, y_val, rows, settings, random_state, runs)
             peers = {
                 "se_ard": se_ard["se_ard"],
                 "hgb": fit_peer("hgb", X_all, y_all, X_val, y_val, settings, random_state),

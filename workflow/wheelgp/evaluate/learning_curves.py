@@ -44,6 +44,7 @@ from wheelgp.gp.fit import (
     with_length_scale_floor,
     with_noise_floor,
 )
+from wheelgp.gp.runs import RowRuns
 
 #: Columns of the tidy learning-curve table.
 CURVE_COLUMNS = (
@@ -138,6 +139,7 @@ def learning_curve(
     kernel = as_sklearn_kernel(kernel, X_train.shape[1])
     jitter = jitter_from(alpha)
     sparse_sizes = sparse_curve_sizes(settings, len(y_train), sizes)
+    runs = RowRuns.from_frame(train)
     chunk = settings["predict_chunk"]
     rows = []
     for seed in range(settings["learning_curve"]["seeds"]):
@@ -149,6 +151,7 @@ def learning_curve(
             points += [(size, "sparse") for size in sparse_sizes]
         for size, kind in points:
             subset = np.sort(order[:size]) if kind == "sparse" else order[:size]
+            subset_runs = None if runs is None else runs.take(subset)
             if kind == "sparse":
                 model = fit_sparse(
                     kernel,
@@ -157,10 +160,17 @@ def learning_curve(
                     config,
                     settings["sparse"],
                     random_state,
+                    runs=subset_runs,
                 )
             else:
                 model = fit_gp(
-                    kernel, X_train[subset], y_train[subset], config, random_state, jitter
+                    kernel,
+                    X_train[subset],
+                    y_train[subset],
+                    config,
+                    random_state,
+                    jitter,
+                    runs=subset_runs,
                 )
             row = {"size": size, "seed": seed, "model_kind": kind, "inducing": model.inducing}
             row["status"] = model.status

@@ -123,7 +123,10 @@ def evaluation_protocol(settings: Mapping, input_scaling: str = "standard") -> F
     peer, the first tuning candidate), so one setting reaches all of them alike.
     """
     return replace(
-        PROTOCOL, input_scaling=input_scaling, length_scale_floor=settings["length_scale_floor"]
+        PROTOCOL,
+        input_scaling=input_scaling,
+        length_scale_floor=settings["length_scale_floor"],
+        noise=settings["noise"],
     )
 
 
@@ -200,6 +203,7 @@ def tune_final(
     jitter: Sequence[float] = DEFAULT_JITTER,
     protocol: FitConfig = PROTOCOL,
     deploy=None,
+    runs=None,
 ) -> tuple[FittedGP, pd.DataFrame]:
     """Choose the final model's fit options on the validation split.
 
@@ -232,6 +236,8 @@ def tune_final(
         the first candidate, from which ``one_at_a_time`` varies one option.
     deploy : callable ``FittedGP -> FittedGP``, optional
         the model a fit is scored as (see above).
+    runs : RowRuns, optional
+        the training rows' runs and steps (needed with the protocol's ``noise: run``).
 
     Returns
     -------
@@ -263,7 +269,7 @@ def tune_final(
             start_from = (
                 warm.kernel_ if warm is not None and same_units(config, protocol) else kernel
             )
-            model = fit_gp(start_from, X_train, y_train, config, random_state, jitter)
+            model = fit_gp(start_from, X_train, y_train, config, random_state, jitter, runs=runs)
         else:
             reused_seconds += model.fit_seconds
         rows.append(

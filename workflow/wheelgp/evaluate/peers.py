@@ -67,6 +67,7 @@ from wheelgp.evaluate.models import (
     subsample_rows,
 )
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
+from wheelgp.gp.runs import RowRuns
 
 #: Peer models, in table order.
 PEER_MODELS = ("hgb", "linear", "se_ard", "hgb_subsample", "linear_subsample")
@@ -197,19 +198,22 @@ def fit_se_ard(
     settings: Mapping,
     random_state=0,
     noise_floor: float | None = None,
+    runs: RowRuns | None = None,
 ) -> FittedPeer:
     """The plain SE-ARD GP ``C * RBF(ARD) + White``, with restarts, on the GP rows given.
 
     ``noise_floor``: a lower bound of its noise level (``FitConfig.noise_floor``);
     the evaluation's peer keeps the kernel's own (None), ``wheelgp.bench.gp_limits``
-    varies it.
+    varies it. Its residual model is the evaluation's ``noise`` (``runs``: the
+    rows' runs and steps, needed with ``noise: run``).
     """
     config = replace(
         evaluation_protocol(settings),
         n_restarts=settings["peers"]["se_ard_restarts"],
         noise_floor=noise_floor,
     )
-    model = fit_gp(basic_kernel(X_train.shape[1], ard=True), X_train, y_train, config, random_state)
+    kernel = basic_kernel(X_train.shape[1], ard=True)
+    model = fit_gp(kernel, X_train, y_train, config, random_state, runs=runs)
     choice = {"config": config.to_dict()}
     if model.ok:
         mean, _ = predict_gp(model, X_validation, settings["predict_chunk"])
@@ -221,7 +225,12 @@ def fit_se_ard(
 
 
 def se_ard_on_all_rows(
-    peer: FittedPeer, X_all: np.ndarray, y_all: np.ndarray, settings: Mapping, random_state=0
+    peer: FittedPeer,
+    X_all: np.ndarray,
+    y_all: np.ndarray,
+    settings: Mapping,
+    random_state=0,
+    runs: RowRuns | None = None,
 ) -> FittedPeer:
     """The SE-ARD peer refitted as a sparse GP on every training row, as the GP models are.
 
@@ -232,7 +241,7 @@ def se_ard_on_all_rows(
     start = peer.estimator
     if not peer.ok:
         return replace(peer, n_train=len(y_all))
-    model = refit_sparse(start, X_all, y_all, settings, random_state)
+    model = refit_sparse(start, X_all, y_all, settings, random_state, runs)
     model.info["start_seconds"] = start.fit_seconds
     choice = {**peer.choice, **model.summary()}
     seconds = start.fit_seconds + model.fit_seconds
@@ -247,6 +256,7 @@ def fit_se_ard_peer(
     gp_rows: np.ndarray,
     settings: Mapping,
     random_state=0,
+    runs: RowRuns | None = None,
 ) -> dict[str, FittedPeer]:
     """The SE-ARD peer as the evaluation reports it, by the GP models' rule.
 
@@ -257,11 +267,17 @@ def fit_se_ard_peer(
     ``{"se_ard": sparse, "se_ard_exact": exact}``.
     """
     exact = fit_se_ard(
-        X_train[gp_rows], y_train[gp_rows], X_validation, y_validation, settings, random_state
+        X_train[gp_rows],
+        y_train[gp_rows],
+        X_validation,
+        y_validation,
+        settings,
+        random_state,
+        runs=None if runs is None else runs.take(gp_rows),
     )
     if not beyond_exact_limit(len(y_train), settings):
         return {"se_ard": exact}
-    sparse = se_ard_on_all_rows(exact, X_train, y_train, settings, random_state)
+    sparse = se_ard_on_all_rows(exact, X_train, y_train, settings, random_state, runs)
     return {"se_ard": sparse, "se_ard_exact": exact}
 
 
@@ -281,15 +297,24 @@ def fit_peers(
     gp_rows: np.ndarray,
     settings: Mapping,
     random_state=0,
+    runs: RowRuns | None = None,
 ) -> dict[str, FittedPeer]:
-    """Fit every peer (no test set involved); ``gp_rows`` is the GP models' subsample."""
+    """Fit every peer (no test set involved); ``gp_rows`` is the GP models' subsample,
+    ``runs`` the training rows' runs and steps (the SE-ARD peer's run term)."""
     names = [n for n in PEER_MODELS if settings["peers"]["on_subsample"] or "_subsample" not in n]
     models = {}
     for name in names:
         if name == "se_ard":  # on the GP rows, sparse on every training row past the limit
             models.update(
                 fit_se_ard_peer(
-                    X_train, y_train, X_validation, y_validation, gp_rows, settings, random_state
+                    X_train,
+                    y_train,
+                    X_validation,
+                    y_validation,
+                    gp_rows,
+                    settings,
+                    random_state,
+                    runs,
                 )
             )
             continue
@@ -323,7 +348,8 @@ def evaluate_peers(
     val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
     X_val, y_val = X_val[val_rows], y_val[val_rows]
     rows = subsample_rows(len(y_train), settings["train_subsample"], random_state)
-    models = fit_peers(X_train, y_train, X_val, y_val, rows, settings, random_state)
+    runs = RowRuns.from_frame(train)
+    models = fit_peers(X_train, y_train, X_val, y_val, rows, settings, random_state, runs)
     names = list(models)
 
     # the test split is read here and nowhere else, after every fit is done

@@ -11,6 +11,8 @@ import copy
 import math
 from collections.abc import Mapping
 
+from wheelgp.gp.runs import NOISE_MODELS
+
 #: Defaults of every evaluation setting.
 #:
 #: ``train_subsample``
@@ -22,6 +24,14 @@ from collections.abc import Mapping
 #:     (``subsample`` 600); the greedy methods search on 400 rows, subset_bic
 #:     on 300 and compositional on 250, and their kernels are refitted here on
 #:     a different, larger draw (docs/search.md, section 2).
+#: ``noise``
+#:     the residual model of every evaluation GP fit (basic, found, final, the
+#:     SE-ARD peer, the inputs comparison, the learning curves), exact and
+#:     sparse: ``"run"`` (default), white noise plus the run term of
+#:     :mod:`wheelgp.gp.runs` (a per-run offset and a within-run
+#:     Ornstein-Uhlenbeck drift in the time step, fitted with the kernel; a new
+#:     run's predictions carry its prior variance), or ``"white"``, white noise
+#:     only: the thesis's models as published.
 #: ``predict_chunk``
 #:     test/validation rows predicted per call (bounds the n_chunk x n_train
 #:     cross-covariance in memory).
@@ -125,6 +135,7 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
     "criterion": "validation_rmse",
     "basic_ard": False,
     "length_scale_floor": None,
+    "noise": "run",
     "tuning": {
         "search": "one_at_a_time",
         "n_restarts": [0, 1],
@@ -251,6 +262,8 @@ def resolve_settings(settings: Mapping | None = None) -> dict:
     _boolean(s["basic_ard"], "basic_ard")
     if not _is_positive_or_none(s["length_scale_floor"]):
         _fail("length_scale_floor", "a positive number or null", s["length_scale_floor"])
+    if s["noise"] not in NOISE_MODELS:
+        _fail("noise", f"one of {NOISE_MODELS}", s["noise"])
 
     tuning = s["tuning"]
     if tuning["search"] not in TUNING_SEARCHES:

@@ -41,6 +41,7 @@ from sklearn.preprocessing import (
 )
 
 from wheelgp.gp.likelihood import FastGaussianProcessRegressor
+from wheelgp.gp.runs import NOISE_MODELS, RowRuns, RunTerm
 
 #: The jitter ladder: ``alpha`` values added to K's diagonal, tried in turn.
 DEFAULT_JITTER: tuple[float, ...] = (1e-10, 1e-6, 1e-3)
@@ -78,9 +79,11 @@ def jitter_from(alpha: float | None, ladder: Sequence[float] = DEFAULT_JITTER) -
 
 
 def fit_with_jitter(
-    make: Callable[[float], object], X, y, jitter: Sequence[float], check=None
+    make: Callable[[float], object], X, y, jitter: Sequence[float], check=None, fit_params=None
 ) -> tuple[object | None, float, str]:
     """Fit ``make(alpha)`` on (X, y) for each ``alpha`` in ``jitter`` until one works.
+
+    ``fit_params`` go to every ``fit`` (e.g. the rows' runs for the run term).
 
     ``check(model)`` may raise one of :data:`NUMERICAL_ERRORS` to reject a fit
     (e.g. a non-finite prediction). Returns ``(model, alpha, message)``: the
@@ -92,7 +95,7 @@ def fit_with_jitter(
         model = make(float(alpha))
         try:
             with np.errstate(all="ignore"):
-                model.fit(X, y)
+                model.fit(X, y, **(fit_params or {}))
                 if check is not None:
                     check(model)
         except NUMERICAL_ERRORS as err:
@@ -184,6 +187,10 @@ class FitConfig:
         training rows to a standard normal (for heavy-tailed or sharply
         nonlinear inputs such as slip near standstill).
     normalize_y : bool
+    noise : {"white", "run"}
+        the residual model (:mod:`wheelgp.gp.runs`): white noise only (the
+        thesis's models), or white noise plus the run term fitted with the
+        kernel (the fit then needs the rows' runs and steps).
     """
 
     n_restarts: int = 0
@@ -191,6 +198,7 @@ class FitConfig:
     input_scaling: str = "standard"
     normalize_y: bool = True
     length_scale_floor: float | None = None
+    noise: str = "white"
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -203,6 +211,8 @@ class FitConfig:
         )
         if self.length_scale_floor is not None:
             label += f", length_scale_floor={self.length_scale_floor:g}"
+        if self.noise != "white":
+            label += f", noise={self.noise}"
         return label
 
 
@@ -235,6 +245,19 @@ class FittedGP:
     def kernel_(self) -> Kernel | None:
         return None if self.pipeline is None else self.pipeline[-1].kernel_
 
+    @property
+    def run_term_(self) -> RunTerm | None:
+        """The fitted run term (:mod:`wheelgp.gp.runs`), None for white noise only."""
+        return None if self.pipeline is None else getattr(self.pipeline[-1], "run_term_", None)
+
+    @property
+    def new_run_variance(self) -> float:
+        """The run term's prior variance at a row of a new run, in target units (0 without
+        one): what a prediction for a new run adds to the white-noise model's variance."""
+        if self.pipeline is None:
+            return 0.0
+        return float(getattr(self.pipeline[-1], "new_run_variance", 0.0))
+
     def summary(self) -> dict:
         """JSON-ready description: fitted kernel, log-hyperparameters, LML, options, alpha."""
         out = {
@@ -254,6 +277,9 @@ class FittedGP:
             # a sparse fit's value is the collapsed bound, a lower bound of the LML
             key = "bound" if self.kind == "sparse" else "log_marginal_likelihood"
             out[key] = float(gp.log_marginal_likelihood_value_)
+            if self.run_term_ is not None:
+                out["run_term"] = self.run_term_.to_dict()
+                out["new_run_variance"] = self.new_run_variance
         return out
 
 
@@ -377,6 +403,7 @@ def fit_gp(
     random_state=0,
     jitter: Sequence[float] = DEFAULT_JITTER,
     regressor: Callable[..., FastGaussianProcessRegressor] = FastGaussianProcessRegressor,
+    runs: RowRuns | None = None,
 ) -> FittedGP:
     """Fit one GP by ML-II under ``config``; a numerical failure is returned, not raised.
 
@@ -396,6 +423,8 @@ def fit_gp(
         the GP regressor class (or a factory taking its keyword arguments):
         :class:`~wheelgp.gp.likelihood.FastGaussianProcessRegressor`, or e.g.
         :class:`~wheelgp.gp.kriging.UniversalKrigingGPR` with a fixed basis.
+    runs : RowRuns, optional
+        the run and step of each row; needed when ``config.noise == "run"``.
 
     Returns
     -------
@@ -404,6 +433,7 @@ def fit_gp(
     """
     kernel = with_noise_floor(as_sklearn_kernel(kernel, X.shape[1]), config.noise_floor)
     kernel = with_length_scale_floor(kernel, config.length_scale_floor)
+    extra, fit_params = _run_options(config, runs, len(y))
 
     def make(alpha):
         gp = regressor(
@@ -412,6 +442,7 @@ def fit_gp(
             normalize_y=config.normalize_y,
             n_restarts_optimizer=config.n_restarts,
             random_state=random_state,
+            **extra,
         )
         return Pipeline([("scale", make_scaler(config.input_scaling)), ("gp", gp)])
 
@@ -420,7 +451,7 @@ def fit_gp(
         warnings.simplefilter("always", ConvergenceWarning)
         # a singular covariance at some hyperparameters is a property of the
         # candidate, not a bug: record it so tuning and tables can say so
-        pipeline, alpha, message = fit_with_jitter(make, X, y, jitter)
+        pipeline, alpha, message = fit_with_jitter(make, X, y, jitter, fit_params=fit_params)
     status = "ok" if pipeline is not None else f"failed: {message}"
     seconds = time.perf_counter() - start
     n_warnings = sum(issubclass(w.category, ConvergenceWarning) for w in caught)
@@ -436,6 +467,8 @@ def fit_sparse(
     sparse: Mapping,
     random_state=0,
     scaler=None,
+    runs: RowRuns | None = None,
+    run_term: RunTerm | None = None,
 ) -> FittedGP:
     """A sparse GP (SGPR, :mod:`wheelgp.sparse`) on every row of (X, y).
 
@@ -446,7 +479,10 @@ def fit_sparse(
     their optimisation and the number of L-BFGS-B iterations come from the
     ``sparse`` settings (see ``DEFAULT_EVALUATION_SETTINGS``). ``scaler``: an
     input transformer already fitted with the start (its length scales then
-    mean what they meant there); None fits a new one on (X, y). A numerical
+    mean what they meant there); None fits a new one on (X, y). With
+    ``config.noise == "run"`` the noise is block-diagonal over ``runs``
+    (:mod:`wheelgp.sparse.blocknoise`), its run term started at ``run_term``
+    (the exact start's fitted one; None: the default start). A numerical
     failure is returned as a failed fit, not raised.
 
     Returns
@@ -456,6 +492,9 @@ def fit_sparse(
     from wheelgp.sparse import SparseGPRegressor
 
     m = min(int(sparse["inducing"]), len(y))
+    extra, fit_params = _run_options(config, runs, len(y))
+    if extra and run_term is not None:
+        extra["run_term"] = run_term
     gp = SparseGPRegressor(
         kernel=as_sklearn_kernel(kernel, X.shape[1]),
         n_inducing=m,
@@ -465,15 +504,17 @@ def fit_sparse(
         jitter=sparse["jitter"],
         normalize_y=config.normalize_y,
         random_state=random_state,
+        **extra,
     )
     begin = time.perf_counter()
     try:
         if scaler is None:
             pipeline = Pipeline([("scale", make_scaler(config.input_scaling)), ("gp", gp)])
-            pipeline.fit(X, y)
+            pipeline.fit(X, y, **fit_params)
         else:
             # a fitted scaler and a fitted GP make a fitted pipeline (predict needs no fit)
-            pipeline = Pipeline([("scale", scaler), ("gp", gp.fit(scaler.transform(X), y))])
+            own = {k.removeprefix("gp__"): v for k, v in fit_params.items()}
+            pipeline = Pipeline([("scale", scaler), ("gp", gp.fit(scaler.transform(X), y, **own))])
         status = "ok"
     except NUMERICAL_ERRORS as error:
         pipeline, status = None, f"failed: {type(error).__name__}: {error}"
@@ -482,6 +523,19 @@ def fit_sparse(
     return FittedGP(
         pipeline, config, len(y), seconds, status=status, info=info, kind="sparse", inducing=m
     )
+
+
+def _run_options(config: FitConfig, runs: RowRuns | None, n_rows: int) -> tuple[dict, dict]:
+    """``(regressor keyword arguments, pipeline fit parameters)`` of ``config.noise``."""
+    if config.noise == "white":
+        return {}, {}
+    if config.noise != "run":
+        raise ValueError(f"unknown noise model {config.noise!r} ({', '.join(NOISE_MODELS)})")
+    if runs is None:
+        raise ValueError("noise: run needs the run_id and step of every training row")
+    if len(runs) != n_rows:
+        raise ValueError(f"noise: run: {n_rows} rows but {len(runs)} run ids")
+    return {"run_term": RunTerm()}, runs.fit_params()
 
 
 def predict_gp(model: FittedGP, X: np.ndarray, chunk: int = 2000) -> tuple[np.ndarray, np.ndarray]:

@@ -30,7 +30,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-__all__ = ["NOISE_MODELS", "RunBlocks", "RunTerm", "run_term_for"]
+__all__ = ["NOISE_MODELS", "RowRuns", "RunBlocks", "RunTerm", "run_term_for"]
 
 #: The residual models of a GP fit: ``run`` (white noise + run term) and
 #: ``white`` (white noise only, the thesis's models).
@@ -165,3 +165,35 @@ class RunBlocks:
                 term.drift * float(np.vdot(GE, self.lags[b])) / term.time_scale,
             ]
         )
+
+
+@dataclass(frozen=True)
+class RowRuns:
+    """The run id and time step of each row of a design matrix (never inputs).
+
+    What a fit with the run term needs beside (X, y); :meth:`take` follows a
+    subsample of the rows.
+    """
+
+    run: np.ndarray
+    step: np.ndarray
+
+    @classmethod
+    def from_frame(cls, frame, run_column: str = "run_id", step_column: str = "step"):
+        """From a split's table (the ingest contract's ``run_id`` and ``step``); None
+        when the table has no such columns."""
+        if run_column not in frame or step_column not in frame:
+            return None
+        return cls(
+            frame[run_column].astype(str).to_numpy(), frame[step_column].to_numpy(dtype=float)
+        )
+
+    def take(self, rows) -> RowRuns:
+        return RowRuns(self.run[rows], self.step[rows])
+
+    def __len__(self) -> int:
+        return len(self.run)
+
+    def fit_params(self, step_name: str = "gp") -> dict:
+        """Keyword arguments that route them to the GP step of a pipeline's ``fit``."""
+        return {f"{step_name}__runs": self.run, f"{step_name}__steps": self.step}
