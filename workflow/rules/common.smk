@@ -124,6 +124,15 @@ def derived_alternatives(name):
     return alternative_columns(derived_settings(name))
 
 
+def evaluate_settings(method=None):
+    """The evaluation settings of one method's models (or of the peers, ``method`` None):
+    the methods of ``evaluate.white_noise_methods`` keep the thesis's white-noise models."""
+    settings = dict(config["evaluate"]["settings"])
+    if method in config["evaluate"]["white_noise_methods"]:
+        settings["noise"] = "white"
+    return settings
+
+
 def compare_inputs():
     """Whether the study refits a few models on the thesis's inputs beside the derived ones."""
     return config["evaluate"]["compare_inputs"] and any(

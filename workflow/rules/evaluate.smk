@@ -21,7 +21,7 @@ rule evaluate:
     resources:
         mem_mb=2000,
     params:
-        settings=config["evaluate"]["settings"],
+        settings=lambda w: evaluate_settings(w.method),
         seed=config["evaluate"]["seed"],
     script:
         "../scripts/evaluate.py"

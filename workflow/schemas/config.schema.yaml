@@ -241,6 +241,13 @@ properties:
         type: object
         default: {}
         description: settings checked against wheelgp.evaluate.DEFAULT_EVALUATION_SETTINGS
+      white_noise_methods:
+        type: array
+        items: {type: string}
+        default: [halving, pc_compare]
+        description: >
+          search methods whose basic, found and final models keep white noise only (the
+          thesis's models as published) whatever evaluate.settings.noise says
       intervals:
         type: object
         additionalProperties: false

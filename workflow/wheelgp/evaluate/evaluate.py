@@ -61,8 +61,17 @@ from wheelgp.kernels.expr import KernelExpr
 GP_MODELS = ("basic", "found", "final")
 #: Columns of the result table of :func:`evaluate_method` / ``evaluate_peers``
 #: (``model_kind``: ``exact``/``sparse`` for a GP, ``peer`` otherwise; ``inducing``: m of a
-#: sparse GP).
-RESULT_COLUMNS = ("model", "model_kind", "inducing", "status", "n_train", "n_test", *METRIC_COLUMNS)
+#: sparse GP; ``noise``: a GP's residual model, ``run`` or ``white``, empty for the other peers).
+RESULT_COLUMNS = (
+    "model",
+    "model_kind",
+    "inducing",
+    "noise",
+    "status",
+    "n_train",
+    "n_test",
+    *METRIC_COLUMNS,
+)
 #: Columns of the timing table.
 TIMING_COLUMNS = ("model", "train_seconds", "fit_seconds", "predict_seconds")
 
@@ -391,6 +400,7 @@ def score_models(
     for name, model in models.items():
         row = {"model": name, "model_kind": getattr(model, "kind", "peer")}
         row["inducing"] = getattr(model, "inducing", None)
+        row["noise"] = getattr(model, "noise", None)
         row.update(status=model.status, n_train=model.n_train)
         row["n_test"] = len(y_test)
         if model.ok:

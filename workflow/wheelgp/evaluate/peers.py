@@ -115,6 +115,11 @@ class FittedPeer:
     def inducing(self) -> int | None:
         return self.estimator.inducing if isinstance(self.estimator, FittedGP) else None
 
+    @property
+    def noise(self) -> str | None:
+        """A GP peer's residual model (``run``/``white``); None for the other peers."""
+        return self.estimator.noise if isinstance(self.estimator, FittedGP) else None
+
 
 def hgb_candidates(peers: Mapping) -> list[dict]:
     """Every combination of the ``peers.hgb_grid`` lists, in grid order."""

@@ -246,6 +246,11 @@ class FittedGP:
         return None if self.pipeline is None else self.pipeline[-1].kernel_
 
     @property
+    def noise(self) -> str:
+        """The residual model of the fit: ``run`` or ``white`` (``FitConfig.noise``)."""
+        return self.config.noise
+
+    @property
     def run_term_(self) -> RunTerm | None:
         """The fitted run term (:mod:`wheelgp.gp.runs`), None for white noise only."""
         return None if self.pipeline is None else getattr(self.pipeline[-1], "run_term_", None)

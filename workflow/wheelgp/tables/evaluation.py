@@ -282,7 +282,8 @@ def overall_table(
     Returns
     -------
     table : DataFrame, one row per (dataset, entry): ``dataset, entry, kind``
-        (``basic``, ``final``, ``peer``), ``status``, ``inputs`` (the dataset's
+        (``basic``, ``final``, ``peer``), ``status``, ``noise`` (a GP entry's residual
+        model, ``run`` or ``white``, where the results say), ``inputs`` (the dataset's
         input set), ``input_transform`` (the entry's fitted input transform),
         ``search_transform`` (a final model's search's; the three empty where
         not given), ``n_train, n_test_runs, best_peer``; per metric of
@@ -323,6 +324,9 @@ def overall_table(
             )
         )
         block = blocks[-1]
+        if "noise" in results:  # a GP entry's residual model (run/white); empty for trees
+            noise = results["noise"].fillna("").to_dict()
+            block.insert(4, "noise", [noise.get(e, "") for e in block["entry"]])
         known = (transforms or {}).get(dataset, {})
         block.insert(4, "inputs", (inputs or {}).get(dataset, ""))
         for at, key in enumerate(("input_transform", "search_transform"), start=5):
@@ -339,9 +343,8 @@ def comparison_results(gp_results: pd.DataFrame, peer_results: pd.DataFrame, dat
     basic = gp[gp["model"] == "basic"].head(1).assign(entry="basic")
     final = gp[gp["model"] == "final"].assign(entry=lambda f: f["method"])
     peers = peer_results[peer_results["dataset"] == dataset].assign(entry=lambda f: f["model"])
-    return pd.concat([basic, final, peers], ignore_index=True).set_index("entry")[
-        ["status", "n_train"]
-    ]
+    frame = pd.concat([basic, final, peers], ignore_index=True).set_index("entry")
+    return frame[[c for c in ("status", "n_train", "noise") if c in frame.columns]]
 
 
 def calibration_table(dataset: str, boot: RunBootstrap, kinds: Mapping[str, str]) -> pd.DataFrame:
@@ -494,6 +497,8 @@ def overall_markdown(
                 for t, s in zip(block["input_transform"], block["search_transform"], strict=True)
             ]
             metrics.insert(3, "input_transform", transform)
+        if "noise" in block and block["noise"].astype(bool).any():
+            metrics.insert(3, "noise", block["noise"].to_numpy())
         lines += [markdown_table(metrics)]
         diffs = _formatted(block, [f"{m}_vs_{r}" for r in REFERENCES for m in GOAL_METRICS])
         lines += [f"Best peer: {block['best_peer'].iloc[0] or 'none'}.", ""]
