@@ -126,7 +126,8 @@ def derived_alternatives(name):
 
 def evaluate_settings(method=None):
     """The evaluation settings of one method's models (or of the peers, ``method`` None):
-    the methods of ``evaluate.white_noise_methods`` keep the thesis's white-noise models."""
+    the methods of ``evaluate.white_noise_methods`` keep the thesis's white-noise models.
+    """
     settings = dict(config["evaluate"]["settings"])
     if method in config["evaluate"]["white_noise_methods"]:
         settings["noise"] = "white"

@@ -1,0 +1,1 @@
+"""Benchmark and measurement commands (``python -m bench.<name>`` from the repository root)."""
