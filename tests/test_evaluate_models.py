@@ -121,7 +121,7 @@ def test_the_evaluation_length_scale_floor_reaches_every_model_and_the_se_ard_pe
 
     X = np.linspace(-2, 2, 60)[:, None]
     y = np.sign(X[:, 0]) + 0.01 * np.random.default_rng(0).normal(size=60)  # a step: short ls
-    settings = resolve_settings({"length_scale_floor": 0.5, "noise": "white"})  # no runs here
+    settings = resolve_settings({"length_scale_floor": 0.5})
     kernel = ConstantKernel() * RBF() + WhiteKernel()
     models, _ = fit_models(kernel, X, y, X[::3], y[::3], settings)
     peer = fit_se_ard(X, y, X[::3], y[::3], settings).estimator

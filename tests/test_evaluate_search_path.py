@@ -91,7 +91,9 @@ def test_above_the_row_limit_every_candidate_is_scored_as_the_sparse_model_it_be
 def test_a_deployment_refits_each_fit_once_and_is_the_fit_itself_below_the_limit():
     train, _, _ = splits()
     X, y = design_matrix(train, FEATURES, TARGET, "train")
-    settings = resolve_settings({"sparse": {"exact_row_limit": 100, "inducing": 16}})
+    settings = resolve_settings(
+        {"sparse": {"exact_row_limit": 100, "inducing": 16}, "noise": "run"}
+    )
     runs = RowRuns.from_frame(train)
     protocol = evaluation_protocol(settings)
     fit = fit_gp(
@@ -104,7 +106,7 @@ def test_a_deployment_refits_each_fit_once_and_is_the_fit_itself_below_the_limit
     below = Deployment(X, y, resolve_settings({"sparse": {"exact_row_limit": None}}))
     assert below(fit) is fit
     assert np.isfinite(sparse.pipeline[-1].log_marginal_likelihood_value_)
-    # the default residual model: the run term, carried from the exact start to its refit
+    # the run term is carried from the exact start to its sparse refit
     assert fit.config.noise == "run" and fit.run_term_ is not None
     assert sparse.run_term_ is not None and sparse.new_run_variance > 0
     assert "run_term" in sparse.summary()

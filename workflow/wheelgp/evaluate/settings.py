@@ -27,11 +27,14 @@ from wheelgp.gp.runs import NOISE_MODELS
 #: ``noise``
 #:     the residual model of every evaluation GP fit (basic, found, final, the
 #:     SE-ARD peer, the inputs comparison, the learning curves), exact and
-#:     sparse: ``"run"`` (default), white noise plus the run term of
-#:     :mod:`wheelgp.gp.runs` (a per-run offset and a within-run
-#:     Ornstein-Uhlenbeck drift in the time step, fitted with the kernel; a new
-#:     run's predictions carry its prior variance), or ``"white"``, white noise
-#:     only: the thesis's models as published.
+#:     sparse: ``"white"`` (default), white noise only, the thesis's models, or
+#:     ``"run"``, white noise plus the run term of :mod:`wheelgp.gp.runs` (a
+#:     per-run offset and a within-run Ornstein-Uhlenbeck drift in the time
+#:     step, fitted with the kernel; a new run's predictions carry its prior
+#:     variance). White stays the default because the validation runs say so:
+#:     on the default study's split the run term drives the fitted white noise
+#:     to its lower bound and the sparse GP on every training row that the
+#:     study deploys is worse with it on both datasets (docs/run_term.md).
 #: ``predict_chunk``
 #:     test/validation rows predicted per call (bounds the n_chunk x n_train
 #:     cross-covariance in memory).
@@ -135,7 +138,7 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
     "criterion": "validation_rmse",
     "basic_ard": False,
     "length_scale_floor": None,
-    "noise": "run",
+    "noise": "white",
     "tuning": {
         "search": "one_at_a_time",
         "n_restarts": [0, 1],
