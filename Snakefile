@@ -28,6 +28,7 @@ include: "workflow/rules/search.smk"
 include: "workflow/rules/evaluate.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/multifidelity.smk"
+include: "workflow/rules/surrogate.smk"
 
 
 rule all:

@@ -37,6 +37,11 @@ DATASET_FIGURES = ["density"]
 #: Exploratory figures of one split repeat (they show the training/validation runs).
 REPEAT_FIGURES = ["correlation", "target_density", "tsne_2d", "tsne_3d", "scree"]
 SIMULATED = [d for d in DATASETS if "simulate" in config["datasets"][d]]
+if config["surrogate"]["model"] not in ("auto", *METHODS, "se_ard"):
+    raise WorkflowError(
+        f"config: surrogate.model: {config['surrogate']['model']!r} is not auto, se_ard"
+        f" or a search method ({', '.join(METHODS)})"
+    )
 
 
 wildcard_constraints:
@@ -256,6 +261,7 @@ def benchmark_files():
             files.append(repeat_benchmark("evaluate_peers", None, name, r))
             for rule_name in ("search", "evaluate"):
                 files += [repeat_benchmark(rule_name, m, name, r) for m in METHODS]
+        files.append(f"benchmarks/surrogate/{name}.tsv")
     files.append("benchmarks/table_overall.tsv")
     return files
 
@@ -349,6 +355,7 @@ def get_final_output():
             outputs.append(repeat_path("figures/force_over_time.png", name, first))
     if compare_inputs():
         outputs.append(repeat_table("inputs.md", REPEATS[0]))
+        outputs.append(surrogate_path("card.md", name))
     outputs += [repeat_table("overall.md", r) for r in REPEATS]
     outputs += ["results/tables/overall.md", "results/tables/benchmarks.md"]
     if MULTIFIDELITY_PAIRS:
@@ -359,3 +366,61 @@ def get_final_output():
             multifidelity_figure("figures/cost.png", REPEATS[0]),
         ]
     return outputs
+
+
+# --- the surrogate ----------------------------------------------------------------------------
+#: The split repeat whose models the surrogate deploys.
+SURROGATE_REPEAT = REPEATS[0]
+
+
+def surrogate_path(path, dataset="{dataset}"):
+    """``results/<dataset>/surrogate/<path>``: the deployable surrogate of one dataset."""
+    return f"results/{dataset}/surrogate/{path}"
+
+
+def surrogate_inputs(wildcards):
+    """Every candidate's posterior, the model inputs and the raw test rows of repeat 0."""
+    name, r = wildcards.dataset, SURROGATE_REPEAT
+    stage = model_stage()
+    inputs = {
+        "train": repeat_path("split/train.parquet", name, r),
+        "test": repeat_path("split/test.parquet", name, r),
+        "validation": repeat_path(f"{stage}/validation.parquet", name, r),
+        "features": repeat_path("features/features.json", name, r),
+        "posteriors": [
+            repeat_path(f"evaluate/{m}/posterior.json", name, r) for m in METHODS
+        ]
+        + [repeat_path("peers/posterior.json", name, r)],
+        "arrays": [repeat_path(f"evaluate/{m}/posterior.npz", name, r) for m in METHODS]
+        + [repeat_path("peers/posterior.npz", name, r)],
+        "predictions": [
+            repeat_path(f"evaluate/{m}/predictions.parquet", name, r) for m in METHODS
+        ]
+        + [repeat_path("peers/predictions.parquet", name, r)],
+    }
+    if stage == "pca":
+        inputs["pca"] = repeat_path("pca/model.json", name, r)
+    if dataset_source(name) == "simulate":
+        inputs["cost"] = f"results/{name}/simulate/cost.json"
+    return inputs
+
+
+def surrogate_params(wildcards):
+    """What the surrogate script needs from the config (candidates in input order)."""
+    import hashlib
+    import json
+
+    name = wildcards.dataset
+    return {
+        "candidates": [*METHODS, "se_ard"],
+        "model": config["surrogate"]["model"],
+        "target": dataset_target(name),
+        "derive": derived_settings(name),
+        "excluded": [dataset_target(name), *config["features"]["leak_columns"]],
+        "evaluate_settings": config["evaluate"]["settings"],
+        "intervals": config["evaluate"]["intervals"],
+        "repeat": int(SURROGATE_REPEAT),
+        "config_hash": hashlib.sha256(
+            json.dumps(config, sort_keys=True, default=str).encode()
+        ).hexdigest(),
+    }

@@ -11,6 +11,8 @@ rule evaluate:
         timings=repeat_path("evaluate/{method}/timings.parquet"),
         fitted=repeat_path("evaluate/{method}/fitted.json"),
         predictions=repeat_path("evaluate/{method}/predictions.parquet"),
+        posterior=repeat_path("evaluate/{method}/posterior.json"),
+        posterior_arrays=repeat_path("evaluate/{method}/posterior.npz"),
     log:
         repeat_log("evaluate", "{method}"),
     benchmark:
@@ -36,6 +38,8 @@ rule evaluate_peers:
         fitted=repeat_path("peers/fitted.json"),
         predictions=repeat_path("peers/predictions.parquet"),
         runs=repeat_path("peers/test_runs.parquet"),
+        posterior=repeat_path("peers/posterior.json"),
+        posterior_arrays=repeat_path("peers/posterior.npz"),
     log:
         repeat_log("evaluate_peers"),
     benchmark:

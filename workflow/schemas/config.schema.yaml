@@ -304,4 +304,17 @@ properties:
         default: {}
         additionalProperties: {type: number, exclusiveMinimum: 0}
         description: "simulator seconds per run by dataset; required for datasets that are not simulated"
+  surrogate:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: the deployable surrogate of each dataset (results/<dataset>/surrogate/, docs/surrogate.md)
+    properties:
+      model:
+        type: string
+        default: auto
+        description: >
+          which model to deploy: auto = the lowest validation criterion (evaluate.settings.criterion)
+          among every method's final GP and the SE-ARD GP; a search method's name or se_ard
+          deploys that one
 required: [datasets]

@@ -11,6 +11,8 @@ Expects (rule with wildcards ``dataset``, ``repeat`` and ``method``):
     output.timings   Parquet: dataset, repeat, method, model, train/fit/predict seconds
     output.fitted    JSON: fitted kernels, tuning trace and choice
     output.predictions  Parquet: dataset, repeat, method, model, run_id, step, y, mean, std
+    output.posterior, output.posterior_arrays   the final model's posterior (JSON + NPZ,
+                     wheelgp.surrogate.posterior), what the surrogate stage deploys
     log[0]
 """
 
@@ -20,6 +22,7 @@ from wheelgp.evaluate import evaluate_method
 from wheelgp.evaluate.intervals import predictions_frame
 from wheelgp.io import read_json, write_json, write_parquet
 from wheelgp.logs import log_to
+from wheelgp.surrogate.posterior import write_posterior
 
 log = log_to(snakemake.log[0], "evaluate")
 
@@ -28,7 +31,7 @@ train, validation, test = (
     pd.read_parquet(getattr(snakemake.input, s)) for s in ("train", "validation", "test")
 )
 kernel = read_json(snakemake.input.kernel)
-results, timings, fitted, predictions = evaluate_method(
+results, timings, fitted, predictions, models = evaluate_method(
     kernel,
     train,
     validation,
@@ -40,6 +43,7 @@ results, timings, fitted, predictions = evaluate_method(
     kernel.get("alpha"),
     return_predictions=True,
     input_scaling=kernel.get("input_transform", "standard"),
+    return_models=True,
 )
 wildcards = {
     "dataset": snakemake.wildcards.dataset,
@@ -58,5 +62,6 @@ write_parquet(results, snakemake.output.metrics)
 write_parquet(timings, snakemake.output.timings)
 write_json(fitted, snakemake.output.fitted)
 write_parquet(predicted, snakemake.output.predictions)
+write_posterior(models["final"], snakemake.output.posterior, snakemake.output.posterior_arrays)
 log.info("chosen fit options %s\n%s", fitted["chosen"], results.to_string(index=False))
 log.info("timings\n%s", timings.to_string(index=False))

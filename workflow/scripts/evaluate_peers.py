@@ -10,6 +10,7 @@ Expects (rule with wildcards ``dataset`` and ``repeat``):
     output.fitted    JSON: estimators, their chosen settings and validation residual std
     output.predictions  Parquet: dataset, repeat, model, run_id, step, y, mean, std
     output.runs      Parquet: each test run's regime (rows, target spread, angular velocity spread)
+    output.posterior, output.posterior_arrays   the SE-ARD GP's posterior (JSON + NPZ)
     log[0]
 """
 
@@ -20,6 +21,7 @@ from wheelgp.evaluate.intervals import predictions_frame
 from wheelgp.evaluate.runs import run_regimes
 from wheelgp.io import read_json, write_json, write_parquet
 from wheelgp.logs import log_to
+from wheelgp.surrogate.posterior import write_posterior
 
 log = log_to(snakemake.log[0], "evaluate_peers")
 
@@ -27,7 +29,7 @@ chosen = read_json(snakemake.input.features)
 train, validation, test = (
     pd.read_parquet(getattr(snakemake.input, s)) for s in ("train", "validation", "test")
 )
-results, timings, fitted, predictions = evaluate_peers(
+results, timings, fitted, predictions, models = evaluate_peers(
     train,
     validation,
     test,
@@ -36,6 +38,7 @@ results, timings, fitted, predictions = evaluate_peers(
     snakemake.params.settings,
     snakemake.params.seed,
     return_predictions=True,
+    return_models=True,
 )
 wildcards = {"dataset": snakemake.wildcards.dataset, "repeat": int(snakemake.wildcards.repeat)}
 predicted = pd.concat(
@@ -53,4 +56,10 @@ write_parquet(timings, snakemake.output.timings)
 write_json(fitted, snakemake.output.fitted)
 write_parquet(predicted, snakemake.output.predictions)
 write_parquet(regimes, snakemake.output.runs)
+se_ard = models.get("se_ard")
+write_posterior(
+    se_ard.estimator if se_ard is not None else None,
+    snakemake.output.posterior,
+    snakemake.output.posterior_arrays,
+)
 log.info("\n%s", results.to_string(index=False))

@@ -458,6 +458,7 @@ def evaluate_method(
     alpha: float | None = None,
     return_predictions: bool = False,
     input_scaling: str = "standard",
+    return_models: bool = False,
 ):
     """Basic, found and final GP models of one method, scored on the test set.
 
@@ -504,6 +505,8 @@ def evaluate_method(
         its ``path`` the validation rows chose), with its starting values.
     predictions : dict ``model -> (mean, std)``, only with ``return_predictions``
         arrays of the test rows in ``test``'s order.
+    models : dict ``model -> FittedGP``, only with ``return_models`` (last)
+        the fitted models themselves (the surrogate stage exports the final one).
     """
     settings = resolve_settings(settings)
     models, trace, record = fit_method_models(
@@ -550,6 +553,7 @@ def evaluate_method(
         "tuning": trace.to_dict(orient="records"),
         "chosen": models["final"].config.to_dict(),
     }
+    out = (results, timings, json_ready(fitted))
     if return_predictions:
-        return results, timings, json_ready(fitted), predictions
-    return results, timings, json_ready(fitted)
+        out += (predictions,)
+    return (*out, models) if return_models else out

@@ -309,6 +309,7 @@ def evaluate_peers(
     settings: Mapping | None = None,
     random_state=0,
     return_predictions: bool = False,
+    return_models: bool = False,
 ):
     """The peers of one dataset, scored on the test set like the GP models.
 
@@ -361,6 +362,7 @@ def evaluate_peers(
             for name in names
         },
     }
+    out = (results, timings, json_ready(fitted))
     if return_predictions:
-        return results, timings, json_ready(fitted), predictions
-    return results, timings, json_ready(fitted)
+        out += (predictions,)
+    return (*out, models) if return_models else out

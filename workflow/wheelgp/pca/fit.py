@@ -47,9 +47,13 @@ class PCAModel:
     def transform(self, frame: pd.DataFrame, keep: int | None = None) -> pd.DataFrame:
         """Principal-component scores of ``frame`` (the first ``keep``, default the threshold's)."""
         keep = self.n_components if keep is None else keep
-        X = frame[self.features].to_numpy(dtype=np.float64)
-        scores = ((X - self.mean) / self.scale - self.centre) @ self.components[:keep].T
+        scores = self.transform_array(frame[self.features].to_numpy(dtype=np.float64), keep)
         return pd.DataFrame(scores, columns=self.component_names[:keep], index=frame.index)
+
+    def transform_array(self, X: np.ndarray, keep: int | None = None) -> np.ndarray:
+        """:meth:`transform` of rows ``X`` (n, d) in ``features`` order, as an array."""
+        keep = self.n_components if keep is None else keep
+        return ((X - self.mean) / self.scale - self.centre) @ self.components[:keep].T
 
     def explained_variance(self) -> pd.DataFrame:
         ratio = self.explained_variance_ratio

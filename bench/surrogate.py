@@ -1,0 +1,107 @@
+"""Benchmark of a surrogate folder on one core: batch and online speed, load time, size.
+
+    python -m bench.surrogate results/scm/surrogate [--rows 200000] [--steps 2000]
+
+Prints: load time, file size, batch throughput (steps/s) of ``predict`` on raw
+rows with and without the standard deviation (whole chain: derive, features,
+PCA, transform, GP), the same for the GP alone on model inputs, the online
+step latency (median, p99) and the simulator's own CPU seconds per run from the
+study's cost records (copied into the surrogate's provenance from
+``results/<dataset>/simulate/cost.json``) with the per-step speed-up. The rows
+are synthetic runs drawn inside the training domain (uniform between the
+training quantiles of each raw input), so no study data are needed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from threadpoolctl import threadpool_limits
+
+
+def synthetic_runs(surrogate, n_rows: int, steps: int = 151, seed: int = 0) -> pd.DataFrame:
+    """Runs of ``steps`` rows with every raw input drawn around the training median."""
+    rng = np.random.default_rng(seed)
+    n_runs = max(1, n_rows // steps)
+    frame = {"run_id": np.repeat([f"r{i}" for i in range(n_runs)], steps)}
+    t = np.tile(np.arange(steps), n_runs)
+    for column in surrogate.raw_columns:
+        base = rng.normal(size=n_runs).repeat(steps)
+        frame[column] = 0.1 * base + 0.01 * np.sin(t / 20.0 + base)
+    domain = dict(zip(surrogate.domain_columns, range(len(surrogate.domain_columns)), strict=True))
+    quantiles = np.asarray(surrogate.meta["domain"]["quantiles"])
+    for column, i in domain.items():
+        if column in surrogate.raw_columns:
+            lo, hi = quantiles[1, i], quantiles[5, i]
+            frame[column] = lo + (hi - lo) * (0.5 + 0.4 * np.tanh(frame[column] * 5))
+    return pd.DataFrame(frame)
+
+
+def timed(function, repeats: int = 3) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        function()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def main(argv=None) -> None:
+    from wheelgp.surrogate import Surrogate
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("surrogate", help="surrogate folder")
+    parser.add_argument("--rows", type=int, default=200_000, help="rows of the batch runs")
+    parser.add_argument("--steps", type=int, default=3000, help="online steps timed")
+    args = parser.parse_args(argv)
+    folder = Path(args.surrogate)
+    with threadpool_limits(1):
+        start = time.perf_counter()
+        surrogate = Surrogate.load(folder)
+        load = time.perf_counter() - start
+        size = sum(p.stat().st_size for p in folder.iterdir() if p.is_file())
+        runs = synthetic_runs(surrogate, args.rows)
+        n = len(runs)
+        with_std = timed(lambda: surrogate.predict(runs))
+        without = timed(lambda: surrogate.predict(runs, return_std=False))
+        X = surrogate.model_matrix(surrogate.derived_frame(runs))
+        gp_std = timed(lambda: surrogate.posterior.predict(X))
+        gp_mean = timed(lambda: surrogate.posterior.predict(X, return_std=False))
+        stepper = surrogate.online()
+        states = runs[surrogate.raw_columns].to_numpy()[: args.steps]
+        latencies = np.empty(len(states))
+        for i, state in enumerate(states):
+            if i % 151 == 0:
+                stepper.reset()
+            begin = time.perf_counter()
+            stepper.step(state)
+            latencies[i] = time.perf_counter() - begin
+    post = surrogate.posterior
+    print(f"surrogate {folder}: {surrogate.describe()}")
+    print(f"  model: {post.kind} GP, {post.inputs.shape[0]} {'inducing inputs' if post.kind == 'sparse' else 'training rows'}, {post.n_features} inputs")
+    print(f"  load time           {1000 * load:8.1f} ms")
+    print(f"  file size           {size / 1e6:8.2f} MB")
+    print(f"  batch, raw rows     {n / with_std:10.3g} steps/s with std, {n / without:10.3g} without ({n} rows)")
+    print(f"  batch, GP alone     {n / gp_std:10.3g} steps/s with std, {n / gp_mean:10.3g} without")
+    median, p99 = np.median(latencies), np.quantile(latencies, 0.99)
+    print(f"  online step         {1e6 * median:8.1f} us median, {1e6 * p99:8.1f} us p99 ({len(states)} steps)")
+    prov = surrogate.meta["provenance"]
+    cost = prov.get("simulator_seconds_per_run")
+    if cost:
+        steps = prov.get("simulator_steps_per_run") or 151
+        per_step = cost / steps
+        print(
+            f"  simulator           {cost:8.3g} CPU s per run ({steps} steps: {1e6 * per_step:.3g} us"
+            f" per step); speed-up per step: {per_step / (with_std / n):.3g}x batch,"
+            f" {per_step / median:.3g}x online"
+        )
+    else:
+        print("  simulator           no cost records (not a simulated dataset)")
+
+
+if __name__ == "__main__":
+    main()
