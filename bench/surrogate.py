@@ -82,21 +82,29 @@ def main(argv=None) -> None:
             latencies[i] = time.perf_counter() - begin
     post = surrogate.posterior
     print(f"surrogate {folder}: {surrogate.describe()}")
-    print(f"  model: {post.kind} GP, {post.inputs.shape[0]} {'inducing inputs' if post.kind == 'sparse' else 'training rows'}, {post.n_features} inputs")
+    rows = "inducing inputs" if post.kind == "sparse" else "training rows"
+    print(f"  model: {post.kind} GP, {post.inputs.shape[0]} {rows}, {post.n_features} inputs")
     print(f"  load time           {1000 * load:8.1f} ms")
     print(f"  file size           {size / 1e6:8.2f} MB")
-    print(f"  batch, raw rows     {n / with_std:10.3g} steps/s with std, {n / without:10.3g} without ({n} rows)")
+    print(
+        f"  batch, raw rows     {n / with_std:10.3g} steps/s with std,"
+        f" {n / without:10.3g} without ({n} rows)"
+    )
     print(f"  batch, GP alone     {n / gp_std:10.3g} steps/s with std, {n / gp_mean:10.3g} without")
     median, p99 = np.median(latencies), np.quantile(latencies, 0.99)
-    print(f"  online step         {1e6 * median:8.1f} us median, {1e6 * p99:8.1f} us p99 ({len(states)} steps)")
+    print(
+        f"  online step         {1e6 * median:8.1f} us median, {1e6 * p99:8.1f} us p99"
+        f" ({len(states)} steps)"
+    )
     prov = surrogate.meta["provenance"]
     cost = prov.get("simulator_seconds_per_run")
     if cost:
         steps = prov.get("simulator_steps_per_run") or 151
         per_step = cost / steps
         print(
-            f"  simulator           {cost:8.3g} CPU s per run ({steps} steps: {1e6 * per_step:.3g} us"
-            f" per step); speed-up per step: {per_step / (with_std / n):.3g}x batch,"
+            f"  simulator           {cost:8.3g} CPU s per run ({steps} steps:"
+            f" {1e6 * per_step:.3g} us per step); speed-up per step:"
+            f" {per_step / (with_std / n):.3g}x batch,"
             f" {per_step / median:.3g}x online"
         )
     else:

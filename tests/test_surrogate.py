@@ -16,7 +16,7 @@ from wheelgp.evaluate import evaluate_method
 from wheelgp.evaluate.models import basic_kernel
 from wheelgp.features.derived import derive_inputs, resolve_derived_settings
 from wheelgp.kernels import KernelExpr
-from wheelgp.pca import PCAModel, fit_pca
+from wheelgp.pca import fit_pca
 from wheelgp.surrogate import FORMAT, Surrogate, SurrogateError
 from wheelgp.surrogate.build import build_surrogate, choose_posterior, reproduction
 from wheelgp.surrogate.posterior import export_posterior, noise_variance
@@ -260,3 +260,34 @@ def test_cli_predicts_files_and_folders_and_counts_rows_outside_the_domain(folde
     assert result.stderr.strip().count("\n") == 0 and "Traceback" not in result.stderr
     assert "run_bad.csv row 5 (line 6) column velocity_x" in result.stderr
     assert not target.exists()
+
+
+@pytest.mark.slow
+def test_smoke_surrogate_predicts_a_simulated_run_in_a_fresh_process(tmp_path):
+    """The smoke study's SCM-like surrogate, alone in a copy whose other results are deleted."""
+    import shutil
+
+    from conftest import REPO
+    from test_workflow import copy_repo, snakemake
+
+    from wheelgp.simulate import write_dataset
+
+    workdir = copy_repo(tmp_path / "study")
+    snakemake(workdir, "--configfile", "config/smoke.yaml", "results/scm/surrogate/card.md")
+    card = (workdir / "results/scm/surrogate/card.md").read_text()
+    assert "Surrogate.load" in card and "Test accuracy" in card
+    meta = json.loads((workdir / "results/scm/surrogate/surrogate.json").read_text())
+    assert meta["reproduction"]["max_relative_mean"] < 1e-8
+    assert meta["reproduction"]["max_relative_std"] < 1e-8
+    kept = tmp_path / "surrogate"
+    shutil.move(workdir / "results/scm/surrogate", kept)
+    shutil.rmtree(workdir / "results")
+    runs = tmp_path / "new"
+    write_dataset(runs, fidelity="scm", n_runs=1, seed=123)
+    out = tmp_path / "predicted.parquet"
+    result = cli("predict", kept, runs, "-o", out, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    predicted = pd.read_parquet(out)
+    assert len(predicted) == 151 and predicted["std"].gt(0).all()
+    assert np.isfinite(predicted["mean"]).all()
+    assert not (workdir / "results").exists() and REPO.exists()
