@@ -28,7 +28,7 @@ from collections import deque
 from collections.abc import Mapping
 
 import numpy as np
-from scipy.linalg import solve_triangular
+from scipy.linalg import blas
 
 from wheelgp.features.derived import (
     rim_clearance_height,
@@ -90,11 +90,15 @@ class OnlineStepper:
         post = s.posterior
         self._post = post
         self._weights = post.weights
+        # Fortran-ordered factors for BLAS's triangular solve of one vector (no wrapper checks)
+        self._L = np.asfortranarray(post.L)
+        self._LB = np.asfortranarray(post.LB) if post.LB is not None else None
         self._y_mean = float(post.target_scaling["mean"])
         self._y_std = float(post.target_scaling["std"])
         self._noise = noise_variance(post.noise)
-        self._feature_index = [self.features.index(c) for c in s.domain_columns]
-        self._low, self._high = s.domain_low, s.domain_high
+        self._domain = list(
+            zip(s.domain_columns, s.domain_low.tolist(), s.domain_high.tolist(), strict=True)
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -171,22 +175,18 @@ class OnlineStepper:
         v = self._values(state)
         self.t += 1
         x = np.array([[v[c] for c in self.features]], dtype=float)
-        self.in_domain = bool(
-            np.all(
-                (x[0, self._feature_index] >= self._low) & (x[0, self._feature_index] <= self._high)
-            )
-        )
+        self.in_domain = all(low <= v[c] <= high for c, low, high in self._domain)
         if self._pca is not None:
             mean_, scale_, centre, components = self._pca
             x = ((x - mean_) / scale_ - centre) @ components
         post = self._post
         K, D, _ = post.covariance(post.scale(x))
         mean = float(K[0] @ self._weights) * self._y_std + self._y_mean
-        a = solve_triangular(post.L, K[0], lower=True, check_finite=False)
+        a = blas.dtrsv(self._L, K[0], lower=1)
         prior = float(D if np.ndim(D) == 0 else D[0])
         latent = prior - float(a @ a)
-        if post.kind == "sparse":
-            b = solve_triangular(post.LB, a, lower=True, check_finite=False)
+        if self._LB is not None:
+            b = blas.dtrsv(self._LB, a, lower=1)
             latent += float(b @ b)
         std = max(math.sqrt(max(latent + self._noise, 0.0)) * self._y_std, STD_FLOOR)
         return mean, std
