@@ -291,3 +291,29 @@ def test_smoke_surrogate_predicts_a_simulated_run_in_a_fresh_process(tmp_path):
     assert len(predicted) == 151 and predicted["std"].gt(0).all()
     assert np.isfinite(predicted["mean"]).all()
     assert not (workdir / "results").exists() and REPO.exists()
+
+
+def test_choice_is_the_lowest_validation_score_or_the_named_model():
+    """``surrogate.model: auto`` takes the lowest validation criterion; a name (a study that
+    wants a particular method deployed, e.g. the simplest kernel) overrides it; a failed fit
+    is never deployed."""
+    from wheelgp.gp.fit import fit_gp
+
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(80, 2))
+    y = np.sin(2 * X[:, 0]) + 0.05 * rng.normal(size=80)
+    good = export_posterior(fit_gp(basic_kernel(2, ard=True), X, y))
+    poor = export_posterior(fit_gp(basic_kernel(2, ard=True), X[:, ::-1] * 0, y))
+    for meta, _ in (good, poor):
+        meta["status"] = "ok"
+    failed = ({"format": good[0]["format"], "status": "failed: LinAlgError"}, {})
+    candidates = {"poor": poor, "good": good, "broken": failed}
+    Xv = rng.normal(size=(40, 2))
+    yv = np.sin(2 * Xv[:, 0])
+    chosen, table = choose_posterior(candidates, Xv, yv, "validation_rmse")
+    assert chosen == "good" and table.set_index("candidate").loc["good", "chosen"]
+    assert choose_posterior(candidates, Xv, yv, "validation_rmse", "poor")[0] == "poor"
+    with pytest.raises(SurrogateError, match="surrogate.model: 'nope'"):
+        choose_posterior(candidates, Xv, yv, "validation_rmse", "nope")
+    with pytest.raises(SurrogateError, match="broken model's fit failed"):
+        choose_posterior(candidates, Xv, yv, "validation_rmse", "broken")
