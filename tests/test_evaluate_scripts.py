@@ -88,6 +88,8 @@ def study(tmp_path_factory):
                         ("timings", "parquet"),
                         ("fitted", "json"),
                         ("predictions", "parquet"),
+                        ("posterior", "json"),
+                        ("posterior_arrays", "npz"),
                     )
                 },
             )
@@ -138,6 +140,8 @@ def study(tmp_path_factory):
                     ("fitted", "json"),
                     ("predictions", "parquet"),
                     ("runs", "parquet"),
+                    ("posterior", "json"),
+                    ("posterior_arrays", "npz"),
                 )
             },
         ),

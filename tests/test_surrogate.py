@@ -273,7 +273,7 @@ def test_smoke_surrogate_predicts_a_simulated_run_in_a_fresh_process(tmp_path):
     from wheelgp.simulate import write_dataset
 
     workdir = copy_repo(tmp_path / "study")
-    snakemake(workdir, "--configfile", "config/smoke.yaml", "results/scm/surrogate/card.md")
+    snakemake(workdir, "results/scm/surrogate/card.md", "--configfile", "config/smoke.yaml")
     card = (workdir / "results/scm/surrogate/card.md").read_text()
     assert "Surrogate.load" in card and "Test accuracy" in card
     meta = json.loads((workdir / "results/scm/surrogate/surrogate.json").read_text())
