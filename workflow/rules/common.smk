@@ -387,6 +387,7 @@ def surrogate_inputs(wildcards):
         "test": repeat_path("split/test.parquet", name, r),
         "validation": repeat_path(f"{stage}/validation.parquet", name, r),
         "features": repeat_path("features/features.json", name, r),
+        "derived": f"results/{name}/derive/columns.csv",
         "posteriors": [
             repeat_path(f"evaluate/{m}/posterior.json", name, r) for m in METHODS
         ]

@@ -6,6 +6,7 @@ Expects (rule with wildcard ``dataset``):
     input.predictions  the same candidates' test predictions (the card's test accuracy)
     input.train, input.test   split tables (ingest + derived columns) of repeat 0
     input.validation  the model-input table of the validation runs (features or PCA scores)
+    input.derived    the derive rule's columns.csv (which columns are derived)
     input.features   features.json; input.pca  the PCA model (with model.inputs: pca)
     input.cost       the simulator's cost.json (simulated datasets)
     params.settings  candidates, model, target, derive, excluded, evaluate_settings,
@@ -48,6 +49,11 @@ chosen, selection = choose_posterior(candidates, X_val, y_val, criterion, params
 log.info("validation scores (%s)\n%s", criterion, selection.to_string(index=False))
 
 train = pd.read_parquet(snakemake.input.train)
+# the columns a new row must hold: the ingest table's inputs (no derived, target or leak column)
+made = set(pd.read_csv(snakemake.input.derived)["column"].dropna())
+raw_columns = [
+    c for c in train.columns if c not in {RUN_ID, STEP, *params["excluded"]} and c not in made
+]
 provenance = {
     "dataset": snakemake.wildcards.dataset,
     "repeat": params["repeat"],
@@ -71,6 +77,7 @@ surrogate = build_surrogate(
     model_inputs=model_inputs,
     selection=selection,
     provenance=provenance,
+    raw_columns=raw_columns,
 )
 # the chosen model's own test predictions: the card's accuracy and the reproduction check
 index = names.index(chosen)

@@ -143,6 +143,7 @@ def build_surrogate(
     model_inputs: Sequence[str],
     selection: pd.DataFrame,
     provenance: Mapping,
+    raw_columns: Sequence[str] | None = None,
 ) -> Surrogate:
     """A :class:`Surrogate` from the chosen posterior and the study's input chain.
 
@@ -151,13 +152,19 @@ def build_surrogate(
     JSON where the GP inputs are principal components (``model_inputs`` then
     ``PC1 ...``); ``provenance`` adds the dataset, repeat, config hash and the
     simulator's cost to the library version, git commit and creation time.
+    ``raw_columns``: the input columns a new row must hold (default: the
+    contract's kinematic columns less the target and the leak columns).
     """
     meta, arrays = posterior
     settings = dict(derive_settings)
     needs_map = bool(settings.get("enabled")) and bool(
         settings.get("terrain") or settings.get("sinkage")
     )
-    raw = [c for c in KINEMATIC_COLUMNS if c not in set(excluded) and c != target]
+    raw = (
+        list(raw_columns)
+        if raw_columns is not None
+        else [c for c in KINEMATIC_COLUMNS if c not in set(excluded) and c != target]
+    )
     record = {
         "format": FORMAT,
         "target": target,
