@@ -19,7 +19,7 @@ from wheelgp.kernels import KernelExpr
 from wheelgp.pca import fit_pca
 from wheelgp.surrogate import FORMAT, Surrogate, SurrogateError
 from wheelgp.surrogate.build import build_surrogate, choose_posterior, reproduction
-from wheelgp.surrogate.posterior import export_posterior, noise_variance
+from wheelgp.surrogate.posterior import Posterior, export_posterior, noise_variance
 
 TARGET = "force_x"
 LEAKS = ["force_y", "force_z", "torque_x", "torque_y", "torque_z"]
@@ -317,3 +317,39 @@ def test_choice_is_the_lowest_validation_score_or_the_named_model():
         choose_posterior(candidates, Xv, yv, "validation_rmse", "nope")
     with pytest.raises(SurrogateError, match="broken model's fit failed"):
         choose_posterior(candidates, Xv, yv, "validation_rmse", "broken")
+
+
+@pytest.mark.parametrize("kind", ["exact", "sparse"])
+def test_a_run_aware_fit_exports_its_new_run_variance(kind):
+    """With the run term (evaluate.settings.noise: run) the posterior's weights include it
+    and a new run's row adds its prior variance: the exported posterior predicts what the
+    fitted model predicts."""
+    from wheelgp.gp.fit import FitConfig, fit_gp, fit_sparse, predict_gp
+    from wheelgp.gp.runs import RowRuns
+
+    rng = np.random.default_rng(1)
+    runs = RowRuns(np.repeat(np.arange(6), 20).astype(str), np.tile(np.arange(20.0), 6))
+    X = rng.normal(size=(120, 2))
+    drift = np.repeat(rng.normal(size=6), 20) * 0.5
+    y = np.sin(2 * X[:, 0]) + drift + 0.05 * rng.normal(size=120)
+    config = FitConfig(noise="run")
+    model = fit_gp(basic_kernel(2, ard=True), X, y, config, runs=runs)
+    if kind == "sparse":
+        sparse = {"inducing": 30, "init": "greedy_variance", "optimize_inducing": False}
+        model = fit_sparse(
+            model.kernel_,
+            X,
+            y,
+            config,
+            {**sparse, "max_iter": 0, "jitter": 1e-6},
+            runs=runs,
+            run_term=model.run_term_,
+        )
+    meta, arrays = export_posterior(model)
+    assert meta["noise"]["new_run_variance"] == pytest.approx(model.run_term_.new_run_variance)
+    assert meta["noise"]["new_run_variance"] > 0
+    Xt = rng.normal(size=(15, 2))
+    mean, std = Posterior(meta, arrays).predict(Xt)
+    want_mean, want_std = predict_gp(model, Xt)
+    np.testing.assert_allclose(mean, want_mean, rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(std, want_std, rtol=1e-6)

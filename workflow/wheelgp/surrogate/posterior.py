@@ -117,6 +117,10 @@ def export_posterior(model) -> tuple[dict, dict[str, np.ndarray]]:
         y_mean = float(np.ravel(gp._y_train_mean)[0])
         y_std = float(np.ravel(gp._y_train_std)[0])
         white = float(cross_covariance(kernel, arrays["inputs"][:1], arrays["inputs"][:1]).N)
+    # the run term (wheelgp.gp.runs) of a run-aware fit: prior variance at a new run's row
+    # (standardised units); the posterior weights above already include it
+    term = getattr(gp, "run_term_", None)
+    new_run = 0.0 if term is None else float(term.new_run_variance)
     expr = KernelExpr.from_sklearn(kernel)
     meta = {
         "format": POSTERIOR_FORMAT,
@@ -130,7 +134,7 @@ def export_posterior(model) -> tuple[dict, dict[str, np.ndarray]]:
         "fit_config": model.config.to_dict(),
         "input_transform": transform,
         "target_scaling": {"mean": y_mean, "std": y_std},
-        "noise": {"version": NOISE_VERSION, "white_variance": white, "new_run_variance": 0.0},
+        "noise": {"version": NOISE_VERSION, "white_variance": white, "new_run_variance": new_run},
     }
     return meta, arrays
 
