@@ -201,7 +201,7 @@ def fit_se_ard(
     """The plain SE-ARD GP ``C * RBF(ARD) + White``, with restarts, on the GP rows given.
 
     ``noise_floor``: a lower bound of its noise level (``FitConfig.noise_floor``);
-    the evaluation's peer keeps the kernel's own (None), ``wheelgp.bench.gp_limits``
+    the evaluation's peer keeps the kernel's own (None), ``bench.gp_limits``
     varies it.
     """
     config = replace(

@@ -49,7 +49,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     ----------
     method : str, default="compositional"
         One of :data:`wheelgp.search.METHODS`. The default is the project's
-        strongest search: on the two real series of ``wheelgp.bench.real`` it
+        strongest search: on the two real series of ``bench.real`` it
         extrapolates best, and on the two tables its error is within 1 % of
         greedy_bic's. The thesis's methods (``halving``, ``pc_compare``,
         ``greedy_bic``) are faster: greedy_bic by 1.2 to 30 times there.

@@ -9,8 +9,8 @@ Two fidelities driven by the same per-run scenario (paired runs):
 
 ``write_dataset`` writes raw run files exactly in the ingest contract;
 ``simulate_runs`` returns the same runs in memory; ``sample_scenarios``
-exposes the shared scenarios. Commands: ``python -m wheelgp.bench.stats``,
-``python -m wheelgp.bench.simulate``, ``python -m wheelgp.bench.learnability``.
+exposes the shared scenarios. Commands: ``python -m bench.stats``,
+``python -m bench.simulate``, ``python -m bench.learnability``.
 """
 
 from wheelgp.simulate.dataset import (

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from threadpoolctl import threadpool_limits
 
-from wheelgp.bench import real
+from bench import real
 
 
 def test_a_series_is_extrapolated_and_a_table_cross_validated():

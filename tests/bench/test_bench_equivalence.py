@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from bench.equivalence import family_key, same_family
+from bench.synthetic import BENCHMARK_CASES, recovered
 from wheelgp.kernels import Base, parse_kernel
-from wheelgp.search.equivalence import family_key, same_family
-from wheelgp.search.synthetic import BENCHMARK_CASES, recovered
 
 
 def _ard(name, ls):

@@ -1,6 +1,6 @@
 """AR1 of the multi-fidelity stage beside emukit's linear multi-fidelity model.
 
-``python -m wheelgp.bench.multifidelity [--results results] [--low terra]
+``python -m bench.multifidelity [--results results] [--low terra]
 [--high scm] [--high-runs 10] [--seed 0] [--rows 300] [--repeat 0]`` reads a
 finished study's split tables, feature lists and search kernels (the multi-fidelity
 rule's inputs) and fits, on the same rows:
@@ -19,8 +19,8 @@ The low fidelity is every low-fidelity training run except the high-fidelity
 test scenarios; the high fidelity is the first ``--high-runs`` training runs
 of the ``--seed`` permutation (the pipeline's nested subsets). It prints test
 RMSE, NLPD and fit seconds side by side. emukit and GPy are benchmark-only
-peers (``workflow/envs/bench.txt``), never pipeline dependencies; run this
-with an interpreter that has them (``pip install -r workflow/envs/bench.txt`` in a
+peers (``bench/requirements.txt``), never pipeline dependencies; run this
+with an interpreter that has them (``pip install -r bench/requirements.txt`` in a
 separate virtual environment).
 """
 
@@ -63,9 +63,7 @@ def _scores(y, mean, std):
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m wheelgp.bench.multifidelity", description=__doc__
-    )
+    parser = argparse.ArgumentParser(prog="python -m bench.multifidelity", description=__doc__)
     parser.add_argument("--results", type=Path, default=Path("results"))
     parser.add_argument("--low", default="terra")
     parser.add_argument("--high", default="scm")
@@ -88,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError as error:
         raise SystemExit(
             f"bench: emukit and GPy are needed ({error}); "
-            "pip install -r workflow/envs/bench.txt in a separate environment"
+            "pip install -r bench/requirements.txt in a separate environment"
         ) from None
     from sklearn.preprocessing import StandardScaler
 

@@ -1,14 +1,14 @@
 """Data drawn from known kernels, to check that a search recovers the structure.
 
-Used by the tests and by ``python -m wheelgp.bench.search --recovery``.
+Used by the tests and by ``python -m bench.search --recovery``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from bench.equivalence import same_family
 from wheelgp.kernels import Base, KernelExpr
-from wheelgp.search.equivalence import same_family
 
 
 def _c(value):
@@ -144,7 +144,7 @@ def sample_case(name: str, n: int, seed: int):
 
 
 def recovered(found: KernelExpr, truth: KernelExpr, n_features: int | None = None) -> bool:
-    """Same kernel family (:func:`wheelgp.search.equivalence.same_family`).
+    """Same kernel family (:func:`bench.equivalence.same_family`).
 
     Hyperparameter values matter only where they change the family: an ARD length
     scale past the irrelevance threshold, or an RQ alpha or a period at its upper

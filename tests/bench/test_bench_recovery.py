@@ -1,12 +1,12 @@
 """Structure recovery: on data drawn from known composite kernels the searches find them.
 
 Each test runs three seeds and asks for at least two recoveries ("most seeds");
-``python -m wheelgp.bench.search --recovery`` reports the rates over more seeds.
+``python -m bench.search --recovery`` reports the rates over more seeds.
 """
 
+from bench.synthetic import recovered, sample_case
 from wheelgp.kernels import parse_kernel
 from wheelgp.search import search
-from wheelgp.search.synthetic import recovered, sample_case
 
 SEEDS = (0, 1, 2)
 

@@ -1,4 +1,4 @@
-"""Benchmarks of the kernel search: ``python -m wheelgp.bench.search``.
+"""Benchmarks of the kernel search: ``python -m bench.search``.
 
 Parts (all by default, or pick with flags):
 
@@ -214,8 +214,8 @@ def method_timings(X, y, Xv, yv, methods=None, random_state=0):
 
 
 def recovery_rates(seeds=10, cases=None):
+    from bench.synthetic import recovered, sample_case
     from wheelgp.search import search
-    from wheelgp.search.synthetic import recovered, sample_case
 
     plan = [
         ("rbf_d0_plus_linear_d1", "compositional", 100, {"max_depth": 2}),
@@ -311,7 +311,7 @@ def recovery_benchmark(
 ):
     """Per case, seed and method: recovered?, held-out log likelihood and extrapolation RMSE.
 
-    Data: :func:`wheelgp.search.synthetic.sample_benchmark_case` (``n`` points). The
+    Data: :func:`bench.synthetic.sample_benchmark_case` (``n`` points). The
     found kernel (as its search fitted it) and the generating structure (fitted by
     :func:`fit_truth`) condition on the same training rows in the same standardised
     units; the held-out log likelihood is the mean log predictive density of the
@@ -320,8 +320,8 @@ def recovery_benchmark(
     its first seeds first); ``overrides`` update every method's settings; ``out``
     (a CSV path) receives the rows so far after each search.
     """
+    from bench.synthetic import BENCHMARK_CASES, recovered, sample_benchmark_case
     from wheelgp.search import search, transform_inputs
-    from wheelgp.search.synthetic import BENCHMARK_CASES, recovered, sample_benchmark_case
 
     rows = []
     for seed in range(seeds):
@@ -645,7 +645,7 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.search", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.search", description=__doc__)
     parser.add_argument("--likelihood", action="store_true")
     parser.add_argument("--parallel", action="store_true")
     parser.add_argument("--methods", action="store_true")

@@ -1,6 +1,6 @@
 """The kernel search on real public data, as a new user would run it.
 
-``python -m wheelgp.bench.real [--data co2 sunspots diabetes star98]
+``python -m bench.real [--data co2 sunspots diabetes star98]
 [--methods compositional greedy_bic] [--folds 5] [--seed 0] [--out rows.csv]``
 
 Every data set ships inside a Python package, so nothing is downloaded:
@@ -33,7 +33,7 @@ interval (rows resampled on the tables; blocks of ``--block`` consecutive
 points on the series, whose errors are correlated): a model beats the plain GP
 only where the interval lies below zero.
 
-statsmodels is a benchmark-only dependency (``workflow/envs/bench.txt``);
+statsmodels is a benchmark-only dependency (``bench/requirements.txt``);
 without it the two statsmodels sets are skipped with a message.
 """
 
@@ -81,7 +81,7 @@ def load(name: str) -> tuple[np.ndarray, np.ndarray]:
         import statsmodels.datasets as sm_data
     except ImportError as error:
         raise LookupError(
-            f"data set {name!r} needs statsmodels (pip install -r workflow/envs/bench.txt)"
+            f"data set {name!r} needs statsmodels (pip install -r bench/requirements.txt)"
         ) from error
     if name == "co2":
         weekly = sm_data.co2.load_pandas().data["co2"]
@@ -307,7 +307,7 @@ def verdict(row) -> str:
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.real", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.real", description=__doc__)
     parser.add_argument("--data", nargs="+", default=list(SERIES + TABLES))
     parser.add_argument("--methods", nargs="*", default=["compositional", "greedy_bic"])
     parser.add_argument("--folds", type=int, default=5)

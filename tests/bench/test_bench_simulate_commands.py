@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from wheelgp.bench.learnability import evaluate
-from wheelgp.bench.stats import (
+from bench.learnability import evaluate
+from bench.stats import (
     THESIS_TABLE_3_1,
     THESIS_TABLE_3_2,
     column_statistics,

@@ -1,6 +1,6 @@
 """The sparse-GP benchmark command runs end to end (our library only: torch is optional)."""
 
-from wheelgp.bench import sparse
+from bench import sparse
 
 
 def test_sparse_benchmark_reports_time_memory_and_nlpd_per_fit(capsys):

@@ -1,6 +1,6 @@
 """Is the simulated force_x learnable from the thesis's features, but not trivially?
 
-``python -m wheelgp.bench.learnability [--fidelity both] [--runs 200]``
+``python -m bench.learnability [--fidelity both] [--runs 200]``
 simulates runs, splits them 70/30 by run, and prints the test R^2 and RMSE of
 
 * the quasi-static baseline ``force_x = -M g gravity_x`` (slope load only),
@@ -21,7 +21,7 @@ import warnings
 
 import numpy as np
 
-from wheelgp.bench._simulated import add_simulation_arguments, simulated_batches
+from bench._simulated import add_simulation_arguments, simulated_batches
 from wheelgp.contract import KINEMATIC_COLUMNS
 from wheelgp.simulate.scenario import TESTBED
 
@@ -91,9 +91,7 @@ def evaluate(
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m wheelgp.bench.learnability", description=__doc__
-    )
+    parser = argparse.ArgumentParser(prog="python -m bench.learnability", description=__doc__)
     add_simulation_arguments(parser)
     parser.add_argument("--gp-rows", type=int, default=1500)
     parser.add_argument("--no-gp", action="store_true")

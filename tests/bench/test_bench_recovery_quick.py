@@ -4,9 +4,9 @@ import json
 
 import numpy as np
 
-from wheelgp.bench.search import recovery_benchmark, recovery_summary
+from bench.search import recovery_benchmark, recovery_summary
+from bench.synthetic import BENCHMARK_CASES, benchmark_truth, sample_benchmark_case
 from wheelgp.kernels import KernelExpr
-from wheelgp.search.synthetic import BENCHMARK_CASES, benchmark_truth, sample_benchmark_case
 
 
 def test_benchmark_has_eight_generating_structures_one_and_multi_input():

@@ -1,6 +1,6 @@
 """The benchmark command's pieces run and compare against sklearn."""
 
-from wheelgp.bench.search import likelihood_timings, main
+from bench.search import likelihood_timings, main
 
 
 def test_likelihood_timings_report_ratios_and_agreement_with_sklearn():

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from wheelgp.bench import gp_limits
+from bench import gp_limits
 
 
 def _runs(n_runs, steps=40, seed=0):

@@ -1,6 +1,6 @@
 """Throughput of the simulator: runs per second and peak memory per fidelity.
 
-``python -m wheelgp.bench.simulate [--terra-runs 256] [--scm-runs 32]``
+``python -m bench.simulate [--terra-runs 256] [--scm-runs 32]``
 writes Parquet run files to a temporary folder with 1 and 2 workers and
 prints wall time, runs/s (simulation and writing included), runs per CPU
 second (what an idle core gives: the machine may be shared) and the peak
@@ -53,8 +53,12 @@ HEADER = (
 )
 
 
+#: The repository root, from which ``python -m bench.simulate`` runs its workers.
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.simulate", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.simulate", description=__doc__)
     parser.add_argument("--terra-runs", type=int, default=256)
     parser.add_argument("--scm-runs", type=int, default=32)
     parser.add_argument("--one", nargs=3, help=argparse.SUPPRESS)
@@ -67,9 +71,9 @@ def main(argv: list[str] | None = None) -> int:
     print(HEADER)
     for fidelity, runs in (("terra", args.terra_runs), ("scm", args.scm_runs)):
         for workers in (1, 2):
-            module = "wheelgp.bench.simulate"
+            module = "bench.simulate"
             cmd = [sys.executable, "-m", module, "--one", fidelity, str(runs), str(workers)]
-            out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+            out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT).stdout
             r = json.loads(out.strip().splitlines()[-1])
             print(
                 f"| {r['fidelity']} | {r['workers']} | {r['runs']} | {r['seconds']:.2f} "

@@ -1,6 +1,6 @@
 """Sparse GPs on every training row vs exact GPs on the subsample vs HGB, on default-study data.
 
-``python -m wheelgp.bench.sparse_study`` simulates the default study's
+``python -m bench.sparse_study`` simulates the default study's
 datasets (TerRA-like 200 runs, SCM-like 80; the default feature filter and
 split, as ``wheelgp.evaluate.bench``), hands each kernel over as the search
 would (fitted on the seeded training subsample), and fits the evaluation
@@ -12,7 +12,7 @@ differences sparse final − exact final and sparse final − HGB with 95 %
 by-run bootstrap intervals (test runs resampled with replacement, 2000
 draws): a difference is a claim only when its interval excludes zero.
 Run it with one thread, as the pipeline's jobs run:
-``OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python -m wheelgp.bench.sparse_study``.
+``OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python -m bench.sparse_study``.
 Timings are CPU seconds of this process.
 """
 
@@ -76,7 +76,7 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
 
-    from wheelgp.bench.evaluate import study_splits
+    from bench.evaluate import study_splits
     from wheelgp.contract import RUN_ID, TARGET
     from wheelgp.evaluate import resolve_settings
     from wheelgp.evaluate.evaluate import Deployment, fit_models, on_all_rows

@@ -1,4 +1,4 @@
-"""Our sparse GP against GPyTorch's SGPR on CPU: ``python -m wheelgp.bench.sparse``.
+"""Our sparse GP against GPyTorch's SGPR on CPU: ``python -m bench.sparse``.
 
 Both libraries fit the same kernel (``Constant × RBF(ard) + White``, GPyTorch's
 ``ScaleKernel(RBFKernel(ard))`` with a Gaussian likelihood) on the same rows
@@ -24,9 +24,9 @@ other, with ``--threads`` BLAS/OpenMP/torch threads (threadpoolctl and
 ``--exact-n`` adds exact GPs of both libraries (ours: the lean likelihood of
 :mod:`wheelgp.gp`; GPyTorch: ``ExactGP`` with Cholesky) at that n. Run it with
 a virtual environment that has torch and gpytorch as well
-(``pip install -r environment.txt -r workflow/envs/bench.txt``)::
+(``pip install -r environment.txt -r bench/requirements.txt``)::
 
-    python -m wheelgp.bench.sparse --quick
+    python -m bench.sparse --quick
 
 Timings on a shared machine are noisy: compare the ratios of one run.
 """
@@ -50,6 +50,10 @@ KERNEL = "Constant * RBF(ard) + White"
 START = {"length_scale": 1.0, "amplitude": 1.0, "noise": 0.1}
 FULL = {"n": [5000, 20000, 50000], "m": [256, 512, 1024], "exact_n": 5000}
 QUICK = {"n": [5000, 20000], "m": [256, 512], "exact_n": 2000}
+
+
+#: The repository root, from which ``python -m bench.sparse`` runs its workers.
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _rss_mb() -> float:
@@ -289,7 +293,7 @@ def main(argv=None) -> None:
 
     with tempfile.TemporaryDirectory() as tmp, _limit_threads(args.threads):
         folder = Path(tmp)
-        from wheelgp.bench.data import terra_design
+        from bench.data import terra_design
 
         X, y, Xt, yt = terra_design(args.runs)
         n_max = max([*ns, exact_n])
@@ -320,12 +324,12 @@ def main(argv=None) -> None:
             else:
                 init_s = 0.0
             for library in args.libraries:
-                cmd = [sys.executable, "-m", "wheelgp.bench.sparse", "--worker", tmp]
+                cmd = [sys.executable, "-m", "bench.sparse", "--worker", tmp]
                 cmd += ["--library", library, "--kind", kind, "--n", str(n), "--m", str(m)]
                 cmd += ["--max-iter", str(args.max_iter), "--threads", str(args.threads)]
                 env = {**os.environ, "OMP_NUM_THREADS": str(args.threads)}
                 env["OPENBLAS_NUM_THREADS"] = env["MKL_NUM_THREADS"] = str(args.threads)
-                done = subprocess.run(cmd, capture_output=True, text=True, env=env)
+                done = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT)
                 lines = [x for x in done.stdout.splitlines() if x.startswith("RESULT ")]
                 if done.returncode or not lines:
                     print(f"{library} {kind} n={n} m={m} failed:\n{done.stderr[-2000:]}")

@@ -10,7 +10,7 @@ def terra_design(runs: int, seed: int = 1) -> tuple[np.ndarray, np.ndarray, np.n
 
     The default study's feature filter and 70/20/10 split by run; ``force_x`` is the target.
     """
-    from wheelgp.bench.evaluate import study_splits
+    from bench.evaluate import study_splits
     from wheelgp.contract import TARGET
     from wheelgp.evaluate.models import design_matrix
 

@@ -1,4 +1,4 @@
-"""Time the evaluation stage on default-study-like data: ``python -m wheelgp.bench.evaluate``.
+"""Time the evaluation stage on default-study-like data: ``python -m bench.evaluate``.
 
 Simulates the default study's datasets (TerRA-like 200 runs, SCM-like 80
 runs; no height maps), keeps the features the default config keeps, splits
@@ -6,7 +6,7 @@ runs; no height maps), keeps the features the default config keeps, splits
 (fitted on the same seeded training subsample), then times
 ``evaluate_peers``, ``evaluate_method`` and ``learning_curve`` with the
 default settings. Run it with one BLAS/OpenMP thread, as the pipeline's jobs
-run: ``OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python -m wheelgp.bench.evaluate``.
+run: ``OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python -m bench.evaluate``.
 """
 
 from __future__ import annotations

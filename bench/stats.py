@@ -1,6 +1,6 @@
 """Column statistics of simulated runs beside the thesis's Tables 3.1 and 3.2.
 
-``python -m wheelgp.bench.stats --runs 200 --fidelity both --seed 1``
+``python -m bench.stats --runs 200 --fidelity both --seed 1``
 prints, per fidelity, mean / std / min / max of the 18 kinematic columns of
 the simulated runs next to the thesis's published values.
 """
@@ -13,7 +13,7 @@ import sys
 import numpy as np
 import pandas as pd
 
-from wheelgp.bench._simulated import add_simulation_arguments, simulated_batches
+from bench._simulated import add_simulation_arguments, simulated_batches
 from wheelgp.contract import KINEMATIC_COLUMNS
 from wheelgp.io import markdown_table
 
@@ -95,7 +95,7 @@ def comparison_table(stats: pd.DataFrame, fidelity: str) -> pd.DataFrame:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.stats", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.stats", description=__doc__)
     add_simulation_arguments(parser)
     args = parser.parse_args(argv)
     for fidelity, result, seconds in simulated_batches(args):
