@@ -26,6 +26,7 @@ because other jobs on the machine inflate every figure.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import time
@@ -691,25 +692,14 @@ def main(argv=None):
     )
     parser.add_argument("--method", default="compositional")
     args = parser.parse_args(argv)
-    if args.structure_panel:
+    if args.structure_panel or args.pipeline_comparison:
+        if args.structure_panel:
+            dirs, score = args.structure_panel, structure_panel
+        else:
+            dirs = args.pipeline_comparison
+            score = functools.partial(pipeline_comparison, method=args.method)
         with threadpool_limits(limits=2, user_api="blas"):
-            df = pd.concat(
-                [structure_panel(d).assign(repeat_dir=d) for d in args.structure_panel],
-                ignore_index=True,
-            )
-        print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-        if args.out:
-            df.to_csv(args.out, index=False)
-        return
-    if args.pipeline_comparison:
-        with threadpool_limits(limits=2, user_api="blas"):
-            df = pd.concat(
-                [
-                    pipeline_comparison(d, method=args.method).assign(repeat_dir=d)
-                    for d in args.pipeline_comparison
-                ],
-                ignore_index=True,
-            )
+            df = pd.concat([score(d).assign(repeat_dir=d) for d in dirs], ignore_index=True)
         print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
         if args.out:
             df.to_csv(args.out, index=False)

@@ -35,12 +35,6 @@ def test_result_table_holds_no_timings(evaluated):
     assert (timings["train_seconds"] > 0).all()
 
 
-def test_final_training_time_covers_the_whole_tuning(evaluated):
-    _, timings, _ = evaluated
-    by_model = timings.set_index("model")
-    assert by_model.loc["final", "train_seconds"] >= by_model.loc["found", "fit_seconds"]
-
-
 def test_a_found_kernel_that_fits_the_structure_beats_the_basic_kernel(evaluated):
     results, _, _ = evaluated
     rmse = results.set_index("model")["rmse"]

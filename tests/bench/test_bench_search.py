@@ -11,7 +11,9 @@ def test_likelihood_timings_report_ratios_and_agreement_with_sklearn():
     assert row["ours/chol"] > 0 and row["sklearn/ours"] > 0
 
 
-def test_bench_command_accepts_its_flags(capsys):
+def test_a_section_flag_runs_that_section_only(capsys):
     main(["--likelihood", "--sizes", "40", "--repeats", "1"])
     out = capsys.readouterr().out
-    assert "n=   40" in out and "x chol" in out
+    assert "== one log-likelihood + gradient evaluation" in out and "n=   40" in out
+    for other in ("parallel candidates", "== methods on", "structure recovery"):
+        assert other not in out
