@@ -15,6 +15,9 @@ import pytest
 from conftest import REPO
 from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, splits
 
+# every test runs the evaluation scripts in a subprocess
+pytestmark = pytest.mark.slow
+
 kernels = pytest.importorskip("wheelgp.kernels")
 
 DRIVER = textwrap.dedent(

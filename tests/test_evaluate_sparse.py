@@ -10,6 +10,9 @@ from wheelgp.evaluate import evaluate_method, evaluate_peers, learning_curve, re
 from wheelgp.evaluate.settings import SPARSE_INITS
 from wheelgp.sparse import INDUCING_INITS
 
+# every test fits sparse and exact GPs through the evaluation stage
+pytestmark = pytest.mark.slow
+
 SPARSE = {"exact_row_limit": 100, "inducing": 16, "max_iter": 5}
 SETTINGS = {**FAST_SETTINGS, "sparse": SPARSE}
 

@@ -89,6 +89,7 @@ _TINY = {
 }
 
 
+@pytest.mark.slow  # every check fits the estimator, that is runs a search
 @parametrize_with_checks([KernelSearchRegressor("halving", _TINY)])
 def test_sklearn_estimator_checks(estimator, check):
     check(estimator)

@@ -4,9 +4,14 @@ Each test runs three seeds and asks for at least two recoveries ("most seeds");
 ``python -m bench.search --recovery`` reports the rates over more seeds.
 """
 
+import pytest
+
 from bench.synthetic import recovered, sample_case
 from wheelgp.kernels import parse_kernel
 from wheelgp.search import search
+
+# every test runs a search on three seeds
+pytestmark = pytest.mark.slow
 
 SEEDS = (0, 1, 2)
 

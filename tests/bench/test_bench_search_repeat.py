@@ -8,6 +8,9 @@ from sklearn.gaussian_process.kernels import RBF, ConstantKernel, DotProduct, Wh
 
 from wheelgp.evaluate import evaluate_method, evaluate_peers
 
+# every test fits the evaluation models and peers
+pytestmark = pytest.mark.slow
+
 SPARSE = {"exact_row_limit": 100, "inducing": 16, "max_iter": 5}
 SETTINGS = {**FAST_SETTINGS, "sparse": SPARSE}
 
