@@ -242,7 +242,7 @@ def recovery_rates(seeds=10, cases=None):
 #: Methods the recovery benchmark compares: (label, method, settings).
 RECOVERY_METHODS = [
     ("compositional", "compositional", {}),
-    # the search as it was before the beam: CKS's three bases, one path, depth 3
+    # the compositional search cut down to CKS's three bases, one path and depth 3
     (
         "compositional_cks3",
         "compositional",

@@ -1,4 +1,4 @@
-"""Kill -9 the smoke study at several points, resume it as the README says, compare.
+"""Kill -9 the smoke study at several points, resume it as docs/usage.md says, compare.
 
     python tests/kill_resume.py [--kills 3 10 15]
 

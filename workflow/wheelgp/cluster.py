@@ -36,7 +36,7 @@ PER_DATASET_RULES = {"simulate": "simulate_{wildcards}"}
 DEFAULT_RESOURCES = {"mem_mb": 2048, "runtime": 15}
 
 HEADER = """\
-# SLURM workflow profile for snakemake-executor-plugin-slurm (see README, "On a cluster").
+# SLURM workflow profile for snakemake-executor-plugin-slurm (see docs/usage.md, "On a cluster").
 # Generated from measured benchmarks by
 #   python -m wheelgp.cluster {source} {options}
 # Do not edit the numbers by hand: rerun the command on your own benchmarks/.

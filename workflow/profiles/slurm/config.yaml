@@ -1,4 +1,4 @@
-# SLURM workflow profile for snakemake-executor-plugin-slurm (see README, "On a cluster").
+# SLURM workflow profile for snakemake-executor-plugin-slurm (see docs/usage.md, "On a cluster").
 # Generated from measured benchmarks by
 #   python -m wheelgp.cluster workflow/profiles/slurm/benchmarks --mem-margin 1.5 --time-scale 3
 # Do not edit the numbers by hand: rerun the command on your own benchmarks/.
