@@ -62,6 +62,7 @@ def test_ar1_recovers_rho_within_its_interval():
     assert std[0] < 0.05  # an informative interval, not a vacuous one
 
 
+@pytest.mark.slow
 def test_ar1_rho_is_not_shrunk_when_a_flexible_delta_could_absorb_it():
     # a large smooth discrepancy and a search kernel fitted to y itself: rho * f_low is
     # weakly identified. A Gaussian prior on rho whose scale is fitted by marginal
@@ -121,6 +122,7 @@ def test_nargp_beats_ar1_on_a_nonlinear_pair():
     assert errors["nargp"] < 0.7 * errors["ar1"]
 
 
+@pytest.mark.slow
 def test_nargp_linear_mean_estimates_the_linear_part_and_extrapolates_with_it():
     rng = np.random.default_rng(4)
     low = low_gp(rng, n=200, noise=0.01)
@@ -136,6 +138,7 @@ def test_nargp_linear_mean_estimates_the_linear_part_and_extrapolates_with_it():
     assert np.sqrt(np.mean((mean - 2.0 * f_low(Xt)) ** 2)) < 0.2 and np.all(std > 0)
 
 
+@pytest.mark.slow
 def test_nargp_prediction_is_seeded():
     rng = np.random.default_rng(3)
     low = low_gp(rng)
@@ -290,6 +293,7 @@ def test_uniformly_better_model_beats_the_reference():
     assert ar1["rmse_diff_high"] < 0 and ar1["beats_reference"]
 
 
+@pytest.mark.slow
 def test_curve_on_a_tiny_synthetic_pair_scores_every_model_on_every_test_run():
     rng = np.random.default_rng(0)
 

@@ -143,6 +143,7 @@ def _check_path_choice(model):
     return path, best
 
 
+@pytest.mark.slow
 def test_choose_path_keeps_the_path_kernel_with_the_lowest_validation_nlpd():
     rng = np.random.default_rng(0)
     X = rng.uniform(-2, 2, size=(120, 3))
@@ -162,6 +163,7 @@ def test_choose_path_keeps_the_path_kernel_with_the_lowest_validation_nlpd():
     assert greedy.path_trace_ is None
 
 
+@pytest.mark.slow
 def test_path_trace_says_where_a_path_kernel_beats_the_se_ard_atom():
     # a cycle of period 1 over 40 units, sampled 3 to 4 times per period: SE cannot
     # interpolate it, a Periodic can

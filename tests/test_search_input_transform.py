@@ -92,6 +92,7 @@ def test_the_estimator_predicts_through_the_search_transform():
     assert np.sqrt(np.mean((model.predict(Xv) - yv) ** 2)) < 0.3
 
 
+@pytest.mark.slow
 def test_evaluation_fits_the_found_model_under_the_search_transform():
     X, y, Xv, yv = skewed_data()
     result = search("forward_bic", X, y, Xv, yv, {**FAST, "input_transform": "rank_gauss"})
@@ -106,6 +107,7 @@ def test_evaluation_fits_the_found_model_under_the_search_transform():
     assert list(trace["input_scaling"]) == ["rank_gauss", "standard"]
 
 
+@pytest.mark.slow
 def test_evaluate_method_records_the_search_transform():
     X, y, Xv, yv = skewed_data()
     frames = [

@@ -88,6 +88,7 @@ def test_same_inputs_and_seed_give_the_same_trace_and_kernel():
     assert a.kernel.params_equal(b.kernel, rtol=0)
 
 
+@pytest.mark.slow
 def test_parallel_workers_give_the_serial_trace():
     X, y, Xv, yv = linear_data()
     settings = {**FAST, "base_kernels": ["RBF", "DotProduct", "Constant"]}
@@ -350,6 +351,7 @@ def test_compositional_budget_caps_the_candidates_and_the_trace_has_both_criteri
     assert np.isfinite(result.trace["val_nlpd"]).all() and np.isfinite(result.trace["bic"]).all()
 
 
+@pytest.mark.slow
 def test_compositional_records_its_path_of_incumbents_for_the_final_model():
     from wheelgp.search import kernel_record
 
@@ -374,6 +376,7 @@ def test_compositional_records_its_path_of_incumbents_for_the_final_model():
     assert "path" not in kernel_record(search("greedy_bic", X[:40], y[:40], X[40:], y[40:], FAST))
 
 
+@pytest.mark.slow
 def test_on_several_inputs_the_path_starts_with_the_ard_atoms():
     from wheelgp.search import kernel_record
 
@@ -596,6 +599,7 @@ def test_compositional_expands_the_depth_1_incumbent_even_outside_the_criterions
     assert "Periodic" in depth1.sort_values("bic").iloc[0]["expression"]
 
 
+@pytest.mark.slow
 def test_compositional_veto_keeps_a_cycle_the_validation_rows_lack_out_of_the_choice():
     """Training rows carry a cycle the validation rows do not: BIC alone adds it, the
     veto (default: two standard errors) keeps the kernel without it."""

@@ -98,6 +98,7 @@ def test_runs_do_not_depend_on_study_size_or_workers():
     np.testing.assert_array_equal(small.height_maps, large.height_maps[:3])
 
 
+@pytest.mark.slow
 def test_scm_runs_do_not_depend_on_batching_or_workers():
     one_batch = simulate_runs(fidelity="scm", n_runs=3, seed=8, n_steps=11)
     split = simulate_runs(fidelity="scm", n_runs=3, seed=8, n_steps=11, batch_size=1, workers=2)

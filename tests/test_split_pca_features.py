@@ -142,6 +142,7 @@ def _alternatives_table(seed=3, runs=30, rows=40):
     )
 
 
+@pytest.mark.slow
 def test_a_significantly_better_alternative_replaces_the_reference():
     table = _alternatives_table()
     chosen = select_features(table, "y")
@@ -154,6 +155,7 @@ def test_a_significantly_better_alternative_replaces_the_reference():
     assert "good kept" in reasons.loc["ref", "reason"]
 
 
+@pytest.mark.slow
 def test_an_alternative_no_better_than_the_reference_leaves_it():
     table = _alternatives_table().drop(columns="good")
     with threadpool_limits(1):

@@ -2,11 +2,14 @@
 
 import json
 
+import pytest
+
 from bench.synthetic import sample_benchmark_case
 from wheelgp.kernels import KernelExpr
 from wheelgp.search import search, standardise_inputs
 
 
+@pytest.mark.slow
 def test_compositional_never_chooses_an_unresolved_periodic():
     """On the benchmark draw where BIC chose a comb-like Periodic(d1), the search without
     the check chooses the comb; with it, the comb fits are marked ``unresolved`` in the

@@ -1,8 +1,11 @@
 """The sparse-GP benchmark command runs end to end (our library only: torch is optional)."""
 
+import pytest
+
 from bench import sparse
 
 
+@pytest.mark.slow
 def test_sparse_benchmark_reports_time_memory_and_nlpd_per_fit(capsys):
     sparse.main(
         [
