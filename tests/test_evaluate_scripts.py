@@ -91,6 +91,8 @@ def study(tmp_path_factory):
                         ("timings", "parquet"),
                         ("fitted", "json"),
                         ("predictions", "parquet"),
+                        ("posterior", "json"),
+                        ("posterior_arrays", "npz"),
                     )
                 },
             )
@@ -141,6 +143,8 @@ def study(tmp_path_factory):
                     ("fitted", "json"),
                     ("predictions", "parquet"),
                     ("runs", "parquet"),
+                    ("posterior", "json"),
+                    ("posterior_arrays", "npz"),
                 )
             },
         ),
