@@ -44,42 +44,18 @@ model:
 
 search:
   seed: 0
-  defaults:                  # input_transform auto: standard or rank-Gauss inputs, whichever gives
-    input_transform: auto    # the plain SE-ARD GP the lower validation NLPD (info.json, kernels table)
-    n_jobs: 1                # one process per search: with -j2 two jobs share the cores (config/README.md)
-  # Periodic is left out of the thesis methods' bases in this study. On several inputs the only
-  # valid periodic summand is a product of one-input factors (ExpSineSquared on the Euclidean
-  # distance is not positive semi-definite, docs/search.md): on these 9-10 inputs that is
-  # 19-21 hyperparameters, which took about 80 % of greedy_bic's search time (terra: 30 s of
-  # CPU for the start model alone, against 6 s without it) and which the first backward step
-  # removed anyway. Compositional search keeps Periodic on single inputs.
-  methods:                   # name: {algorithm: <wheelgp.search.METHODS>, settings: {...}}
-    halving:
-      settings: {base_kernels: &bases [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct, Constant]}
-    pc_compare:
-      settings: {base_kernels: [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct]}
-    greedy_bic:
-      settings: {base_kernels: *bases}
-    forward_bic:
-      settings: {base_kernels: *bases}
-    greedy_aic:
-      settings: {base_kernels: *bases}
-    subset_bic:
-      settings: {base_kernels: *bases}
-    compositional:           # a cost budget for this study's 2-core time limit (about
-      settings:              # 30 s per dataset; the library default is 300 candidates)
-        max_candidates: 150
-        restarts: 1
-        data_fresh_start: false
+  # Every method with its library defaults (workflow/schemas/config.schema.yaml lists each
+  # method's settings): the input transform `auto` (standard or rank-Gauss inputs, whichever
+  # gives the plain SE-ARD GP the lower validation NLPD), one worker process per search (with
+  # -j2 two jobs share the cores), no Periodic in the thesis methods' bases (its valid
+  # many-input form is a product of one-input factors, 19-21 hyperparameters on these inputs)
+  # and compositional's budget of 150 candidates (about 30 s per dataset on 2 cores).
+  methods: {halving: {}, pc_compare: {}, greedy_bic: {}, forward_bic: {}, greedy_aic: {}, subset_bic: {}, compositional: {}}
 
 evaluate:
   seed: 0
   settings: {}
 
 multifidelity:               # TerRA-like runs inform the SCM-like model (config/README.md)
-  pairs:
-    - {low: terra, high: scm}  # same scenario seed: run i of both is one scenario
-  high_runs: [5, 10, 20]     # reduced curve (time budget); config/multifidelity.yaml has the full one
-  seeds: 2                   # subset draws per size
-  train_subsample: 300       # GP rows per fit (exact GPs are cubic in it)
-  nargp_samples: 16          # Monte Carlo draws of the low-fidelity posterior per NARGP prediction
+  pairs:                     # the default curve: 5, 10, 20 high-fidelity runs, 2 seeds, 300 GP
+    - {low: terra, high: scm}  # rows, 16 NARGP draws; config/multifidelity.yaml has the full one

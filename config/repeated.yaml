@@ -39,18 +39,7 @@ split:
 
 search:
   seed: 0
-  defaults: {input_transform: auto, n_jobs: 1}   # as the default study
-  methods:                   # the default study's settings (config/config.yaml says why no Periodic)
-    halving:
-      settings: {base_kernels: &bases [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct, Constant]}
-    pc_compare:
-      settings: {base_kernels: [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct]}
-    greedy_bic:
-      settings: {base_kernels: *bases}
-    greedy_aic:
-      settings: {base_kernels: *bases}
-    compositional:
-      settings: {max_candidates: 150, restarts: 1, data_fresh_start: false}
+  methods: {halving: {}, pc_compare: {}, greedy_bic: {}, greedy_aic: {}, compositional: {}}
 
 evaluate:
   seed: 0

@@ -20,7 +20,7 @@ search:
   defaults:
     subsample: 150
     max_iter: 50
-    n_jobs: 1                # at this size, starting worker processes costs more than it saves
+    input_transform: standard  # no transform probe: two fewer fits per search
   methods:                   # one method keeps the job count (and start-up cost) down;
     greedy_bic:              # every method has its own unit tests
       settings: {base_kernels: [RBF, Matern52, DotProduct]}

@@ -17,27 +17,8 @@ eda:
 
 search:
   seed: 0
-  defaults:
-    input_transform: auto    # as in the default study (config/config.yaml)
-  # The default study's method settings (config/config.yaml explains both choices): no Periodic
-  # in the thesis methods' bases (its valid many-input form is a product of one-input factors,
-  # 19-21 hyperparameters on these inputs), and a candidate budget for compositional search.
-  # With the library defaults the first thesis-scale run spent over 8 minutes in its first search.
-  methods:
-    halving:
-      settings: {base_kernels: &bases [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct, Constant]}
-    pc_compare:
-      settings: {base_kernels: [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct]}
-    greedy_bic:
-      settings: {base_kernels: *bases}
-    forward_bic:
-      settings: {base_kernels: *bases}
-    greedy_aic:
-      settings: {base_kernels: *bases}
-    subset_bic:
-      settings: {base_kernels: *bases}
-    compositional:
-      settings:
-        max_candidates: 150
-        restarts: 1
-        data_fresh_start: false
+  # The default study's methods, with their library defaults (config/config.yaml says why).
+  # The thesis methods' bases leave Periodic out and compositional search has a candidate
+  # budget; with Periodic and 300 candidates the first thesis-scale run spent over 8 minutes
+  # in its first search.
+  methods: {halving: {}, pc_compare: {}, greedy_bic: {}, forward_bic: {}, greedy_aic: {}, subset_bic: {}, compositional: {}}

@@ -115,30 +115,6 @@ def test_one_at_a_time_tuning_varies_one_option_from_the_protocol():
     ]
 
 
-def test_the_evaluation_length_scale_floor_reaches_every_model_and_the_se_ard_peer():
-    from wheelgp.evaluate.evaluate import fit_models
-    from wheelgp.evaluate.peers import fit_se_ard
-
-    X = np.linspace(-2, 2, 60)[:, None]
-    y = np.sign(X[:, 0]) + 0.01 * np.random.default_rng(0).normal(size=60)  # a step: short ls
-    settings = resolve_settings({"length_scale_floor": 0.5})
-    kernel = ConstantKernel() * RBF() + WhiteKernel()
-    models, _ = fit_models(kernel, X, y, X[::3], y[::3], settings)
-    peer = fit_se_ard(X, y, X[::3], y[::3], settings).estimator
-    for model in (*models.values(), peer):
-        assert model.config.length_scale_floor == 0.5
-        assert model.kernel_.k1.k2.length_scale >= 0.5
-    with pytest.raises(ValueError, match="'length_scale_floor'"):
-        resolve_settings({"length_scale_floor": -1})
-
-
-def test_grid_tuning_tries_the_full_product():
-    tuning = resolve_settings({"tuning": {"search": "grid"}})["tuning"]
-    candidates = tuning_candidates(tuning)
-    assert len(candidates) == 2 * 2 * 2 * 1
-    assert FitConfig(n_restarts=1, noise_floor=1e-3, input_scaling="rank_gauss") in candidates
-
-
 def _rank_one_kernel():
     return ConstantKernel(1e12, "fixed") * RBF(10.0, "fixed")  # rank one, no noise
 

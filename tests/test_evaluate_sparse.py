@@ -7,8 +7,6 @@ from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, one_blas_thread, sp
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, DotProduct, WhiteKernel
 
 from wheelgp.evaluate import evaluate_method, evaluate_peers, learning_curve, resolve_settings
-from wheelgp.evaluate.settings import SPARSE_INITS
-from wheelgp.sparse import INDUCING_INITS
 
 SPARSE = {"exact_row_limit": 100, "inducing": 16, "max_iter": 5}
 SETTINGS = {**FAST_SETTINGS, "sparse": SPARSE}
@@ -103,7 +101,7 @@ def test_learning_curve_goes_on_to_every_training_row_with_a_sparse_point():
 @pytest.mark.parametrize(
     ("override", "key"),
     [
-        ({"sparse": {"init": "farthest"}}, "sparse.init"),
+        ({"sparse": {"init": "kmeans"}}, "sparse.init"),
         ({"sparse": {"inducing": 0}}, "sparse.inducing"),
         ({"sparse": {"max_iter": -1}}, "sparse.max_iter"),
         ({"sparse": {"exact_row_limit": 1.5}}, "sparse.exact_row_limit"),
@@ -114,9 +112,6 @@ def test_bad_sparse_settings_name_the_key(override, key):
     with pytest.raises(ValueError, match=key.replace(".", r"\.")):
         resolve_settings(override)
 
-
-def test_settings_know_the_same_inducing_initialisations_as_the_library():
-    assert SPARSE_INITS == INDUCING_INITS
 
 
 def test_without_iterations_a_sparse_model_keeps_its_exact_start_and_its_input_scaling():

@@ -167,7 +167,8 @@ def test_path_trace_says_where_a_path_kernel_beats_the_se_ard_atom():
     rng = np.random.default_rng(1)
     X = np.column_stack([rng.uniform(0, 40, 150), rng.uniform(-1, 1, 150)])
     y = np.sin(2 * np.pi * X[:, 0]) + 0.3 * X[:, 1] + 0.1 * rng.normal(size=150)
-    settings = {"n_jobs": 1, "max_candidates": 20}
+    # standard inputs: a rank-Gauss warp would bend the cycle
+    settings = {"max_candidates": 20, "input_transform": "standard"}
     model = KernelSearchRegressor("compositional", settings).fit(X, y)
     path, best = _check_path_choice(model)
     assert best["beats_reference"] and "Periodic(d0)" in best["expression"]

@@ -53,7 +53,7 @@ def test_rank_gauss_search_records_the_transform_and_fits_on_normal_scores():
 
 def test_standard_search_keeps_the_thesis_standardisation():
     X, y, Xv, yv = skewed_data()
-    result = search("forward_bic", X, y, Xv, yv, FAST)
+    result = search("forward_bic", X, y, Xv, yv, {**FAST, "input_transform": "standard"})
     assert result.info["input_transform"] == "standard"
     expected = StandardScaler().fit(X).transform(X)
     np.testing.assert_allclose(transform_inputs(X, result), expected)

@@ -13,7 +13,8 @@ from wheelgp.search import DEFAULT_SETTINGS, METHODS, candidates, runner, search
 from wheelgp.search.halving import halving_criterion
 from wheelgp.search.pc_compare import score_kernel_function, standardised_components
 
-FAST = {"n_jobs": 1, "max_iter": 60}
+# the standard transform: these tests build targets from standardised inputs
+FAST = {"max_iter": 60, "input_transform": "standard"}
 
 
 def linear_data(n=60, seed=0):
@@ -603,7 +604,8 @@ def test_compositional_veto_keeps_a_cycle_the_validation_rows_lack_out_of_the_ch
     X = rng.uniform(-2, 2, size=(70, 1))
     y = X[:, 0] + 0.1 * rng.normal(size=70)
     y[:50] += 0.6 * np.sin(8 * X[:50, 0])
-    settings = {"n_jobs": 1, "max_candidates": 30, "max_iter": 30}
+    # standard inputs: a rank-Gauss warp would bend the cycle
+    settings = {"max_candidates": 30, "max_iter": 30, "input_transform": "standard"}
     args = (X[:50], y[:50], X[50:], y[50:])
     plain = search("compositional", *args, {**settings, "val_guard": None})
     guarded = search("compositional", *args, settings)
@@ -682,7 +684,7 @@ def test_a_periodic_start_at_twice_the_periodogram_period_finds_the_fundamental(
     assert np.allclose(doubled - theta, [0.0, 0.0, np.log(2.0), 0.0])
     assert subharmonic_theta(parse_kernel("Constant * RBF(d0) + White"), X, y, y) is None
     only_periodic = {"max_depth": 1, "base_kernels": ["Periodic"], "ard_bases": []}
-    settings = {**only_periodic, "all_input_bases": [], "n_jobs": 1}
+    settings = {**only_periodic, "all_input_bases": [], "input_transform": "standard"}
     result = search("compositional", X[train], y[train], X[val], y[val], settings, 0)
     (fitted,) = [b for b in result.kernel.bases() if b.name == "Periodic"]
     found = fitted.params["periodicity"] * result.info["x_scale"][0]

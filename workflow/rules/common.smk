@@ -5,6 +5,7 @@ import re
 
 from wheelgp.config import (
     DATASET_SOURCES,
+    check_config_files,
     check_data_sources,
     dataset_derived_settings,
     method_settings,
@@ -22,6 +23,7 @@ one_thread_per_job()
 
 # Everything the config (and a look at the raw folders) decides fails here, before any job.
 try:
+    check_config_files(workflow.configfiles)
     validate_config(config)
     check_data_sources(config)
 except WheelgpError as error:

@@ -1,16 +1,24 @@
 """Study configuration: schema validation with defaults and errors that name the key.
 
-The schema (``workflow/schemas/config.schema.yaml``) fixes every key and its
-default with ``additionalProperties: false``, so a typo is an error rather
-than a silently ignored setting. Method settings are free-form in the schema
-and checked here against the library's own defaults, so the list of valid
-keys lives next to the code that reads them.
+The schema (``workflow/schemas/config.schema.yaml``) fixes every key, its type
+and its default with ``additionalProperties: false``, so a typo or a bad value
+is an error that names the key rather than a silently ignored setting; that
+includes every search method's settings and every evaluation setting. What a
+schema cannot say (cross-key rules: split fractions summing to 1, paired
+datasets, a method's algorithm defaulting to its name) is checked here, when
+the config is read, before any job runs.
+
+Objects marked ``x-merged-defaults`` (search and evaluation settings, derived
+inputs) keep their ``default`` values as documentation: the library merges
+them in layers (method defaults < ``search.defaults`` < the method's own;
+``features.derived`` < a dataset's own), so they are not filled in here.
 """
 
 from __future__ import annotations
 
 import copy
 import difflib
+import functools
 from pathlib import Path
 
 import jsonschema
@@ -20,40 +28,67 @@ from wheelgp.errors import WheelgpError
 
 SCHEMA_PATH = Path(__file__).resolve().parents[1] / "schemas" / "config.schema.yaml"
 DATASET_SOURCES = ("simulate", "runs", "table")
+#: Schema keyword of objects whose defaults the library merges (not filled in).
+MERGED_DEFAULTS = "x-merged-defaults"
 
 
 class ConfigError(WheelgpError):
     """A configuration problem, with the dotted key path in the message."""
 
 
+def _is_integer(checker, instance) -> bool:
+    # JSON Schema counts 2.0 as an integer; Python's range() and numpy do not.
+    return isinstance(instance, int) and not isinstance(instance, bool)
+
+
 def _with_defaults(validator_class):
     validate_properties = validator_class.VALIDATORS["properties"]
 
     def set_defaults(validator, properties, instance, schema):
-        if isinstance(instance, dict):
+        if isinstance(instance, dict) and not schema.get(MERGED_DEFAULTS):
             for name, subschema in properties.items():
                 if "default" in subschema and name not in instance:
                     instance[name] = copy.deepcopy(subschema["default"])
         yield from validate_properties(validator, properties, instance, schema)
 
-    return jsonschema.validators.extend(validator_class, {"properties": set_defaults})
+    type_checker = validator_class.TYPE_CHECKER.redefine("integer", _is_integer)
+    return jsonschema.validators.extend(
+        validator_class, {"properties": set_defaults}, type_checker=type_checker
+    )
 
 
 _Validator = _with_defaults(jsonschema.Draft202012Validator)
+
+
+@functools.cache
+def _schema(schema_path: str | Path = SCHEMA_PATH) -> dict:
+    return yaml.safe_load(Path(schema_path).read_text())
+
+
+def load_schema() -> dict:
+    """The study schema (a fresh copy)."""
+    return copy.deepcopy(_schema())
 
 
 def _key(path) -> str:
     return ".".join(str(p) for p in path) or "<top level>"
 
 
-def _describe(error: jsonschema.ValidationError) -> str:
-    where = _key(error.absolute_path)
+def _describe(error: jsonschema.ValidationError, prefix: tuple = (), head: str = "config") -> str:
+    path = [*prefix, *error.absolute_path]
+    # a list item is named by its key and index: "tuning.noise_floor: item 1"
+    items = []
+    while path and isinstance(path[-1], int) and error.validator != "additionalProperties":
+        items.insert(0, path.pop())
+    where = _key(path) if head == "config" else f"'{_key(path)}'"
+    if items:
+        where += ": item " + ".".join(str(i) for i in items)
     if error.validator == "additionalProperties":
         allowed = sorted(error.schema.get("properties", {}))
         unknown = sorted(set(error.instance) - set(allowed))
-        keys = ", ".join(f"'{_key([*error.absolute_path, k])}'" for k in unknown)
+        keys = ", ".join(f"'{_key([*path, k])}'" for k in unknown)
         hint = f" (allowed here: {', '.join(allowed)})" if allowed else ""
-        return f"config: unknown key {keys}{hint}"
+        return f"{head}: unknown key {keys}{hint}"
     if error.validator == "oneOf" and error.absolute_path and error.absolute_path[0] == "datasets":
         given = [s for s in DATASET_SOURCES if s in error.instance]
         return (
@@ -62,7 +97,20 @@ def _describe(error: jsonschema.ValidationError) -> str:
         )
     if error.validator == "propertyNames":
         return f"config: {where}: name {error.instance!r} must match {error.validator_value}"
-    return f"config: {where}: {error.message}"
+    if error.validator == "enum" and len(error.validator_value) > 4:
+        # jsonschema prints the whole list; name the key, the value and the choices
+        choices = ", ".join(str(v) for v in error.validator_value)
+        return f"{head}: {where}: {error.instance!r} is not one of: {choices}"
+    return f"{head}: {where}: {error.message}"
+
+
+def _first_error(errors) -> jsonschema.ValidationError:
+    errors = sorted(errors, key=lambda e: list(e.absolute_path))
+    unknown = [e for e in errors if e.validator == "additionalProperties"]
+    if unknown:
+        return unknown[0]
+    # The deepest error is the most specific one (oneOf reports its branches too).
+    return max(errors, key=lambda e: len(e.absolute_path))
 
 
 def validate_config(config: dict, schema_path: str | Path = SCHEMA_PATH) -> dict:
@@ -70,20 +118,55 @@ def validate_config(config: dict, schema_path: str | Path = SCHEMA_PATH) -> dict
 
     Raises :class:`ConfigError` whose message names the offending key.
     """
-    schema = yaml.safe_load(Path(schema_path).read_text())
-    errors = sorted(_Validator(schema).iter_errors(config), key=lambda e: list(e.absolute_path))
+    if not isinstance(config, dict):
+        raise ConfigError(
+            f"config: the study must be a mapping of keys, got {type(config).__name__}"
+        )
+    _name_algorithms(config)
+    errors = list(_Validator(_schema(schema_path)).iter_errors(config))
     if errors:
-        # The deepest error is the most specific one (oneOf reports its branches too).
-        error = max(errors, key=lambda e: len(e.absolute_path))
-        if any(e.validator == "additionalProperties" for e in errors):
-            error = next(e for e in errors if e.validator == "additionalProperties")
-        raise ConfigError(_describe(error))
+        raise ConfigError(_describe(_first_error(errors)))
     _check_split(config["split"])
     _check_datasets(config)
     _check_derived(config)
-    _check_method_settings(config)
+    _check_features(config)
     _check_multifidelity(config)
     return config
+
+
+def check_settings(definition: str, settings: dict, head: str) -> None:
+    """Check ``settings`` against ``definitions/<definition>`` of the schema.
+
+    The library's own settings resolvers use this, so a setting given through
+    the Python API is checked by the same declaration as one in a study file.
+    Raises :class:`ConfigError` ``"<head>: <key>: ..."`` naming the key.
+    """
+    schema = _schema()
+    sub = {"definitions": schema["definitions"], "$ref": f"#/definitions/{definition}"}
+    errors = list(_Validator(sub).iter_errors(settings))
+    if errors:
+        raise ConfigError(_describe(_first_error(errors), head=head))
+
+
+def _name_algorithms(config: dict) -> None:
+    """A method entry's ``algorithm`` defaults to its name (a default no schema can state)."""
+    from wheelgp.search import METHODS
+
+    search = config.get("search")
+    methods = search.get("methods") if isinstance(search, dict) else None
+    if not isinstance(methods, dict):
+        return
+    for name, entry in methods.items():
+        if entry is None:
+            entry = methods[name] = {}
+        if not isinstance(entry, dict):
+            continue
+        algorithm = entry.setdefault("algorithm", name)
+        if algorithm not in METHODS:
+            raise ConfigError(
+                f"config: search.methods.{name}: unknown algorithm {algorithm!r}"
+                f" (known: {', '.join(METHODS)})"
+            )
 
 
 def _check_multifidelity(config: dict) -> None:
@@ -212,41 +295,44 @@ def _check_derived(config: dict) -> None:
             )
 
 
-def _unknown_settings(given: dict, defaults: dict, where: str) -> None:
-    unknown = sorted(set(given) - set(defaults))
-    if unknown:
-        raise ConfigError(
-            f"config: unknown key '{where}.{unknown[0]}'"
-            f" (allowed here: {', '.join(sorted(defaults))})"
-        )
+def derivable_columns(settings: dict) -> list[str]:
+    """Every column the derive stage can add to a run dataset with these (resolved) settings."""
+    from wheelgp.features.derived import shear_memory_variants
+
+    if not settings["enabled"]:
+        return []
+    names = ["slip", *shear_memory_variants(settings)] if settings["slip"] else []
+    history = settings["history"]
+    for column in history["columns"]:
+        names += [f"{column}_lag{k}" for k in history["lags"]]
+        names += [f"{column}_mean{k}" for k in history["windows"]]
+    names += list(settings["terrain"])
+    return names + (["sinkage"] if settings["sinkage"] else [])
 
 
-def _check_method_settings(config: dict) -> None:
-    from wheelgp.evaluate import resolve_settings
-    from wheelgp.search import DEFAULT_SETTINGS, METHODS
+def _check_features(config: dict) -> None:
+    """``features.include``/``exclude`` name columns a run dataset can have.
 
-    for name, entry in config["search"]["methods"].items():
-        algorithm = entry.get("algorithm", name)
-        if algorithm not in METHODS:
-            raise ConfigError(
-                f"config: search.methods.{name}: unknown algorithm {algorithm!r}"
-                f" (known: {', '.join(METHODS)})"
-            )
-        _unknown_settings(
-            entry["settings"], DEFAULT_SETTINGS[algorithm], f"search.methods.{name}.settings"
-        )
-    every_setting = {k: v for s in DEFAULT_SETTINGS.values() for k, v in s.items()}
-    _unknown_settings(config["search"]["defaults"], every_setting, "search.defaults")
-    try:
-        resolve_settings(config["evaluate"]["settings"])
-    except ValueError as exc:
-        # resolve_settings names nested keys relative to the settings block.
-        message = (
-            str(exc)
-            .replace("evaluation settings: ", "")
-            .replace("key '", "key 'evaluate.settings.")
-        )
-        raise ConfigError(f"config: {message}") from None
+    A run dataset's columns are the contract's kinematic columns plus the derived
+    inputs its settings add, so both are known before ingest; a table's columns
+    are its file's header, which ingest reads.
+    """
+    from wheelgp.contract import KINEMATIC_COLUMNS
+
+    block = config["features"]
+    for name, entry in config["datasets"].items():
+        if "table" in entry:
+            continue
+        known = [*KINEMATIC_COLUMNS, *derivable_columns(dataset_derived_settings(config, name))]
+        for key in ("include", "exclude"):
+            unknown = [c for c in block[key] or [] if c not in known]
+            if unknown:
+                close = difflib.get_close_matches(unknown[0], known, n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                raise ConfigError(
+                    f"config: features.{key}: {unknown[0]!r} is not a column of dataset"
+                    f" {name} (the run contract's or a derived input){hint}"
+                )
 
 
 def method_settings(config: dict, name: str) -> tuple[str, dict]:
@@ -260,11 +346,66 @@ def method_settings(config: dict, name: str) -> tuple[str, dict]:
     return algorithm, {**defaults, **shared, **entry["settings"]}
 
 
-def load_config(path: str | Path) -> dict:
-    """Read a YAML study file and validate it."""
+class _StrictLoader(yaml.SafeLoader):
+    """A YAML loader that rejects a key given twice in one mapping (YAML keeps the last)."""
+
+
+def _strict_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    seen: dict = {}
+    for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":
+            continue
+        key = loader.construct_object(key_node, deep=True)
+        line = key_node.start_mark.line + 1
+        if key in seen:
+            raise ConfigError(
+                f"config: {loader.name}: line {line}: key {key!r} is given twice"
+                f" (first on line {seen[key]}; YAML would keep the last silently)"
+            )
+        seen[key] = line
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _strict_mapping)
+
+
+def read_config_file(path: str | Path) -> dict:
+    """Read one study file strictly: valid YAML, a mapping, no key given twice.
+
+    Raises :class:`ConfigError` naming the file (and the line of a repeated key).
+    """
     path = Path(path)
     try:
-        config = yaml.safe_load(path.read_text()) or {}
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"config: {path}: cannot read the file ({exc})") from None
+    loader = _StrictLoader(text)
+    loader.name = str(path)
+    try:
+        data = loader.get_single_data()
     except yaml.YAMLError as exc:
-        raise ConfigError(f"config: {path}: not valid YAML ({exc})") from None
-    return validate_config(config)
+        raise ConfigError(f"config: {path}: not valid YAML ({' '.join(str(exc).split())})") from None
+    finally:
+        loader.dispose()
+    if data is None:
+        raise ConfigError(f"config: {path}: the file is empty (a study is a mapping of keys)")
+    if not isinstance(data, dict):
+        raise ConfigError(
+            f"config: {path}: the file holds a {type(data).__name__}, not a mapping of keys"
+        )
+    return data
+
+
+def check_config_files(paths) -> None:
+    """Read every study file Snakemake merged (``workflow.configfiles``) strictly.
+
+    Snakemake's own loader keeps the last of two equal keys; this catches them
+    (and names the file of an empty or non-mapping study) before any job.
+    """
+    for path in paths:
+        read_config_file(path)
+
+
+def load_config(path: str | Path) -> dict:
+    """Read a YAML study file strictly and validate it."""
+    return validate_config(read_config_file(path))

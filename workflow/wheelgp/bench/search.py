@@ -578,9 +578,8 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     )
     final_seconds = time.perf_counter() - t0
     rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
-    val = subsample_rows(len(y["validation"]), settings["validation_subsample"], seed)
     peer = fit_se_ard_peer(
-        X["train"], y["train"], X["validation"][val], y["validation"][val], rows, settings, seed
+        X["train"], y["train"], X["validation"], y["validation"], rows, settings, seed
     )["se_ard"]
     about = {
         "method": method,
@@ -626,9 +625,8 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     settings = resolve_settings(evaluation)
     features, _, frames, X, y = _repeat_splits(repeat_dir)
     rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
-    val = subsample_rows(len(y["validation"]), settings["validation_subsample"], seed)
     peer = fit_se_ard_peer(
-        X["train"], y["train"], X["validation"][val], y["validation"][val], rows, settings, seed
+        X["train"], y["train"], X["validation"], y["validation"], rows, settings, seed
     )["se_ard"].estimator
     deploy = Deployment(X["train"], y["train"], settings, seed)
     out = []

@@ -132,7 +132,7 @@ def fit_models(
     """
     found_kernel = as_sklearn_kernel(kernel, X_train.shape[1])
     basic = fit_gp(
-        basic_kernel(X_train.shape[1], ard=settings["basic_ard"]),
+        basic_kernel(X_train.shape[1]),
         X_train,
         y_train,
         evaluation_protocol(settings),
@@ -405,9 +405,7 @@ def fit_method_models(
     rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
     X_train, y_train = X_all[rows], y_all[rows]
     X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
-    val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
-    X_val, y_val = X_val[val_rows], y_val[val_rows]
-    groups_val = validation[RUN_ID].to_numpy()[val_rows] if RUN_ID in validation else None
+    groups_val = validation[RUN_ID].to_numpy() if RUN_ID in validation else None
     deploy = Deployment(X_all, y_all, settings, random_state)
     path = search_path(kernel_expr) if isinstance(kernel_expr, Mapping) else ()
     exact, trace = fit_models(
@@ -431,7 +429,7 @@ def fit_method_models(
         final_kernel = {k: v for k, v in chosen.items() if k != "path"}
     else:
         final_kernel = kernel_expr.to_json() if hasattr(kernel_expr, "to_json") else None
-    basic = KernelExpr.from_sklearn(basic_kernel(X_all.shape[1], ard=settings["basic_ard"]))
+    basic = KernelExpr.from_sklearn(basic_kernel(X_all.shape[1]))
     record = {
         "train_rows": int(len(y_all)),
         "train_subsample": int(len(y_train)),

@@ -124,9 +124,6 @@ def compare_inputs(
         X_all, y_all = design_matrix(train, columns, target, "train")
         rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
         X_val, y_val = design_matrix(validation, columns, target, "validation")
-        # the peers' validation rows (as wheelgp.evaluate.peers.evaluate_peers)
-        val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
-        X_val, y_val = X_val[val_rows], y_val[val_rows]
         X_test, y_test = design_matrix(test, columns, target, "test")
         gps = {"basic": (basic_kernel(len(columns)), evaluation_protocol(settings))}
         if inputs == "derived" and best_kernel is not None:

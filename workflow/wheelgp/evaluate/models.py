@@ -23,7 +23,6 @@ after every model is fitted.
 
 from __future__ import annotations
 
-import itertools
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
@@ -117,35 +116,28 @@ def design_matrix(
 
 
 def evaluation_protocol(settings: Mapping, input_scaling: str = "standard") -> FitConfig:
-    """:data:`PROTOCOL` with the evaluation's ``length_scale_floor`` and ``input_scaling``.
+    """:data:`PROTOCOL` with the evaluation's ``input_scaling``.
 
     The fit options every evaluation GP starts from (basic, found, the SE-ARD
     peer, the first tuning candidate), so one setting reaches all of them alike.
     """
-    return replace(
-        PROTOCOL, input_scaling=input_scaling, length_scale_floor=settings["length_scale_floor"]
-    )
+    return replace(PROTOCOL, input_scaling=input_scaling)
 
 
 def tuning_candidates(tuning: Mapping, protocol: FitConfig = PROTOCOL) -> list[FitConfig]:
     """The final model's candidate fit options, protocol first, duplicates removed.
 
-    ``tuning["search"] == "one_at_a_time"``: the protocol plus, for each option
-    in turn, every listed value different from the protocol's with the other
-    options at the protocol's values. ``"grid"``: the protocol plus the product
-    of all lists. ``protocol`` is the found model's (the standard
+    The protocol plus, for each option in turn, every listed value different
+    from the protocol's with the other options at the protocol's values
+    (one option at a time). ``protocol`` is the found model's (the standard
     :data:`PROTOCOL`, or its input scaling replaced by the search's input
     transform).
     """
     axes = ("n_restarts", "noise_floor", "input_scaling", "normalize_y")
     candidates = [protocol]
-    if tuning["search"] == "grid":
-        for values in itertools.product(*(tuning[a] for a in axes)):
-            candidates.append(replace(protocol, **dict(zip(axes, values, strict=True))))
-    else:
-        for axis in axes:
-            for value in tuning[axis]:
-                candidates.append(replace(protocol, **{axis: value}))
+    for axis in axes:
+        for value in tuning[axis]:
+            candidates.append(replace(protocol, **{axis: value}))
     unique: list[FitConfig] = []
     for c in candidates:
         if c not in unique:

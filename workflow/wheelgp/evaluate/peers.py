@@ -315,13 +315,11 @@ def evaluate_peers(
     Parameters and returns as :func:`wheelgp.evaluate.evaluate.evaluate_method`;
     the subsample (``se_ard`` and the ``*_subsample`` models) is the GP's,
     drawn with the same ``random_state`` and ``train_subsample``, and the
-    validation rows are the GP tuning's (``validation_subsample``).
+    validation rows are the GP tuning's (every one).
     """
     settings = resolve_settings(settings)
     X_train, y_train = design_matrix(train, feature_columns, target, "train")
     X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
-    val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
-    X_val, y_val = X_val[val_rows], y_val[val_rows]
     rows = subsample_rows(len(y_train), settings["train_subsample"], random_state)
     models = fit_peers(X_train, y_train, X_val, y_val, rows, settings, random_state)
     names = list(models)

@@ -1,14 +1,15 @@
-"""Settings of the evaluation stage: defaults, validation, merging.
+"""Settings of the evaluation stage: defaults and merging.
 
-The config's ``evaluation:`` block is merged over
-:data:`DEFAULT_EVALUATION_SETTINGS`; a key that is not listed there is an
-error naming the key, so a typo never falls back to a silent default.
+The config's ``evaluate.settings`` block is merged over
+:data:`DEFAULT_EVALUATION_SETTINGS` and checked against the study schema's
+``evaluation_settings`` (``workflow/schemas/config.schema.yaml``, which declares
+every key's type, bounds and default): a typo or a bad value is an error naming
+the key, never a silent default.
 """
 
 from __future__ import annotations
 
 import copy
-import math
 from collections.abc import Mapping
 
 #: Defaults of every evaluation setting.
@@ -25,29 +26,15 @@ from collections.abc import Mapping
 #: ``predict_chunk``
 #:     test/validation rows predicted per call (bounds the n_chunk x n_train
 #:     cross-covariance in memory).
-#: ``validation_subsample``
-#:     validation rows that score each tuning candidate (``None``: all).
 #: ``criterion``
 #:     how the final model's tuning candidate is chosen on the validation split:
 #:     ``"validation_rmse"`` or ``"validation_nlpd"`` (lowest wins).
-#: ``length_scale_floor``
-#:     lower bound of every RBF, Matern and rational-quadratic length scale of
-#:     every evaluation GP fit (basic, found, final, the SE-ARD peer, the inputs
-#:     comparison, and through the final model's options the learning curves),
-#:     in units of the scaled inputs; ``None`` (default): the kernels' own
-#:     bounds. On run-structured data a length scale far below the spread
-#:     between runs lets ML-II follow each run's own rows (docs/derived_inputs.md,
-#:     "Where the SCM-like fit collapses"). Every tuning candidate keeps it.
-#: ``basic_ard``
-#:     ``False``: the basic kernel ``C * RBF + White`` has one length scale, as
-#:     a user would write it; ``True``: one per input dimension.
 #: ``tuning``
 #:     the final model's search space. Each list holds the values tried for one
 #:     fitting option; the *found* model's protocol (0 restarts, the kernel's
 #:     own noise bounds, standard scaling, normalised target) is always the
-#:     first candidate. ``search: "one_at_a_time"`` varies one option at a time
-#:     from that protocol (1 + sum of the extra values candidates);
-#:     ``search: "grid"`` tries the full product.
+#:     first candidate; the others vary one option at a time from that protocol
+#:     (1 + sum of the extra values candidates).
 #:
 #:     * ``n_restarts``: optimizer restarts from random log-uniform draws
 #:       inside the hyperparameter bounds (the best marginal likelihood wins);
@@ -55,10 +42,9 @@ from collections.abc import Mapping
 #:       units of the standardised target's variance (``None``: the kernel's
 #:       own bound). A floor stops the model from interpolating noise, which
 #:       is what ruins NLPD and coverage;
-#:     * ``input_scaling``: ``"standard"`` (training mean/std), ``"robust"``
-#:       (median/IQR), ``"rank_gauss"`` (each input through its training-row
-#:       CDF to a standard normal: slip and other sharply nonlinear derived
-#:       inputs) or ``"none"``;
+#:     * ``input_scaling``: ``"standard"`` (training mean/std) or ``"rank_gauss"``
+#:       (each input through its training-row CDF to a standard normal: slip and
+#:       other sharply nonlinear derived inputs);
 #:     * ``normalize_y``: standardise the target before fitting;
 #:     * ``search_path``: ``true``: before the options, the final model's *kernel*
 #:       is chosen on the validation split among the method's kernel and the
@@ -93,9 +79,9 @@ from collections.abc import Mapping
 #:     found and final models are refitted on *every* training row as sparse
 #:     GPs, started from the exact fits on ``train_subsample`` rows (which
 #:     stay in the results as ``basic_exact`` ...); ``null`` never does.
-#:     ``inducing``: m, the number of inducing inputs; ``init``: how they are
-#:     chosen (``greedy_variance``, ``kmeans`` or ``random``, seeded);
-#:     ``optimize_inducing``: also optimise them (m x d more parameters);
+#:     ``inducing``: m, the number of inducing inputs (chosen by greedy
+#:     variance, a pivoted Cholesky); ``optimize_inducing``: also optimise them
+#:     (m x d more parameters);
 #:     ``max_iter``: L-BFGS-B iterations of the bound from that start (each
 #:     costs about 1.2 bound evaluations of O(n m^2)). The default 0 keeps the
 #:     exact fit's hyperparameters (and input scaling) and adds every row to
@@ -121,12 +107,8 @@ from collections.abc import Mapping
 DEFAULT_EVALUATION_SETTINGS: dict = {
     "train_subsample": 600,
     "predict_chunk": 2000,
-    "validation_subsample": None,
     "criterion": "validation_rmse",
-    "basic_ard": False,
-    "length_scale_floor": None,
     "tuning": {
-        "search": "one_at_a_time",
         "n_restarts": [0, 1],
         "noise_floor": [None, 1e-3],
         "input_scaling": ["standard", "rank_gauss"],
@@ -142,7 +124,6 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
     "sparse": {
         "exact_row_limit": 2000,
         "inducing": 256,
-        "init": "greedy_variance",
         "optimize_inducing": False,
         "max_iter": 0,
         "jitter": 1e-6,
@@ -160,23 +141,6 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
         "on_subsample": True,
     },
 }
-
-#: ``HistGradientBoostingRegressor`` arguments ``peers.hgb_grid`` may vary.
-HGB_GRID_KEYS = (
-    "learning_rate",
-    "max_leaf_nodes",
-    "min_samples_leaf",
-    "max_depth",
-    "l2_regularization",
-    "max_features",
-)
-
-CRITERIA = ("validation_rmse", "validation_nlpd")
-TUNING_SEARCHES = ("one_at_a_time", "grid")
-INPUT_SCALINGS = ("standard", "robust", "rank_gauss", "none")
-#: ``wheelgp.sparse.INDUCING_INITS``, repeated so that config checks need no sklearn import.
-SPARSE_INITS = ("greedy_variance", "kmeans", "random")
-
 
 #: Settings whose mapping replaces the default as a whole (a grid names its own axes).
 WHOLE_MAPPINGS = ("hgb_grid",)
@@ -197,121 +161,22 @@ def _merge(defaults: Mapping, given: Mapping, where: str) -> dict:
     return merged
 
 
-def _fail(name: str, expected: str, value) -> None:
-    raise ValueError(f"evaluation settings: '{name}' must be {expected}, got {value!r}")
-
-
-def _is_int(value) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
-def _is_number(value) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-def _is_positive_or_none(value) -> bool:
-    return value is None or (_is_number(value) and value > 0)
-
-
-def _positive_int_or_none(value, name: str) -> None:
-    if value is not None and not (_is_int(value) and value >= 1):
-        _fail(name, "a positive integer or null", value)
-
-
-def _positive_int(value, name: str) -> None:
-    if not (_is_int(value) and value >= 1):
-        _fail(name, "a positive integer", value)
-
-
-def _boolean(value, name: str) -> None:
-    if not isinstance(value, bool):
-        _fail(name, "true or false", value)
-
-
-def _nonempty_list(value, name: str) -> list:
-    if not isinstance(value, list | tuple) or len(value) == 0:
-        _fail(name, "a non-empty list", value)
-    return list(value)
-
-
 def resolve_settings(settings: Mapping | None = None) -> dict:
-    """Merge ``settings`` over the defaults and check every value.
+    """Merge ``settings`` over the defaults and check every value against the schema.
 
     Raises
     ------
     ValueError
         naming the offending key for an unknown key or an invalid value.
     """
-    s = _merge(DEFAULT_EVALUATION_SETTINGS, settings or {}, "")
-    _positive_int_or_none(s["train_subsample"], "train_subsample")
-    _positive_int_or_none(s["validation_subsample"], "validation_subsample")
-    _positive_int(s["predict_chunk"], "predict_chunk")
-    if s["criterion"] not in CRITERIA:
-        _fail("criterion", f"one of {CRITERIA}", s["criterion"])
-    _boolean(s["basic_ard"], "basic_ard")
-    if not _is_positive_or_none(s["length_scale_floor"]):
-        _fail("length_scale_floor", "a positive number or null", s["length_scale_floor"])
+    from wheelgp.config import ConfigError, check_settings
 
-    tuning = s["tuning"]
-    if tuning["search"] not in TUNING_SEARCHES:
-        _fail("tuning.search", f"one of {TUNING_SEARCHES}", tuning["search"])
-    for value in _nonempty_list(tuning["n_restarts"], "tuning.n_restarts"):
-        if not (_is_int(value) and value >= 0):
-            _fail("tuning.n_restarts", "a list of integers >= 0", value)
-    for value in _nonempty_list(tuning["noise_floor"], "tuning.noise_floor"):
-        if not _is_positive_or_none(value):
-            _fail("tuning.noise_floor", "a list of positive numbers or nulls", value)
-    for value in _nonempty_list(tuning["input_scaling"], "tuning.input_scaling"):
-        if value not in INPUT_SCALINGS:
-            _fail("tuning.input_scaling", f"a list of {INPUT_SCALINGS}", value)
-    for value in _nonempty_list(tuning["normalize_y"], "tuning.normalize_y"):
-        _boolean(value, "tuning.normalize_y")
-    _boolean(tuning["search_path"], "tuning.search_path")
-    _boolean(tuning["prefer_simpler"], "tuning.prefer_simpler")
-
-    curve = s["learning_curve"]
-    for value in _nonempty_list(curve["sizes"], "learning_curve.sizes"):
-        if not (_is_int(value) and value >= 2):
-            _fail("learning_curve.sizes", "a list of integers >= 2", value)
-    _positive_int(curve["seeds"], "learning_curve.seeds")
-    if not isinstance(curve["sparse_sizes"], list | tuple):
-        _fail("learning_curve.sparse_sizes", "a list of integers >= 2", curve["sparse_sizes"])
-    for value in curve["sparse_sizes"]:
-        if not (_is_int(value) and value >= 2):
-            _fail("learning_curve.sparse_sizes", "a list of integers >= 2", value)
-
-    sparse = s["sparse"]
-    _positive_int_or_none(sparse["exact_row_limit"], "sparse.exact_row_limit")
-    _positive_int(sparse["inducing"], "sparse.inducing")
-    if sparse["init"] not in SPARSE_INITS:
-        _fail("sparse.init", f"one of {SPARSE_INITS}", sparse["init"])
-    _boolean(sparse["optimize_inducing"], "sparse.optimize_inducing")
-    if not (_is_int(sparse["max_iter"]) and sparse["max_iter"] >= 0):
-        _fail("sparse.max_iter", "an integer >= 0", sparse["max_iter"])
-    jitter = sparse["jitter"]
-    if not (isinstance(jitter, int | float) and not isinstance(jitter, bool) and jitter >= 0):
-        _fail("sparse.jitter", "a number >= 0", jitter)
-
-    peers = s["peers"]
-    for key in ("hgb_max_iter", "hgb_n_iter_no_change"):
-        _positive_int(peers[key], f"peers.{key}")
-    grid = peers["hgb_grid"]
-    if not isinstance(grid, Mapping) or not grid:
-        _fail("peers.hgb_grid", "a mapping of argument name to a list of values", grid)
-    for key, values in grid.items():
-        if key not in HGB_GRID_KEYS:
-            _fail("peers.hgb_grid", f"keyed by {HGB_GRID_KEYS}", key)
-        for value in _nonempty_list(values, f"peers.hgb_grid.{key}"):
-            if value is not None and not _is_number(value):
-                _fail(f"peers.hgb_grid.{key}", "a list of numbers", value)
-    for value in _nonempty_list(peers["ridge_alphas"], "peers.ridge_alphas"):
-        if not (_is_number(value) and value >= 0):
-            _fail("peers.ridge_alphas", "a list of numbers >= 0", value)
-    restarts = peers["se_ard_restarts"]
-    if not (_is_int(restarts) and restarts >= 0):
-        _fail("peers.se_ard_restarts", "an integer >= 0", restarts)
-    _boolean(peers["on_subsample"], "peers.on_subsample")
-    return s
+    merged = _merge(DEFAULT_EVALUATION_SETTINGS, settings or {}, "")
+    try:
+        check_settings("evaluation_settings", merged, "evaluation settings")
+    except ConfigError as error:
+        raise ValueError(str(error)) from None
+    return merged
 
 
 def beyond_exact_limit(n_rows: int, settings: Mapping) -> bool:

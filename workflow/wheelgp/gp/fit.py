@@ -451,7 +451,6 @@ def fit_sparse(
     gp = SparseGPRegressor(
         kernel=as_sklearn_kernel(kernel, X.shape[1]),
         n_inducing=m,
-        inducing_init=sparse["init"],
         optimize_inducing=sparse["optimize_inducing"],
         max_iter=sparse["max_iter"],
         jitter=sparse["jitter"],

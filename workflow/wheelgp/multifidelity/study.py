@@ -67,11 +67,11 @@ USES_LOW = ("ar1", "nargp", "hgb_with_low")
 #: Defaults of the curve settings (the config's ``multifidelity`` block).
 DEFAULT_CURVE_SETTINGS = {
     "models": list(MODELS),
-    "high_runs": [5, 10, 20, 40, "all"],
-    "seeds": 3,
+    "high_runs": [5, 10, 20],
+    "seeds": 2,
     "seed": 0,
-    "train_subsample": 600,
-    "nargp_samples": 32,
+    "train_subsample": 300,
+    "nargp_samples": 16,
     "rho": "constant",
     "n_restarts": 0,
 }
@@ -153,7 +153,7 @@ def multifidelity_curve(
     ``settings`` are the curve's (:data:`DEFAULT_CURVE_SETTINGS`); ``evaluation``
     the evaluation stage's settings (``evaluate.settings``), whose ``peers``
     tune the trees exactly as the evaluation's ``hgb`` peer is tuned, on the
-    high-fidelity validation runs (``validation_subsample`` rows of them).
+    high-fidelity validation runs.
 
     Returns
     -------
@@ -191,8 +191,6 @@ def multifidelity_curve(
         splits[split] = (table[RUN_ID].to_numpy(), X, y, mean, var)
     train_runs, X_tr, y_tr, m_tr, _ = splits["train"]
     _, X_val, y_val, m_val, _ = splits["validation"]
-    val_rows = subsample_rows(len(y_val), evaluation["validation_subsample"], random_state)
-    X_val, y_val, m_val = X_val[val_rows], y_val[val_rows], m_val[val_rows]
     test_ids, X_te, y_te, m_te, v_te = splits["test"]
     sizes = resolve_sizes(s["high_runs"], len(set(train_runs)))
 

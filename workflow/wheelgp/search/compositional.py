@@ -103,7 +103,7 @@ DEFAULTS = {
     "subsample": 250,
     # random draws: of every hyperparameter at depth 1, of the new ones of each depth's
     # beam (the polish); the other expansions start once, from inherited + data-driven values
-    "restarts": 2,
+    "restarts": 1,
     "base_kernels": ["RBF", "Periodic", "DotProduct", "RationalQuadratic"],
     "ard_bases": ["RBF", "Matern52"],
     # isotropic atoms on every input; DotProduct: a linear function of all inputs (on
@@ -111,7 +111,8 @@ DEFAULTS = {
     "all_input_bases": ["DotProduct"],
     "beam": 3,
     "max_depth": 8,
-    "max_candidates": 300,
+    # a deterministic budget: about 30 s per dataset of the default study on 2 cores
+    "max_candidates": 150,
     "max_seconds": None,
     "dims": None,
     "criterion": "bic",
@@ -123,7 +124,7 @@ DEFAULTS = {
     "data_starts": True,  # the data-driven start for each candidate
     # screen each expansion also from data-driven values for every hyperparameter
     # (not only the new ones); without it, from the inherited values alone
-    "data_fresh_start": True,
+    "data_fresh_start": False,
     "fresh_start": False,  # (the runner's) one more start from sklearn's defaults
     # reject a fit whose Periodic varies faster than the design resolves in its input
     # (a comb: correlates rows a whole number of periods apart; unresolved_periodic)

@@ -25,9 +25,8 @@ round (a warm start: fewer iterations, and the same optimum basin).
 from __future__ import annotations
 
 from wheelgp.search.selection import best_by_criterion, criterion_value
-from wheelgp.search.settings import COMMON_SETTINGS
+from wheelgp.search.settings import COMMON_SETTINGS, THESIS_METHOD_BASES
 from wheelgp.search.terms import (
-    SEARCH_BASES,
     is_white,
     subsets_up_to,
     summand,
@@ -41,7 +40,7 @@ DEFAULTS = {
     # fits of up to 18 hyperparameters), so n costs here more than elsewhere
     "subsample": 400,
     "restarts": 0,
-    "base_kernels": list(SEARCH_BASES),
+    "base_kernels": list(THESIS_METHOD_BASES),
     "start_restarts": 1,  # restarts for the first model (nothing to warm-start from)
     "max_subset": 1,
     "max_rounds": 20,

@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from wheelgp.search.settings import COMMON_SETTINGS
-from wheelgp.search.terms import SEARCH_BASES, summand, with_white
+from wheelgp.search.settings import COMMON_SETTINGS, THESIS_METHOD_BASES
+from wheelgp.search.terms import summand, with_white
 
 DEFAULTS = {
     **COMMON_SETTINGS,
-    "base_kernels": list(SEARCH_BASES),
+    "base_kernels": list(THESIS_METHOD_BASES),
     "confidence": 0.8,
     "n_bootstrap": 1000,
 }

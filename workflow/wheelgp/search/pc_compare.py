@@ -27,16 +27,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from wheelgp.kernels import BASE_KERNELS
 from wheelgp.kernels.functions import kernel_function
-from wheelgp.search.settings import COMMON_SETTINGS
+from wheelgp.search.settings import COMMON_SETTINGS, THESIS_METHOD_BASES
 from wheelgp.search.terms import summand, with_white
 
 DEFAULTS = {
     **COMMON_SETTINGS,
-    # White before Constant: on a tie (both constant) the PC adds no term
-    "base_kernels": [b for b in BASE_KERNELS if b not in ("Constant", "White")]
-    + ["White", "Constant"],
+    # the thesis methods' bases without Constant (THESIS_METHOD_BASES says why no Periodic)
+    "base_kernels": [b for b in THESIS_METHOD_BASES if b != "Constant"],
     "variance_threshold": 0.8,
     "comparison": "affine",
 }
