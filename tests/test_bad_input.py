@@ -616,13 +616,79 @@ CONFIG_CASES = [
 ]
 
 
+# Settings the schema declares and study files read strictly: each names the key (or file and
+# line) when the config is read. A case may build the study file's text itself.
+def with_bases(method, *names):
+    return smoke_study(search={"methods": {method: {"settings": {"base_kernels": list(names)}}}})
+
+
+SIM = "datasets:\n  sim: {simulate: {fidelity: terra, runs: 4}}\n"
+SETTINGS_CASES = [
+    Case(
+        "config_split_given_twice",
+        r"config_split_given_twice.yaml: line 4: key 'split' is given twice \(first on line 1",
+        lambda folder: "split: {seed: 1}\n" + SIM + "split: {seed: 2}\n",
+    ),
+    Case(
+        "config_dataset_given_twice",
+        r"config_dataset_given_twice.yaml: line 3: key 'sim' is given twice",
+        lambda folder: SIM + "  sim: {simulate: {fidelity: scm, runs: 4}}\n",
+    ),
+    Case(
+        "config_float_repeats",
+        r"config: split.repeats: 2.0 is not of type 'integer'",
+        lambda folder: smoke_study(split={"repeats": 2.0}),
+    ),
+    Case(
+        "config_unbounded_runs",
+        r"config: datasets.sim.simulate.runs: 100000 is greater than the maximum of 5000",
+        lambda folder: {"datasets": {"sim": {"simulate": {"fidelity": "terra", "runs": 100000}}}},
+    ),
+    Case(
+        "config_unknown_base_kernel",
+        r"config: search.methods.greedy_bic.settings.base_kernels: item 1: 'Matern53' is not one",
+        lambda folder: with_bases("greedy_bic", "RBF", "Matern53"),
+    ),
+    Case(
+        "config_misspelt_periodic",
+        r"config: search.methods.compositional.settings.base_kernels: item 1: 'Periodc'",
+        lambda folder: with_bases("compositional", "RBF", "Periodc"),
+    ),
+    Case(
+        "config_negative_subsample",
+        r"config: search.defaults.subsample: -5 is less than the minimum of 2",
+        lambda folder: smoke_study(search={"defaults": {"subsample": -5}}),
+    ),
+    Case(
+        "config_include_unknown_column",
+        r"config: features.include: 'velocty_x' is not a column of dataset sim .*'velocity_x'",
+        lambda folder: smoke_study(features={"include": ["velocty_x"]}),
+    ),
+    # Snakemake reads a --configfile before the workflow, and rejects an empty or a
+    # list-valued file itself, without naming it (wheelgp.config.read_config_file names it
+    # for the files the workflow reads).
+    Case(
+        "config_empty_file",
+        r"Config file must be given as JSON or YAML with keys at top level",
+        lambda folder: "",
+    ),
+    Case(
+        "config_list_file",
+        r"Config file must be given as JSON or YAML with keys at top level",
+        lambda folder: "- sim\n- terra\n",
+    ),
+]
+CONFIG_CASES += SETTINGS_CASES
+
+
 @pytest.fixture(scope="module")
 def config_matrix(tmp_path_factory):
     workdir = copy_repo(tmp_path_factory.mktemp("bad_config"))
 
     def run(case):
         study = case.build(workdir / "data" / "raw" / case.name)
-        text = yaml.safe_dump(study).replace(str(workdir) + "/", "")
+        text = study if isinstance(study, str) else yaml.safe_dump(study)
+        text = text.replace(str(workdir) + "/", "")
         (workdir / "config" / f"{case.name}.yaml").write_text(text)
         result = subprocess.run(
             [*SNAKEMAKE, "-n", "--configfile", f"config/{case.name}.yaml"],

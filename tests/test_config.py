@@ -191,3 +191,219 @@ def test_unknown_derived_key_of_a_dataset_is_named():
     data["datasets"]["terra"]["derived"] = {"slipp": True}
     with pytest.raises(ConfigError, match="datasets.terra.derived.slipp"):
         validate_config(data)
+
+
+# --- one schema: every key declared, library defaults equal to the schema's and the study's ---
+
+
+def _schema_properties(node, path, out, schema):
+    """Every (dotted path, declaration, required) under ``node``, following $ref."""
+    while "$ref" in node:
+        target = schema
+        for part in node["$ref"].removeprefix("#/").split("/"):
+            target = target[part]
+        node = {**target, **{k: v for k, v in node.items() if k != "$ref"}}
+    required = set(node.get("required", []))
+    for name, sub in node.get("properties", {}).items():
+        out.append((".".join([*path, name]), sub, name in required))
+        _schema_properties(sub, [*path, name], out, schema)
+    extra = node.get("additionalProperties")
+    if isinstance(extra, dict):
+        _schema_properties(extra, [*path, "<name>"], out, schema)
+    return out
+
+
+def test_every_schema_key_has_a_description_and_a_default():
+    from wheelgp.config import load_schema
+
+    schema = load_schema()
+    keys = _schema_properties(schema, [], [], schema)
+    for name, node in schema["definitions"].items():
+        if name.startswith("settings_"):
+            keys += _schema_properties(node, [name], [], schema)
+    # keys whose absence means something a default cannot say
+    no_default = {"datasets.<name>.label", "search.methods.<name>.algorithm"}
+    sources = {f"datasets.<name>.{s}" for s in ("simulate", "runs", "table", "derived")}
+    missing_description, missing_default = [], []
+    for key, node, required in keys:
+        resolved = node
+        while "$ref" in resolved and "description" not in resolved:
+            target = schema
+            for part in resolved["$ref"].removeprefix("#/").split("/"):
+                target = target[part]
+            resolved = {**target, **{k: v for k, v in resolved.items() if k != "$ref"}}
+        if "description" not in resolved:
+            missing_description.append(key)
+        if not required and "default" not in node and "properties" not in node:
+            layered = key.startswith("search.defaults.") or ".hgb_grid." in key
+            if key not in no_default | sources and not layered:
+                missing_default.append(key)
+    assert missing_description == []
+    assert missing_default == []
+    assert len(keys) > 150  # every search and evaluation setting is declared
+
+
+def _algorithm_definitions(schema):
+    """algorithm -> its settings definition, read from the schema's conditions."""
+    out = {}
+    for rule in schema["definitions"]["search_method"]["allOf"]:
+        condition = rule["if"]["properties"]["algorithm"]
+        names = condition.get("enum", [condition.get("const")])
+        ref = rule["then"]["properties"]["settings"]["$ref"].rsplit("/", 1)[-1]
+        out.update(dict.fromkeys(names, ref))
+    return out
+
+
+def test_every_method_has_its_settings_declared_with_the_library_defaults():
+    from wheelgp.config import load_schema
+    from wheelgp.search import DEFAULT_SETTINGS, METHODS
+
+    schema = load_schema()
+    definitions = _algorithm_definitions(schema)
+    assert set(definitions) == set(METHODS)
+    for method, definition in definitions.items():
+        declared = schema["definitions"][definition]["properties"]
+        assert {k: v.get("default") for k, v in declared.items()} == DEFAULT_SETTINGS[method], (
+            method
+        )
+    every = {k for s in DEFAULT_SETTINGS.values() for k in s}
+    assert set(schema["definitions"]["search_defaults"]["properties"]) == every
+    assert set(schema["definitions"]["setting"]) == every
+
+
+def _declared_defaults(node, schema):
+    while "$ref" in node:
+        target = schema
+        for part in node["$ref"].removeprefix("#/").split("/"):
+            target = target[part]
+        node = {**target, **{k: v for k, v in node.items() if k != "$ref"}}
+    if "properties" in node and "default" not in node:
+        return {k: _declared_defaults(v, schema) for k, v in node["properties"].items()}
+    return node.get("default")
+
+
+def test_evaluation_derived_and_multifidelity_defaults_are_the_schemas():
+    from wheelgp.config import load_schema
+    from wheelgp.evaluate import DEFAULT_EVALUATION_SETTINGS
+    from wheelgp.features.derived import DEFAULT_DERIVED_SETTINGS
+    from wheelgp.multifidelity.study import DEFAULT_CURVE_SETTINGS
+
+    schema = load_schema()
+    definitions = schema["definitions"]
+    evaluation = _declared_defaults(definitions["evaluation_settings"], schema)
+    assert evaluation == DEFAULT_EVALUATION_SETTINGS
+    assert _declared_defaults(definitions["derived"], schema) == DEFAULT_DERIVED_SETTINGS
+    curve = schema["properties"]["multifidelity"]["properties"]
+    assert {k: curve[k]["default"] for k in DEFAULT_CURVE_SETTINGS} == DEFAULT_CURVE_SETTINGS
+
+
+def test_the_default_study_runs_every_method_with_the_library_defaults():
+    from wheelgp.search import DEFAULT_SETTINGS
+    from wheelgp.search.compositional import DEFAULTS
+
+    study = load_config(REPO / "config" / "config.yaml")
+    assert len(study["search"]["methods"]) == 7
+    for name in study["search"]["methods"]:
+        algorithm, settings = method_settings(study, name)
+        assert settings == DEFAULT_SETTINGS[algorithm]
+    # the five settings on which the library and the study once disagreed
+    assert DEFAULT_SETTINGS["greedy_bic"]["input_transform"] == "auto"
+    assert DEFAULT_SETTINGS["halving"]["n_jobs"] == 1
+    assert (DEFAULTS["max_candidates"], DEFAULTS["restarts"]) == (150, 1)
+    assert DEFAULTS["data_fresh_start"] is False
+    assert study["evaluate"]["settings"] == {}
+
+
+def test_the_readme_key_reference_is_generated_from_the_schema():
+    from wheelgp.config_reference import README, current_block, key_rows, reference
+
+    text = README.read_text()
+    assert current_block(text) == reference(), "run: python -m wheelgp.config_reference"
+    keys = [row[0] for row in key_rows()]
+    assert "evaluate.settings.tuning.prefer_simpler" in keys
+    assert "datasets.<name>.simulate.runs" in keys
+
+
+# --- bad values the schema rejects when the config is read, each naming the key ---------------
+
+
+BAD_BASES = ["RBF", "Matern53"]
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (
+            {"search": {"methods": {"greedy_bic": {"settings": {"base_kernels": BAD_BASES}}}}},
+            r"search.methods.greedy_bic.settings.base_kernels: item 1: 'Matern53' is not one of",
+        ),
+        (
+            {"search": {"methods": {"compositional": {"settings": {"base_kernels": ["Periodc"]}}}}},
+            r"search.methods.compositional.settings.base_kernels: item 0: 'Periodc'",
+        ),
+        ({"search": {"defaults": {"subsample": -5}}}, r"search.defaults.subsample: -5 is less"),
+        (
+            {"search": {"methods": {"halving": {"settings": {"subsample": -5}}}}},
+            r"search.methods.halving.settings.subsample: -5 is less",
+        ),
+        (
+            {"search": {"methods": {"halving": {"settings": {"beam": 2}}}}},
+            r"unknown key 'search.methods.halving.settings.beam'",
+        ),
+        ({"split": {"repeats": 2.0}}, r"split.repeats: 2.0 is not of type 'integer'"),
+        (
+            {"evaluate": {"settings": {"tuning": {"input_scaling": ["robust"]}}}},
+            r"evaluate.settings.tuning.input_scaling: item 0: 'robust' is not one of",
+        ),
+        (
+            {"evaluate": {"settings": {"sparse": {"init": "kmeans"}}}},
+            r"unknown key 'evaluate.settings.sparse.init'",
+        ),
+        (
+            {"features": {"derived": {"history": {"lags": [1.5]}}}},
+            r"features.derived.history.lags: item 0: 1.5 is not of type 'integer'",
+        ),
+    ],
+)
+def test_a_bad_setting_is_an_error_naming_the_key(overrides, message):
+    with pytest.raises(ConfigError, match=message):
+        validate_config(config(**overrides))
+
+
+def test_simulated_runs_are_bounded():
+    data = config()
+    data["datasets"]["terra"]["simulate"]["runs"] = 100000
+    with pytest.raises(ConfigError, match=r"simulate.runs: 100000 is greater than the maximum"):
+        validate_config(data)
+    data["datasets"]["terra"]["simulate"]["runs"] = 5000
+    assert validate_config(data)["datasets"]["terra"]["simulate"]["runs"] == 5000
+
+
+def test_features_include_names_a_contract_or_derived_column():
+    with pytest.raises(
+        ConfigError, match=r"features.include: 'velocty_x' .* \(did you mean 'velocity_x'\?\)"
+    ):
+        validate_config(config(features={"include": ["velocty_x"]}))
+    with pytest.raises(ConfigError, match=r"features.exclude: 'slip_mean99'"):
+        validate_config(config(features={"exclude": ["slip_mean99"]}))
+    ok = validate_config(config(features={"include": ["velocity_x", "slip", "slip_mean30"]}))
+    assert ok["features"]["include"] == ["velocity_x", "slip", "slip_mean30"]
+
+
+def test_a_key_given_twice_names_the_file_and_line(tmp_path):
+    path = tmp_path / "twice.yaml"
+    path.write_text(
+        "datasets:\n  a: {simulate: {fidelity: terra}}\n  a: {simulate: {fidelity: scm}}\n"
+    )
+    with pytest.raises(ConfigError, match=r"twice.yaml: line 3: key 'a' is given twice"):
+        load_config(path)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"), [("", "the file is empty"), ("- a\n- b\n", "the file holds a list")]
+)
+def test_an_empty_or_list_study_names_the_file(tmp_path, text, message):
+    path = tmp_path / "study.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=rf"study.yaml: {message}"):
+        load_config(path)

@@ -113,7 +113,6 @@ def test_bad_sparse_settings_name_the_key(override, key):
         resolve_settings(override)
 
 
-
 def test_without_iterations_a_sparse_model_keeps_its_exact_start_and_its_input_scaling():
     train, validation, test = splits()
     settings = {**FAST_SETTINGS, "sparse": {**SPARSE, "max_iter": 0}}

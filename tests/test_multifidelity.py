@@ -62,6 +62,21 @@ def test_ar1_recovers_rho_within_its_interval():
     assert std[0] < 0.05  # an informative interval, not a vacuous one
 
 
+def test_a_linear_rho_follows_a_gain_that_drifts_across_the_inputs():
+    rng = np.random.default_rng(1)
+    low = low_gp(rng)
+    X = rng.uniform(-1, 1, (60, 2))
+    gain = 1.0 + 0.8 * X[:, 0]  # the low fidelity's scale changes along input 0
+    y = gain * f_low(X) + 0.05 * rng.normal(size=60)
+    m = low.predict(X)[0]
+    linear = AR1(KERNEL, "linear").fit(X, y, m)
+    rho, std = linear.rho_posterior(X)
+    assert np.corrcoef(rho, gain)[0, 1] > 0.9
+    assert np.mean(np.abs(rho - gain) <= 2.5 * std + 0.1) > 0.8
+    constant, _ = AR1(KERNEL).fit(X, y, m).rho_posterior()
+    assert constant.shape == (1,) and rho.shape == (60,)
+
+
 def test_ar1_rho_is_not_shrunk_when_a_flexible_delta_could_absorb_it():
     # a large smooth discrepancy and a search kernel fitted to y itself: rho * f_low is
     # weakly identified. A Gaussian prior on rho whose scale is fitted by marginal

@@ -192,6 +192,16 @@ def test_affine_comparison_scores_a_constant_function_as_the_baseline():
     assert score_kernel_function(3 * y + 1, y) == pytest.approx(0.0, abs=1e-12)
 
 
+def test_the_raw_comparison_is_the_thesis_literal_difference_without_an_affine_map():
+    y = np.linspace(-1.0, 1.0, 50)
+    assert score_kernel_function(y, y, "raw") == pytest.approx(0.0, abs=1e-12)
+    # a scaled copy matches affinely but not as is: RMSE of 2y + 1
+    raw = score_kernel_function(3 * y + 1, y, "raw")
+    assert raw == pytest.approx(float(np.sqrt(np.mean((2 * y + 1) ** 2))))
+    with pytest.raises(ValueError, match="'comparison'"):
+        score_kernel_function(y, y, "scaled")
+
+
 def test_pc_compare_picks_the_kernel_whose_function_matches_the_target():
     rng = np.random.default_rng(1)
     X = rng.normal(size=(200, 3))
@@ -604,8 +614,15 @@ def test_compositional_veto_keeps_a_cycle_the_validation_rows_lack_out_of_the_ch
     X = rng.uniform(-2, 2, size=(70, 1))
     y = X[:, 0] + 0.1 * rng.normal(size=70)
     y[:50] += 0.6 * np.sin(8 * X[:50, 0])
-    # standard inputs: a rank-Gauss warp would bend the cycle
-    settings = {"max_candidates": 30, "max_iter": 30, "input_transform": "standard"}
+    # standard inputs (a rank-Gauss warp would bend the cycle), and the wider start set
+    # (two random restarts, fresh data-driven starts) that lets BIC alone find it
+    settings = {
+        "max_candidates": 30,
+        "max_iter": 30,
+        "input_transform": "standard",
+        "restarts": 2,
+        "data_fresh_start": True,
+    }
     args = (X[:50], y[:50], X[50:], y[50:])
     plain = search("compositional", *args, {**settings, "val_guard": None})
     guarded = search("compositional", *args, settings)
@@ -689,3 +706,18 @@ def test_a_periodic_start_at_twice_the_periodogram_period_finds_the_fundamental(
     (fitted,) = [b for b in result.kernel.bases() if b.name == "Periodic"]
     found = fitted.params["periodicity"] * result.info["x_scale"][0]
     assert found == pytest.approx(period, rel=0.02)
+
+
+def test_blas_threads_sets_the_thread_limit_of_every_candidate_fit(monkeypatch):
+    limits = []
+    real = candidates.threadpool_limits
+
+    def recording(limits_=None, **kwargs):
+        limits.append(kwargs.get("limits", limits_))
+        return real(**kwargs) if limits_ is None else real(limits_, **kwargs)
+
+    monkeypatch.setattr(candidates, "threadpool_limits", recording)
+    X, y, Xv, yv = linear_data()
+    settings = {**FAST, "blas_threads": 3, "base_kernels": ["RBF", "DotProduct"]}
+    search("forward_bic", X, y, Xv, yv, settings)
+    assert limits and set(limits) == {3}

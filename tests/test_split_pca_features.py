@@ -182,3 +182,24 @@ def test_pca_json_round_trip_transforms_identically():
     standardised = (train - train.mean()) / train.std(ddof=0)
     reference = PCA(svd_solver="full").fit(standardised).transform(standardised)
     np.testing.assert_allclose(model.transform(train, keep=4).to_numpy(), reference, atol=1e-10)
+
+
+def test_include_keeps_only_the_named_columns_and_the_other_rules_still_apply():
+    rng = np.random.default_rng(3)
+    table = pd.DataFrame(
+        {
+            "y": rng.normal(size=100),
+            "a": rng.normal(size=100),
+            "b": rng.normal(size=100),
+            "flat": np.zeros(100),
+            "c": rng.normal(size=100),
+        }
+    )
+    chosen = select_features(table, "y", include=["a", "flat", "c"], exclude=["c"])
+    assert chosen.features == ["a"]
+    reasons = chosen.reasons.set_index("column")["reason"]
+    assert reasons["b"] == "not in features.include"
+    assert reasons["c"] == "in features.exclude"
+    assert reasons["flat"].startswith("near-zero variance")
+    with pytest.raises(ValueError, match="features.include names 'd', not a column"):
+        select_features(table, "y", include=["a", "d"])

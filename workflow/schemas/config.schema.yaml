@@ -121,8 +121,8 @@ definitions:
     uniqueItems: true
   setting:
     subsample: {type: integer, minimum: 2, description: "training rows the search uses (a seeded subset)"}
-    n_jobs: {$ref: "#/definitions/positive_int", description: "candidate fits in parallel worker processes (the rule's threads)"}
-    blas_threads: {$ref: "#/definitions/positive_int", description: "BLAS threads per candidate fit"}
+    n_jobs: {$ref: "#/definitions/positive_int", description: "candidate fits in parallel worker processes (the rule's threads); 1: with -j2 on two cores one process per search packs the cores better"}
+    blas_threads: {$ref: "#/definitions/positive_int", description: "BLAS threads per candidate fit: more than 1 only for one search on a machine with more cores than n_jobs"}
     restarts: {type: integer, minimum: 0, description: "extra optimiser starts from random hyperparameters"}
     max_iter: {$ref: "#/definitions/positive_int", description: "L-BFGS-B iterations per start"}
     jitter:
@@ -132,7 +132,12 @@ definitions:
       description: "alpha added to K's diagonal, tried in turn until a fit succeeds"
     input_transform:
       enum: [standard, rank_gauss, auto]
-      description: "inputs' transform fitted on the subsample: standard, rank_gauss, or auto (the one whose SE-ARD probe has the lower validation NLPD)"
+      description: >
+        inputs' transform, fitted on the subsample: standard (mean/std, the thesis's),
+        rank_gauss (each input through its empirical CDF to a standard normal) or auto
+        (whichever gives the plain SE-ARD GP the lower validation NLPD; two extra fits per
+        search). standard when an input carries a cycle: the rank-Gauss warp bends it.
+        info.json records it, kernel.json carries it to the evaluation
     base_kernels: {$ref: "#/definitions/base_kernels", description: "base kernels of the search space"}
     confidence: {$ref: "#/definitions/fraction", description: "halving: level of the bootstrap RMSE interval that keeps a half"}
     n_bootstrap: {$ref: "#/definitions/positive_int", description: "halving: bootstrap resamples of the validation residuals"}
@@ -351,12 +356,26 @@ definitions:
             items: {type: boolean}
             default: [true]
             description: standardise the target before fitting
-          search_path: {type: boolean, default: true, description: "choose the final kernel among the search's path on the validation runs"}
-          prefer_simpler: {type: boolean, default: true, description: "of those, the simplest that the lowest criterion does not beat by runs"}
+          search_path:
+            type: boolean
+            default: true
+            description: >
+              the final model first chooses its kernel on the validation runs among the method's
+              kernel and the others its search records (kernel.json's path: the compositional
+              search's SE-ARD and Matern-ARD atoms and its best kernel of each depth; the thesis
+              methods record none), then its fit options; fitted.json's final_kernel names it
+          prefer_simpler:
+            type: boolean
+            default: true
+            description: >
+              of the kernels search_path chooses among, the one with the fewest hyperparameters
+              that the one with the lowest validation criterion does not beat (the by-run 95 %
+              interval of their difference includes zero); false: the lowest criterion
       learning_curve:
         type: object
         additionalProperties: false
         x-merged-defaults: true
+        description: test metrics of the final model's fit options on nested training subsets
         properties:
           sizes:
             type: array
@@ -374,14 +393,19 @@ definitions:
         type: object
         additionalProperties: false
         x-merged-defaults: true
+        description: sparse GPs (SGPR, wheelgp.sparse) where exact ones cannot go
         properties:
           exact_row_limit:
             $ref: "#/definitions/positive_int_or_null"
             default: 2000
-            description: "with more training rows, the GP models are sparse GPs on every row; null: never"
-          inducing: {$ref: "#/definitions/positive_int", default: 256, description: m, inducing points}
+            description: >
+              with more training rows than this, the basic/found/final models and the se_ard peer
+              are sparse GPs (SGPR) on every training row, started from the exact fits on
+              train_subsample rows (kept as *_exact rows of the results), and every tuning
+              candidate is scored as that sparse model; null: never
+          inducing: {$ref: "#/definitions/positive_int", default: 256, description: "m, the inducing points of a sparse GP (chosen by greedy variance: a pivoted Cholesky)"}
           optimize_inducing: {type: boolean, default: false, description: also optimise the inducing points}
-          max_iter: {type: integer, minimum: 0, default: 0, description: "L-BFGS-B iterations of the sparse bound from the exact start"}
+          max_iter: {type: integer, minimum: 0, default: 0, description: "L-BFGS-B iterations of the sparse bound from the exact start (0: keep the exact fit's hyperparameters and input scaling)"}
           jitter: {type: number, minimum: 0, default: 1.0e-6, description: "jitter on K_mm, relative to the kernel variance"}
       peers:
         type: object
@@ -417,6 +441,7 @@ definitions:
     type: array
     minItems: 1
     items: {type: [number, "null"]}
+    description: values tried (HistGradientBoostingRegressor's argument of this name)
 
 properties:
   datasets:
@@ -435,15 +460,17 @@ properties:
     default: {}
     description: reading and checking the raw data
     properties:
-      on_error: {enum: [fail, quarantine], default: fail, description: "fail: stop at the first bad file; quarantine: skip bad runs and list them in the ingest report"}
+      on_error: {enum: [fail, quarantine], default: fail, description: "fail: stop at the first bad file with a message naming file, row and column; quarantine: skip bad runs (table rows) and list each with its reason in results/<name>/ingest/report.md"}
       bounds:
         type: object
         additionalProperties: false
         default: {}
         description: >
           largest plausible magnitude per column group of run files (SI units); a value
-          beyond it is bad input, like NaN. Far beyond any wheel: a rover wheel carries
-          tens to hundreds of newtons.
+          beyond it is bad input, like NaN (the run fails, or is quarantined), so a unit slip
+          or a corrupt cell never reaches the statistics. Far beyond any wheel: a rover wheel
+          carries tens to hundreds of newtons. Tables have no groups: any value whose square
+          would overflow (|x| > 1e150) is rejected there
         properties:
           force: {$ref: "#/definitions/bound", default: 1.0e+5, description: N}
           torque: {$ref: "#/definitions/bound", default: 1.0e+4, description: N m}
@@ -467,17 +494,21 @@ properties:
         type: array
         items: {type: string}
         default: [force_y, force_z, torque_x, torque_y, torque_z]
-        description: outputs of the wheel, never inputs
+        description: "outputs of the wheel, never inputs: TerRA's torque_y is -0.125 force_x, so keeping it leaks the target"
       include:
         type: [array, "null"]
         items: {type: string}
         default: null
-        description: "if a list, only these columns are candidates"
+        description: >
+          if a list, only these columns are candidates (the target and the other rules still
+          apply): for a table with many columns of which a few are known inputs, or to fit the
+          thesis's input set by name. Names are checked against the run contract and the
+          derived inputs before any job; a table's against its header at feature selection
       exclude:
         type: array
         items: {type: string}
         default: []
-        description: columns never used
+        description: columns never used (checked like include)
       max_abs_correlation:
         type: [number, "null"]
         minimum: 0
@@ -502,8 +533,10 @@ properties:
         $ref: "#/definitions/positive_int"
         default: 1
         description: >
-          number of seeded splits, each through feature selection, search, tuning and
-          evaluation; repeat 0 uses split.seed (the single split), repeat r a seed derived from it
+          K seeded splits, each through feature selection, PCA, search, tuning and evaluation;
+          repeat 0 uses split.seed (so K = 1 is the single split of the thesis), repeat r > 0
+          the seed SeedSequence(split.seed, spawn_key=(r,)) (wheelgp.split.repeat_seed); raising
+          K adds repeats without rerunning the existing ones
   pca:
     type: object
     additionalProperties: false
@@ -579,8 +612,10 @@ properties:
         type: boolean
         default: true
         description: >
-          refit basic, SE-ARD, the best searched GP and HGB on the thesis's inputs beside the
-          derived ones (results/tables/repeat_0/inputs.md, force_over_time figures)
+          also refit basic, SE-ARD, the best searched GP (by validation RMSE) and HGB on the
+          thesis's inputs beside the derived ones (repeat 0): results/tables/repeat_0/inputs.md,
+          with every metric's by-run interval and the paired (derived - thesis) differences, and
+          results/<name>/repeat_0/figures/force_over_time.png
   multifidelity:
     type: object
     additionalProperties: false
@@ -590,7 +625,11 @@ properties:
       pairs:
         type: array
         default: []
-        description: "[{low: <dataset>, high: <dataset>}]: low-fidelity runs inform the high-fidelity model; empty = no stage"
+        description: >
+          [{low: <dataset>, high: <dataset>}]: low-fidelity runs inform the high-fidelity model;
+          empty: no stage. The datasets must be paired (run i of both is one scenario): simulated
+          pairs need the same seed, soil_mode and steps and at least as many low- as
+          high-fidelity runs; needs model.inputs features
         items:
           type: object
           additionalProperties: false
@@ -604,7 +643,10 @@ properties:
         uniqueItems: true
         items: {enum: [single_gp, ar1, nargp, hgb, hgb_with_low]}
         default: [single_gp, ar1, nargp, hgb, hgb_with_low]
-        description: the models of the curve (single_gp is the reference)
+        description: >
+          single_gp (the high-fidelity GP alone, the reference), ar1, nargp, hgb, hgb_with_low
+          (trees with the low-fidelity GP's prediction as an input), the trees tuned as the
+          evaluation's hgb peer
       high_runs:
         type: array
         minItems: 1
@@ -622,12 +664,14 @@ properties:
         description: "search method whose kernels are used: best = lowest validation RMSE of its chosen kernel, per dataset"
       train_subsample: {$ref: "#/definitions/positive_int", default: 300, description: "rows each GP is fitted on (exact GPs are cubic in it)"}
       nargp_samples: {$ref: "#/definitions/positive_int", default: 16, description: "Monte Carlo draws of the low-fidelity posterior per NARGP prediction"}
-      rho: {enum: [constant, linear], default: constant, description: "AR1's scale factor: constant, or linear in the inputs"}
+      rho: {enum: [constant, linear], default: constant, description: "AR1's scale factor: constant, or linear in the inputs (for a low fidelity whose gain over the high one drifts across the inputs)"}
       n_restarts: {type: integer, minimum: 0, default: 0, description: optimizer restarts of every GP fit}
       n_bootstrap: {$ref: "#/definitions/positive_int", default: 2000, description: by-run bootstrap resamples of the test runs}
       cost_per_run:
         type: object
         default: {}
         additionalProperties: {type: number, exclusiveMinimum: 0}
-        description: "simulator seconds per run by dataset; required for datasets that are not simulated"
+        description: >
+          simulator seconds per run by dataset; required for a paired dataset that is not
+          simulated (simulated ones use the CPU seconds per run their simulate job measured)
 required: [datasets]

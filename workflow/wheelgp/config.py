@@ -130,8 +130,22 @@ def validate_config(config: dict, schema_path: str | Path = SCHEMA_PATH) -> dict
     _check_datasets(config)
     _check_derived(config)
     _check_features(config)
+    _check_method_settings(config)
     _check_multifidelity(config)
     return config
+
+
+def _check_method_settings(config: dict) -> None:
+    """Each method's layered settings pass the resolver its search job runs."""
+    from wheelgp.search import DEFAULT_SETTINGS
+    from wheelgp.search.settings import resolve_settings
+
+    for name in config["search"]["methods"]:
+        algorithm, settings = method_settings(config, name)
+        try:
+            resolve_settings(name, DEFAULT_SETTINGS[algorithm], settings)
+        except ValueError as exc:
+            raise ConfigError(f"config: search.methods.{name}.settings: {exc}") from None
 
 
 def check_settings(definition: str, settings: dict, head: str) -> None:
@@ -384,7 +398,8 @@ def read_config_file(path: str | Path) -> dict:
     try:
         data = loader.get_single_data()
     except yaml.YAMLError as exc:
-        raise ConfigError(f"config: {path}: not valid YAML ({' '.join(str(exc).split())})") from None
+        reason = " ".join(str(exc).split())
+        raise ConfigError(f"config: {path}: not valid YAML ({reason})") from None
     finally:
         loader.dispose()
     if data is None:
