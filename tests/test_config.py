@@ -407,3 +407,23 @@ def test_an_empty_or_list_study_names_the_file(tmp_path, text, message):
     path.write_text(text)
     with pytest.raises(ConfigError, match=rf"study.yaml: {message}"):
         load_config(path)
+
+
+def test_derivable_columns_are_the_columns_the_derive_stage_adds():
+    from wheelgp.config import derivable_columns
+    from wheelgp.features.derived import resolve_derived_settings
+
+    # the derived columns of the default study's feature selection (selection.csv)
+    assert set(derivable_columns(resolve_derived_settings())) == {
+        "slip",
+        "slip_relaxed_50mm_u1",
+        "slip_relaxed_50mm_u10",
+        "slip_relaxed_20mm_u1",
+        "slip_relaxed_20mm_u10",
+        "slip_mobilised_50mm",
+        "slip_mobilised_20mm",
+        "slip_mean30",
+    }
+    more = resolve_derived_settings({"terrain": True, "sinkage": True, "history": {"lags": [2]}})
+    assert {"terrain_rise_ahead", "sinkage", "slip_lag2"} <= set(derivable_columns(more))
+    assert derivable_columns(resolve_derived_settings({"enabled": False})) == []
