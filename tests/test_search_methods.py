@@ -390,16 +390,6 @@ def test_on_several_inputs_the_path_starts_with_the_ard_atoms():
     assert path[-1] == str(result.kernel)
 
 
-def test_compositional_can_choose_by_validation_nlpd():
-    rng = np.random.default_rng(1)
-    X = rng.uniform(-2, 2, size=(50, 1))
-    y = np.sin(3 * X[:, 0]) + 0.1 * rng.normal(size=50)
-    settings = {"n_jobs": 1, "max_candidates": 8, "max_iter": 30, "criterion": "val_nlpd"}
-    result = search("compositional", X[:40], y[:40], X[40:], y[40:], settings)
-    ok = result.trace[result.trace["status"] == "ok"]
-    assert result.trace[result.trace["chosen"]]["val_nlpd"].iloc[0] == ok["val_nlpd"].min()
-
-
 def test_compositional_with_ard_atom_runs_and_records_it():
     rng = np.random.default_rng(3)
     X = rng.normal(size=(80, 3))

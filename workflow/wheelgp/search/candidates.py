@@ -97,7 +97,6 @@ def fit_candidate(
     jitter: list,
     blas_threads: int,
     optimize: bool = True,
-    fresh_start: bool = False,
     starts=(),
 ) -> FitResult:
     """Fit one candidate; never raises for numerical failure.
@@ -112,14 +111,6 @@ def fit_candidate(
     period_starts = periodic_starts(expr, X, y) if optimize else {}
     # explicit starts (theta vectors in this expression's order), e.g. data-driven ones
     extra_starts = [np.asarray(t, dtype=float) for t in starts] if optimize else []
-    if optimize and fresh_start and not mask.all():
-        # also start from scratch (defaults, periodogram periods): inherited values
-        # can hold a candidate in its parent's basin when the new structure wants another
-        fresh = expr.unfitted()
-        theta = fresh.to_sklearn(n_features).theta
-        for index, log_period in periodic_starts(fresh, X, y).items():
-            theta[index] = log_period
-        extra_starts.append(theta)
     k = int(expr.to_sklearn(n_features).n_dims)
     row = {
         "expression": str(expr),

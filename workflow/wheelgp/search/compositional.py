@@ -21,38 +21,42 @@ one-input atoms and are left out. Noise is a ``White``
 summand outside the grammar (CKS's Gaussian likelihood). Every kernel the
 grammar emits is a valid covariance: Periodic acts on one input only.
 
-Search: depth 1 fits every ``Constant × B + White``; each further depth expands
-each of the ``beam`` best kernels of the previous depth (by ``criterion``),
-skipping expansions already tried (same canonical form), and stops at
-``max_depth``, when no candidate of a depth beats the best so far, or when the
-budget is spent: ``max_candidates`` fits in all (deterministic) and, if set,
-``max_seconds`` of wall time (not reproducible: the depth reached then depends
-on the machine). Expansions of better beam members come first, so a budget
-cuts the least promising ones.
+The search (:class:`CompositionalSearch`), depth by depth:
 
-Each candidate is fitted by ML-II (:mod:`wheelgp.search.starts`). *Screen*: every
-expansion from its parent's fitted values with data-driven values for the new
-hyperparameters (length scales from the input spreads, periods from a
-periodogram, amplitudes from the residual variance) and, with
-``data_fresh_start``, from data-driven values for all of them (a way out of the
-parent's basin); depth-1 kernels from data-driven values, sklearn's defaults and
-``restarts`` random draws. A new Periodic also starts, in the depth-1 and the
-fresh starts, from twice its periodogram period
-(:func:`~wheelgp.search.starts.subharmonic_theta`: the periodogram can peak at
-the second harmonic). *Polish*: the ``beam`` best of each depth again, from
-their optimum and ``restarts`` random draws of their new hyperparameters. The
-trace holds BIC, AIC and the validation NLPD and RMSE of every fit (``stage``:
-screen or polish; ``parent``: the candidate expanded); ``criterion`` chooses:
-``"bic"`` (default, CKS's), ``"aic"`` or ``"val_nlpd"`` (held-out likelihood of
-the validation rows).
-From depth 2 on, ``val_guard`` vetoes a candidate the validation rows reject
-against the incumbent or against the best validation fit so far (a significantly
-lower per-row log predictive density, or a loss on the validation rows larger than
-its BIC gain; :func:`worse_on_validation`): it is neither chosen nor kept in the
-beam. At depth 1 the veto only chooses the first incumbent (the best atom the
-validation champion does not reject); the beam is the criterion's best atoms,
-the incumbent among them. With a label per validation row (``groups_val``: its
-simulation run) both tests of the veto count runs, not rows (:func:`paired_evidence`).
+1. *expand* (:meth:`~CompositionalSearch.expand`): depth 1 is every
+   ``Constant × B + White``; each further depth is every grammar expansion of each
+   of the ``beam`` kernels of the previous depth, better ones first, skipping
+   structures already tried (same canonical form), invalid or redundant ones, and
+   cut to what is left of the ``max_candidates`` budget (so a budget cuts the least
+   promising expansions).
+2. *screen* (:meth:`~CompositionalSearch.screen`): every expansion is fitted once by
+   ML-II (:mod:`wheelgp.search.starts`), from its parent's fitted values with
+   data-driven values for the new hyperparameters (length scales from the input
+   spreads, periods from a periodogram, amplitudes from the residual variance) and,
+   with ``data_fresh_start``, from data-driven values for all of them (a way out of
+   the parent's basin); depth-1 kernels from data-driven values, sklearn's defaults
+   and ``restarts`` random draws. A new Periodic also starts, in the depth-1 and
+   the fresh starts, from twice its periodogram period
+   (:func:`~wheelgp.search.starts.subharmonic_theta`: the periodogram can peak at
+   the second harmonic).
+3. *fit* (:meth:`~CompositionalSearch.fit`): the screen, then the *polish* of the
+   ``beam`` best by BIC (CKS's criterion), again from their optimum and
+   ``restarts`` random draws of their new hyperparameters.
+4. *veto* (:meth:`~CompositionalSearch.veto`): from depth 2 on, ``val_guard``
+   vetoes a candidate the validation rows reject against the incumbent or against
+   the best validation fit so far (a significantly lower per-row log predictive
+   density, or a loss on the validation rows larger than its BIC gain;
+   :func:`worse_on_validation`): it is neither chosen nor kept in the beam. At
+   depth 1 the veto only chooses the first incumbent (the best atom the validation
+   champion does not reject); the beam is BIC's best atoms, the incumbent among
+   them. With a label per validation row (``groups_val``: its simulation run) both
+   tests of the veto count runs, not rows (:func:`paired_evidence`).
+5. *path*: the best kept candidate of a depth becomes the incumbent and joins the
+   path when its BIC is below the incumbent's; otherwise the search stops (also at
+   ``max_depth``, when no expansion is left, or when the budget is spent).
+
+The trace holds BIC, AIC and the validation NLPD and RMSE of every fit (``stage``:
+screen or polish; ``parent``: the candidate expanded).
 With ``periodic_resolution`` (default) a fit whose Periodic varies faster than the
 median spacing of its input can show (:func:`unresolved_periodic`, a comb) is traced
 with status ``unresolved`` and is never chosen, kept in the beam or put on the path.
@@ -68,12 +72,10 @@ model, and the plain SE-ARD kernel a user would write stays one of the options.
 Differences from CKS: a beam instead of one path, data-driven starts, atoms on
 all inputs (ARD and Linear), RQ kept (ABCD drops it), and ``B → B'`` keeps the
 input (or trades a kernel on all inputs for one input of it). GPy-ABCD (pip) is
-1-D only; this works on any number of inputs (``dims`` limits the inputs if set).
+1-D only; this works on any number of inputs.
 """
 
 from __future__ import annotations
-
-import time
 
 import numpy as np
 
@@ -96,7 +98,8 @@ from wheelgp.search.terms import (
     with_white,
 )
 
-CRITERIA = ("bic", "aic", "val_nlpd")
+#: what ranks the candidates (CKS's): the validation rows act through the veto
+CRITERION = "bic"
 
 DEFAULTS = {
     **COMMON_SETTINGS,
@@ -112,9 +115,6 @@ DEFAULTS = {
     "beam": 3,
     "max_depth": 8,
     "max_candidates": 300,
-    "max_seconds": None,
-    "dims": None,
-    "criterion": "bic",
     # a kernel the validation rows reject against the incumbent or the best validation
     # fit so far (per-row log predictive density below the reference's by more than
     # val_guard paired standard errors, or a validation loss beyond its BIC gain plus
@@ -124,7 +124,6 @@ DEFAULTS = {
     # screen each expansion also from data-driven values for every hyperparameter
     # (not only the new ones); without it, from the inherited values alone
     "data_fresh_start": True,
-    "fresh_start": False,  # (the runner's) one more start from sklearn's defaults
     # reject a fit whose Periodic varies faster than the design resolves in its input
     # (a comb: correlates rows a whole number of periods apart; unresolved_periodic)
     "periodic_resolution": True,
@@ -266,79 +265,112 @@ def _alternatives(base, bases, ard_bases, dims, all_input_bases=()):
 
 
 # --------------------------------------------------------------------------- search
-def run(data, settings, runner, random_state):
-    criterion = settings["criterion"]
-    if criterion not in CRITERIA:
-        raise ValueError(
-            f"search method 'compositional': setting 'criterion' must be one of "
-            f"{', '.join(CRITERIA)}, got {criterion!r}"
-        )
-    dims = list(range(data.n_features)) if settings["dims"] is None else list(settings["dims"])
-    bad = [d for d in dims if not 0 <= int(d) < data.n_features]
-    if bad:
-        raise ValueError(
-            f"search method 'compositional': setting 'dims' has {bad}, "
-            f"but the inputs have {data.n_features} columns"
-        )
-    for key in ("beam", "max_depth", "max_candidates"):
-        if int(settings[key]) < 1:
-            raise ValueError(f"search method 'compositional': setting {key!r} must be at least 1")
-    bases, ard_bases = settings["base_kernels"], list(settings["ard_bases"])
-    all_input_bases = [base_kernel_name(b) for b in settings["all_input_bases"]]
-    invalid = [b for b in all_input_bases if not valid_base(b, None, data.n_features)]
-    if invalid:
-        raise ValueError(
-            f"search method 'compositional': setting 'all_input_bases' has {invalid}, "
-            "which is not a valid covariance on several inputs (put it in base_kernels)"
-        )
-    guard = settings["val_guard"]
-    groups = data.val_groups
-    if guard is not None and float(guard) < 0:
-        raise ValueError("search method 'compositional': setting 'val_guard' must be >= 0 or null")
-    grammar = (bases, dims, ard_bases, data.n_features, all_input_bases)
-    spacings = None
-    if settings["periodic_resolution"]:
-        spacings = [sample_spacing(data.X[:, j]) for j in range(data.n_features)]
-    budget, width = int(settings["max_candidates"]), int(settings["beam"])
-    seconds = settings["max_seconds"]
-    deadline = None if seconds is None else time.monotonic() + float(seconds)
-    seen: set[str] = set()
-    state = {"spent": 0}
-    new_masks: dict[int, np.ndarray] = {}  # candidate -> theta entries new at its depth
+class CompositionalSearch:
+    """One compositional search: the beam search of the module docstring, step by step.
 
-    def expand(parents):
+    The state of a search is its attributes: the structures already tried
+    (``seen``, canonical keys), the fits spent of the ``max_candidates`` budget
+    (``spent``), the hyperparameters each candidate added to its parent
+    (``new_masks``, for the polish), and the search's outcome so far (``best``,
+    the incumbent; ``champion``, the best validation fit; ``path``; ``info``).
+    :meth:`run` walks the depths; each depth is :meth:`fit` (:meth:`expand`,
+    :meth:`screen`, :meth:`polish`), then :meth:`veto` and the path's update.
+    """
+
+    def __init__(self, data, settings, runner, random_state):
+        for key in ("beam", "max_depth", "max_candidates"):
+            if int(settings[key]) < 1:
+                raise ValueError(
+                    f"search method 'compositional': setting {key!r} must be at least 1"
+                )
+        all_input_bases = [base_kernel_name(b) for b in settings["all_input_bases"]]
+        invalid = [b for b in all_input_bases if not valid_base(b, None, data.n_features)]
+        if invalid:
+            raise ValueError(
+                f"search method 'compositional': setting 'all_input_bases' has {invalid}, "
+                "which is not a valid covariance on several inputs (put it in base_kernels)"
+            )
+        guard = settings["val_guard"]
+        if guard is not None and float(guard) < 0:
+            raise ValueError(
+                "search method 'compositional': setting 'val_guard' must be >= 0 or null"
+            )
+        self.data, self.settings, self.runner = data, settings, runner
+        self.random_state = random_state
+        dims = list(range(data.n_features))
+        #: the arguments of :func:`atoms`, :func:`new_summands` and :func:`expansions`
+        self.grammar = (
+            settings["base_kernels"],
+            dims,
+            list(settings["ard_bases"]),
+            data.n_features,
+            all_input_bases,
+        )
+        self.guard, self.groups = guard, data.val_groups
+        self.spacings = None
+        if settings["periodic_resolution"]:
+            self.spacings = [sample_spacing(data.X[:, j]) for j in range(data.n_features)]
+        self.budget, self.width = int(settings["max_candidates"]), int(settings["beam"])
+        self.restarts = int(settings["restarts"])
+        self.seen: set[str] = set()
+        self.spent = 0
+        self.new_masks: dict[int, np.ndarray] = {}  # candidate -> theta entries new at its depth
+        self.best = self.champion = None
+        self.path: list = []
+        self.info = {"criterion": CRITERION, "depth_reached": 1, "stopped": "max_depth"}
+
+    # ------------------------------------------------------------------ the steps
+    def expand(self, parents):
+        """The structures to fit next: every grammar expansion of each of ``parents``
+        (best first; ``None``: the depth-1 atoms ``Constant × B + White``).
+
+        A structure already tried (same canonical form), invalid on its inputs or
+        redundant (:func:`is_redundant`) is skipped; the list is cut to the budget
+        left. Returns the expressions (fitted values of the parent kept), the
+        candidate number of each one's parent (-1 at depth 1) and the training
+        residuals each one's data-driven start fits (the parent's, or the centred
+        target).
+        """
+        data = self.data
         exprs, parent_rows, residuals = [], [], []
         for parent in parents:
             if parent is None:
-                children = [with_white([t]) for t in new_summands(*grammar)]
+                children = [with_white([t]) for t in new_summands(*self.grammar)]
                 residual = data.y - data.y.mean()
             else:
-                children = expansions(parent.expr, *grammar)
+                children = expansions(parent.expr, *self.grammar)
                 residual = parent.extra["train_residuals"]
             for child in children:
                 child = child.canonical()
-                if child.key in seen:
+                if child.key in self.seen:
                     continue
-                seen.add(child.key)
+                self.seen.add(child.key)
                 if not is_valid(child, data.n_features) or is_redundant(child):
                     continue
                 exprs.append(child)
                 parent_rows.append(-1 if parent is None else int(parent.row["candidate"]))
                 residuals.append(residual)
-        room = max(0, budget - state["spent"])
+        room = max(0, self.budget - self.spent)
         return exprs[:room], parent_rows[:room], residuals[:room]
 
-    def fit_level(parents, depth):
-        """Fit the new expansions of ``parents`` (best first); None when nothing is left."""
-        if deadline is not None and time.monotonic() > deadline:
-            return None
-        exprs, parent_rows, residuals = expand(parents)
+    def screen(self, parents, depth):
+        """Fit every new expansion of ``parents`` once by ML-II (trace stage ``screen``);
+        None when nothing is left to fit.
+
+        Starts: the inherited values with data-driven values for the new
+        hyperparameters (``data_starts``; else the inherited values and the runner's
+        defaults); at depth 1 also sklearn's defaults, ``restarts`` random draws and,
+        for a Periodic, twice its periodogram period; deeper, with
+        ``data_fresh_start``, also data-driven values for every hyperparameter.
+        """
+        data = self.data
+        exprs, parent_rows, residuals = self.expand(parents)
         if not exprs:
             return None
-        state["spent"] += len(exprs)
+        self.spent += len(exprs)
         masks = [new_parameter_mask(e, data.n_features) for e in exprs]
         starts = None
-        if settings["data_starts"]:
+        if self.settings["data_starts"]:
             unfitted = exprs
             exprs = [
                 with_data_driven_values(e, data.X, r, data.y)
@@ -349,10 +381,10 @@ def run(data, settings, runner, random_state):
                 # also start from sklearn's defaults, from random draws and (a Periodic)
                 # from twice the periodogram's period
                 starts = [
-                    [*_first_starts(u, e, random_state), *_subharmonic(u, r)]
+                    [*self._first_starts(u, e), *self._subharmonic(u, r)]
                     for u, e, r in zip(unfitted, exprs, residuals, strict=True)
                 ]
-            elif settings["data_fresh_start"]:
+            elif self.settings["data_fresh_start"]:
                 # inherited values can hold a candidate in its parent's basin (an SE
                 # that fitted everything with a short length scale, then × Periodic):
                 # also start every hyperparameter afresh from data-driven values
@@ -360,11 +392,11 @@ def run(data, settings, runner, random_state):
                 starts = [
                     [
                         data_driven_theta(u.unfitted(), data.X, centred, data.y),
-                        *_subharmonic(u.unfitted(), centred),
+                        *self._subharmonic(u.unfitted(), centred),
                     ]
                     for u in unfitted
                 ]
-        results = runner.fit(
+        results = self.runner.fit(
             exprs,
             step=depth,
             restarts=0,
@@ -372,117 +404,169 @@ def run(data, settings, runner, random_state):
             extra=[{"parent": p, "stage": "screen"} for p in parent_rows],
         )
         for res, mask in zip(results, masks, strict=True):
-            new_masks[res.row["candidate"]] = mask
-        return screen_resolution(results)
+            self.new_masks[res.row["candidate"]] = mask
+        return self._mark_unresolved(results)
 
-    def screen_resolution(results):
+    def polish(self, results, depth):
+        """Refit the ``beam`` best of ``results`` from their optimum and ``restarts``
+        random draws of their new hyperparameters (trace stage ``polish``): several
+        starts where they matter. Empty without restarts."""
+        top = self.ranked(results)[: self.width]
+        if self.restarts < 1 or not top:
+            return []
+        exprs, starts, parents = [], [], []
+        for res in top:
+            mask = self.new_masks[res.row["candidate"]]
+            kernel = res.expr.to_sklearn(self.data.n_features)
+            seed = candidate_seed(self.random_state, res.expr.key, "polish")
+            exprs.append(res.expr)
+            starts.append(random_starts(kernel.theta, mask, kernel.bounds, self.restarts, seed))
+            parents.append({"parent": int(res.row["candidate"]), "stage": "polish"})
+        return self._mark_unresolved(
+            self.runner.fit(exprs, step=depth, restarts=0, starts=starts, extra=parents)
+        )
+
+    def fit(self, parents, depth):
+        """The fits of one depth: :meth:`screen` of the expansions of ``parents``, then
+        :meth:`polish` of the best of them; None when no expansion is left."""
+        level = self.screen(parents, depth)
+        if level is None:
+            return None
+        return level + self.polish(level, depth)
+
+    def veto(self, candidates, references):
+        """The ``candidates`` that no fit of ``references`` (None entries are skipped)
+        rejects on the validation rows (:func:`worse_on_validation`), in order."""
+        return [
+            r
+            for r in candidates
+            if not any(worse_on_validation(r, ref, self.guard, self.groups) for ref in references)
+        ]
+
+    def ranked(self, results):
+        """The ``ok`` fits of ``results`` by the criterion (BIC), ties by candidate number."""
+        ok = [r for r in results if r.row["status"] == "ok"]
+        return sorted(ok, key=lambda r: (criterion_value(r.row, CRITERION), r.row["candidate"]))
+
+    # ------------------------------------------------------------------ the depths
+    def first_depth(self):
+        """Depth 1: fit the atoms, choose the first incumbent and start beam and path.
+
+        The beam is the criterion's ``beam`` best atoms (a one-input atom that
+        explains part of the signal is a building block even where an ARD atom
+        predicts the validation rows better), with the incumbent in its last place
+        if the criterion left it out; the incumbent is the best atom the validation
+        champion does not reject. The path starts with the best fit of each ARD
+        atom, then the incumbent. Returns the beam (empty: every atom failed).
+        """
+        level = self.fit([None], 1) or []
+        self.champion = validation_champion(level)
+        candidates = self.ranked(level)
+        distinct = _distinct(candidates)
+        beam = distinct[: self.width]
+        if not beam:
+            return []
+        kept = self.veto(candidates, [self.champion])
+        self.info["n_vetoed"] = len(candidates) - len(kept)
+        self.best = kept[0]
+        if all(r.expr.key != self.best.expr.key for r in beam):
+            # the incumbent is always expanded, as from depth 2 on
+            beam = [*beam[: self.width - 1], self.best]
+        # the kernel a user writes by hand (SE-ARD, Matern-ARD) is always one of the
+        # final model's options
+        self.path = [
+            r for r in distinct if _is_ard_atom(r.expr) and r.expr.key != self.best.expr.key
+        ]
+        self.path.append(self.best)
+        self.runner.log(f"[compositional] depth 1 best: {self.best.row['expression']}")
+        return beam
+
+    def next_depth(self, beam, depth):
+        """One deeper depth: fit the expansions of ``beam``, veto, and move the incumbent.
+
+        The validation rows veto what they significantly reject (BIC on a few
+        hundred rows can prefer a kernel that interpolates them: a comb-like
+        Periodic), against the incumbent and against the best validation fit of the
+        whole search so far (steps that are each not significantly worse can drift
+        away from it together). The best kept candidate becomes the incumbent, and
+        joins the path, if its criterion is lower than the incumbent's. Returns the
+        next beam, or None when the search stops (``info["stopped"]`` says why).
+        """
+        level = self.fit(beam, depth)
+        if level is None:
+            self.info["stopped"] = "budget" if self.spent >= self.budget else "no new expansions"
+            return None
+        self.info["depth_reached"] = depth
+        self.champion = validation_champion([self.champion, *level])
+        candidates = self.ranked(level)
+        kept = self.veto(candidates, [self.best, self.champion])
+        self.info["n_vetoed"] += len(candidates) - len(kept)
+        better = kept and criterion_value(kept[0].row, CRITERION) < criterion_value(
+            self.best.row, CRITERION
+        )
+        if not better:
+            self.runner.log(f"[compositional] depth {depth}: no expansion improves {CRITERION}")
+            self.info["stopped"] = "no improvement"
+            return None
+        self.best = kept[0]
+        self.path.append(self.best)
+        self.runner.log(f"[compositional] depth {depth} best: {self.best.row['expression']}")
+        return _distinct(kept)[: self.width]
+
+    def run(self):
+        """The whole search: ``(chosen candidate, its expression, info)``; ``(None, None,
+        info)`` when every depth-1 candidate failed.
+
+        ``info["path_candidates"]``: the ARD atoms and the incumbent of each depth,
+        simplest first; the final model may choose among them with every training
+        row (evaluation setting ``tuning.search_path``).
+        """
+        beam = self.first_depth()
+        if not beam:
+            return None, None, {**self.info, "fallback": "every depth-1 candidate failed"}
+        for depth in range(2, int(self.settings["max_depth"]) + 1):
+            beam = self.next_depth(beam, depth)
+            if beam is None:
+                break
+        self.info["n_expansions_fitted"] = self.spent
+        self.info["path_candidates"] = [int(r.row["candidate"]) for r in self.path]
+        return self.best.row["candidate"], self.best.expr, self.info
+
+    # ------------------------------------------------------------------ starts
+    def _mark_unresolved(self, results):
         """Mark fits with an unresolved Periodic (status ``unresolved``): never chosen."""
-        if spacings is None:
+        if self.spacings is None:
             return results
         for res in results:
-            why = unresolved_periodic(res.expr, spacings) if res.row["status"] == "ok" else None
+            ok = res.row["status"] == "ok"
+            why = unresolved_periodic(res.expr, self.spacings) if ok else None
             if why:
                 res.row.update(status="unresolved", message=why)
-                runner.log(f"[compositional] #{res.row['candidate']} unresolved: {why}")
+                self.runner.log(f"[compositional] #{res.row['candidate']} unresolved: {why}")
         return results
 
-    def _subharmonic(unfitted, residual):
+    def _subharmonic(self, unfitted, residual):
         """The data-driven start with its periods doubled, for a new Periodic (or none)."""
-        theta = subharmonic_theta(unfitted, data.X, residual, data.y)
+        theta = subharmonic_theta(unfitted, self.data.X, residual, self.data.y)
         return [] if theta is None else [theta]
 
-    def _first_starts(unfitted, filled, seed):
-        kernel = filled.to_sklearn(data.n_features)
+    def _first_starts(self, unfitted, filled):
+        """A depth-1 atom's extra starts: sklearn's defaults and ``restarts`` draws."""
+        kernel = filled.to_sklearn(self.data.n_features)
         draws = random_starts(
             kernel.theta,
             np.ones(len(kernel.theta), dtype=bool),
             kernel.bounds,
-            int(settings["restarts"]),
-            candidate_seed(seed, filled.key, "first"),
+            self.restarts,
+            candidate_seed(self.random_state, filled.key, "first"),
         )
-        return [unfitted.to_sklearn(data.n_features).theta, *draws]
+        return [unfitted.to_sklearn(self.data.n_features).theta, *draws]
 
-    def polish(results, depth):
-        """Refit the ``beam`` best of ``results`` from ``restarts`` random draws of their
-        new hyperparameters (and their own optimum): several starts where they matter."""
-        restarts = int(settings["restarts"])
-        top = ranked(results)[:width]
-        if restarts < 1 or not top:
-            return []
-        exprs, starts, parents = [], [], []
-        for res in top:
-            mask = new_masks[res.row["candidate"]]
-            kernel = res.expr.to_sklearn(data.n_features)
-            seed = candidate_seed(random_state, res.expr.key, "polish")
-            exprs.append(res.expr)
-            starts.append(random_starts(kernel.theta, mask, kernel.bounds, restarts, seed))
-            parents.append({"parent": int(res.row["candidate"]), "stage": "polish"})
-        return screen_resolution(
-            runner.fit(exprs, step=depth, restarts=0, starts=starts, extra=parents)
-        )
 
-    def ranked(results):
-        ok = [r for r in results if r.row["status"] == "ok"]
-        return sorted(ok, key=lambda r: (criterion_value(r.row, criterion), r.row["candidate"]))
-
-    info = {"criterion": criterion, "depth_reached": 1, "stopped": "max_depth"}
-    level = fit_level([None], 1) or []
-    level += polish(level, 1)
-    champion = validation_champion(level)
-    candidates = ranked(level)
-    # depth 1 seeds the beam by the criterion alone (a one-input atom that explains
-    # part of the signal is a building block even where an ARD atom predicts the
-    # validation rows better); the veto only keeps it from being the incumbent
-    distinct = _distinct(candidates)
-    beam = distinct[:width]
-    if not beam:
-        return None, None, {**info, "fallback": "every depth-1 candidate failed"}
-    kept = [r for r in candidates if not worse_on_validation(r, champion, guard, groups)]
-    info["n_vetoed"] = len(candidates) - len(kept)
-    best = kept[0]
-    if all(r.expr.key != best.expr.key for r in beam):
-        # the incumbent is always expanded, as from depth 2 on
-        beam = [*beam[: width - 1], best]
-    # the path starts with the best fit of each ARD atom (SE-ARD, Matern-ARD): the kernel
-    # a user writes by hand is always one of the final model's options
-    path = [r for r in distinct if _is_ard_atom(r.expr) and r.expr.key != best.expr.key]
-    path.append(best)
-    runner.log(f"[compositional] depth 1 best: {best.row['expression']}")
-    for depth in range(2, int(settings["max_depth"]) + 1):
-        level = fit_level(beam, depth)
-        if level is None:
-            out_of_time = deadline is not None and time.monotonic() > deadline
-            spent = state["spent"] >= budget
-            info["stopped"] = "budget" if spent or out_of_time else "no new expansions"
-            break
-        level += polish(level, depth)
-        info["depth_reached"] = depth
-        # the validation rows veto what they significantly reject (BIC on a few hundred
-        # rows can prefer a kernel that interpolates them: a comb-like Periodic), against
-        # the incumbent and against the best validation fit of the whole search so far
-        # (steps that are each not significantly worse can drift away from it together)
-        champion = validation_champion([champion, *level])
-        candidates = ranked(level)
-        kept = [
-            r
-            for r in candidates
-            if not any(worse_on_validation(r, ref, guard, groups) for ref in (best, champion))
-        ]
-        info["n_vetoed"] += len(candidates) - len(kept)
-        if kept and criterion_value(kept[0].row, criterion) < criterion_value(best.row, criterion):
-            best = kept[0]
-            path.append(best)
-            runner.log(f"[compositional] depth {depth} best: {best.row['expression']}")
-        else:
-            runner.log(f"[compositional] depth {depth}: no expansion improves {criterion}")
-            info["stopped"] = "no improvement"
-            break
-        beam = _distinct(kept)[:width]
-    info["n_expansions_fitted"] = state["spent"]
-    # the ARD atoms and the incumbent of each depth, simplest first: the final model may
-    # choose among them with every training row (evaluation setting tuning.search_path)
-    info["path_candidates"] = [int(r.row["candidate"]) for r in path]
-    return best.row["candidate"], best.expr, info
+def run(data, settings, runner, random_state):
+    """The compositional search on ``data`` (the method's entry point for
+    :func:`wheelgp.search.api.search`): :meth:`CompositionalSearch.run`."""
+    return CompositionalSearch(data, settings, runner, random_state).run()
 
 
 def unresolved_periodic(expr: KernelExpr, spacings) -> str | None:
@@ -617,6 +701,7 @@ def _distinct(results):
 
 
 __all__ = [
+    "CompositionalSearch",
     "DEFAULTS",
     "EVIDENCE_MARGIN",
     "atoms",

@@ -109,7 +109,6 @@ class CandidateRunner:
         calls :meth:`record` with rows it builds itself); ``starts`` (one list of
         theta vectors per expression, in its canonical order) adds optimiser starts.
         """
-        fresh_start = bool(self.settings.get("fresh_start", False))
         d = self.data
         X = d.X if X is None else X
         y = d.y if y is None else y
@@ -125,7 +124,6 @@ class CandidateRunner:
                 jitter=list(self.settings["jitter"]),
                 blas_threads=int(self.settings["blas_threads"]),
                 optimize=optimize,
-                fresh_start=fresh_start,
                 starts=list(own_starts),
             )
             tasks.append((expr, (X, y, d.X_val, d.y_val), kwargs))
