@@ -100,94 +100,93 @@ def _rolling_sinkage(scen: Scenarios, testbed: Testbed) -> np.ndarray:
     return (load / (b * k * np.sqrt(2 * r) * integral)) ** (1 / (n + 0.5))
 
 
-def simulate_scm(
-    scen: Scenarios,
-    n_steps: int,
-    *,
-    testbed: Testbed = TESTBED,
-    settings: ScmSettings = SCM,
-) -> Trajectories:
-    """Integrate a batch of SCM-like runs and record ``n_steps`` rows and height maps each."""
-    n_runs = len(scen)
-    r, b, mass, g = testbed.radius, testbed.width, testbed.mass, testbed.gravity
-    d = NODE_SPACING
-    area = d * d
-    dt = testbed.dt_out / settings.substeps
-    duration = (n_steps - 1) * testbed.dt_out
-    k_e, damping = settings.elastic_stiffness, settings.damping
+class _ScmGrid:
+    """The soil nodes of a batch of SCM-like runs and their update per substep.
 
-    band = window_columns(scen.terrain.shape[2])
-    # Node arrays are float32: heights of 1e-3..1e-1 m keep ~1e-9 m resolution,
-    # and numpy's float32 transcendental loops are several times faster.
-    f32 = np.float32
-    level0 = np.ascontiguousarray(scen.terrain[:, :, band], dtype=f32)
-    nx, ny = level0.shape[1:]
-    sink_p = np.zeros_like(level0)
-    y = (np.arange(ny) - (ny - 1) / 2) * d
-    wheel_cols = np.flatnonzero(np.abs(y) <= b / 2)
-    cw = slice(wheel_cols[0], wheel_cols[-1] + 1)
-    # Shear state exists only where the rim can be; the lateral slope needs one more column.
-    shear_k = np.zeros((n_runs, nx, len(wheel_cols)), dtype=f32)
-    cw_wide = slice(wheel_cols[0] - 1, wheel_cols[-1] + 2)
-    y_w = y[cw].astype(f32)
-    n_rows = settings.window_rows
-    run = np.arange(n_runs)[:, None]
+    Holds the initial level ``level0``, the plastic sinkage ``sink_p`` and the
+    accumulated shear ``shear_k`` (float32, ``(n_runs, nx, ny)``; shear only under
+    the wheel's columns), and the constants of the model. :meth:`substep` is steps
+    1-6 of the module docstring on the window around each wheel.
+    """
 
-    def col(v):
-        return np.asarray(v, dtype=f32)[:, None, None]
+    def __init__(self, scen: Scenarios, testbed: Testbed, settings: ScmSettings, dt: float):
+        self.scen, self.testbed, self.settings, self.dt = scen, testbed, settings, dt
+        n_runs = len(scen)
+        d = self.d = NODE_SPACING
+        self.area = d * d
+        b = testbed.width
+        band = window_columns(scen.terrain.shape[2])
+        # Node arrays are float32: heights of 1e-3..1e-1 m keep ~1e-9 m resolution,
+        # and numpy's float32 transcendental loops are several times faster.
+        f32 = np.float32
+        self.level0 = np.ascontiguousarray(scen.terrain[:, :, band], dtype=f32)
+        self.nx, ny = self.level0.shape[1:]
+        self.sink_p = np.zeros_like(self.level0)
+        y = (np.arange(ny) - (ny - 1) / 2) * d
+        wheel_cols = np.flatnonzero(np.abs(y) <= b / 2)
+        self.cw = slice(wheel_cols[0], wheel_cols[-1] + 1)
+        # Shear state exists only where the rim can be; the lateral slope needs one more column.
+        self.shear_k = np.zeros((n_runs, self.nx, len(wheel_cols)), dtype=f32)
+        self.cw_wide = slice(wheel_cols[0] - 1, wheel_cols[-1] + 2)
+        self.y_w = y[self.cw].astype(f32)
+        self.run = np.arange(n_runs)[:, None]
+        self.n_exp = _col(scen.n)
+        self.cohesion = _col(scen.cohesion)
+        self.tan_phi = _col(np.tan(scen.friction_angle))
+        self.inv_shear_modulus = _col(1.0 / scen.shear_modulus)
+        self.repose = f32(d * np.tan(settings.repose_angle))
+        k_e = settings.elastic_stiffness
+        self.k_e32, self.damping32 = f32(k_e), f32(settings.damping)
+        self.inv_k_e = f32(1.0 / k_e)
 
-    n_exp = col(scen.n)
-    k_c, k_phi = scen.k_c, scen.k_phi
-    cohesion = col(scen.cohesion)
-    tan_phi = col(np.tan(scen.friction_angle))
-    inv_shear_modulus = col(1.0 / scen.shear_modulus)
-    repose = f32(d * np.tan(settings.repose_angle))
-    k_e32, damping32, inv_k_e = f32(k_e), f32(damping), f32(1.0 / k_e)
-    g_hat = scen.gravity_direction
-    gx, gz = g * g_hat[:, 0], g * g_hat[:, 2]
+    def substep(self, x, z, vx, vz, omega, erosion=True):
+        """Steps 1-6 at wheel state ``(x, z, vx, vz, omega)``: the force and torque on
+        each wheel (``(n_runs, 3)`` each); the nodes deform in place."""
+        win = self._window(x, z)
+        sigma, contact, sp_new = self._pressure(win, vz, omega)
+        slip_step, ks_w, mobilised, tau = self._shear(win, vx, vz, omega, sigma, contact)
+        force, torque = self._forces(win, sigma, tau)
+        self._deform(win, sp_new, slip_step, mobilised, contact, ks_w, erosion)
+        return force, torque
 
-    def erode(level, sink, free):
-        """Move 1/4 of each slope excess over the repose angle between free neighbours."""
-        for axis in (1, 2):
-            lo = [slice(None)] * 3
-            hi = [slice(None)] * 3
-            lo[axis] = slice(None, -1)
-            hi[axis] = slice(1, None)
-            lo, hi = tuple(lo), tuple(hi)
-            both = free[lo] & free[hi]
-            for _ in range(settings.erosion_sweeps):
-                surface = level - sink
-                diff = surface[hi] - surface[lo]
-                excess = np.maximum(np.abs(diff) - repose, f32(0.0))
-                move = f32(0.25) * excess * np.sign(diff) * both
-                sink[lo] -= move
-                sink[hi] += move
-
-    def substep(x, z, vx, vz, omega, erosion=True):
-        i0 = np.clip(wheel_node(x) - n_rows // 2, 0, nx - n_rows)
+    def _window(self, x, z):
+        """Step 1: the ``window_rows`` rows around each wheel and the rim over them."""
+        n_rows, d, r = self.settings.window_rows, self.d, self.testbed.radius
+        i0 = np.clip(wheel_node(x) - n_rows // 2, 0, self.nx - n_rows)
         rows = i0[:, None] + np.arange(n_rows)
-        lev = level0[run, rows]
-        sp = sink_p[run, rows]
+        lev = self.level0[self.run, rows]
+        sp = self.sink_p[self.run, rows]
         dx = rows * d - x[:, None]
         inside = np.abs(dx) < r
         depth = np.sqrt(np.maximum(r**2 - dx**2, 0.0))
         sin_t, cos_t = dx / r, depth / r
-        rim = (z[:, None] - depth).astype(f32)[:, :, None]
+        rim = (z[:, None] - depth).astype(np.float32)[:, :, None]
+        return _Window(rows, lev, sp, dx, inside, depth, sin_t, cos_t, rim)
 
-        lev_w, sp_w = lev[:, :, cw], sp[:, :, cw]
-        sinkage = lev_w - rim
-        trial = k_e32 * (sinkage - sp_w)
-        contact = (trial > 0) & inside[:, :, None]
+    def _pressure(self, win, vz, omega):
+        """Step 2: the normal pressure ``sigma`` under the rim, where it touches
+        (``contact``), and the plastic sinkage after yield (``sp_new``)."""
+        f32, d, scen = np.float32, self.d, self.scen
+        lev_w, sp_w = win.lev[:, :, self.cw], win.sp[:, :, self.cw]
+        sinkage = lev_w - win.rim
+        trial = self.k_e32 * (sinkage - sp_w)
+        contact = (trial > 0) & win.inside[:, :, None]
         n_x = np.maximum(contact.any(axis=2).sum(axis=1), 1) * d
         n_y = np.maximum(contact.any(axis=1).sum(axis=1), 1) * d
         inv_b = (n_x + n_y) / (n_x * n_y)
-        sigma_b = col(k_c * inv_b + k_phi) * np.exp(n_exp * np.log(np.maximum(sinkage, f32(1e-9))))
+        sigma_b = _col(scen.k_c * inv_b + scen.k_phi) * np.exp(
+            self.n_exp * np.log(np.maximum(sinkage, f32(1e-9)))
+        )
         plastic = contact & (trial > sigma_b)
-        sp_new = sp_w + plastic * (sinkage - sigma_b * inv_k_e - sp_w)
-        v_rim = (vz[:, None] - omega[:, None] * dx).astype(f32)
-        sigma = (trial + plastic * (sigma_b - trial) - damping32 * v_rim[:, :, None]) * contact
+        sp_new = sp_w + plastic * (sinkage - sigma_b * self.inv_k_e - sp_w)
+        v_rim = (vz[:, None] - omega[:, None] * win.dx).astype(f32)
+        sigma = (trial + plastic * (sigma_b - trial) - self.damping32 * v_rim[:, :, None]) * contact
+        return sigma, contact, sp_new
 
-        v_t = vx[:, None] * cos_t + vz[:, None] * sin_t - (omega * r)[:, None]
+    def _shear(self, win, vx, vz, omega, sigma, contact):
+        """Step 3: Janosi shear stress ``tau`` from the accumulated rim slip."""
+        f32, settings, r = np.float32, self.settings, self.testbed.radius
+        v_t = vx[:, None] * win.cos_t + vz[:, None] * win.sin_t - (omega * r)[:, None]
         # Chrono's Janosi: mobilisation from the accumulated |v_t| dt, direction
         # against the current rim slip. The sign is regularised over 5 % of the
         # rolling speed: a bare sign(v_t) flips the whole patch at zero slip and
@@ -197,34 +196,45 @@ def simulate_scm(
             np.maximum(np.abs(omega * r), np.abs(vx)), settings.slip_floor
         )
         direction = (-np.tanh(v_t / slip_scale[:, None])).astype(f32)[:, :, None]
-        slip_step = (np.abs(v_t) * dt).astype(f32)[:, :, None]
-        ks_w = (shear_k[run, rows] + slip_step) * contact
-        mobilised = -np.expm1(-ks_w * inv_shear_modulus)
-        tau_max = cohesion + np.maximum(sigma, f32(0.0)) * tan_phi
+        slip_step = (np.abs(v_t) * self.dt).astype(f32)[:, :, None]
+        ks_w = (self.shear_k[self.run, win.rows] + slip_step) * contact
+        mobilised = -np.expm1(-ks_w * self.inv_shear_modulus)
+        tau_max = self.cohesion + np.maximum(sigma, f32(0.0)) * self.tan_phi
         tau = direction * tau_max * mobilised * contact
+        return slip_step, ks_w, mobilised, tau
 
-        surface = lev[:, :, cw_wide] - sp[:, :, cw_wide]
+    def _forces(self, win, sigma, tau):
+        """Step 4: node forces summed to the force and torque about the wheel centre."""
+        f32, d, area = np.float32, self.d, self.area
+        sin_t, cos_t, dx = win.sin_t, win.cos_t, win.dx
+        surface = win.lev[:, :, self.cw_wide] - win.sp[:, :, self.cw_wide]
         slope_y = (surface[:, :, 2:] - surface[:, :, :-2]) * f32(1 / (2 * d))
-        f_lat = f32(-settings.lateral_factor * area) * sigma * slope_y
+        f_lat = f32(-self.settings.lateral_factor * area) * sigma * slope_y
 
         s_sigma, s_tau = sigma.sum(axis=2), tau.sum(axis=2)
-        y_sigma, y_tau = (sigma * y_w).sum(axis=2), (tau * y_w).sum(axis=2)
+        y_sigma, y_tau = (sigma * self.y_w).sum(axis=2), (tau * self.y_w).sum(axis=2)
         s_lat = f_lat.sum(axis=2, dtype=float)
         fx_row = area * (-sin_t * s_sigma + cos_t * s_tau)
         fz_row = area * (cos_t * s_sigma + sin_t * s_tau)
-        dz = -depth
+        dz = -win.depth
         fx = fx_row.sum(axis=1)
         fy = s_lat.sum(axis=1)
         fz = fz_row.sum(axis=1)
         tx = (area * (cos_t * y_sigma + sin_t * y_tau) - dz * s_lat).sum(axis=1)
         ty = (dz * fx_row - dx * fz_row).sum(axis=1)
         tz = (dx * s_lat - area * (-sin_t * y_sigma + cos_t * y_tau)).sum(axis=1)
+        return np.stack([fx, fy, fz], axis=1), np.stack([tx, ty, tz], axis=1)
 
-        sp_new += f32(settings.excavation) * slip_step * mobilised * contact
+    def _deform(self, win, sp_new, slip_step, mobilised, contact, ks_w, erosion):
+        """Steps 5-6: excavation, bulldozing onto the contact's ring and (with
+        ``erosion``) the repose sweeps; the window is written back to the grid."""
+        settings, sp = self.settings, win.sp
+        sp_w = sp[:, :, self.cw]
+        sp_new += np.float32(settings.excavation) * slip_step * mobilised * contact
         moved = settings.bulldozing * (sp_new - sp_w).sum(axis=(1, 2), dtype=float)
-        sp[:, :, cw] = sp_new
+        sp[:, :, self.cw] = sp_new
         touched = np.zeros(sp.shape, dtype=bool)
-        touched[:, :, cw] = contact
+        touched[:, :, self.cw] = contact
         near = np.zeros_like(touched)
         near[:, 1:] |= touched[:, :-1]
         near[:, :-1] |= touched[:, 1:]
@@ -232,42 +242,75 @@ def simulate_scm(
         near[:, :, :-1] |= touched[:, :, 1:]
         ring = near & ~touched & (sp <= 0.0)
         n_ring = np.maximum(ring.sum(axis=(1, 2)), 1)
-        sp -= ring * col(moved / n_ring)
+        sp -= ring * _col(moved / n_ring)
         if erosion:
-            erode(lev, sp, ~touched)
-        sink_p[run, rows] = sp
-        shear_k[run, rows] = ks_w
-        force = np.stack([fx, fy, fz], axis=1)
-        torque = np.stack([tx, ty, tz], axis=1)
-        return force, torque
+            self._erode(win.lev, sp, ~touched)
+        self.sink_p[self.run, win.rows] = sp
+        self.shear_k[self.run, win.rows] = ks_w
 
-    def accelerate(force, x, z, vx, vz):
-        vx = vx + dt * (force[:, 0] / mass + gx)
-        vz = vz + dt * (force[:, 2] / mass + gz)
-        return x + dt * vx, z + dt * vz, vx, vz
+    def _erode(self, level, sink, free):
+        """Move 1/4 of each slope excess over the repose angle between free neighbours."""
+        f32 = np.float32
+        for axis in (1, 2):
+            lo = [slice(None)] * 3
+            hi = [slice(None)] * 3
+            lo[axis] = slice(None, -1)
+            hi[axis] = slice(1, None)
+            lo, hi = tuple(lo), tuple(hi)
+            both = free[lo] & free[hi]
+            for _ in range(self.settings.erosion_sweeps):
+                surface = level - sink
+                diff = surface[hi] - surface[lo]
+                excess = np.maximum(np.abs(diff) - self.repose, f32(0.0))
+                move = f32(0.25) * excess * np.sign(diff) * both
+                sink[lo] -= move
+                sink[hi] += move
 
-    # Warm-up (not recorded). Settled runs roll for ``settle_time`` at their
-    # initial speed and wheel rate with x prescribed, so that they enter the
-    # record in a rolling rut; unsettled runs are held touching the surface.
+    def height_maps(self, x):
+        """The deformed surface in the 64 x 64 window under each wheel, flattened."""
+        rows = np.clip(
+            wheel_node(x)[:, None] - HEIGHT_MAP_SIDE // 2 + np.arange(HEIGHT_MAP_SIDE),
+            0,
+            self.nx - 1,
+        )
+        surface = self.level0[self.run, rows] - self.sink_p[self.run, rows]
+        return surface.reshape(len(x), HEIGHT_MAP_SIZE)
+
+
+@dataclass(frozen=True)
+class _Window:
+    """The rows around each wheel in one substep and the rim's geometry over them."""
+
+    rows: np.ndarray
+    lev: np.ndarray
+    sp: np.ndarray
+    dx: np.ndarray
+    inside: np.ndarray
+    depth: np.ndarray
+    sin_t: np.ndarray
+    cos_t: np.ndarray
+    rim: np.ndarray
+
+
+def _col(v):
+    """A per-run value as a float32 ``(n_runs, 1, 1)`` column."""
+    return np.asarray(v, dtype=np.float32)[:, None, None]
+
+
+def _press_rut(grid: _ScmGrid, scen: Scenarios, testbed: Testbed, x, z, z_hold):
+    """A settled run's rolled-in state: a rut pressed to the rim's bottom behind it, and
+    on the loaded nodes ahead of the bottom the shear that steady rolling at slip s0
+    has accumulated.
+
+    With v = omega r (1 - s0), a node now at angle theta has collected
+    int |v_t| dt = r [(sin t1 - sin t) / (1 - s0) - (t1 - t) / 2 - (sin 2 t1 - sin 2 t) / 4].
+    """
+    r, d, nx, cw = testbed.radius, grid.d, grid.nx, grid.cw
     hold = scen.unsettled
-    v_start = scen.omega_start * r * (1 - scen.initial_slip)
-    warm_vx = np.where(hold | (not settings.rolling_warmup), 0.0, v_start)
-    warm_omega = np.where(hold | (not settings.rolling_warmup), 0.0, scen.omega_start)
-    x = testbed.start_x - warm_vx * settings.settle_time
-    z_hold = _touching_height(level0, x, testbed)
-    # Settled runs start at the rolling Bekker sinkage in a rut pressed to the
-    # rim's bottom behind them, as if they had rolled in: a 0.15 s warm-up
-    # alone covers ~2 cm, far less than the contact length, and the wheel
-    # would still be sinking into its rut when the record starts.
-    z = np.where(hold, z_hold, z_hold - _rolling_sinkage(scen, testbed))
     behind = (np.arange(nx) * d)[None, :] <= x[:, None]
     bottom = (z - r)[:, None, None]
-    rut = np.maximum(level0[:, :, cw] - bottom, 0.0) * (behind & ~hold[:, None])[:, :, None]
-    sink_p[:, :, cw] = rut
-    # ... and with the shear that steady rolling at slip s0 has accumulated on
-    # the loaded nodes ahead of the bottom: with v = omega r (1 - s0), a node
-    # now at angle theta has collected int |v_t| dt =
-    # r [(sin t1 - sin t) / (1 - s0) - (t1 - t) / 2 - (sin 2 t1 - sin 2 t) / 4].
+    rut = np.maximum(grid.level0[:, :, cw] - bottom, 0.0) * (behind & ~hold[:, None])[:, :, None]
+    grid.sink_p[:, :, cw] = rut
     theta1 = np.arccos(np.clip(1 - (z_hold - z) / r, -1.0, 1.0))[:, None]
     ahead = (np.arange(nx) * d)[None, :] - x[:, None]
     theta = np.arcsin(np.clip(ahead / r, -1.0, 1.0))
@@ -278,16 +321,61 @@ def simulate_scm(
         - (theta1 - theta) / 2
         - (np.sin(2 * theta1) - np.sin(2 * theta)) / 4
     )
-    shear_k[:] = (np.maximum(sheared, 0.0) * loaded)[:, :, None]
-    vz = np.zeros(n_runs)
+    grid.shear_k[:] = (np.maximum(sheared, 0.0) * loaded)[:, :, None]
+
+
+def _warm_up(grid: _ScmGrid, scen: Scenarios, testbed: Testbed, settings: ScmSettings):
+    """The unrecorded warm-up; returns the wheels' ``(x, z, vx, vz)`` at ``t = 0``.
+
+    Settled runs roll for ``settle_time`` at their initial speed and wheel rate with
+    x prescribed, so that they enter the record in a rolling rut; unsettled runs are
+    held touching the surface. Settled runs start at the rolling Bekker sinkage in a
+    rut pressed behind them, as if they had rolled in (:func:`_press_rut`): a 0.15 s
+    warm-up alone covers ~2 cm, far less than the contact length, and the wheel
+    would still be sinking into its rut when the record starts.
+    """
+    r, mass, dt = testbed.radius, testbed.mass, grid.dt
+    gz = testbed.gravity * scen.gravity_direction[:, 2]
+    hold = scen.unsettled
+    v_start = scen.omega_start * r * (1 - scen.initial_slip)
+    warm_vx = np.where(hold | (not settings.rolling_warmup), 0.0, v_start)
+    warm_omega = np.where(hold | (not settings.rolling_warmup), 0.0, scen.omega_start)
+    x = testbed.start_x - warm_vx * settings.settle_time
+    z_hold = _touching_height(grid.level0, x, testbed)
+    z = np.where(hold, z_hold, z_hold - _rolling_sinkage(scen, testbed))
+    _press_rut(grid, scen, testbed, x, z, z_hold)
+    vz = np.zeros(len(scen))
     for step in range(int(round(settings.settle_time / dt))):
         erosion = step % settings.substeps == settings.substeps - 1
-        force, _ = substep(x, z, warm_vx, vz, warm_omega, erosion=erosion)
+        force, _ = grid.substep(x, z, warm_vx, vz, warm_omega, erosion=erosion)
         vz = vz + dt * (force[:, 2] / mass + gz)
         x, z = x + dt * warm_vx, z + dt * vz
         z = np.where(hold, z_hold, z)
         vz = np.where(hold, 0.0, vz)
-    vx = v_start.copy()
+    return x, z, v_start.copy(), vz
+
+
+def simulate_scm(
+    scen: Scenarios,
+    n_steps: int,
+    *,
+    testbed: Testbed = TESTBED,
+    settings: ScmSettings = SCM,
+) -> Trajectories:
+    """Integrate a batch of SCM-like runs and record ``n_steps`` rows and height maps each.
+
+    After the warm-up (:func:`_warm_up`), each output interval is ``substeps``
+    substeps of :meth:`_ScmGrid.substep` and semi-implicit Euler steps of the
+    carriage; the first substep's state, force and surface are recorded.
+    """
+    n_runs = len(scen)
+    mass, g = testbed.mass, testbed.gravity
+    dt = testbed.dt_out / settings.substeps
+    duration = (n_steps - 1) * testbed.dt_out
+    g_hat = scen.gravity_direction
+    gx, gz = g * g_hat[:, 0], g * g_hat[:, 2]
+    grid = _ScmGrid(scen, testbed, settings, dt)
+    x, z, vx, vz = _warm_up(grid, scen, testbed, settings)
     rec = {k: np.empty((n_runs, n_steps)) for k in ("x", "z", "vx", "vz", "w")}
     force_rec = np.empty((n_runs, n_steps, 3))
     torque_rec = np.empty((n_runs, n_steps, 3))
@@ -298,21 +386,17 @@ def simulate_scm(
             omega = scen.omega(t, duration)
             # Slopes relax once per output interval: the repose limit is
             # reached either way, at a quarter of the cost.
-            force, torque = substep(x, z, vx, vz, omega, erosion=sub == settings.substeps - 1)
+            force, torque = grid.substep(x, z, vx, vz, omega, erosion=sub == settings.substeps - 1)
             if sub == 0:
                 force_rec[:, k], torque_rec[:, k] = force, torque
                 for key, val in zip(
                     ("x", "z", "vx", "vz", "w"), (x, z, vx, vz, omega), strict=True
                 ):
                     rec[key][:, k] = val
-                rows = np.clip(
-                    wheel_node(x)[:, None] - HEIGHT_MAP_SIDE // 2 + np.arange(HEIGHT_MAP_SIDE),
-                    0,
-                    nx - 1,
-                )
-                surface = level0[run, rows] - sink_p[run, rows]
-                maps[:, k] = surface.reshape(n_runs, HEIGHT_MAP_SIZE)
+                maps[:, k] = grid.height_maps(x)
                 if k == n_steps - 1:
                     break
-            x, z, vx, vz = accelerate(force, x, z, vx, vz)
+            vx = vx + dt * (force[:, 0] / mass + gx)
+            vz = vz + dt * (force[:, 2] / mass + gz)
+            x, z = x + dt * vx, z + dt * vz
     return Trajectories.from_record(force_rec, torque_rec, rec, height_maps=maps)

@@ -95,79 +95,66 @@ def _soil(scen: Scenarios) -> dict[str, np.ndarray]:
     return {k: getattr(scen, k) for k in names}
 
 
-def simulate_terra(
-    scen: Scenarios,
-    n_steps: int,
-    *,
-    testbed: Testbed = TESTBED,
-    settings: TerraSettings = TERRA,
-) -> Trajectories:
-    """Integrate a batch of TerRA-like runs and record ``n_steps`` rows each.
+class _TerraContact:
+    """The one-point contact of a batch of TerRA-like runs: steps 1-6 of the module
+    docstring as :meth:`forces`, with the model's constants and contact profiles."""
 
-    Row ``k`` is the state at ``t = k * dt_out`` and the force computed from it.
-    """
-    n_runs = len(scen)
-    r, b, mass, g = testbed.radius, testbed.width, testbed.mass, testbed.gravity
-    dt = testbed.dt_out / settings.substeps
-    duration = (n_steps - 1) * testbed.dt_out
-    soil = _soil(scen)
-    n = soil["n"]
-    yield_coeff = (
-        settings.stiffening * (3 - n) / 3 * (soil["k_c"] + b * soil["k_phi"]) * np.sqrt(2 * r)
-    )
-    yield_exp = (2 * n + 1) / 2
-    k_el = settings.elastic_stiffness
-    damping = 2 * settings.damping_ratio * np.sqrt(k_el * mass)
-    g_hat = scen.gravity_direction
-    gx, gz = g * g_hat[:, 0], g * g_hat[:, 2]
-    ratio_soil = {k: np.concatenate([v, v]) for k, v in soil.items()}
+    def __init__(self, scen: Scenarios, testbed: Testbed, settings: TerraSettings, dt: float):
+        self.testbed, self.settings, self.dt = testbed, settings, dt
+        self.n_runs = len(scen)
+        r, b = testbed.radius, testbed.width
+        self.soil = soil = _soil(scen)
+        n = soil["n"]
+        self.yield_coeff = (
+            settings.stiffening * (3 - n) / 3 * (soil["k_c"] + b * soil["k_phi"]) * np.sqrt(2 * r)
+        )
+        self.yield_exp = (2 * n + 1) / 2
+        self.k_el = settings.elastic_stiffness
+        self.damping = 2 * settings.damping_ratio * np.sqrt(self.k_el * testbed.mass)
+        self.ratio_soil = {k: np.concatenate([v, v]) for k, v in soil.items()}
+        profiles = contact_profiles(scen.terrain, testbed)
+        self.nx = profiles.shape[2]
+        self.flat = profiles.reshape(3, -1)
+        self.base = np.arange(self.n_runs) * self.nx
+        self.min_length = 2 * NODE_SPACING
 
-    profiles = contact_profiles(scen.terrain, testbed)
-    nx = profiles.shape[2]
-    flat = profiles.reshape(3, -1)
-    base = np.arange(n_runs) * nx
-
-    def surface(x):
+    def surface(self, x):
+        """Step 1's profiles at ``x``: ``h_env``, ``h_x``, ``h_y``, linearly interpolated."""
         u = x / NODE_SPACING
-        i = np.clip(np.floor(u).astype(np.int64), 0, nx - 2)
+        i = np.clip(np.floor(u).astype(np.int64), 0, self.nx - 2)
         f = np.clip(u - i, 0.0, 1.0)
-        lo = flat[:, base + i]
-        hi = flat[:, base + i + 1]
+        lo = self.flat[:, self.base + i]
+        hi = self.flat[:, self.base + i + 1]
         return lo + (hi - lo) * f
 
-    # Initial state: analytic static sinkage under the slope-normal load.
-    x = np.full(n_runs, testbed.start_x)
-    env0, hx0, _ = surface(x)
-    load = mass * g * np.cos(scen.slope)
-    sink_eq = bekker_sinkage(
-        load / settings.stiffening, n=n, k_c=soil["k_c"], k_phi=soil["k_phi"], radius=r, width=b
-    )
-    gap = np.where(scen.unsettled, scen.start_gap, 0.0)
-    z = env0 + r - sink_eq + gap
-    z_p = np.where(scen.unsettled, 0.0, sink_eq - load / k_el)
-    omega0 = scen.omega_start
-    vx = omega0 * r * (1 - scen.initial_slip)
-    vz = vx * hx0
-    length0 = r * np.arccos(1 - sink_eq / r)
-    j = scen.initial_slip * length0 / 2
+    def forces(self, x, z, vx, vz, z_p, j, omega):
+        """The slope-frame force ``(fx, fy, fz)`` at the wheel state, and the updated
+        plastic sinkage ``z_p`` and shear memory ``j``."""
+        env, hx, hy = self.surface(x)
+        theta1, length, f_n, z_p = self._normal(env, z, vx, vz, hx, z_p)
+        z_p, j, s_eff = self._memory(length, vx, z_p, j, omega)
+        return (*self._traction(theta1, s_eff, vx, f_n, hx, hy), z_p, j)
 
-    rec = {k: np.empty((n_runs, n_steps)) for k in ("fx", "fy", "fz", "x", "z", "vx", "vz", "w")}
-    min_length = 2 * NODE_SPACING
-
-    def forces(x, z, vx, vz, z_p, j, omega):
-        env, hx, hy = surface(x)
+    def _normal(self, env, z, vx, vz, hx, z_p):
+        """Steps 1-2: penetration, contact angle and length, and the elasto-plastic
+        normal force (``z_p`` after yield)."""
+        r = self.testbed.radius
         delta = env + r - z
         pos = np.maximum(delta, 0.0)
         theta1 = np.arccos(np.clip(1 - pos / r, -1.0, 1.0))
-        length = np.maximum(r * theta1, min_length)
-        f_yield = yield_coeff * pos**yield_exp
-        trial = k_el * (delta - z_p)
+        length = np.maximum(r * theta1, self.min_length)
+        f_yield = self.yield_coeff * pos**self.yield_exp
+        trial = self.k_el * (delta - z_p)
         plastic = trial > f_yield
-        z_p = np.where(plastic, delta - f_yield / k_el, z_p)
+        z_p = np.where(plastic, delta - f_yield / self.k_el, z_p)
         f_el = np.where(plastic, f_yield, trial)
         v_n = vz - vx * hx
-        f_n = np.where(trial > 0, np.maximum(f_el - damping * v_n, 0.0), 0.0)
+        f_n = np.where(trial > 0, np.maximum(f_el - self.damping * v_n, 0.0), 0.0)
+        return theta1, length, f_n, z_p
 
+    def _memory(self, length, vx, z_p, j, omega):
+        """Steps 3-4: the plastic and shear memories; returns them and ``s_eff``."""
+        settings, dt, r = self.settings, self.dt, self.testbed.radius
         wr = omega * r
         s_eff = np.clip(2 * j / length, -1.0, 1.0)
         z_p = z_p * np.exp(-np.abs(vx) * dt / length) + (
@@ -178,14 +165,19 @@ def simulate_terra(
         rate = np.where(rate * j < 0, settings.shear_unloading * rate, rate)
         j = (j + dt * rate) / (1 + dt * np.maximum(np.abs(wr), np.abs(vx)) / (length / 2))
         s_eff = np.clip(2 * j / length, -1.0, 1.0)
+        return z_p, j, s_eff
 
+    def _traction(self, theta1, s_eff, vx, f_n, hx, hy):
+        """Steps 5-6: Wong-Reece traction, blended between the forward and the backward
+        geometry, and the force in the slope frame."""
+        n_runs, settings = self.n_runs, self.settings
         rho = traction_ratio(
             np.concatenate([theta1, theta1]),
             np.concatenate([s_eff, -s_eff]),
-            radius=r,
-            width=b,
+            radius=self.testbed.radius,
+            width=self.testbed.width,
             stiffening=settings.stiffening,
-            **ratio_soil,
+            **self.ratio_soil,
         )
         w_fwd = 0.5 * (1 + np.tanh(vx / settings.reverse_scale))
         f_t = f_n * (w_fwd * rho[:n_runs] - (1 - w_fwd) * rho[n_runs:])
@@ -193,13 +185,62 @@ def simulate_terra(
         fx = (f_t - hx * f_n) / norm
         fz = (f_n + hx * f_t) / norm
         fy = -hy * f_n / norm
-        return fx, fy, fz, z_p, j
+        return fx, fy, fz
 
+
+def _initial_state(contact: _TerraContact, scen: Scenarios, testbed: Testbed):
+    """``(x, z, vx, vz, z_p, j)`` at ``t = 0``: the analytic static sinkage under the
+    slope-normal load (unsettled runs a gap above it, with no plastic sinkage)."""
+    settings, soil = contact.settings, contact.soil
+    r, b = testbed.radius, testbed.width
+    x = np.full(len(scen), testbed.start_x)
+    env0, hx0, _ = contact.surface(x)
+    load = testbed.mass * testbed.gravity * np.cos(scen.slope)
+    sink_eq = bekker_sinkage(
+        load / settings.stiffening,
+        n=soil["n"],
+        k_c=soil["k_c"],
+        k_phi=soil["k_phi"],
+        radius=r,
+        width=b,
+    )
+    gap = np.where(scen.unsettled, scen.start_gap, 0.0)
+    z = env0 + r - sink_eq + gap
+    z_p = np.where(scen.unsettled, 0.0, sink_eq - load / contact.k_el)
+    vx = scen.omega_start * r * (1 - scen.initial_slip)
+    vz = vx * hx0
+    length0 = r * np.arccos(1 - sink_eq / r)
+    j = scen.initial_slip * length0 / 2
+    return x, z, vx, vz, z_p, j
+
+
+def simulate_terra(
+    scen: Scenarios,
+    n_steps: int,
+    *,
+    testbed: Testbed = TESTBED,
+    settings: TerraSettings = TERRA,
+) -> Trajectories:
+    """Integrate a batch of TerRA-like runs and record ``n_steps`` rows each.
+
+    Row ``k`` is the state at ``t = k * dt_out`` and the force computed from it;
+    between rows, ``substeps`` substeps of :meth:`_TerraContact.forces` and step 7.
+    """
+    n_runs = len(scen)
+    r, mass, g = testbed.radius, testbed.mass, testbed.gravity
+    dt = testbed.dt_out / settings.substeps
+    duration = (n_steps - 1) * testbed.dt_out
+    g_hat = scen.gravity_direction
+    gx, gz = g * g_hat[:, 0], g * g_hat[:, 2]
+    contact = _TerraContact(scen, testbed, settings, dt)
+    x, z, vx, vz, z_p, j = _initial_state(contact, scen, testbed)
+
+    rec = {k: np.empty((n_runs, n_steps)) for k in ("fx", "fy", "fz", "x", "z", "vx", "vz", "w")}
     for k in range(n_steps):
         for sub in range(settings.substeps):
             t = k * testbed.dt_out + sub * dt
             omega = scen.omega(t, duration)
-            fx, fy, fz, z_p, j = forces(x, z, vx, vz, z_p, j, omega)
+            fx, fy, fz, z_p, j = contact.forces(x, z, vx, vz, z_p, j, omega)
             if sub == 0:
                 for key, val in zip(
                     ("fx", "fy", "fz", "x", "z", "vx", "vz", "w"),
