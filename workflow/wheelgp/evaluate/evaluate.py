@@ -446,6 +446,27 @@ def fit_method_models(
     return models, trace, record
 
 
+def _timing_table(models, predict_seconds) -> pd.DataFrame:
+    """``model, train_seconds, fit_seconds, predict_seconds`` of every model: for
+    ``final`` the whole tuning; a sparse model's include its exact start's."""
+
+    def train_seconds(name):
+        model = models[name]
+        if model.kind == "sparse":
+            return model.info["start_seconds"] + model.fit_seconds
+        return model.info["tuning_seconds"] if name.startswith("final") else model.fit_seconds
+
+    return pd.DataFrame(
+        {
+            "model": list(models),
+            "train_seconds": [train_seconds(m) for m in models],
+            "fit_seconds": [models[m].fit_seconds for m in models],
+            "predict_seconds": [predict_seconds[m] for m in models],
+        },
+        columns=list(TIMING_COLUMNS),
+    )
+
+
 def evaluate_method(
     kernel_expr,
     train: pd.DataFrame,
@@ -524,21 +545,7 @@ def evaluate_method(
         models, X_test, y_test, settings["predict_chunk"]
     )
 
-    def train_seconds(name):
-        model = models[name]
-        if model.kind == "sparse":
-            return model.info["start_seconds"] + model.fit_seconds
-        return model.info["tuning_seconds"] if name.startswith("final") else model.fit_seconds
-
-    timings = pd.DataFrame(
-        {
-            "model": list(models),
-            "train_seconds": [train_seconds(m) for m in models],
-            "fit_seconds": [models[m].fit_seconds for m in models],
-            "predict_seconds": [predict_seconds[m] for m in models],
-        },
-        columns=list(TIMING_COLUMNS),
-    )
+    timings = _timing_table(models, predict_seconds)
     fitted = {
         "feature_columns": list(feature_columns),
         "target": target,

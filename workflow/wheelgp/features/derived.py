@@ -533,108 +533,121 @@ def derive_inputs(
         ``{column: None, kind, skipped}`` record per requested step the data
         do not allow.
     """
-    say = log or (lambda _line: None)
     table = table.sort_values([RUN_ID, STEP], kind="stable").reset_index(drop=True)
     if not settings["enabled"]:
         return table, []
     excluded = [c for c in excluded if c in table.columns]
     inputs = table.drop(columns=excluded)  # from here on nothing can see the target
-    derived: dict[str, np.ndarray] = {}
-    made: list[dict] = []
-
-    def skipped(kind: str, why: str) -> None:
-        made.append({"column": None, "kind": kind, "from": None, "skipped": why})
-        say(f"derive: no {kind} inputs ({why})")
-
+    acc = _Derived(log or (lambda _line: None))
     if settings["slip"]:
-        missing = [c for c in SLIP_INPUTS if c not in inputs.columns]
-        if missing:
-            skipped("slip", f"no column {missing[0]}")
-        else:
-            derived["slip"] = slip_ratio(
-                inputs["angular_velocity_y"].to_numpy(),
-                inputs["velocity_x"].to_numpy(),
-                settings["wheel_radius"],
-                settings["slip_speed_floor"],
-            )
-            made.append({"column": "slip", "kind": "slip", "from": ", ".join(SLIP_INPUTS)})
-            kinematics = (
-                inputs["angular_velocity_y"].to_numpy(),
-                inputs["velocity_x"].to_numpy(),
-                run_starts(inputs),
-                settings["wheel_radius"],
-            )
-            step, floor = settings["time_step"], settings["slip_speed_floor"]
-            for name, variant in shear_memory_variants(settings).items():
-                if variant["model"] == "relaxed":
-                    derived[name] = relaxed_slip(
-                        *kinematics, variant["length"], step, floor, variant["unloading"]
-                    )
-                else:
-                    scale = settings["slip_direction_scale"]
-                    derived[name] = mobilised_slip(
-                        *kinematics, variant["length"], step, floor, scale
-                    )
-                made.append({"column": name, "kind": "slip", "from": ", ".join(SLIP_INPUTS)})
-
+        _slip_inputs(acc, inputs, settings)
     if settings["terrain"] or settings["sinkage"]:
-        features = _map_features(height_maps or (), settings)
-        if features.empty:
-            for kind in ("terrain", "sinkage"):
-                if settings[kind]:
-                    skipped(kind, "the dataset has no height maps")
-        else:
-            keys = inputs[[RUN_ID, STEP]]
-            aligned = keys.merge(features, on=[RUN_ID, STEP], how="left", validate="one_to_one")
-            if aligned[list(TERRAIN_COLUMNS)].isna().any().any():
-                row = int(np.flatnonzero(aligned[TERRAIN_COLUMNS[0]].isna())[0])
-                raise DerivedError(
-                    f"derive: no height map for run {keys[RUN_ID].iat[row]!r}"
-                    f" step {keys[STEP].iat[row]}"
-                )
-            if settings["terrain"]:
-                for column in settings["terrain"]:
-                    derived[column] = aligned[column].to_numpy(dtype=float)
-                    made.append({"column": column, "kind": "terrain", "from": "height map"})
-            if settings["sinkage"]:
-                if "coordinate_z" not in inputs.columns:
-                    skipped("sinkage", "no column coordinate_z")
-                else:
-                    rim_bottom = inputs["coordinate_z"].to_numpy() - settings["wheel_radius"]
-                    derived["sinkage"] = aligned["rim_height"].to_numpy(dtype=float) - rim_bottom
-                    made.append(
-                        {"column": "sinkage", "kind": "sinkage", "from": "height map, coordinate_z"}
-                    )
-
+        _height_map_inputs(acc, inputs, height_maps, settings)
     history = settings["history"]
     if history["lags"] or history["windows"]:
-        starts = run_starts(inputs)
-        for column in history["columns"]:
-            if column in excluded:
-                raise DerivedError(
-                    f"config: features.derived.history.columns names {column!r},"
-                    " the target or a leak column"
-                )
-            if column in derived:
-                values = derived[column]
-            elif column in inputs.columns and column not in (RUN_ID, STEP):
-                values = inputs[column].to_numpy(dtype=float)
-            else:
-                skipped("history", f"no column {column}")
-                continue
-            for lag in history["lags"]:
-                name = f"{column}_lag{lag}"
-                derived[name] = lagged(values, starts, lag)
-                made.append({"column": name, "kind": "history", "from": column})
-            for window in history["windows"]:
-                name = f"{column}_mean{window}"
-                derived[name] = trailing_mean(values, starts, window)
-                made.append({"column": name, "kind": "history", "from": column})
+        _history_inputs(acc, inputs, excluded, history)
 
-    clash = sorted(set(derived) & set(table.columns))
+    clash = sorted(set(acc.derived) & set(table.columns))
     if clash:
         raise DerivedError(f"derive: derived column {clash[0]!r} already exists in the table")
-    out = pd.concat([table, pd.DataFrame(derived, index=table.index)], axis=1)
-    for record in made:
+    out = pd.concat([table, pd.DataFrame(acc.derived, index=table.index)], axis=1)
+    for record in acc.made:
         record.setdefault("skipped", None)
-    return out, made
+    return out, acc.made
+
+
+class _Derived:
+    """The derived columns made so far, in order, and their records."""
+
+    def __init__(self, say):
+        self.say = say
+        self.derived: dict[str, np.ndarray] = {}
+        self.made: list[dict] = []
+
+    def add(self, column: str, values: np.ndarray, kind: str, source: str) -> None:
+        self.derived[column] = values
+        self.made.append({"column": column, "kind": kind, "from": source})
+
+    def skipped(self, kind: str, why: str) -> None:
+        self.made.append({"column": None, "kind": kind, "from": None, "skipped": why})
+        self.say(f"derive: no {kind} inputs ({why})")
+
+
+def _slip_inputs(acc: _Derived, inputs: pd.DataFrame, settings: Mapping) -> None:
+    """The slip ratio and its shear-memory variants (:func:`shear_memory_variants`)."""
+    missing = [c for c in SLIP_INPUTS if c not in inputs.columns]
+    if missing:
+        acc.skipped("slip", f"no column {missing[0]}")
+        return
+    source = ", ".join(SLIP_INPUTS)
+    slip = slip_ratio(
+        inputs["angular_velocity_y"].to_numpy(),
+        inputs["velocity_x"].to_numpy(),
+        settings["wheel_radius"],
+        settings["slip_speed_floor"],
+    )
+    acc.add("slip", slip, "slip", source)
+    kinematics = (
+        inputs["angular_velocity_y"].to_numpy(),
+        inputs["velocity_x"].to_numpy(),
+        run_starts(inputs),
+        settings["wheel_radius"],
+    )
+    step, floor = settings["time_step"], settings["slip_speed_floor"]
+    for name, variant in shear_memory_variants(settings).items():
+        if variant["model"] == "relaxed":
+            values = relaxed_slip(*kinematics, variant["length"], step, floor, variant["unloading"])
+        else:
+            scale = settings["slip_direction_scale"]
+            values = mobilised_slip(*kinematics, variant["length"], step, floor, scale)
+        acc.add(name, values, "slip", source)
+
+
+def _height_map_inputs(acc: _Derived, inputs, height_maps, settings: Mapping) -> None:
+    """The terrain inputs and the sinkage from the height maps, aligned by (run, step)."""
+    features = _map_features(height_maps or (), settings)
+    if features.empty:
+        for kind in ("terrain", "sinkage"):
+            if settings[kind]:
+                acc.skipped(kind, "the dataset has no height maps")
+        return
+    keys = inputs[[RUN_ID, STEP]]
+    aligned = keys.merge(features, on=[RUN_ID, STEP], how="left", validate="one_to_one")
+    if aligned[list(TERRAIN_COLUMNS)].isna().any().any():
+        row = int(np.flatnonzero(aligned[TERRAIN_COLUMNS[0]].isna())[0])
+        raise DerivedError(
+            f"derive: no height map for run {keys[RUN_ID].iat[row]!r} step {keys[STEP].iat[row]}"
+        )
+    for column in settings["terrain"] or ():
+        acc.add(column, aligned[column].to_numpy(dtype=float), "terrain", "height map")
+    if not settings["sinkage"]:
+        return
+    if "coordinate_z" not in inputs.columns:
+        acc.skipped("sinkage", "no column coordinate_z")
+        return
+    rim_bottom = inputs["coordinate_z"].to_numpy() - settings["wheel_radius"]
+    sinkage = aligned["rim_height"].to_numpy(dtype=float) - rim_bottom
+    acc.add("sinkage", sinkage, "sinkage", "height map, coordinate_z")
+
+
+def _history_inputs(acc: _Derived, inputs, excluded, history: Mapping) -> None:
+    """Lags and trailing means, within each run, of the ``history.columns``."""
+    starts = run_starts(inputs)
+    for column in history["columns"]:
+        if column in excluded:
+            raise DerivedError(
+                f"config: features.derived.history.columns names {column!r},"
+                " the target or a leak column"
+            )
+        if column in acc.derived:
+            values = acc.derived[column]
+        elif column in inputs.columns and column not in (RUN_ID, STEP):
+            values = inputs[column].to_numpy(dtype=float)
+        else:
+            acc.skipped("history", f"no column {column}")
+            continue
+        for lag in history["lags"]:
+            acc.add(f"{column}_lag{lag}", lagged(values, starts, lag), "history", column)
+        for window in history["windows"]:
+            name = f"{column}_mean{window}"
+            acc.add(name, trailing_mean(values, starts, window), "history", column)

@@ -155,6 +155,10 @@ def multifidelity_curve(
     tune the trees exactly as the evaluation's ``hgb`` peer is tuned, on the
     high-fidelity validation runs (``validation_subsample`` rows of them).
 
+    Steps: the low-fidelity GP (:func:`_fit_low_fidelity`), its prediction on
+    every high-fidelity split (:func:`_high_fidelity_arrays`), every model at
+    every point (:func:`_score_point`), the tables (:func:`_curve_tables`).
+
     Returns
     -------
     per_run : DataFrame with :data:`~wheelgp.multifidelity.intervals.PER_RUN_COLUMNS`
@@ -172,7 +176,71 @@ def multifidelity_curve(
     check_paired_runs(low.name, high.name, low.run_ids, high.run_ids)
     config = PROTOCOL if not s["n_restarts"] else PROTOCOL.__class__(n_restarts=s["n_restarts"])
 
-    # low fidelity: every training run but the high-fidelity test scenarios
+    low_fit = _fit_low_fidelity(low, high, s, config, random_state, info)
+    arrays = _high_fidelity_arrays(low, high, low_fit.gp, evaluation, random_state)
+    sizes = resolve_sizes(s["high_runs"], len(set(arrays.train_runs)))
+    scores, rho_rows, timing_rows = [], [], []
+    for seed in range(int(s["seeds"])):
+        subsets = nested_run_subsets(arrays.train_runs, sizes, seed, random_state)
+        for size, runs in subsets.items():
+            point = _score_point(
+                high.kernel, s, config, random_state, evaluation, arrays, runs, size, seed
+            )
+            scores += point[0]
+            rho_rows += point[1]
+            timing_rows += point[2]
+            info(f"seed {seed}, {size} {high.name} runs: done")
+    per_run, rho, timings = _curve_tables(scores, rho_rows, timing_rows, low_fit)
+    fitted = {
+        "low": low.name,
+        "high": high.name,
+        "low_kernel": str(low_fit.gp.model.kernel_),
+        "high_kernel": str(as_expr(high.kernel)),
+        "low_gp": low_fit.gp.model.summary(),
+        "n_low_runs": len(low_fit.runs),
+        "n_low_rows": low_fit.n_rows,
+        "n_high_train_runs": len(set(arrays.train_runs)),
+        "high_test_runs": [str(r) for r in low_fit.test_runs],
+        "sizes": sizes,
+        "settings": s,
+        "tree_peers": evaluation["peers"],
+    }
+    return per_run, rho, timings, fitted
+
+
+@dataclass
+class _LowFit:
+    """The low-fidelity GP of a curve, the runs it was fitted on and its cost."""
+
+    gp: LowFidelityGP
+    runs: list
+    test_runs: list
+    n_rows: int
+    seconds: float
+
+
+@dataclass
+class _HighArrays:
+    """The high-fidelity splits as arrays, each row with the low-fidelity GP's
+    prediction (``m_*``; ``v_te``: its variance on the test rows)."""
+
+    train_runs: np.ndarray
+    X_tr: np.ndarray
+    y_tr: np.ndarray
+    m_tr: np.ndarray
+    X_val: np.ndarray
+    y_val: np.ndarray
+    m_val: np.ndarray
+    test_ids: np.ndarray
+    X_te: np.ndarray
+    y_te: np.ndarray
+    m_te: np.ndarray
+    v_te: np.ndarray
+
+
+def _fit_low_fidelity(low, high, s, config, random_state, info) -> _LowFit:
+    """The low-fidelity GP on a ``train_subsample`` of every low-fidelity training run
+    but the scenarios of the high-fidelity test runs."""
     test_runs = sorted(high.test[RUN_ID].unique())
     low_runs = low_fidelity_runs(low.train[RUN_ID].unique(), test_runs)
     low_rows = low.train[low.train[RUN_ID].isin(low_runs)].reset_index(drop=True)
@@ -181,8 +249,12 @@ def multifidelity_curve(
     start = time.perf_counter()
     low_gp = LowFidelityGP.fit(low.kernel, X_low[picked], y_low[picked], config, random_state)
     info(f"low fidelity {low.name}: {len(low_runs)} runs, GP on {len(picked)} rows")
-    low_seconds = time.perf_counter() - start
+    return _LowFit(low_gp, low_runs, test_runs, int(len(picked)), time.perf_counter() - start)
 
+
+def _high_fidelity_arrays(low, high, low_gp, evaluation, random_state) -> _HighArrays:
+    """Every high-fidelity split with the low-fidelity GP's prediction on its rows; the
+    validation rows cut to ``validation_subsample``."""
     splits = {}
     for split in ("train", "validation", "test"):
         table = getattr(high, split)
@@ -192,79 +264,100 @@ def multifidelity_curve(
     train_runs, X_tr, y_tr, m_tr, _ = splits["train"]
     _, X_val, y_val, m_val, _ = splits["validation"]
     val_rows = subsample_rows(len(y_val), evaluation["validation_subsample"], random_state)
-    X_val, y_val, m_val = X_val[val_rows], y_val[val_rows], m_val[val_rows]
     test_ids, X_te, y_te, m_te, v_te = splits["test"]
-    sizes = resolve_sizes(s["high_runs"], len(set(train_runs)))
+    return _HighArrays(
+        train_runs,
+        X_tr,
+        y_tr,
+        m_tr,
+        X_val[val_rows],
+        y_val[val_rows],
+        m_val[val_rows],
+        test_ids,
+        X_te,
+        y_te,
+        m_te,
+        v_te,
+    )
 
+
+def _score_point(kernel, s, config, random_state, evaluation, a: _HighArrays, runs, size, seed):
+    """Every model of one point (the high-fidelity training ``runs``), fitted, then
+    scored on the test runs: ``(per-run frames, AR1 rho rows, timing rows)``."""
+    rows = np.flatnonzero(np.isin(a.train_runs, runs))
+    gp_rows = rows[subsample_rows(len(rows), s["train_subsample"], [random_state, seed])]
+    gp_data = (a.X_tr[gp_rows], a.y_tr[gp_rows], a.m_tr[gp_rows])
+    tree_data = (a.X_tr[rows], a.y_tr[rows], a.m_tr[rows])
     scores, rho_rows, timing_rows = [], [], []
-    for seed in range(int(s["seeds"])):
-        subsets = nested_run_subsets(train_runs, sizes, seed, random_state)
-        for size, runs in subsets.items():
-            rows = np.flatnonzero(np.isin(train_runs, runs))
-            gp_rows = rows[subsample_rows(len(rows), s["train_subsample"], [random_state, seed])]
-            X, y, m = X_tr[gp_rows], y_tr[gp_rows], m_tr[gp_rows]
-            for name in s["models"]:
-                start = time.perf_counter()
-                try:
-                    model = _fit_model(
-                        name,
-                        high.kernel,
-                        s,
-                        config,
-                        random_state,
-                        (X, y, m),
-                        (X_tr[rows], y_tr[rows], m_tr[rows]),
-                        (X_val, y_val, m_val),
-                        evaluation,
-                    )
-                    status = "ok"
-                    if name == "single_gp" and not model.ok:
-                        status = model.status
-                except (RuntimeError, np.linalg.LinAlgError, ValueError) as error:
-                    model, status = None, f"failed: {error}"
-                fit_seconds = time.perf_counter() - start
-                # the test runs are read only here, after the point's model is fitted
-                start = time.perf_counter()
-                if status != "ok":
-                    nan = np.full(len(y_te), np.nan)
-                    mean, std = nan, nan
-                elif name == "single_gp":
-                    mean, std = predict_gp(model, X_te)
-                elif name in ("ar1", "nargp"):
-                    mean, std = model.predict(X_te, m_te, v_te)
-                elif name == "hgb":
-                    mean, std = predict_peer(model, X_te)
-                else:
-                    mean, std = predict_peer(model, augment(X_te, m_te))
-                frame = per_run_scores(test_ids, y_te, mean, std)
-                frame.insert(0, "model", name)
-                frame.insert(1, "n_high_runs", size)
-                frame.insert(2, "seed", seed)
-                frame.insert(4, "status", status)
-                scores.append(frame)
-                timing_rows.append(
-                    {
-                        "model": name,
-                        "n_high_runs": size,
-                        "seed": seed,
-                        "fit_seconds": fit_seconds,
-                        "predict_seconds": time.perf_counter() - start,
-                    }
-                )
-                if name == "ar1" and status == "ok":
-                    rho, rho_std = model.rho_posterior()
-                    rho_rows.append(
-                        {
-                            "seed": seed,
-                            "n_high_runs": size,
-                            "rho": float(rho[0]),
-                            "rho_std": float(rho_std[0]),
-                        }
-                    )
-            info(f"seed {seed}, {size} {high.name} runs: done")
+    for name in s["models"]:
+        start = time.perf_counter()
+        try:
+            model = _fit_model(
+                name,
+                kernel,
+                s,
+                config,
+                random_state,
+                gp_data,
+                tree_data,
+                (a.X_val, a.y_val, a.m_val),
+                evaluation,
+            )
+            status = "ok"
+            if name == "single_gp" and not model.ok:
+                status = model.status
+        except (RuntimeError, np.linalg.LinAlgError, ValueError) as error:
+            model, status = None, f"failed: {error}"
+        fit_seconds = time.perf_counter() - start
+        # the test runs are read only here, after the point's model is fitted
+        start = time.perf_counter()
+        mean, std = _predict_model(name, model, status, a)
+        frame = per_run_scores(a.test_ids, a.y_te, mean, std)
+        frame.insert(0, "model", name)
+        frame.insert(1, "n_high_runs", size)
+        frame.insert(2, "seed", seed)
+        frame.insert(4, "status", status)
+        scores.append(frame)
+        timing_rows.append(
+            {
+                "model": name,
+                "n_high_runs": size,
+                "seed": seed,
+                "fit_seconds": fit_seconds,
+                "predict_seconds": time.perf_counter() - start,
+            }
+        )
+        if name == "ar1" and status == "ok":
+            rho, rho_std = model.rho_posterior()
+            rho_rows.append(
+                {
+                    "seed": seed,
+                    "n_high_runs": size,
+                    "rho": float(rho[0]),
+                    "rho_std": float(rho_std[0]),
+                }
+            )
+    return scores, rho_rows, timing_rows
 
+
+def _predict_model(name, model, status, a: _HighArrays):
+    """Model ``name``'s predictive mean and std on the test rows (NaN when it failed)."""
+    if status != "ok":
+        nan = np.full(len(a.y_te), np.nan)
+        return nan, nan
+    if name == "single_gp":
+        return predict_gp(model, a.X_te)
+    if name in ("ar1", "nargp"):
+        return model.predict(a.X_te, a.m_te, a.v_te)
+    if name == "hgb":
+        return predict_peer(model, a.X_te)
+    return predict_peer(model, augment(a.X_te, a.m_te))
+
+
+def _curve_tables(scores, rho_rows, timing_rows, low_fit: _LowFit):
+    """The per-run, rho and timing tables of the curve, in table order."""
     per_run = pd.concat(scores, ignore_index=True)[list(PER_RUN_COLUMNS)]
-    per_run["n_low_runs"] = np.where(per_run["model"].isin(USES_LOW), len(low_runs), 0)
+    per_run["n_low_runs"] = np.where(per_run["model"].isin(USES_LOW), len(low_fit.runs), 0)
     order = {m: i for i, m in enumerate(MODELS)}
     per_run = per_run.sort_values(
         ["model", "n_high_runs", "seed", RUN_ID],
@@ -276,24 +369,10 @@ def multifidelity_curve(
         "model": "low_fidelity_gp",
         "n_high_runs": 0,
         "seed": -1,
-        "fit_seconds": low_seconds,
+        "fit_seconds": low_fit.seconds,
         "predict_seconds": float("nan"),
     }
-    fitted = {
-        "low": low.name,
-        "high": high.name,
-        "low_kernel": str(low_gp.model.kernel_),
-        "high_kernel": str(as_expr(high.kernel)),
-        "low_gp": low_gp.model.summary(),
-        "n_low_runs": len(low_runs),
-        "n_low_rows": int(len(picked)),
-        "n_high_train_runs": len(set(train_runs)),
-        "high_test_runs": [str(r) for r in test_runs],
-        "sizes": sizes,
-        "settings": s,
-        "tree_peers": evaluation["peers"],
-    }
-    return per_run, rho, timings, fitted
+    return per_run, rho, timings
 
 
 def choose_kernel_method(val_rmse: Mapping[str, float]) -> str:

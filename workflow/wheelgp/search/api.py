@@ -166,15 +166,9 @@ def search(
     spec = _METHODS[method]
     cfg = resolve_settings(method, spec.defaults, settings)
     t0 = time.perf_counter()
-    transform = cfg["input_transform"]
-    if transform == "auto":
-        data, probe = choose_transform(
-            X_train, y_train, X_val, y_val, cfg, random_state, make_logger(log), method, groups_val
-        )
-    else:
-        probe = None
-        arrays = (X_train, y_train, X_val, y_val)
-        data = prepare_data(*arrays, int(cfg["subsample"]), random_state, transform, groups_val)
+    data, probe = _search_data(
+        method, X_train, y_train, X_val, y_val, cfg, random_state, log, groups_val
+    )
     with CandidateRunner(method, data, cfg, random_state, log, spec.criterion) as runner:
         chosen, kernel, extra = spec.run(data, cfg, runner, random_state)
         fell_back = chosen is None
@@ -188,17 +182,7 @@ def search(
         "method": method,
         "settings": cfg,
         "random_state": int(random_state),
-        "subsample_seed": int(random_state),
-        "n_train_given": int(data.n_train_given),
-        "n_train_used": int(data.n),
-        "n_val": int(len(data.y_val)),
-        "n_val_groups": None if data.val_groups is None else int(len(np.unique(data.val_groups))),
-        "n_features": int(data.n_features),
-        "input_transform": data.input_transform,
-        "input_transform_probe": probe,
-        "x_mean": [float(v) for v in data.x_mean],
-        "x_scale": [float(v) for v in data.x_scale],
-        "normalize_y": True,
+        **_data_info(data, probe, random_state),
         "n_candidates": int((trace["status"] != "scored").sum()),
         "n_failed": int((trace["status"] == "failed").sum()),
         "chosen_expression": None if kernel is None else str(kernel),
@@ -220,6 +204,36 @@ def search(
         f"({info['n_failed']} failed) in {info['wall_seconds']:.1f} s"
     )
     return SearchResult(kernel, trace, info, data.transformer)
+
+
+def _search_data(method, X_train, y_train, X_val, y_val, cfg, random_state, log, groups_val):
+    """The search's data (subsample, input transform) and, for ``auto``, the probes."""
+    transform = cfg["input_transform"]
+    if transform == "auto":
+        return choose_transform(
+            X_train, y_train, X_val, y_val, cfg, random_state, make_logger(log), method, groups_val
+        )
+    arrays = (X_train, y_train, X_val, y_val)
+    data = prepare_data(*arrays, int(cfg["subsample"]), random_state, transform, groups_val)
+    return data, None
+
+
+def _data_info(data: SearchData, probe, random_state) -> dict:
+    """What ``info`` records of the search's data: rows, inputs and their transform."""
+    groups = data.val_groups
+    return {
+        "subsample_seed": int(random_state),
+        "n_train_given": int(data.n_train_given),
+        "n_train_used": int(data.n),
+        "n_val": int(len(data.y_val)),
+        "n_val_groups": None if groups is None else int(len(np.unique(groups))),
+        "n_features": int(data.n_features),
+        "input_transform": data.input_transform,
+        "input_transform_probe": probe,
+        "x_mean": [float(v) for v in data.x_mean],
+        "x_scale": [float(v) for v in data.x_scale],
+        "normalize_y": True,
+    }
 
 
 def kernel_record(result: SearchResult) -> dict:
