@@ -37,12 +37,13 @@ with ``(y, mean, std, run_id)`` arrays.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from statistics import NormalDist
 
 import numpy as np
 import pandas as pd
+
+from wheelgp.evaluate.metrics import log_predictive_density
 
 #: Resamples of the default bootstrap (the Monte-Carlo error of a 2.5 % quantile
 #: at 2000 resamples is about 0.4 percentage points of probability).
@@ -97,14 +98,13 @@ def run_sums(
     if np.any(std <= 0):
         raise ValueError("intervals: every predictive std must be positive")
     error = y - mean
-    var = std**2
     columns = [
         np.ones_like(y),
         error**2,
         np.abs(error),
         y,
         y**2,
-        0.5 * np.log(2.0 * math.pi * var) + 0.5 * error**2 / var,
+        -log_predictive_density(y, mean, std),
     ]
     for level in levels:
         z = NormalDist().inv_cdf(0.5 + level / 2.0)

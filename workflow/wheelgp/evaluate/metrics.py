@@ -67,8 +67,19 @@ def nlpd(y, mean, std) -> float:
     y, mean, std = _as_arrays(y, mean, std)
     if np.any(~(std > 0)):
         raise ValueError("nlpd: every predictive std must be positive")
-    var = std**2
-    return float(np.mean(0.5 * np.log(2.0 * math.pi * var) + 0.5 * (y - mean) ** 2 / var))
+    return float(np.mean(-log_predictive_density(y, mean, std)))
+
+
+def log_predictive_density(y, mean, std) -> np.ndarray:
+    r"""Gaussian log predictive density of each row,
+    :math:`-\tfrac12 \ln(2\pi\sigma_i^2) - (y_i-\mu_i)^2 / (2\sigma_i^2)`, in nats.
+
+    The per-row term of :func:`nlpd` (its mean, negated) and of the by-run sums
+    (:func:`wheelgp.evaluate.intervals.run_sums`); arrays of one shape, no checks.
+    """
+    var = np.asarray(std, dtype=float) ** 2
+    error = np.asarray(y, dtype=float) - np.asarray(mean, dtype=float)
+    return -0.5 * np.log(2.0 * math.pi * var) - 0.5 * error**2 / var
 
 
 def coverage(y, mean, std, probability: float = INTERVAL_PROBABILITY) -> float:

@@ -21,6 +21,7 @@ import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 from threadpoolctl import threadpool_limits
 
+from wheelgp.evaluate.metrics import log_predictive_density, rmse
 from wheelgp.gp import FastGaussianProcessRegressor, aic, bic
 from wheelgp.gp.fit import RestartingLBFGS, fit_with_jitter
 from wheelgp.kernels import KernelExpr
@@ -155,14 +156,13 @@ def fit_candidate(
     lml, pred = scored["lml"], scored["pred"]
     fitted = KernelExpr.from_sklearn(gpr.kernel_)
     residuals = y_val - pred
-    var = np.maximum(scored["std"], 1e-12) ** 2
-    val_lpd = -0.5 * np.log(2 * np.pi * var) - residuals**2 / (2 * var)
+    val_lpd = log_predictive_density(y_val, pred, np.maximum(scored["std"], 1e-12))
     row.update(
         log_marginal_likelihood=lml,
         bic=bic(lml, k, len(y)),
         aic=aic(lml, k),
-        val_rmse=float(np.sqrt(np.mean(residuals**2))),
-        val_nlpd=float(np.mean(0.5 * np.log(2 * np.pi * var) + residuals**2 / (2 * var))),
+        val_rmse=rmse(y_val, pred),
+        val_nlpd=float(np.mean(-val_lpd)),
         alpha=alpha,
         status="ok",
         kernel_json=json.dumps(fitted.to_json(), sort_keys=True),

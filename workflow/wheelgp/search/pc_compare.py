@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from wheelgp.evaluate.metrics import rmse
 from wheelgp.kernels import BASE_KERNELS
 from wheelgp.kernels.functions import kernel_function
 from wheelgp.search.settings import COMMON_SETTINGS
@@ -76,9 +77,9 @@ def score_kernel_function(values, y_std, comparison="affine"):
         fit = y_std.mean() + (
             vc * (float(vc @ (y_std - y_std.mean())) / denom) if denom > 1e-24 else 0.0
         )
-        return float(np.sqrt(np.mean((y_std - fit) ** 2)))
+        return rmse(y_std, np.broadcast_to(fit, np.shape(y_std)))
     if comparison == "raw":
-        return float(np.sqrt(np.mean((v - y_std) ** 2)))
+        return rmse(y_std, v)
     raise ValueError(
         f"search method 'pc_compare': setting 'comparison' must be 'affine' or 'raw', "
         f"got {comparison!r}"
