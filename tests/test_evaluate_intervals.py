@@ -4,10 +4,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from wheelgp.evaluate.compare import bootstrap_weights
 from wheelgp.evaluate.intervals import (
     RunBootstrap,
     bootstrap_from_predictions,
-    bootstrap_weights,
     difference_intervals,
     metric_intervals,
 )

@@ -528,7 +528,7 @@ def test_validation_veto_counts_the_rows_of_one_run_as_correlated():
 
 
 def test_paired_evidence_by_groups():
-    from wheelgp.search.compositional import paired_evidence
+    from wheelgp.evaluate.compare import paired_evidence
 
     rng = np.random.default_rng(4)
     diff = rng.normal(size=50)

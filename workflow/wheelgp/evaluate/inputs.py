@@ -36,19 +36,13 @@ import numpy as np
 import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
+from wheelgp.evaluate.compare import N_RESAMPLES
 from wheelgp.evaluate.evaluate import refit_sparse
-from wheelgp.evaluate.intervals import N_RESAMPLES, bootstrap_from_predictions, interval_cells
-from wheelgp.evaluate.models import (
-    FitConfig,
-    basic_kernel,
-    design_matrix,
-    evaluation_protocol,
-    fit_gp,
-    predict_gp,
-    subsample_rows,
-)
+from wheelgp.evaluate.intervals import bootstrap_from_predictions, interval_cells
+from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_protocol
 from wheelgp.evaluate.peers import fit_peer, fit_se_ard_peer, predict_peer
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
+from wheelgp.gp.fit import FitConfig, fit_gp, predict_gp, subsample_rows
 
 #: The models of the comparison, in table order.
 COMPARED_MODELS = ("basic", "best_search", "se_ard", "hgb")

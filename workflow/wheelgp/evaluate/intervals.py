@@ -43,15 +43,14 @@ from statistics import NormalDist
 import numpy as np
 import pandas as pd
 
+from wheelgp.evaluate.compare import (
+    INTERVAL_LEVEL,
+    N_RESAMPLES,
+    bootstrap_weights,
+    percentile_interval,
+)
 from wheelgp.evaluate.metrics import log_predictive_density
 
-#: Resamples of the default bootstrap (the Monte-Carlo error of a 2.5 % quantile
-#: at 2000 resamples is about 0.4 percentage points of probability).
-N_RESAMPLES = 2000
-#: Two-sided probability of every interval.
-INTERVAL_LEVEL = 0.95
-#: Fewest test runs that give an interval (one run has no between-run spread).
-MIN_RUNS = 2
 #: Nominal probabilities of the central predictive intervals whose coverage is measured.
 COVERAGE_LEVELS = (0.5, 0.8, 0.9, 0.95, 0.99)
 #: Metrics in table order; ``coverage95`` is one of the coverage columns.
@@ -136,18 +135,6 @@ def metrics_from_sums(sums: np.ndarray, levels: Sequence[float] = COVERAGE_LEVEL
     return out
 
 
-def bootstrap_weights(n_runs: int, n_resamples: int = N_RESAMPLES, seed: int = 0) -> np.ndarray:
-    """How often each run is drawn in each resample: ints of shape ``(n_resamples, n_runs)``.
-
-    Each row is a multinomial draw of ``n_runs`` runs with equal probability,
-    i.e. ``n_runs`` draws with replacement.
-    """
-    if n_runs < 1:
-        raise ValueError("intervals: no runs to resample")
-    rng = np.random.default_rng(seed)
-    return rng.multinomial(n_runs, np.full(n_runs, 1.0 / n_runs), size=n_resamples)
-
-
 def resampled_metrics(
     weights: np.ndarray, sums: np.ndarray, levels: Sequence[float] = COVERAGE_LEVELS
 ) -> dict:
@@ -159,23 +146,6 @@ def resampled_metrics(
     the same weights. Each metric comes back with shape ``(..., B)``.
     """
     return metrics_from_sums(weights @ sums, levels)
-
-
-def percentile_interval(
-    samples: np.ndarray, n_runs: int, level: float = INTERVAL_LEVEL
-) -> tuple[float, float]:
-    """Percentile interval of bootstrap ``samples`` of ``n_runs`` resampled runs.
-
-    NaN when any sample is NaN (a failed fit) or with fewer than
-    :data:`MIN_RUNS` runs (every resample is the same run: a zero-width
-    interval would claim a certainty the data do not give).
-    """
-    samples = np.asarray(samples, dtype=float)
-    if n_runs < MIN_RUNS or np.any(np.isnan(samples)):
-        return float("nan"), float("nan")
-    tail = (1.0 - level) / 2.0
-    low, high = np.quantile(samples, [tail, 1.0 - tail])
-    return float(low), float(high)
 
 
 class RunBootstrap:

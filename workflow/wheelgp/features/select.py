@@ -20,6 +20,7 @@ import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
 from wheelgp.errors import WheelgpError
+from wheelgp.evaluate.compare import paired_evidence
 
 
 class FeatureError(WheelgpError):
@@ -159,10 +160,9 @@ def choose_alternatives(
         reference = present[0]
         winner, scores = reference, {}
         for column in present:
-            diff = per_run[column] - per_run[reference]
-            se = float(diff.std(ddof=1) / np.sqrt(len(diff)))
-            scores[column] = (float(np.sqrt(per_run[column].mean())), float(diff.mean()), se)
-            better = column != reference and diff.mean() + z * se < 0
+            mean, se, _ = paired_evidence((per_run[column] - per_run[reference]).to_numpy())
+            scores[column] = (float(np.sqrt(per_run[column].mean())), mean, se)
+            better = column != reference and mean + z * se < 0
             if better and per_run[column].mean() < per_run[winner].mean():
                 winner = column
         for column in present:

@@ -19,13 +19,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from wheelgp.evaluate.intervals import (
-    bootstrap_weights,
-    metrics_from_sums,
-    percentile_interval,
-    resampled_metrics,
-    statistic_names,
-)
+from wheelgp.evaluate.compare import bootstrap_weights, percentile_interval
+from wheelgp.evaluate.intervals import metrics_from_sums, resampled_metrics, statistic_names
 
 #: Columns of the per-run table the curve is scored from.
 PER_RUN_COLUMNS = (

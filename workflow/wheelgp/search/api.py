@@ -145,7 +145,7 @@ def search(
     groups_val : array-like of shape (n_val,), optional
         A label per validation row: the simulation run it belongs to. Rows of one
         run are correlated, so the compositional search's validation veto clusters
-        its paired test by these labels (``compositional.paired_evidence``); None
+        its paired test by these labels (``wheelgp.evaluate.compare.paired_evidence``); None
         treats the rows as independent.
 
     Notes

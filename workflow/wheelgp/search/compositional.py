@@ -50,7 +50,7 @@ The search (:class:`CompositionalSearch`), depth by depth:
    depth 1 the veto only chooses the first incumbent (the best atom the validation
    champion does not reject); the beam is BIC's best atoms, the incumbent among
    them. With a label per validation row (``groups_val``: its simulation run) both
-   tests of the veto count runs, not rows (:func:`paired_evidence`).
+   tests of the veto count runs, not rows (:func:`~wheelgp.evaluate.compare.paired_evidence`).
 5. *path*: the best kept candidate of a depth becomes the incumbent and joins the
    path when its BIC is below the incumbent's; otherwise the search stops (also at
    ``max_depth``, when no expansion is left, or when the budget is spent).
@@ -79,6 +79,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from wheelgp.evaluate.compare import paired_evidence
 from wheelgp.kernels import Base, KernelExpr, Product, Sum, base_kernel_name
 from wheelgp.search.candidates import candidate_seed, new_parameter_mask
 from wheelgp.search.selection import criterion_value
@@ -620,9 +621,9 @@ def worse_on_validation(candidate, reference, z, groups=None) -> bool:
       BIC choice by chance.
 
     ``groups`` (one label per validation row, e.g. its run) makes both tests count
-    correlated rows honestly (:func:`paired_evidence`): the standard error is
-    clustered by group, and the summed difference is discounted by the design
-    effect. Without it every row is independent.
+    correlated rows honestly (:func:`~wheelgp.evaluate.compare.paired_evidence`): the
+    standard error is clustered by group, and the summed difference is discounted by
+    the design effect. Without it every row is independent.
 
     False when ``z`` is None (the veto is off), ``reference`` is None or either fit
     lacks per-row densities.
@@ -637,35 +638,6 @@ def worse_on_validation(candidate, reference, z, groups=None) -> bool:
         return True
     gain = 0.5 * (float(reference.row.get("bic", np.nan)) - float(candidate.row.get("bic", np.nan)))
     return bool(gain > 0 and total > gain + EVIDENCE_MARGIN)
-
-
-def paired_evidence(diff: np.ndarray, groups=None) -> tuple[float, float, float]:
-    """``(mean, standard error, effective sum)`` of per-row differences ``diff``.
-
-    Without ``groups``: the sample mean, its standard error ``s / sqrt(n)`` and the
-    plain sum. With ``groups`` (a label per row): the standard error is the
-    cluster-robust one, ``sqrt(G / (G − 1) · Σ_g (Σ_{i∈g} (d_i − mean))²) / n`` over
-    the G groups, and the sum is discounted by Kish's design effect (the ratio of
-    the clustered to the independent-rows variance of the mean, at least 1): rows of
-    one simulation run are near copies of their neighbours, and counting each as
-    independent evidence makes every small difference look decisive. Singleton
-    groups give the independent-rows figures exactly; so does a single group
-    (one validation run), where there is no spread between groups to measure.
-    """
-    diff = np.asarray(diff, dtype=float)
-    n = len(diff)
-    mean = float(diff.mean())
-    iid_se = float(diff.std(ddof=1) / np.sqrt(n))
-    if groups is None:
-        return mean, iid_se, float(diff.sum())
-    _, codes = np.unique(np.asarray(groups), return_inverse=True)
-    n_groups = int(codes.max()) + 1
-    if n_groups < 2:
-        return mean, iid_se, float(diff.sum())
-    sums = np.bincount(codes, weights=diff - mean, minlength=n_groups)
-    se = float(np.sqrt(n_groups / (n_groups - 1) * np.sum(sums**2)) / n)
-    design_effect = max(1.0, (se / iid_se) ** 2) if iid_se > 0 else 1.0
-    return mean, se, float(diff.sum()) / design_effect
 
 
 def validation_champion(results):
@@ -710,7 +682,6 @@ __all__ = [
     "is_valid",
     "new_summands",
     "normalise",
-    "paired_evidence",
     "run",
     "unresolved_periodic",
     "validation_champion",

@@ -7,7 +7,6 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from scipy.stats import norm
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils.validation import check_is_fitted, validate_data
@@ -38,7 +37,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     over the plain SE-ARD atom (on one input, the best single atom) is
     significant: its 95 % interval of the paired difference in validation log
     density above zero (rows, or with ``groups`` whole groups, as the units:
-    :func:`wheelgp.search.compositional.paired_evidence`). It does not decide:
+    :func:`wheelgp.evaluate.compare.paired_evidence`). It does not decide:
     random validation rows measure interpolation, and a structure that matters
     for extrapolation (a cycle) rarely shows a significant gain there. Inputs go
     through the search's fitted
@@ -197,9 +196,9 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         """Each path kernel refitted by ML-II on ``X_tr``, scored on the validation rows
         and compared with the reference (:meth:`_reference`; the searched kernel where
         the reference's fit fails); the lowest validation NLPD is chosen."""
-        from wheelgp.evaluate.metrics import rmse
+        from wheelgp.evaluate.compare import paired_evidence
+        from wheelgp.evaluate.metrics import log_predictive_density, rmse
         from wheelgp.search.api import transform_inputs
-        from wheelgp.search.compositional import paired_evidence
 
         Xt, Xv = transform_inputs(X_tr, result), transform_inputs(X_val, result)
         exprs = [KernelExpr.from_json(json.loads(result.trace.loc[c, "kernel_json"])) for c in path]
@@ -209,7 +208,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             try:
                 self._fit_quietly(gpr, Xt, y_tr)
                 mean, std = gpr.predict(Xv, return_std=True)
-                lpd = norm.logpdf(y_val, mean, np.maximum(std, 1e-12))
+                lpd = log_predictive_density(y_val, mean, np.maximum(std, 1e-12))
                 val_rmse = rmse(y_val, mean)
             except (np.linalg.LinAlgError, ValueError):  # a path kernel that fails is skipped
                 lpd, val_rmse = None, np.nan

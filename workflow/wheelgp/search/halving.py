@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from wheelgp.evaluate.compare import percentile_interval
 from wheelgp.search.settings import COMMON_SETTINGS
 from wheelgp.search.terms import SEARCH_BASES, summand, with_white
 
@@ -45,9 +46,7 @@ def bootstrap_rmse_interval(residuals, confidence, n_bootstrap, rng):
     r2 = np.asarray(residuals, dtype=float) ** 2
     idx = rng if isinstance(rng, np.ndarray) else rng.integers(0, len(r2), (n_bootstrap, len(r2)))
     rmse = np.sqrt(r2[idx].mean(axis=1))
-    tail = (1.0 - confidence) / 2.0
-    low, high = np.quantile(rmse, [tail, 1.0 - tail])
-    return float(low), float(high)
+    return percentile_interval(rmse, len(r2), confidence)
 
 
 def halving_criterion(full_residuals, half_rmse, confidence=0.8, n_bootstrap=1000, rng=None):

@@ -1,0 +1,92 @@
+"""Is A better than B over runs? The project's one home for by-run comparisons.
+
+Rows of one simulation run are near copies of their neighbours, so the unit of
+evidence is the run (the *group*), never the row. Two tools, one per use:
+
+* :func:`paired_evidence`: the mean of per-row (or per-run) paired differences
+  with its cluster-robust standard error and a design-effect-discounted sum. A
+  quick test, for decisions made many times inside a fit: the compositional
+  search's validation veto (:func:`wheelgp.search.compositional.worse_on_validation`),
+  the estimator's path trace (``KernelSearchRegressor.path_trace_``) and the
+  feature selection's choice among alternatives (per-run CV errors, one value
+  per run: :func:`wheelgp.features.select.choose_alternatives`).
+* :func:`bootstrap_weights` and :func:`percentile_interval`: the by-run
+  bootstrap, whole runs resampled with replacement, every model of a comparison
+  on the same run weights. The rule every claim of the project is made by (a
+  difference counts only when its 95 % interval excludes zero):
+  :class:`wheelgp.evaluate.intervals.RunBootstrap` (the evaluation's tables and
+  the final model's ``prefer_simpler``), the multi-fidelity curve
+  (:mod:`wheelgp.multifidelity.intervals`) and, with every validation row its
+  own run (the thesis's Algorithm 1), halving's RMSE interval
+  (:func:`wheelgp.search.halving.bootstrap_rmse_interval`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Resamples of the default bootstrap (the Monte-Carlo error of a 2.5 % quantile
+#: at 2000 resamples is about 0.4 percentage points of probability).
+N_RESAMPLES = 2000
+#: Two-sided probability of every interval.
+INTERVAL_LEVEL = 0.95
+#: Fewest test runs that give an interval (one run has no between-run spread).
+MIN_RUNS = 2
+
+
+def paired_evidence(diff: np.ndarray, groups=None) -> tuple[float, float, float]:
+    """``(mean, standard error, effective sum)`` of per-row differences ``diff``.
+
+    Without ``groups``: the sample mean, its standard error ``s / sqrt(n)`` and the
+    plain sum. With ``groups`` (a label per row): the standard error is the
+    cluster-robust one, ``sqrt(G / (G − 1) · Σ_g (Σ_{i∈g} (d_i − mean))²) / n`` over
+    the G groups, and the sum is discounted by Kish's design effect (the ratio of
+    the clustered to the independent-rows variance of the mean, at least 1): rows of
+    one simulation run are near copies of their neighbours, and counting each as
+    independent evidence makes every small difference look decisive. Singleton
+    groups give the independent-rows figures exactly; so does a single group
+    (one validation run), where there is no spread between groups to measure.
+    """
+    diff = np.asarray(diff, dtype=float)
+    n = len(diff)
+    mean = float(diff.mean())
+    iid_se = float(diff.std(ddof=1) / np.sqrt(n))
+    if groups is None:
+        return mean, iid_se, float(diff.sum())
+    _, codes = np.unique(np.asarray(groups), return_inverse=True)
+    n_groups = int(codes.max()) + 1
+    if n_groups < 2:
+        return mean, iid_se, float(diff.sum())
+    sums = np.bincount(codes, weights=diff - mean, minlength=n_groups)
+    se = float(np.sqrt(n_groups / (n_groups - 1) * np.sum(sums**2)) / n)
+    design_effect = max(1.0, (se / iid_se) ** 2) if iid_se > 0 else 1.0
+    return mean, se, float(diff.sum()) / design_effect
+
+
+def bootstrap_weights(n_runs: int, n_resamples: int = N_RESAMPLES, seed: int = 0) -> np.ndarray:
+    """How often each run is drawn in each resample: ints of shape ``(n_resamples, n_runs)``.
+
+    Each row is a multinomial draw of ``n_runs`` runs with equal probability,
+    i.e. ``n_runs`` draws with replacement.
+    """
+    if n_runs < 1:
+        raise ValueError("intervals: no runs to resample")
+    rng = np.random.default_rng(seed)
+    return rng.multinomial(n_runs, np.full(n_runs, 1.0 / n_runs), size=n_resamples)
+
+
+def percentile_interval(
+    samples: np.ndarray, n_runs: int, level: float = INTERVAL_LEVEL
+) -> tuple[float, float]:
+    """Percentile interval of bootstrap ``samples`` of ``n_runs`` resampled runs.
+
+    NaN when any sample is NaN (a failed fit) or with fewer than
+    :data:`MIN_RUNS` runs (every resample is the same run: a zero-width
+    interval would claim a certainty the data do not give).
+    """
+    samples = np.asarray(samples, dtype=float)
+    if n_runs < MIN_RUNS or np.any(np.isnan(samples)):
+        return float("nan"), float("nan")
+    tail = (1.0 - level) / 2.0
+    low, high = np.quantile(samples, [tail, 1.0 - tail])
+    return float(low), float(high)
