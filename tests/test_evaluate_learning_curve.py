@@ -8,7 +8,7 @@ from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
 from wheelgp.evaluate import evaluate_method, final_model_spec, learning_curve
 from wheelgp.evaluate.learning_curves import curve_sizes
-from wheelgp.evaluate.models import FitConfig
+from wheelgp.gp.fit import FitConfig
 
 
 def kernel():

@@ -13,21 +13,18 @@ from sklearn.gaussian_process.kernels import (
     WhiteKernel,
 )
 
-from wheelgp.evaluate.models import (
+from wheelgp.evaluate.models import basic_kernel, design_matrix, tune_final, tuning_candidates
+from wheelgp.evaluate.settings import resolve_settings
+from wheelgp.gp.fit import (
     PROTOCOL,
     FitConfig,
-    basic_kernel,
-    design_matrix,
     fit_gp,
     make_scaler,
     predict_gp,
     subsample_rows,
-    tune_final,
-    tuning_candidates,
     with_length_scale_floor,
     with_noise_floor,
 )
-from wheelgp.evaluate.settings import resolve_settings
 
 
 def test_basic_kernel_is_constant_times_rbf_plus_white():

@@ -7,7 +7,8 @@ from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, one_blas_thread, sp
 
 from wheelgp.evaluate import evaluate_method, final_model_spec, resolve_settings
 from wheelgp.evaluate.evaluate import Deployment, search_path, simplest_not_beaten
-from wheelgp.evaluate.models import design_matrix, evaluation_protocol, fit_gp
+from wheelgp.evaluate.models import design_matrix, evaluation_protocol
+from wheelgp.gp.fit import fit_gp
 from wheelgp.kernels import parse_kernel
 
 #: force_x = 2 sin(velocity_x) + gravity_x: a linear kernel on velocity_x alone misses both

@@ -9,7 +9,7 @@ import pytest
 from conftest import REPO
 
 from wheelgp.config import ConfigError, load_config, validate_config
-from wheelgp.evaluate.models import fit_gp
+from wheelgp.gp.fit import fit_gp
 from wheelgp.kernels import KernelExpr, OnColumns, parse_kernel
 from wheelgp.multifidelity.cost import SimulationClock, point_costs, seconds_per_run
 from wheelgp.multifidelity.intervals import curve_table

@@ -65,7 +65,8 @@ def main(argv=None) -> None:
         learning_curve,
         resolve_settings,
     )
-    from wheelgp.evaluate.models import design_matrix, fit_gp, subsample_rows
+    from wheelgp.evaluate.models import design_matrix
+    from wheelgp.gp.fit import fit_gp, subsample_rows
     from wheelgp.kernels import KernelExpr, parse_kernel
 
     settings = resolve_settings({})

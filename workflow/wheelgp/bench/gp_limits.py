@@ -113,9 +113,10 @@ def limits_grid(
     """
     from wheelgp.evaluate.evaluate import refit_sparse
     from wheelgp.evaluate.metrics import nlpd, r2, rmse
-    from wheelgp.evaluate.models import design_matrix, predict_gp, subsample_rows
+    from wheelgp.evaluate.models import design_matrix
     from wheelgp.evaluate.peers import fit_se_ard
     from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
+    from wheelgp.gp.fit import predict_gp, subsample_rows
 
     base = resolve_settings(settings)
     rows = []

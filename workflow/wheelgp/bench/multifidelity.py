@@ -92,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
         ) from None
     from sklearn.preprocessing import StandardScaler
 
-    from wheelgp.evaluate.models import fit_gp, predict_gp, subsample_rows
+    from wheelgp.gp.fit import fit_gp, predict_gp, subsample_rows
     from wheelgp.multifidelity.models import AR1, LowFidelityGP
     from wheelgp.multifidelity.pairing import low_fidelity_runs, nested_run_subsets
 

@@ -111,7 +111,8 @@ def rasmussen_co2_kernel():
 
 
 def _plain_gp(X, y, seed):
-    from wheelgp.evaluate.models import FitConfig, basic_kernel, fit_gp
+    from wheelgp.evaluate.models import basic_kernel
+    from wheelgp.gp.fit import FitConfig, fit_gp
 
     config = FitConfig(n_restarts=2)
     return fit_gp(basic_kernel(X.shape[1], ard=X.shape[1] > 1), X, y, config, seed)
@@ -122,7 +123,7 @@ class _ExpertGP:
     amplitudes in ppm (no target scaling), ML-II from their values."""
 
     def __init__(self, X, y, seed):
-        from wheelgp.evaluate.models import FitConfig, fit_gp
+        from wheelgp.gp.fit import FitConfig, fit_gp
 
         self.offset = float(np.mean(y))
         config = FitConfig(input_scaling="none", normalize_y=False)

@@ -461,15 +461,16 @@ def ard_comparison(
 ):
     """The searched kernel against a plain ``C·RBF(ARD) + White`` GP on a study's splits.
 
-    Both are fitted by the evaluation protocol (:func:`wheelgp.evaluate.models.fit_gp`:
+    Both are fitted by the evaluation protocol (:func:`wheelgp.gp.fit.fit_gp`:
     ML-II on the same seeded ``train_subsample`` training rows, standard scaling;
     the found kernel starts from its searched values) and scored on the validation
     and test splits. Returns one row per split with both models' RMSE/NLPD and the
     paired difference (found − ARD) with its by-run bootstrap interval. ``result``:
     a search already run on these splits (else ``method`` runs here).
     """
-    from wheelgp.evaluate.models import basic_kernel, fit_gp, subsample_rows
+    from wheelgp.evaluate.models import basic_kernel
     from wheelgp.evaluate.settings import DEFAULT_EVALUATION_SETTINGS as EVAL_DEFAULTS
+    from wheelgp.gp.fit import fit_gp, subsample_rows
     from wheelgp.io import read_json
     from wheelgp.search import search
 
@@ -503,7 +504,7 @@ def ard_comparison(
 def _paired_splits(models, X, y, frames, about, seed, chunk=2000):
     """Validation and test scores of two fitted GPs (``models``: a first, b second) and
     their paired difference a − b with its by-run bootstrap interval; one row per split."""
-    from wheelgp.evaluate.models import predict_gp
+    from wheelgp.gp.fit import predict_gp
 
     (a, _), (b, _) = models.items()
     out = []
@@ -556,9 +557,9 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     the validation half of "final − SE-ARD" (difference and by-run interval).
     """
     from wheelgp.evaluate.evaluate import fit_method_models
-    from wheelgp.evaluate.models import subsample_rows
     from wheelgp.evaluate.peers import fit_se_ard_peer
     from wheelgp.evaluate.settings import resolve_settings
+    from wheelgp.gp.fit import subsample_rows
     from wheelgp.io import read_json
 
     settings = resolve_settings(evaluation)
@@ -619,9 +620,9 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     interval). Returns one row per structure and split.
     """
     from wheelgp.evaluate.evaluate import Deployment
-    from wheelgp.evaluate.models import fit_gp, subsample_rows
     from wheelgp.evaluate.peers import fit_se_ard_peer
     from wheelgp.evaluate.settings import resolve_settings
+    from wheelgp.gp.fit import fit_gp, subsample_rows
 
     settings = resolve_settings(evaluation)
     features, _, frames, X, y = _repeat_splits(repeat_dir)

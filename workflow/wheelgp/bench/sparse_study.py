@@ -80,9 +80,10 @@ def main(argv=None) -> None:
     from wheelgp.contract import RUN_ID, TARGET
     from wheelgp.evaluate import resolve_settings
     from wheelgp.evaluate.evaluate import Deployment, fit_models, on_all_rows
-    from wheelgp.evaluate.models import design_matrix, fit_gp, predict_gp, subsample_rows
+    from wheelgp.evaluate.models import design_matrix
     from wheelgp.evaluate.peers import fit_peer, predict_peer
     from wheelgp.evaluate.settings import beyond_exact_limit
+    from wheelgp.gp.fit import fit_gp, predict_gp, subsample_rows
     from wheelgp.kernels import KernelExpr, parse_kernel
 
     settings = resolve_settings({})

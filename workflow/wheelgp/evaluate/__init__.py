@@ -25,7 +25,7 @@ _LAZY = {
     "learning_curve": "wheelgp.evaluate.learning_curves",
     "regression_metrics": "wheelgp.evaluate.metrics",
     "basic_kernel": "wheelgp.evaluate.models",
-    "fit_gp": "wheelgp.evaluate.models",
+    "fit_gp": "wheelgp.gp.fit",
     "tune_final": "wheelgp.evaluate.models",
     "PEER_MODELS": "wheelgp.evaluate.peers",
     "evaluate_peers": "wheelgp.evaluate.peers",

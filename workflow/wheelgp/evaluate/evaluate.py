@@ -38,22 +38,24 @@ from wheelgp.contract import RUN_ID
 from wheelgp.evaluate.intervals import RunBootstrap
 from wheelgp.evaluate.metrics import METRIC_COLUMNS, regression_metrics
 from wheelgp.evaluate.models import (
-    FittedGP,
-    as_sklearn_kernel,
     basic_kernel,
     design_matrix,
     evaluation_protocol,
-    fit_gp,
-    fit_sparse,
     lowest,
-    predict_gp,
-    subsample_rows,
     tune_final,
     validation_prediction,
     validation_scores,
 )
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
-from wheelgp.gp.fit import jitter_from
+from wheelgp.gp.fit import (
+    FittedGP,
+    as_sklearn_kernel,
+    fit_gp,
+    fit_sparse,
+    jitter_from,
+    predict_gp,
+    subsample_rows,
+)
 from wheelgp.kernels.expr import KernelExpr
 
 #: The three GP models of every method, in table order.
@@ -327,7 +329,7 @@ def on_all_rows(models: Mapping[str, FittedGP], deploy: Deployment) -> dict[str,
     With at most ``sparse.exact_row_limit`` training rows (or no limit) the
     exact models are the result. With more, each of basic, found and final is
     its sparse refit on every training row (``deploy``, started from the exact
-    fit, :func:`~wheelgp.evaluate.models.fit_sparse`; the tuning's own refits
+    fit, :func:`~wheelgp.gp.fit.fit_sparse`; the tuning's own refits
     are reused), and the exact fits stay as ``basic_exact``, ``found_exact``,
     ``final_exact`` for the comparison. No test set is involved.
     """

@@ -42,35 +42,18 @@ from wheelgp.gp.fit import (
     FittedGP,
     as_sklearn_kernel,
     fit_gp,
-    fit_sparse,
     has_white_noise,
-    make_scaler,
     predict_gp,
-    subsample_rows,
-    with_length_scale_floor,
-    with_noise_floor,
 )
 
 __all__ = [
-    "PROTOCOL",
     "evaluation_protocol",
-    "FitConfig",
-    "FittedGP",
-    "as_sklearn_kernel",
     "basic_kernel",
     "design_matrix",
-    "fit_gp",
-    "fit_sparse",
-    "has_white_noise",
-    "make_scaler",
-    "predict_gp",
-    "subsample_rows",
     "tune_final",
     "tuning_candidates",
     "validation_prediction",
     "validation_scores",
-    "with_length_scale_floor",
-    "with_noise_floor",
 ]
 
 

@@ -57,16 +57,9 @@ from wheelgp.evaluate.evaluate import (
     score_models,
 )
 from wheelgp.evaluate.metrics import rmse
-from wheelgp.evaluate.models import (
-    FittedGP,
-    basic_kernel,
-    design_matrix,
-    evaluation_protocol,
-    fit_gp,
-    predict_gp,
-    subsample_rows,
-)
+from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_protocol
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
+from wheelgp.gp.fit import FittedGP, fit_gp, predict_gp, subsample_rows
 
 #: Peer models, in table order.
 PEER_MODELS = ("hgb", "linear", "se_ard", "hgb_subsample", "linear_subsample")

@@ -3,7 +3,7 @@ r"""Multi-fidelity GP models: a low-fidelity GP, AR1 and NARGP.
 Notation: ``x`` are the inputs of the high-fidelity dataset (``d`` columns),
 ``f_L`` the low-fidelity latent function, ``m(x)`` and ``v(x)`` its GP
 posterior mean and (noise-free) variance. Both high-fidelity models are
-fitted as GPs, through :func:`wheelgp.evaluate.models.fit_gp`, on the
+fitted as GPs, through :func:`wheelgp.gp.fit.fit_gp`, on the
 augmented inputs ``z = (x, m(x))`` (``d + 1`` columns); a kernel found by the
 search on ``x`` is put back on the first ``d`` columns with
 :func:`on_input_columns`.
@@ -53,14 +53,7 @@ from functools import partial
 import numpy as np
 from sklearn.gaussian_process import kernels as sk
 
-from wheelgp.evaluate.models import (
-    PROTOCOL,
-    FitConfig,
-    FittedGP,
-    fit_gp,
-    make_scaler,
-    predict_gp,
-)
+from wheelgp.gp.fit import PROTOCOL, FitConfig, FittedGP, fit_gp, make_scaler, predict_gp
 from wheelgp.gp.kriging import UniversalKrigingGPR
 from wheelgp.gp.likelihood import FastGaussianProcessRegressor
 from wheelgp.kernels import DEFAULT_BOUNDS, Base, KernelExpr, OnColumns, OnDimension, Sum
