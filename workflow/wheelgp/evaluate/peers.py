@@ -61,19 +61,35 @@ from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_prot
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import FittedGP, fit_gp, predict_gp, subsample_rows
 
-#: Peer models, in table order.
-PEER_MODELS = ("hgb", "linear", "se_ard", "hgb_subsample", "linear_subsample")
+
+@dataclass(frozen=True)
+class PeerKind:
+    """What a peer model is: its estimator ``family`` (``hgb``, ``linear`` or ``gp``),
+    whether it is the extra fit on the GP's training subsample that
+    ``peers.on_subsample`` adds (``on_gp_rows``), and the input transform it fits on
+    (trees split raw inputs; ridge and the SE-ARD GP standardise them)."""
+
+    family: str
+    input_transform: str
+    on_gp_rows: bool = False
+
+
+#: Peer models, in table order, and what each one is.
+PEERS = {
+    "hgb": PeerKind("hgb", "none"),
+    "linear": PeerKind("linear", "standard"),
+    "se_ard": PeerKind("gp", "standard"),
+    "hgb_subsample": PeerKind("hgb", "none", on_gp_rows=True),
+    "linear_subsample": PeerKind("linear", "standard", on_gp_rows=True),
+}
+PEER_MODELS = tuple(PEERS)
 #: Peers that are Gaussian processes (scored with their own predictive std).
-GP_PEERS = ("se_ard",)
-#: The input transform each peer fits on (trees split raw inputs; ridge and the
-#: SE-ARD GP standardise them), for the tables that say what a result used.
+GP_PEERS = tuple(n for n, k in PEERS.items() if k.family == "gp")
+#: The input transform each peer fits on, for the tables that say what a result used
+#: (``se_ard_exact``: the exact start of a sparse ``se_ard``).
 PEER_INPUT_TRANSFORMS = {
-    "hgb": "none",
-    "linear": "standard",
-    "se_ard": "standard",
-    "se_ard_exact": "standard",
-    "hgb_subsample": "none",
-    "linear_subsample": "standard",
+    **{n: k.input_transform for n, k in PEERS.items()},
+    "se_ard_exact": PEERS["se_ard"].input_transform,
 }
 
 
@@ -119,22 +135,31 @@ def hgb_candidates(peers: Mapping) -> list[dict]:
 
 
 def peer_family(name: str) -> str:
-    """``hgb`` or ``linear``: the estimator behind a peer's name (``hgb_subsample`` is HGB)."""
-    for family in ("hgb", "linear"):
-        if name.startswith(family):
-            return family
-    raise ValueError(f"unknown peer {name!r} (known: {PEER_MODELS})")
+    """``hgb`` or ``linear``: the estimator behind a non-GP peer (:data:`PEERS`)."""
+    kind = PEERS.get(name)
+    if kind is None or kind.family == "gp":
+        raise ValueError(f"unknown peer {name!r} (known: {PEER_MODELS})")
+    return kind.family
+
+
+def hgb_regressor(max_iter: int, random_state=0, **options):
+    """The project's gradient-boosted trees: scikit-learn's
+    ``HistGradientBoostingRegressor`` with ``max_iter`` iterations, seeded; ``options``
+    (e.g. ``early_stopping``, ``n_iter_no_change``, the ``peers.hgb_grid`` point) as
+    scikit-learn names them. The evaluation's peers (:func:`make_peer`), the
+    multi-fidelity curve's trees and feature selection's run-wise CV all fit these."""
+    return HistGradientBoostingRegressor(max_iter=max_iter, random_state=random_state, **options)
 
 
 def make_peer(name: str, settings: Mapping, random_state=0, **options):
     """An unfitted ``hgb`` or ``linear`` estimator with the given grid ``options``."""
     peers = settings["peers"]
     if peer_family(name) == "hgb":
-        return HistGradientBoostingRegressor(
-            max_iter=peers["hgb_max_iter"],
+        return hgb_regressor(
+            peers["hgb_max_iter"],
+            random_state,
             early_stopping=True,
             n_iter_no_change=peers["hgb_n_iter_no_change"],
-            random_state=random_state,
             **options,
         )
     return Pipeline([("scale", StandardScaler()), ("ridge", Ridge(**options))])
@@ -276,17 +301,18 @@ def fit_peers(
     random_state=0,
 ) -> dict[str, FittedPeer]:
     """Fit every peer (no test set involved); ``gp_rows`` is the GP models' subsample."""
-    names = [n for n in PEER_MODELS if settings["peers"]["on_subsample"] or "_subsample" not in n]
+    on_subsample = settings["peers"]["on_subsample"]
+    names = [n for n, kind in PEERS.items() if on_subsample or not kind.on_gp_rows]
     models = {}
     for name in names:
-        if name == "se_ard":  # on the GP rows, sparse on every training row past the limit
+        if PEERS[name].family == "gp":  # on the GP rows, sparse on every row past the limit
             models.update(
                 fit_se_ard_peer(
                     X_train, y_train, X_validation, y_validation, gp_rows, settings, random_state
                 )
             )
             continue
-        rows = gp_rows if name.endswith("_subsample") else slice(None)
+        rows = gp_rows if PEERS[name].on_gp_rows else slice(None)
         models[name] = fit_peer(
             name, X_train[rows], y_train[rows], X_validation, y_validation, settings, random_state
         )

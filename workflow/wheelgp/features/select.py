@@ -132,8 +132,9 @@ def choose_alternatives(
     difference from the reference are written into ``reasons``. ``table`` is
     the training split (``run_id`` gives the folds).
     """
-    from sklearn.ensemble import HistGradientBoostingRegressor
     from sklearn.model_selection import GroupKFold
+
+    from wheelgp.evaluate.peers import hgb_regressor
 
     kept = list(selection.features)
     reasons = selection.reasons.set_index("column")
@@ -150,10 +151,8 @@ def choose_alternatives(
             X = table[[*others, column]].to_numpy(dtype=float)
             predicted = np.empty_like(y)
             for train, held in GroupKFold(folds).split(X, groups=runs):
-                model = HistGradientBoostingRegressor(
-                    max_iter=ALTERNATIVE_TREE_ITERATIONS,
-                    early_stopping=False,
-                    random_state=random_state,
+                model = hgb_regressor(
+                    ALTERNATIVE_TREE_ITERATIONS, random_state, early_stopping=False
                 )
                 predicted[held] = model.fit(X[train], y[train]).predict(X[held])
             per_run[column] = pd.Series((y - predicted) ** 2).groupby(runs).mean()
