@@ -102,6 +102,21 @@ def fit_with_jitter(
     return None, float("nan"), message
 
 
+def random_starts(theta, mask, bounds, n: int, seed: int) -> list[np.ndarray]:
+    """``n`` draws ``theta + N(0, 1)`` (log space) on the ``mask`` entries, clipped to bounds.
+
+    The one random-restart draw of every GP fit: :class:`RestartingLBFGS`'s restarts
+    and the search's polish and depth-1 starts (:mod:`wheelgp.search.starts`).
+    """
+    rng = np.random.default_rng(seed)
+    theta = np.asarray(theta, dtype=float)
+    out = []
+    for _ in range(int(n)):
+        step = np.where(mask, rng.normal(size=len(theta)), 0.0)
+        out.append(np.clip(theta + step, bounds[:, 0], bounds[:, 1]))
+    return out
+
+
 class RestartingLBFGS:
     """Optimiser for sklearn's GPR: L-BFGS-B from the initial θ, then further starts.
 
@@ -121,8 +136,10 @@ class RestartingLBFGS:
         self.extra_starts = list(extra_starts)
 
     def __call__(self, obj_func, initial_theta, bounds):
-        rng = np.random.default_rng(self.seed)
-        mask = self.mask if self.mask is not None and self.mask.any() else None
+        if self.mask is not None and self.mask.any():
+            mask = self.mask
+        else:
+            mask = np.ones(len(initial_theta), dtype=bool)
         starts = [np.asarray(initial_theta, float)]
         if self.period_starts:
             start = starts[0].copy()
@@ -130,11 +147,7 @@ class RestartingLBFGS:
                 start[index] = np.clip(log_period, bounds[index, 0], bounds[index, 1])
             starts.append(start)
         starts.extend(np.clip(t, bounds[:, 0], bounds[:, 1]) for t in self.extra_starts)
-        for _ in range(int(self.restarts)):
-            step = rng.normal(size=len(initial_theta))
-            if mask is not None:
-                step = np.where(mask, step, 0.0)
-            starts.append(np.clip(initial_theta + step, bounds[:, 0], bounds[:, 1]))
+        starts.extend(random_starts(initial_theta, mask, bounds, self.restarts, self.seed))
         best = None
         for theta0 in starts:
             f0 = obj_func(theta0)[0]

@@ -80,13 +80,13 @@ from __future__ import annotations
 import numpy as np
 
 from wheelgp.evaluate.compare import paired_evidence
+from wheelgp.gp.fit import random_starts
 from wheelgp.kernels import Base, KernelExpr, Product, Sum, base_kernel_name
 from wheelgp.search.candidates import candidate_seed, new_parameter_mask
 from wheelgp.search.selection import criterion_value
 from wheelgp.search.settings import COMMON_SETTINGS
 from wheelgp.search.starts import (
     data_driven_theta,
-    random_starts,
     sample_spacing,
     subharmonic_theta,
     with_data_driven_values,

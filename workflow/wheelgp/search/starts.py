@@ -155,14 +155,3 @@ def subharmonic_theta(expr: KernelExpr, X, residual, y) -> np.ndarray | None:
     if not any(b.name == "Periodic" and b.params is None for b in expr.bases()):
         return None
     return data_driven_theta(expr, X, residual, y, period_factor=2.0)
-
-
-def random_starts(theta, mask, bounds, n: int, seed: int) -> list[np.ndarray]:
-    """``n`` draws ``theta + N(0, 1)`` (log space) on the ``mask`` entries, clipped to bounds."""
-    rng = np.random.default_rng(seed)
-    theta = np.asarray(theta, dtype=float)
-    out = []
-    for _ in range(int(n)):
-        step = np.where(mask, rng.normal(size=len(theta)), 0.0)
-        out.append(np.clip(theta + step, bounds[:, 0], bounds[:, 1]))
-    return out
