@@ -1,4 +1,4 @@
-"""Benchmarks of the kernel search: ``python -m wheelgp.bench.search``.
+"""Benchmarks of the kernel search: ``python -m bench.search``.
 
 Parts (all by default, or pick with flags):
 
@@ -26,6 +26,7 @@ because other jobs on the machine inflate every figure.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import time
@@ -214,8 +215,8 @@ def method_timings(X, y, Xv, yv, methods=None, random_state=0):
 
 
 def recovery_rates(seeds=10, cases=None):
+    from bench.synthetic import recovered, sample_case
     from wheelgp.search import search
-    from wheelgp.search.synthetic import recovered, sample_case
 
     plan = [
         ("rbf_d0_plus_linear_d1", "compositional", 100, {"max_depth": 2}),
@@ -241,7 +242,7 @@ def recovery_rates(seeds=10, cases=None):
 #: Methods the recovery benchmark compares: (label, method, settings).
 RECOVERY_METHODS = [
     ("compositional", "compositional", {}),
-    # the search as it was before the beam: CKS's three bases, one path, depth 3
+    # the compositional search cut down to CKS's three bases, one path and depth 3
     (
         "compositional_cks3",
         "compositional",
@@ -311,7 +312,7 @@ def recovery_benchmark(
 ):
     """Per case, seed and method: recovered?, held-out log likelihood and extrapolation RMSE.
 
-    Data: :func:`wheelgp.search.synthetic.sample_benchmark_case` (``n`` points). The
+    Data: :func:`bench.synthetic.sample_benchmark_case` (``n`` points). The
     found kernel (as its search fitted it) and the generating structure (fitted by
     :func:`fit_truth`) condition on the same training rows in the same standardised
     units; the held-out log likelihood is the mean log predictive density of the
@@ -320,8 +321,8 @@ def recovery_benchmark(
     its first seeds first); ``overrides`` update every method's settings; ``out``
     (a CSV path) receives the rows so far after each search.
     """
+    from bench.synthetic import BENCHMARK_CASES, recovered, sample_benchmark_case
     from wheelgp.search import search, transform_inputs
-    from wheelgp.search.synthetic import BENCHMARK_CASES, recovered, sample_benchmark_case
 
     rows = []
     for seed in range(seeds):
@@ -646,7 +647,7 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.search", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.search", description=__doc__)
     parser.add_argument("--likelihood", action="store_true")
     parser.add_argument("--parallel", action="store_true")
     parser.add_argument("--methods", action="store_true")
@@ -692,25 +693,14 @@ def main(argv=None):
     )
     parser.add_argument("--method", default="compositional")
     args = parser.parse_args(argv)
-    if args.structure_panel:
+    if args.structure_panel or args.pipeline_comparison:
+        if args.structure_panel:
+            dirs, score = args.structure_panel, structure_panel
+        else:
+            dirs = args.pipeline_comparison
+            score = functools.partial(pipeline_comparison, method=args.method)
         with threadpool_limits(limits=2, user_api="blas"):
-            df = pd.concat(
-                [structure_panel(d).assign(repeat_dir=d) for d in args.structure_panel],
-                ignore_index=True,
-            )
-        print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-        if args.out:
-            df.to_csv(args.out, index=False)
-        return
-    if args.pipeline_comparison:
-        with threadpool_limits(limits=2, user_api="blas"):
-            df = pd.concat(
-                [
-                    pipeline_comparison(d, method=args.method).assign(repeat_dir=d)
-                    for d in args.pipeline_comparison
-                ],
-                ignore_index=True,
-            )
+            df = pd.concat([score(d).assign(repeat_dir=d) for d in dirs], ignore_index=True)
         print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
         if args.out:
             df.to_csv(args.out, index=False)
