@@ -255,7 +255,6 @@ RECOVERY_METHODS = [
             "restarts": 0,
             "data_starts": False,
             "data_fresh_start": False,
-            "fresh_start": True,
         },
     ),
     ("greedy_bic", "greedy_bic", {}),
@@ -302,7 +301,6 @@ def fit_truth(truth, X, y, X_val, y_val, seed, restarts=3):
         max_iter=COMMON_SETTINGS["max_iter"],
         jitter=COMMON_SETTINGS["jitter"],
         blas_threads=1,
-        fresh_start=False,
         starts=[t for t in starts if t is not None],
     )
 
