@@ -39,7 +39,9 @@ FEATURES = (
 def _scores(y, pred) -> tuple[float, float]:
     from sklearn.metrics import r2_score
 
-    return r2_score(y, pred), float(np.sqrt(np.mean((y - pred) ** 2)))
+    from wheelgp.evaluate.metrics import rmse
+
+    return r2_score(y, pred), rmse(y, pred)
 
 
 def evaluate(

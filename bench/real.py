@@ -49,6 +49,8 @@ import pandas as pd
 from sklearn.exceptions import ConvergenceWarning
 from threadpoolctl import threadpool_limits
 
+from wheelgp.evaluate.metrics import rmse
+
 SERIES = ("co2", "sunspots")
 TABLES = ("diabetes", "star98")
 STAR98_INPUTS = (
@@ -173,7 +175,7 @@ class _PointModel:
 
     def __init__(self, estimator, X, y):
         self.estimator = estimator.fit(X, y)
-        self.std = float(np.sqrt(np.mean((y - self.estimator.predict(X)) ** 2)))
+        self.std = rmse(y, self.estimator.predict(X))
 
     def predict(self, X):
         return self.estimator.predict(X), np.full(len(X), max(self.std, 1e-12))

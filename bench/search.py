@@ -273,10 +273,11 @@ def _predictive(expr, X, y, X_new, alpha):
 
 def _scores(expr, alpha, s, Xs):
     mean, std = _predictive(expr, Xs["train"], s["y_train"], Xs["held"], alpha)
-    var = np.maximum(std, 1e-12) ** 2
-    loglik = -0.5 * np.log(2 * np.pi * var) - (s["y_held"] - mean) ** 2 / (2 * var)
+    from wheelgp.evaluate.metrics import log_predictive_density, rmse
+
+    loglik = log_predictive_density(s["y_held"], mean, np.maximum(std, 1e-12))
     extra, _ = _predictive(expr, Xs["train"], s["y_train"], Xs["extra"], alpha)
-    return float(loglik.mean()), float(np.sqrt(np.mean((s["y_extra"] - extra) ** 2)))
+    return float(loglik.mean()), rmse(s["y_extra"], extra)
 
 
 def fit_truth(truth, X, y, X_val, y_val, seed, restarts=3):
@@ -419,42 +420,6 @@ def recovery_summary(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def run_bootstrap_difference(y, mean_a, std_a, mean_b, std_b, runs, n_boot=2000, seed=0):
-    """Paired differences a − b of RMSE and NLPD with a 95 % by-run bootstrap interval.
-
-    Whole runs are resampled (rows of one run are correlated). Returns
-    ``{"rmse": (diff, low, high), "nlpd": (diff, low, high)}``; an interval below
-    zero means a is better.
-    """
-    y, runs = np.asarray(y, float), np.asarray(runs)
-    err_a, err_b = (y - mean_a) ** 2, (y - mean_b) ** 2
-    nl_a = 0.5 * np.log(2 * np.pi * std_a**2) + err_a / (2 * std_a**2)
-    nl_b = 0.5 * np.log(2 * np.pi * std_b**2) + err_b / (2 * std_b**2)
-    labels, index = np.unique(runs, return_inverse=True)
-    k = len(labels)
-    sums = {
-        name: np.bincount(index, weights=v, minlength=k)
-        for name, v in (("ea", err_a), ("eb", err_b), ("na", nl_a), ("nb", nl_b))
-    }
-    count = np.bincount(index, minlength=k).astype(float)
-    rng = np.random.default_rng(seed)
-    draws = rng.integers(0, k, size=(n_boot, k))
-    weights = np.stack([np.bincount(d, minlength=k) for d in draws])  # (n_boot, k)
-
-    def stat(w):
-        n = w @ count
-        rmse = np.sqrt((w @ sums["ea"]) / n) - np.sqrt((w @ sums["eb"]) / n)
-        return rmse, (w @ sums["na"] - w @ sums["nb"]) / n
-
-    full = stat(np.ones(k))
-    boot = stat(weights)
-    out = {}
-    for i, name in enumerate(("rmse", "nlpd")):
-        low, high = np.quantile(boot[i], [0.025, 0.975])
-        out[name] = (float(full[i]), float(low), float(high))
-    return out
-
-
 def ard_comparison(
     split_dir, features_json, method="compositional", settings=None, seed=0, result=None
 ):
@@ -503,23 +468,24 @@ def ard_comparison(
 def _paired_splits(models, X, y, frames, about, seed, chunk=2000):
     """Validation and test scores of two fitted GPs (``models``: a first, b second) and
     their paired difference a − b with its by-run bootstrap interval; one row per split."""
+    from wheelgp.evaluate.intervals import RunBootstrap
+    from wheelgp.evaluate.metrics import nlpd, rmse
     from wheelgp.gp.fit import predict_gp
 
     (a, _), (b, _) = models.items()
     out = []
     for split in ("validation", "test"):
         pred = {m: predict_gp(fit, X[split], chunk) for m, fit in models.items()}
-        diff = run_bootstrap_difference(
-            y[split], *pred[a], *pred[b], frames[split]["run_id"].to_numpy(), seed=seed
-        )
+        boot = RunBootstrap(y[split], frames[split]["run_id"].to_numpy(), seed=seed)
+        for m, (mean, std) in pred.items():
+            boot.add(m, mean, std)
+        diff = boot.difference(a, b).set_index("metric")
         row = {"split": split, **about}
         for m, (mean, std) in pred.items():
-            row[f"{m}_rmse"] = float(np.sqrt(np.mean((y[split] - mean) ** 2)))
-            row[f"{m}_nlpd"] = float(
-                np.mean(0.5 * np.log(2 * np.pi * std**2) + (y[split] - mean) ** 2 / (2 * std**2))
-            )
+            row[f"{m}_rmse"] = rmse(y[split], mean)
+            row[f"{m}_nlpd"] = nlpd(y[split], mean, std)
         for metric in ("rmse", "nlpd"):
-            d, low, high = diff[metric]
+            d, low, high = diff.loc[metric, ["value", "low", "high"]]
             row[f"d_{metric}"], row[f"d_{metric}_low"], row[f"d_{metric}_high"] = d, low, high
         out.append(row)
     return pd.DataFrame(out)

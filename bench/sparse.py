@@ -46,6 +46,8 @@ from pathlib import Path
 
 import numpy as np
 
+from wheelgp.evaluate.metrics import nlpd, rmse
+
 KERNEL = "Constant * RBF(ard) + White"
 START = {"length_scale": 1.0, "amplitude": 1.0, "noise": 0.1}
 FULL = {"n": [5000, 20000, 50000], "m": [256, 512, 1024], "exact_n": 5000}
@@ -63,10 +65,6 @@ def _rss_mb() -> float:
 
 def _peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-
-
-def _nlpd(y, mean, std):
-    return float(np.mean(0.5 * np.log(2 * np.pi * std**2) + 0.5 * ((y - mean) / std) ** 2))
 
 
 def _our_kernel(d):
@@ -147,8 +145,8 @@ def worker_ours(data, Z, kind, max_iter, base_mb):
         "fit_wall_s": wall,
         "evals": evals,
         "bound": bound / n,
-        "nlpd": _nlpd(yt, mean, std) + math.log(data["ys"]),
-        "rmse": float(np.sqrt(np.mean((yt - mean) ** 2)) * data["ys"]),
+        "nlpd": nlpd(yt, mean, std) + math.log(data["ys"]),
+        "rmse": rmse(yt, mean) * data["ys"],
         "peak_mb": _peak_mb() - base_mb,
     }
 
@@ -240,8 +238,8 @@ def worker_gpytorch(data, Z, kind, max_iter, base_mb):
         "fit_wall_s": wall,
         "evals": counter["n"],
         "bound": -res.fun / n,
-        "nlpd": _nlpd(ytn, mean, std) + math.log(data["ys"]),
-        "rmse": float(np.sqrt(np.mean((ytn - mean) ** 2)) * data["ys"]),
+        "nlpd": nlpd(ytn, mean, std) + math.log(data["ys"]),
+        "rmse": rmse(ytn, mean) * data["ys"],
         "peak_mb": _peak_mb() - base_mb,
     }
 

@@ -25,6 +25,8 @@ import warnings
 import numpy as np
 import pandas as pd
 
+from wheelgp.evaluate.metrics import log_predictive_density
+
 DEFAULT_KERNELS = (
     "Constant * RBF + White",
     "Constant * RBF(ard) + DotProduct + White",
@@ -37,7 +39,7 @@ def _per_run(y, mean, std, runs):
         {
             "run": runs,
             "se": (y - mean) ** 2,
-            "nlpd": 0.5 * np.log(2 * np.pi * std**2) + 0.5 * ((y - mean) / std) ** 2,
+            "nlpd": -log_predictive_density(y, mean, std),
         }
     )
     grouped = frame.groupby("run", sort=True)
