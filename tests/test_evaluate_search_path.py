@@ -6,7 +6,8 @@ import pytest
 from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, one_blas_thread, splits  # noqa: F401
 
 from wheelgp.evaluate import evaluate_method, final_model_spec, resolve_settings
-from wheelgp.evaluate.evaluate import Deployment, search_path, simplest_not_beaten
+from wheelgp.evaluate.compare import simplest_not_beaten
+from wheelgp.evaluate.evaluate import Deployment, search_path
 from wheelgp.evaluate.models import design_matrix, evaluation_protocol
 from wheelgp.gp.fit import fit_gp
 from wheelgp.kernels import parse_kernel

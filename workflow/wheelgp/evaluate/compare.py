@@ -19,9 +19,14 @@ evidence is the run (the *group*), never the row. Two tools, one per use:
   (:mod:`wheelgp.multifidelity.intervals`) and, with every validation row its
   own run (the thesis's Algorithm 1), halving's RMSE interval
   (:func:`wheelgp.search.halving.bootstrap_rmse_interval`).
+
+On top of the bootstrap, :func:`simplest_not_beaten` chooses the pipeline's final
+kernel among several on the validation runs (``tuning.prefer_simpler``).
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -90,3 +95,39 @@ def percentile_interval(
     tail = (1.0 - level) / 2.0
     low, high = np.quantile(samples, [tail, 1.0 - tail])
     return float(low), float(high)
+
+
+def simplest_not_beaten(
+    best: int, predictions: Sequence, sizes: Sequence[int], y, groups, metric: str
+) -> tuple[int, list[bool]]:
+    """The option with the fewest hyperparameters that option ``best`` does not beat.
+
+    ``best`` beats an option when the by-run 95 % bootstrap interval of the
+    paired difference in ``metric`` (option − best, :class:`RunBootstrap` over
+    ``groups``, the validation rows' runs; every row its own run without them)
+    lies wholly above zero: the claim rule of every comparison in the project.
+    An option the validation rows cannot tell from the best costs the deployed
+    model nothing on them, and fewer hyperparameters fitted on a few hundred
+    rows are less to get wrong on the rest. With fewer than two validation runs
+    the intervals are undefined and nothing is beaten: the simplest option wins.
+    Ties in size go to the lower ``metric``, then to the earlier option. A failed
+    option (prediction None) is never chosen. Returns ``(index, beaten per option)``.
+
+    The pipeline's final model chooses its kernel by it
+    (:func:`wheelgp.evaluate.evaluate.choose_kernel`, with ``tuning.prefer_simpler``).
+    """
+    from wheelgp.evaluate.intervals import RunBootstrap
+
+    groups = np.arange(len(y)) if groups is None else np.asarray(groups)
+    boot = RunBootstrap(y, groups)
+    scored = [i for i, p in enumerate(predictions) if p is not None]
+    for i in scored:
+        boot.add(str(i), *predictions[i])
+    beaten = [i != best for i in range(len(predictions))]
+    for i in scored:
+        if i != best:
+            difference = boot.difference(str(i), str(best)).set_index("metric")
+            beaten[i] = bool(difference.loc[metric, "low"] > 0)
+    level = [i for i in scored if not beaten[i]] or [best]
+    points = {i: boot.points[str(i)][metric] for i in scored}
+    return min(level, key=lambda i: (sizes[i], points.get(i, np.inf), i)), beaten

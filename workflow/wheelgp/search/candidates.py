@@ -25,6 +25,7 @@ from wheelgp.evaluate.metrics import log_predictive_density, rmse
 from wheelgp.gp import FastGaussianProcessRegressor, aic, bic
 from wheelgp.gp.fit import RestartingLBFGS, fit_with_jitter
 from wheelgp.kernels import KernelExpr
+from wheelgp.search.starts import periodogram_peak
 
 
 def candidate_seed(random_state: int, key: str, salt: str = "") -> int:
@@ -48,17 +49,14 @@ def periodogram_period(x, y) -> float | None:
 
     Periodic kernels' likelihoods are multimodal in the period; one optimiser
     start at the periodogram's peak finds the right basin where random starts
-    mostly do not. Periods searched: 1/50 of the range of x to the range.
+    mostly do not. Periods searched: 1/50 of the range of x to the range
+    (:func:`~wheelgp.search.starts.periodogram_peak`).
     """
-    from scipy.signal import lombscargle
-
     x = np.asarray(x, dtype=float)
     span = float(x.max() - x.min())
     if span <= 0 or len(x) < 8:
         return None
-    periods = np.geomspace(span / 50.0, span, 200)
-    power = lombscargle(x, y - y.mean(), 2.0 * np.pi / periods)
-    return float(periods[int(np.argmax(power))])
+    return periodogram_peak(x, y, span / 50.0, span, 200)
 
 
 def periodic_starts(expr: KernelExpr, X, y) -> dict[int, float]:

@@ -52,8 +52,6 @@ def residual_period(x, residual) -> float | None:
     Periods searched: four median sample spacings (above the Nyquist limit of an
     even grid) to half the range of x (a longer one is a trend, not a cycle).
     """
-    from scipy.signal import lombscargle
-
     x = np.asarray(x, dtype=float)
     r = np.asarray(residual, dtype=float)
     span = float(x.max() - x.min()) if len(x) else 0.0
@@ -63,8 +61,22 @@ def residual_period(x, residual) -> float | None:
     low, high = max(4.0 * spacing, span / 200.0), span / 2.0
     if not low < high:
         return None
-    periods = np.geomspace(low, high, 400)
-    power = lombscargle(x, r - r.mean(), 2.0 * np.pi / periods)
+    return periodogram_peak(x, r, low, high, 400)
+
+
+def periodogram_peak(x, y, low: float, high: float, n: int) -> float:
+    """The period, of ``n`` log-spaced from ``low`` to ``high`` (units of x), at the peak
+    of the Lomb-Scargle periodogram of ``y`` (centred) against ``x``.
+
+    The one periodogram of the search: :func:`residual_period` (data-driven starts:
+    four sample spacings to half the range, on a candidate's residual) and
+    :func:`wheelgp.search.candidates.periodogram_period` (the period start every new
+    Periodic gets: 1/50 of the range to the range, on the target).
+    """
+    from scipy.signal import lombscargle
+
+    periods = np.geomspace(low, high, n)
+    power = lombscargle(x, y - y.mean(), 2.0 * np.pi / periods)
     return float(periods[int(np.argmax(power))])
 
 
