@@ -401,16 +401,6 @@ def test_on_several_inputs_the_path_starts_with_the_ard_atoms():
     assert path[-1] == str(result.kernel)
 
 
-def test_compositional_can_choose_by_validation_nlpd():
-    rng = np.random.default_rng(1)
-    X = rng.uniform(-2, 2, size=(50, 1))
-    y = np.sin(3 * X[:, 0]) + 0.1 * rng.normal(size=50)
-    settings = {"n_jobs": 1, "max_candidates": 8, "max_iter": 30, "criterion": "val_nlpd"}
-    result = search("compositional", X[:40], y[:40], X[40:], y[40:], settings)
-    ok = result.trace[result.trace["status"] == "ok"]
-    assert result.trace[result.trace["chosen"]]["val_nlpd"].iloc[0] == ok["val_nlpd"].min()
-
-
 def test_compositional_with_ard_atom_runs_and_records_it():
     rng = np.random.default_rng(3)
     X = rng.normal(size=(80, 3))
@@ -549,7 +539,7 @@ def test_validation_veto_counts_the_rows_of_one_run_as_correlated():
 
 
 def test_paired_evidence_by_groups():
-    from wheelgp.search.compositional import paired_evidence
+    from wheelgp.evaluate.compare import paired_evidence
 
     rng = np.random.default_rng(4)
     diff = rng.normal(size=50)
@@ -654,32 +644,6 @@ def test_a_periodic_finer_than_the_input_spacing_is_unresolved():
     assert unresolved_periodic(above, spacings) is None
     # unfitted kernels have no values to judge
     assert unresolved_periodic(Base("Periodic", 0), spacings) is None
-
-
-def test_compositional_never_chooses_an_unresolved_periodic():
-    """On the benchmark draw where BIC chose a comb-like Periodic(d1), the search without
-    the check chooses the comb; with it, the comb fits are marked ``unresolved`` in the
-    trace, and neither the choice nor any kernel of the path is a comb."""
-    from wheelgp.search.compositional import unresolved_periodic
-    from wheelgp.search.starts import sample_spacing
-    from wheelgp.search.synthetic import sample_benchmark_case
-
-    d = sample_benchmark_case("se_d0_x_linear_d1_2d", 160, 8)
-    args = (d["X_train"], d["y_train"], d["X_val"], d["y_val"])
-    result = search("compositional", *args, {"n_jobs": 1}, 8)
-    X = standardise_inputs(d["X_train"], result.info)
-    spacings = [sample_spacing(X[:, j]) for j in range(2)]
-    unchecked = search("compositional", *args, {"n_jobs": 1, "periodic_resolution": False}, 8)
-    assert not (unchecked.trace["status"] == "unresolved").any()
-    assert unresolved_periodic(unchecked.kernel, spacings), str(unchecked.kernel)
-    trace = result.trace
-    flagged = trace[trace["status"] == "unresolved"]
-    assert len(flagged) > 0 and flagged["message"].str.contains("median spacing").all()
-    assert not flagged["chosen"].any()
-    assert unresolved_periodic(result.kernel, spacings) is None
-    for candidate in result.info["path_candidates"]:
-        kernel = KernelExpr.from_json(json.loads(trace.loc[candidate, "kernel_json"]))
-        assert unresolved_periodic(kernel, spacings) is None
 
 
 def test_a_periodic_start_at_twice_the_periodogram_period_finds_the_fundamental():

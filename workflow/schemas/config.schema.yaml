@@ -151,17 +151,9 @@ definitions:
     beam: {$ref: "#/definitions/positive_int", description: "compositional: kernels of each depth expanded"}
     max_depth: {$ref: "#/definitions/positive_int", description: "compositional: depths at most"}
     max_candidates: {$ref: "#/definitions/positive_int", description: "compositional: candidate fits at most (deterministic budget)"}
-    max_seconds: {type: [number, "null"], exclusiveMinimum: 0, description: "compositional: wall-time budget (not reproducible); null: none"}
-    dims:
-      type: [array, "null"]
-      items: {type: integer, minimum: 0}
-      minItems: 1
-      description: "compositional: input columns the one-input atoms use; null: all"
-    criterion: {enum: [bic, aic, val_nlpd], description: "compositional: score that ranks candidates"}
     val_guard: {type: [number, "null"], minimum: 0, description: "compositional: paired standard errors by which the validation rows veto a candidate; null: no veto"}
     data_starts: {type: boolean, description: "compositional: a data-driven start for each candidate"}
     data_fresh_start: {type: boolean, description: "compositional: screen each expansion also from data-driven values for every hyperparameter"}
-    fresh_start: {type: boolean, description: "compositional: one more start from sklearn's defaults"}
     periodic_resolution: {type: boolean, description: "compositional: reject a Periodic that varies faster than the design resolves"}
   common_settings: &common_settings
     subsample: {$ref: "#/definitions/setting/subsample", default: 600}
@@ -239,13 +231,9 @@ definitions:
       beam: {$ref: "#/definitions/setting/beam", default: 3}
       max_depth: {$ref: "#/definitions/setting/max_depth", default: 8}
       max_candidates: {$ref: "#/definitions/setting/max_candidates", default: 150}
-      max_seconds: {$ref: "#/definitions/setting/max_seconds", default: null}
-      dims: {$ref: "#/definitions/setting/dims", default: null}
-      criterion: {$ref: "#/definitions/setting/criterion", default: bic}
       val_guard: {$ref: "#/definitions/setting/val_guard", default: 2.0}
       data_starts: {$ref: "#/definitions/setting/data_starts", default: true}
       data_fresh_start: {$ref: "#/definitions/setting/data_fresh_start", default: false}
-      fresh_start: {$ref: "#/definitions/setting/fresh_start", default: false}
       periodic_resolution: {$ref: "#/definitions/setting/periodic_resolution", default: true}
   search_defaults:
     type: object
@@ -273,13 +261,9 @@ definitions:
       beam: {$ref: "#/definitions/setting/beam"}
       max_depth: {$ref: "#/definitions/setting/max_depth"}
       max_candidates: {$ref: "#/definitions/setting/max_candidates"}
-      max_seconds: {$ref: "#/definitions/setting/max_seconds"}
-      dims: {$ref: "#/definitions/setting/dims"}
-      criterion: {$ref: "#/definitions/setting/criterion"}
       val_guard: {$ref: "#/definitions/setting/val_guard"}
       data_starts: {$ref: "#/definitions/setting/data_starts"}
       data_fresh_start: {$ref: "#/definitions/setting/data_fresh_start"}
-      fresh_start: {$ref: "#/definitions/setting/fresh_start"}
       periodic_resolution: {$ref: "#/definitions/setting/periodic_resolution"}
   search_method:
     type: object

@@ -35,25 +35,27 @@ import numpy as np
 import pandas as pd
 
 from wheelgp.contract import RUN_ID
-from wheelgp.evaluate.intervals import RunBootstrap
+from wheelgp.evaluate.compare import simplest_not_beaten
 from wheelgp.evaluate.metrics import METRIC_COLUMNS, regression_metrics
 from wheelgp.evaluate.models import (
-    FittedGP,
-    as_sklearn_kernel,
     basic_kernel,
     design_matrix,
     evaluation_protocol,
-    fit_gp,
-    fit_sparse,
     lowest,
-    predict_gp,
-    subsample_rows,
     tune_final,
     validation_prediction,
     validation_scores,
 )
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
-from wheelgp.gp.fit import jitter_from
+from wheelgp.gp.fit import (
+    FittedGP,
+    as_sklearn_kernel,
+    fit_gp,
+    fit_sparse,
+    jitter_from,
+    predict_gp,
+    subsample_rows,
+)
 from wheelgp.kernels.expr import KernelExpr
 
 #: The three GP models of every method, in table order.
@@ -222,37 +224,6 @@ def choose_kernel(
     return index, fits[index], rows
 
 
-def simplest_not_beaten(
-    best: int, predictions: Sequence, sizes: Sequence[int], y, groups, metric: str
-) -> tuple[int, list[bool]]:
-    """The option with the fewest hyperparameters that option ``best`` does not beat.
-
-    ``best`` beats an option when the by-run 95 % bootstrap interval of the
-    paired difference in ``metric`` (option − best, :class:`RunBootstrap` over
-    ``groups``, the validation rows' runs; every row its own run without them)
-    lies wholly above zero: the claim rule of every comparison in the project.
-    An option the validation rows cannot tell from the best costs the deployed
-    model nothing on them, and fewer hyperparameters fitted on a few hundred
-    rows are less to get wrong on the rest. With fewer than two validation runs
-    the intervals are undefined and nothing is beaten: the simplest option wins.
-    Ties in size go to the lower ``metric``, then to the earlier option. A failed
-    option (prediction None) is never chosen. Returns ``(index, beaten per option)``.
-    """
-    groups = np.arange(len(y)) if groups is None else np.asarray(groups)
-    boot = RunBootstrap(y, groups)
-    scored = [i for i, p in enumerate(predictions) if p is not None]
-    for i in scored:
-        boot.add(str(i), *predictions[i])
-    beaten = [i != best for i in range(len(predictions))]
-    for i in scored:
-        if i != best:
-            difference = boot.difference(str(i), str(best)).set_index("metric")
-            beaten[i] = bool(difference.loc[metric, "low"] > 0)
-    level = [i for i in scored if not beaten[i]] or [best]
-    points = {i: boot.points[str(i)][metric] for i in scored}
-    return min(level, key=lambda i: (sizes[i], points.get(i, np.inf), i)), beaten
-
-
 def structure(kernel) -> str:
     """A kernel's structure as the trace names it: the expression of a ``KernelExpr`` or
     of its JSON, else the sklearn kernel's own text."""
@@ -327,7 +298,7 @@ def on_all_rows(models: Mapping[str, FittedGP], deploy: Deployment) -> dict[str,
     With at most ``sparse.exact_row_limit`` training rows (or no limit) the
     exact models are the result. With more, each of basic, found and final is
     its sparse refit on every training row (``deploy``, started from the exact
-    fit, :func:`~wheelgp.evaluate.models.fit_sparse`; the tuning's own refits
+    fit, :func:`~wheelgp.gp.fit.fit_sparse`; the tuning's own refits
     are reused), and the exact fits stay as ``basic_exact``, ``found_exact``,
     ``final_exact`` for the comparison. No test set is involved.
     """
@@ -444,6 +415,27 @@ def fit_method_models(
     return models, trace, record
 
 
+def _timing_table(models, predict_seconds) -> pd.DataFrame:
+    """``model, train_seconds, fit_seconds, predict_seconds`` of every model: for
+    ``final`` the whole tuning; a sparse model's include its exact start's."""
+
+    def train_seconds(name):
+        model = models[name]
+        if model.kind == "sparse":
+            return model.info["start_seconds"] + model.fit_seconds
+        return model.info["tuning_seconds"] if name.startswith("final") else model.fit_seconds
+
+    return pd.DataFrame(
+        {
+            "model": list(models),
+            "train_seconds": [train_seconds(m) for m in models],
+            "fit_seconds": [models[m].fit_seconds for m in models],
+            "predict_seconds": [predict_seconds[m] for m in models],
+        },
+        columns=list(TIMING_COLUMNS),
+    )
+
+
 def evaluate_method(
     kernel_expr,
     train: pd.DataFrame,
@@ -525,21 +517,7 @@ def evaluate_method(
         models, X_test, y_test, settings["predict_chunk"]
     )
 
-    def train_seconds(name):
-        model = models[name]
-        if model.kind == "sparse":
-            return model.info["start_seconds"] + model.fit_seconds
-        return model.info["tuning_seconds"] if name.startswith("final") else model.fit_seconds
-
-    timings = pd.DataFrame(
-        {
-            "model": list(models),
-            "train_seconds": [train_seconds(m) for m in models],
-            "fit_seconds": [models[m].fit_seconds for m in models],
-            "predict_seconds": [predict_seconds[m] for m in models],
-        },
-        columns=list(TIMING_COLUMNS),
-    )
+    timings = _timing_table(models, predict_seconds)
     fitted = {
         "feature_columns": list(feature_columns),
         "target": target,

@@ -1,4 +1,4 @@
-"""Benchmarks of the kernel search: ``python -m wheelgp.bench.search``.
+"""Benchmarks of the kernel search: ``python -m bench.search``.
 
 Parts (all by default, or pick with flags):
 
@@ -26,6 +26,7 @@ because other jobs on the machine inflate every figure.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import time
@@ -214,8 +215,8 @@ def method_timings(X, y, Xv, yv, methods=None, random_state=0):
 
 
 def recovery_rates(seeds=10, cases=None):
+    from bench.synthetic import recovered, sample_case
     from wheelgp.search import search
-    from wheelgp.search.synthetic import recovered, sample_case
 
     plan = [
         ("rbf_d0_plus_linear_d1", "compositional", 100, {"max_depth": 2}),
@@ -241,7 +242,7 @@ def recovery_rates(seeds=10, cases=None):
 #: Methods the recovery benchmark compares: (label, method, settings).
 RECOVERY_METHODS = [
     ("compositional", "compositional", {}),
-    # the search as it was before the beam: CKS's three bases, one path, depth 3
+    # the compositional search cut down to CKS's three bases, one path and depth 3
     (
         "compositional_cks3",
         "compositional",
@@ -254,7 +255,6 @@ RECOVERY_METHODS = [
             "restarts": 0,
             "data_starts": False,
             "data_fresh_start": False,
-            "fresh_start": True,
         },
     ),
     ("greedy_bic", "greedy_bic", {}),
@@ -273,10 +273,11 @@ def _predictive(expr, X, y, X_new, alpha):
 
 def _scores(expr, alpha, s, Xs):
     mean, std = _predictive(expr, Xs["train"], s["y_train"], Xs["held"], alpha)
-    var = np.maximum(std, 1e-12) ** 2
-    loglik = -0.5 * np.log(2 * np.pi * var) - (s["y_held"] - mean) ** 2 / (2 * var)
+    from wheelgp.evaluate.metrics import log_predictive_density, rmse
+
+    loglik = log_predictive_density(s["y_held"], mean, np.maximum(std, 1e-12))
     extra, _ = _predictive(expr, Xs["train"], s["y_train"], Xs["extra"], alpha)
-    return float(loglik.mean()), float(np.sqrt(np.mean((s["y_extra"] - extra) ** 2)))
+    return float(loglik.mean()), rmse(s["y_extra"], extra)
 
 
 def fit_truth(truth, X, y, X_val, y_val, seed, restarts=3):
@@ -301,7 +302,6 @@ def fit_truth(truth, X, y, X_val, y_val, seed, restarts=3):
         max_iter=COMMON_SETTINGS["max_iter"],
         jitter=COMMON_SETTINGS["jitter"],
         blas_threads=1,
-        fresh_start=False,
         starts=[t for t in starts if t is not None],
     )
 
@@ -311,7 +311,7 @@ def recovery_benchmark(
 ):
     """Per case, seed and method: recovered?, held-out log likelihood and extrapolation RMSE.
 
-    Data: :func:`wheelgp.search.synthetic.sample_benchmark_case` (``n`` points). The
+    Data: :func:`bench.synthetic.sample_benchmark_case` (``n`` points). The
     found kernel (as its search fitted it) and the generating structure (fitted by
     :func:`fit_truth`) condition on the same training rows in the same standardised
     units; the held-out log likelihood is the mean log predictive density of the
@@ -320,8 +320,8 @@ def recovery_benchmark(
     its first seeds first); ``overrides`` update every method's settings; ``out``
     (a CSV path) receives the rows so far after each search.
     """
+    from bench.synthetic import BENCHMARK_CASES, recovered, sample_benchmark_case
     from wheelgp.search import search, transform_inputs
-    from wheelgp.search.synthetic import BENCHMARK_CASES, recovered, sample_benchmark_case
 
     rows = []
     for seed in range(seeds):
@@ -420,56 +420,21 @@ def recovery_summary(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def run_bootstrap_difference(y, mean_a, std_a, mean_b, std_b, runs, n_boot=2000, seed=0):
-    """Paired differences a − b of RMSE and NLPD with a 95 % by-run bootstrap interval.
-
-    Whole runs are resampled (rows of one run are correlated). Returns
-    ``{"rmse": (diff, low, high), "nlpd": (diff, low, high)}``; an interval below
-    zero means a is better.
-    """
-    y, runs = np.asarray(y, float), np.asarray(runs)
-    err_a, err_b = (y - mean_a) ** 2, (y - mean_b) ** 2
-    nl_a = 0.5 * np.log(2 * np.pi * std_a**2) + err_a / (2 * std_a**2)
-    nl_b = 0.5 * np.log(2 * np.pi * std_b**2) + err_b / (2 * std_b**2)
-    labels, index = np.unique(runs, return_inverse=True)
-    k = len(labels)
-    sums = {
-        name: np.bincount(index, weights=v, minlength=k)
-        for name, v in (("ea", err_a), ("eb", err_b), ("na", nl_a), ("nb", nl_b))
-    }
-    count = np.bincount(index, minlength=k).astype(float)
-    rng = np.random.default_rng(seed)
-    draws = rng.integers(0, k, size=(n_boot, k))
-    weights = np.stack([np.bincount(d, minlength=k) for d in draws])  # (n_boot, k)
-
-    def stat(w):
-        n = w @ count
-        rmse = np.sqrt((w @ sums["ea"]) / n) - np.sqrt((w @ sums["eb"]) / n)
-        return rmse, (w @ sums["na"] - w @ sums["nb"]) / n
-
-    full = stat(np.ones(k))
-    boot = stat(weights)
-    out = {}
-    for i, name in enumerate(("rmse", "nlpd")):
-        low, high = np.quantile(boot[i], [0.025, 0.975])
-        out[name] = (float(full[i]), float(low), float(high))
-    return out
-
-
 def ard_comparison(
     split_dir, features_json, method="compositional", settings=None, seed=0, result=None
 ):
     """The searched kernel against a plain ``C·RBF(ARD) + White`` GP on a study's splits.
 
-    Both are fitted by the evaluation protocol (:func:`wheelgp.evaluate.models.fit_gp`:
+    Both are fitted by the evaluation protocol (:func:`wheelgp.gp.fit.fit_gp`:
     ML-II on the same seeded ``train_subsample`` training rows, standard scaling;
     the found kernel starts from its searched values) and scored on the validation
     and test splits. Returns one row per split with both models' RMSE/NLPD and the
     paired difference (found − ARD) with its by-run bootstrap interval. ``result``:
     a search already run on these splits (else ``method`` runs here).
     """
-    from wheelgp.evaluate.models import basic_kernel, fit_gp, subsample_rows
+    from wheelgp.evaluate.models import basic_kernel
     from wheelgp.evaluate.settings import DEFAULT_EVALUATION_SETTINGS as EVAL_DEFAULTS
+    from wheelgp.gp.fit import fit_gp, subsample_rows
     from wheelgp.io import read_json
     from wheelgp.search import search
 
@@ -503,23 +468,24 @@ def ard_comparison(
 def _paired_splits(models, X, y, frames, about, seed, chunk=2000):
     """Validation and test scores of two fitted GPs (``models``: a first, b second) and
     their paired difference a − b with its by-run bootstrap interval; one row per split."""
-    from wheelgp.evaluate.models import predict_gp
+    from wheelgp.evaluate.intervals import RunBootstrap
+    from wheelgp.evaluate.metrics import nlpd, rmse
+    from wheelgp.gp.fit import predict_gp
 
     (a, _), (b, _) = models.items()
     out = []
     for split in ("validation", "test"):
         pred = {m: predict_gp(fit, X[split], chunk) for m, fit in models.items()}
-        diff = run_bootstrap_difference(
-            y[split], *pred[a], *pred[b], frames[split]["run_id"].to_numpy(), seed=seed
-        )
+        boot = RunBootstrap(y[split], frames[split]["run_id"].to_numpy(), seed=seed)
+        for m, (mean, std) in pred.items():
+            boot.add(m, mean, std)
+        diff = boot.difference(a, b).set_index("metric")
         row = {"split": split, **about}
         for m, (mean, std) in pred.items():
-            row[f"{m}_rmse"] = float(np.sqrt(np.mean((y[split] - mean) ** 2)))
-            row[f"{m}_nlpd"] = float(
-                np.mean(0.5 * np.log(2 * np.pi * std**2) + (y[split] - mean) ** 2 / (2 * std**2))
-            )
+            row[f"{m}_rmse"] = rmse(y[split], mean)
+            row[f"{m}_nlpd"] = nlpd(y[split], mean, std)
         for metric in ("rmse", "nlpd"):
-            d, low, high = diff[metric]
+            d, low, high = diff.loc[metric, ["value", "low", "high"]]
             row[f"d_{metric}"], row[f"d_{metric}_low"], row[f"d_{metric}_high"] = d, low, high
         out.append(row)
     return pd.DataFrame(out)
@@ -556,9 +522,9 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     the validation half of "final − SE-ARD" (difference and by-run interval).
     """
     from wheelgp.evaluate.evaluate import fit_method_models
-    from wheelgp.evaluate.models import subsample_rows
     from wheelgp.evaluate.peers import fit_se_ard_peer
     from wheelgp.evaluate.settings import resolve_settings
+    from wheelgp.gp.fit import subsample_rows
     from wheelgp.io import read_json
 
     settings = resolve_settings(evaluation)
@@ -618,9 +584,9 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     interval). Returns one row per structure and split.
     """
     from wheelgp.evaluate.evaluate import Deployment
-    from wheelgp.evaluate.models import fit_gp, subsample_rows
     from wheelgp.evaluate.peers import fit_se_ard_peer
     from wheelgp.evaluate.settings import resolve_settings
+    from wheelgp.gp.fit import fit_gp, subsample_rows
 
     settings = resolve_settings(evaluation)
     features, _, frames, X, y = _repeat_splits(repeat_dir)
@@ -643,7 +609,7 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.search", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.search", description=__doc__)
     parser.add_argument("--likelihood", action="store_true")
     parser.add_argument("--parallel", action="store_true")
     parser.add_argument("--methods", action="store_true")
@@ -689,25 +655,14 @@ def main(argv=None):
     )
     parser.add_argument("--method", default="compositional")
     args = parser.parse_args(argv)
-    if args.structure_panel:
+    if args.structure_panel or args.pipeline_comparison:
+        if args.structure_panel:
+            dirs, score = args.structure_panel, structure_panel
+        else:
+            dirs = args.pipeline_comparison
+            score = functools.partial(pipeline_comparison, method=args.method)
         with threadpool_limits(limits=2, user_api="blas"):
-            df = pd.concat(
-                [structure_panel(d).assign(repeat_dir=d) for d in args.structure_panel],
-                ignore_index=True,
-            )
-        print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-        if args.out:
-            df.to_csv(args.out, index=False)
-        return
-    if args.pipeline_comparison:
-        with threadpool_limits(limits=2, user_api="blas"):
-            df = pd.concat(
-                [
-                    pipeline_comparison(d, method=args.method).assign(repeat_dir=d)
-                    for d in args.pipeline_comparison
-                ],
-                ignore_index=True,
-            )
+            df = pd.concat([score(d).assign(repeat_dir=d) for d in dirs], ignore_index=True)
         print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
         if args.out:
             df.to_csv(args.out, index=False)
