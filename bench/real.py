@@ -49,6 +49,8 @@ import pandas as pd
 from sklearn.exceptions import ConvergenceWarning
 from threadpoolctl import threadpool_limits
 
+from wheelgp.evaluate.metrics import rmse
+
 SERIES = ("co2", "sunspots")
 TABLES = ("diabetes", "star98")
 STAR98_INPUTS = (
@@ -111,7 +113,8 @@ def rasmussen_co2_kernel():
 
 
 def _plain_gp(X, y, seed):
-    from wheelgp.evaluate.models import FitConfig, basic_kernel, fit_gp
+    from wheelgp.evaluate.models import basic_kernel
+    from wheelgp.gp.fit import FitConfig, fit_gp
 
     config = FitConfig(n_restarts=2)
     return fit_gp(basic_kernel(X.shape[1], ard=X.shape[1] > 1), X, y, config, seed)
@@ -122,7 +125,7 @@ class _ExpertGP:
     amplitudes in ppm (no target scaling), ML-II from their values."""
 
     def __init__(self, X, y, seed):
-        from wheelgp.evaluate.models import FitConfig, fit_gp
+        from wheelgp.gp.fit import FitConfig, fit_gp
 
         self.offset = float(np.mean(y))
         config = FitConfig(input_scaling="none", normalize_y=False)
@@ -172,7 +175,7 @@ class _PointModel:
 
     def __init__(self, estimator, X, y):
         self.estimator = estimator.fit(X, y)
-        self.std = float(np.sqrt(np.mean((y - self.estimator.predict(X)) ** 2)))
+        self.std = rmse(y, self.estimator.predict(X))
 
     def predict(self, X):
         return self.estimator.predict(X), np.full(len(X), max(self.std, 1e-12))

@@ -25,6 +25,8 @@ import warnings
 import numpy as np
 import pandas as pd
 
+from wheelgp.evaluate.metrics import log_predictive_density
+
 DEFAULT_KERNELS = (
     "Constant * RBF + White",
     "Constant * RBF(ard) + DotProduct + White",
@@ -37,7 +39,7 @@ def _per_run(y, mean, std, runs):
         {
             "run": runs,
             "se": (y - mean) ** 2,
-            "nlpd": 0.5 * np.log(2 * np.pi * std**2) + 0.5 * ((y - mean) / std) ** 2,
+            "nlpd": -log_predictive_density(y, mean, std),
         }
     )
     grouped = frame.groupby("run", sort=True)
@@ -80,9 +82,10 @@ def main(argv=None) -> None:
     from wheelgp.contract import RUN_ID, TARGET
     from wheelgp.evaluate import resolve_settings
     from wheelgp.evaluate.evaluate import Deployment, fit_models, on_all_rows
-    from wheelgp.evaluate.models import design_matrix, fit_gp, predict_gp, subsample_rows
+    from wheelgp.evaluate.models import design_matrix
     from wheelgp.evaluate.peers import fit_peer, predict_peer
     from wheelgp.evaluate.settings import beyond_exact_limit
+    from wheelgp.gp.fit import fit_gp, predict_gp, subsample_rows
     from wheelgp.kernels import KernelExpr, parse_kernel
 
     settings = resolve_settings({})

@@ -9,7 +9,7 @@ import pytest
 from conftest import REPO
 
 from wheelgp.config import ConfigError, load_config, validate_config
-from wheelgp.evaluate.models import fit_gp
+from wheelgp.gp.fit import fit_gp
 from wheelgp.kernels import KernelExpr, OnColumns, parse_kernel
 from wheelgp.multifidelity.cost import SimulationClock, point_costs, seconds_per_run
 from wheelgp.multifidelity.intervals import curve_table
@@ -60,6 +60,21 @@ def test_ar1_recovers_rho_within_its_interval():
     rho, std = AR1(KERNEL).fit(X, y, low.predict(X)[0]).rho_posterior()
     assert abs(rho[0] - 1.5) <= 1.96 * std[0]
     assert std[0] < 0.05  # an informative interval, not a vacuous one
+
+
+def test_a_linear_rho_follows_a_gain_that_drifts_across_the_inputs():
+    rng = np.random.default_rng(1)
+    low = low_gp(rng)
+    X = rng.uniform(-1, 1, (60, 2))
+    gain = 1.0 + 0.8 * X[:, 0]  # the low fidelity's scale changes along input 0
+    y = gain * f_low(X) + 0.05 * rng.normal(size=60)
+    m = low.predict(X)[0]
+    linear = AR1(KERNEL, "linear").fit(X, y, m)
+    rho, std = linear.rho_posterior(X)
+    assert np.corrcoef(rho, gain)[0, 1] > 0.9
+    assert np.mean(np.abs(rho - gain) <= 2.5 * std + 0.1) > 0.8
+    constant, _ = AR1(KERNEL).fit(X, y, m).rho_posterior()
+    assert constant.shape == (1,) and rho.shape == (60,)
 
 
 @pytest.mark.slow

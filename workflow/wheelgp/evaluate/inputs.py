@@ -36,19 +36,13 @@ import numpy as np
 import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
+from wheelgp.evaluate.compare import N_RESAMPLES
 from wheelgp.evaluate.evaluate import refit_sparse
-from wheelgp.evaluate.intervals import N_RESAMPLES, bootstrap_from_predictions, interval_cells
-from wheelgp.evaluate.models import (
-    FitConfig,
-    basic_kernel,
-    design_matrix,
-    evaluation_protocol,
-    fit_gp,
-    predict_gp,
-    subsample_rows,
-)
+from wheelgp.evaluate.intervals import bootstrap_from_predictions, interval_cells
+from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_protocol
 from wheelgp.evaluate.peers import fit_peer, fit_se_ard_peer, predict_peer
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
+from wheelgp.gp.fit import FitConfig, fit_gp, predict_gp, subsample_rows
 
 #: The models of the comparison, in table order.
 COMPARED_MODELS = ("basic", "best_search", "se_ard", "hgb")
@@ -124,9 +118,6 @@ def compare_inputs(
         X_all, y_all = design_matrix(train, columns, target, "train")
         rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
         X_val, y_val = design_matrix(validation, columns, target, "validation")
-        # the peers' validation rows (as wheelgp.evaluate.peers.evaluate_peers)
-        val_rows = subsample_rows(len(y_val), settings["validation_subsample"], random_state)
-        X_val, y_val = X_val[val_rows], y_val[val_rows]
         X_test, y_test = design_matrix(test, columns, target, "test")
         gps = {"basic": (basic_kernel(len(columns)), evaluation_protocol(settings))}
         if inputs == "derived" and best_kernel is not None:

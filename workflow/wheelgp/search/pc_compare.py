@@ -27,16 +27,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from wheelgp.kernels import BASE_KERNELS
+from wheelgp.evaluate.metrics import rmse
 from wheelgp.kernels.functions import kernel_function
-from wheelgp.search.settings import COMMON_SETTINGS
+from wheelgp.search.settings import COMMON_SETTINGS, THESIS_METHOD_BASES
 from wheelgp.search.terms import summand, with_white
 
 DEFAULTS = {
     **COMMON_SETTINGS,
-    # White before Constant: on a tie (both constant) the PC adds no term
-    "base_kernels": [b for b in BASE_KERNELS if b not in ("Constant", "White")]
-    + ["White", "Constant"],
+    # the thesis methods' bases without Constant (THESIS_METHOD_BASES says why no Periodic)
+    "base_kernels": [b for b in THESIS_METHOD_BASES if b != "Constant"],
     "variance_threshold": 0.8,
     "comparison": "affine",
 }
@@ -76,9 +75,9 @@ def score_kernel_function(values, y_std, comparison="affine"):
         fit = y_std.mean() + (
             vc * (float(vc @ (y_std - y_std.mean())) / denom) if denom > 1e-24 else 0.0
         )
-        return float(np.sqrt(np.mean((y_std - fit) ** 2)))
+        return rmse(y_std, np.broadcast_to(fit, np.shape(y_std)))
     if comparison == "raw":
-        return float(np.sqrt(np.mean((v - y_std) ** 2)))
+        return rmse(y_std, v)
     raise ValueError(
         f"search method 'pc_compare': setting 'comparison' must be 'affine' or 'raw', "
         f"got {comparison!r}"
