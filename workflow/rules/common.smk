@@ -162,6 +162,11 @@ def repeat_table(path, repeat="{repeat}"):
     return f"results/tables/{repeat_dir(repeat)}/{path}"
 
 
+def summary_table(path):
+    """``results/tables/<path>``: a table over every split repeat."""
+    return f"results/tables/{path}"
+
+
 def repeat_table_links(path):
     """Each repeat's ``path`` relative to ``results/tables/`` (links from the summary page)."""
     return [f"{repeat_dir(r)}/{path}" for r in REPEATS]

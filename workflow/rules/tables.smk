@@ -113,6 +113,8 @@ rule table_overall:
             caption="../report/table_repeats.rst",
             category="4 Evaluation",
         ),
+        pooled_parquet=summary_table("pooled.parquet"),
+        pooled_csv=summary_table("pooled.csv"),
     log:
         "logs/table_overall.log",
     benchmark:

@@ -3,7 +3,9 @@
 Per repeat: every method's final model, the basic model and the peers on that repeat's test
 runs, all datasets, each metric with its by-run bootstrap interval and the paired differences
 to the references; each dataset's per-run table and the calibration table. Then the mean and
-spread of each row over the repeats, on a page that links the per-repeat tables.
+spread of each row over the repeats, on a page that links the per-repeat tables, and every
+comparison pooled over the repeats (test runs resampled within each repeat; the same on the
+validation runs where the predictions hold them).
 
 Expects:
     input.metrics      evaluate's metrics Parquet files (every dataset, method and repeat)
@@ -28,6 +30,7 @@ Expects:
     output.calibration           list, one Parquet per repeat
     output.runs_parquet, output.runs_csv, output.runs_markdown   lists, per runs_keys
     output.summary_parquet, output.summary_csv, output.summary_markdown
+    output.pooled_parquet, output.pooled_csv   every comparison pooled over the repeats
     log[0]
 """
 
@@ -46,7 +49,12 @@ from wheelgp.tables.evaluation import (
     overall_markdown,
     overall_table,
     per_run_table,
+    pooled_best_peer,
+    pooled_markdown,
+    pooled_table,
+    predictions_of_split,
     repeats_verdicts,
+    split_bootstraps,
 )
 
 log = log_to(snakemake.log[0], "table_overall")
@@ -64,8 +72,10 @@ repeats = list(snakemake.params.repeats)
 labels = snakemake.params.labels
 intervals = interval_settings(snakemake.params.intervals)
 gp, peers = read_all(snakemake.input.metrics), read_all(snakemake.input.peers)
-gp_predictions = read_all(snakemake.input.predictions)
-peer_predictions = read_all(snakemake.input.peer_predictions)
+all_gp_predictions = read_all(snakemake.input.predictions)
+all_peer_predictions = read_all(snakemake.input.peer_predictions)
+gp_predictions = predictions_of_split(all_gp_predictions, "test")
+peer_predictions = predictions_of_split(all_peer_predictions, "test")
 regimes = read_all(snakemake.input.runs)
 runs_outputs = {
     (dataset, repeat): files
@@ -94,7 +104,7 @@ for key, f, p in zip(
 ):
     features[tuple(key)], peer_fitted[tuple(key)] = read_json(f)["features"], read_json(p)
 as_pcs = " (as their principal components)" if snakemake.params.model_inputs == "pca" else ""
-tables = {}
+tables, test_bootstraps, validation_bootstraps = {}, {}, {}
 for i, repeat in enumerate(repeats):
     start = time.perf_counter()
     datasets = sorted({d for d, r in features if r == repeat})
@@ -150,6 +160,24 @@ for i, repeat in enumerate(repeats):
     finals = int((table["kind"] == "final").sum())
     log.info("repeat %d: %d of %d final models miss the goal", repeat, len(missed), finals)
     tables[repeat] = table
+    test_bootstraps[repeat] = bootstraps
+    validation_gp = of_repeat(predictions_of_split(all_gp_predictions, "validation"), repeat)
+    if len(validation_gp):
+        validation_bootstraps[repeat] = split_bootstraps(
+            validation_gp,
+            of_repeat(predictions_of_split(all_peer_predictions, "validation"), repeat),
+            intervals,
+        )
+
+start = time.perf_counter()
+pooled = pooled_table(tables, test_bootstraps)
+if len(validation_bootstraps) == len(repeats):
+    best_peers = {d: pooled_best_peer(tables, d) for d in pooled["dataset"].unique()}
+    validation = pooled_table(tables, validation_bootstraps, "validation", peers=best_peers)
+    pooled = pd.concat([pooled, validation], ignore_index=True)
+log.info("pooled comparisons over %d repeat(s): %.2f s", len(repeats), time.perf_counter() - start)
+write_parquet(pooled, snakemake.output.pooled_parquet)
+write_csv(pooled, snakemake.output.pooled_csv)
 
 links = ", ".join(
     f"[repeat {r}]({link})" for r, link in zip(repeats, snakemake.params.links, strict=True)
@@ -160,6 +188,7 @@ for dataset, rows in verdicts.groupby("dataset", sort=True):
     lines.append(f"**{labels.get(dataset, dataset)}**, verdict of each split (by-run intervals):")
     lines += [f"- repeat {r.repeat}: {r.verdict}" for r in rows.itertuples()]
     lines.append("")
+    lines.append(pooled_markdown(pooled[pooled["dataset"] == dataset], labels))
 write_table_files(
     repeats_summary(tables),
     snakemake.output.summary_parquet,
@@ -173,6 +202,10 @@ write_table_files(
         " interval of its RMSE and NLPD differences to the reference lay below zero. The"
         " spread shows how much the choice of test runs alone moves a number; a model beats"
         " another only where the by-run bootstrap interval of their difference excludes"
-        f" zero. Per-repeat tables, with every value's interval: {links}.\n\n" + "\n".join(lines)
+        f" zero. Per-repeat tables, with every value's interval: {links}. Pooled: the mean over"
+        " the splits of a paired difference, with a 95 % interval from a bootstrap that"
+        " resamples the runs within each split (the splits are strata); better or worse where"
+        " that interval excludes zero, level where it holds it (every pair in `pooled.csv`)."
+        "\n\n" + "\n".join(lines)
     ),
 )

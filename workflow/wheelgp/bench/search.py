@@ -328,7 +328,9 @@ def recovery_benchmark(
         for case in cases or list(BENCHMARK_CASES):
             s = sample_benchmark_case(case, n, seed)
             truth = s["truth"].unfitted()
-            truth_scores = None
+            # the truth fitted on each method's input units (the same for every
+            # method that standardises on all training rows)
+            truth_fits = {}
             for label, method, settings in RECOVERY_METHODS:
                 if methods and label not in methods:
                     continue
@@ -339,16 +341,18 @@ def recovery_benchmark(
                 )
                 seconds = time.perf_counter() - t0
                 Xs = {k: transform_inputs(s[f"X_{k}"], result) for k in BENCH_SPLITS}
-                if truth_scores is None:
+                units = Xs["train"].tobytes()
+                if units not in truth_fits:
                     fit = fit_truth(truth, Xs["train"], s["y_train"], Xs["val"], s["y_val"], seed)
-                    truth_scores = _scores(fit.expr, fit.row["alpha"], s, Xs)
+                    truth_fits[units] = fit, _scores(fit.expr, fit.row["alpha"], s, Xs)
+                fit, truth_scores = truth_fits[units]
                 chosen = result.trace.loc[result.info["chosen_candidate"]]
                 found = _scores(result.kernel, float(chosen["alpha"]), s, Xs)
                 d = s["X_train"].shape[1]
                 tried = [
                     recovered(KernelExpr.from_json(json.loads(j)), s["truth"], d)
                     for j in result.trace["kernel_json"]
-                    if j
+                    if isinstance(j, str) and j
                 ]
                 rows.append(
                     {

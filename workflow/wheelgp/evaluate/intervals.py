@@ -399,3 +399,78 @@ def predictions_frame(
     for key, value in reversed(list((extra or {}).items())):
         frame.insert(0, key, value)
     return frame
+
+
+def stratum_weights(boot: RunBootstrap, stratum: int) -> np.ndarray:
+    """The run weights of one stratum of a pooled bootstrap (:func:`pooled_difference`).
+
+    Stratum 0 reuses ``boot``'s own weights, so a pooled result over one stratum
+    is that bootstrap's; stratum ``k`` draws its own with seed ``boot.seed + k``,
+    so the strata are resampled independently of each other.
+    """
+    if stratum == 0:
+        return boot.weights
+    return bootstrap_weights(boot.n_runs, boot.n_resamples, boot.seed + stratum)
+
+
+def pooled_difference(
+    boots: Sequence[RunBootstrap], name: str, reference: str, level: float | None = None
+) -> pd.DataFrame:
+    """Mean over strata (split repeats) of the paired difference ``name - reference``.
+
+    Each element of ``boots`` is the by-run bootstrap of one split repeat's test
+    (or validation) runs, holding both models. The statistic is the mean over
+    the strata of each stratum's paired difference; its interval comes from a
+    stratified bootstrap: in each resample every stratum's runs are resampled
+    within that stratum (:func:`stratum_weights`), the difference is taken on
+    the same run weights for both models, and the strata's differences are
+    averaged. So every split weighs the same however many test runs it has,
+    and the spread within each split is what the interval measures (the
+    choice of split is fixed, as in a stratified design).
+
+    Returns ``metric, value, low, high, beats, worse, strata``: ``beats``
+    (``worse``) where the metric is lower-is-better and the interval lies below
+    (above) zero. With one stratum every number equals
+    ``boots[0].difference(name, reference)``. NaN intervals where any stratum
+    has fewer than :data:`MIN_RUNS` runs or a NaN resample.
+    """
+    boots = list(boots)
+    if not boots:
+        raise ValueError("intervals: no strata to pool")
+    sizes = {b.n_resamples for b in boots}
+    if len(sizes) != 1:
+        raise ValueError(f"intervals: strata have different numbers of resamples {sorted(sizes)}")
+    levels = {b.coverage_levels for b in boots}
+    if len(levels) != 1:
+        raise ValueError("intervals: strata measure coverage at different levels")
+    level = boots[0].level if level is None else level
+    coverage_levels = boots[0].coverage_levels
+    points, samples = [], []
+    for k, boot in enumerate(boots):
+        for model in (name, reference):
+            if model not in boot.run_sums:
+                raise ValueError(f"intervals: stratum {k} has no model {model!r}")
+        weights = stratum_weights(boot, k)
+        a = resampled_metrics(weights, boot.run_sums[name], coverage_levels)
+        b = resampled_metrics(weights, boot.run_sums[reference], coverage_levels)
+        samples.append({m: a[m] - b[m] for m in boot.metrics})
+        points.append({m: boot.points[name][m] - boot.points[reference][m] for m in boot.metrics})
+    fewest = min(b.n_runs for b in boots)
+    rows = []
+    for metric in boots[0].metrics:
+        pooled = np.mean([s[metric] for s in samples], axis=0)
+        low, high = percentile_interval(pooled, fewest, level)
+        value = float(np.mean([p[metric] for p in points]))
+        lower_better = metric in LOWER_IS_BETTER
+        rows.append(
+            dict(
+                metric=metric,
+                value=value,
+                low=low,
+                high=high,
+                beats=bool(lower_better and high < 0),
+                worse=bool(lower_better and low > 0),
+                strata=len(boots),
+            )
+        )
+    return pd.DataFrame(rows)

@@ -563,3 +563,228 @@ def repeats_verdicts(tables: Mapping[int, pd.DataFrame]) -> pd.DataFrame:
         for dataset, block in tables[repeat].groupby("dataset", sort=True):
             rows.append(dict(dataset=dataset, repeat=repeat, verdict=dataset_verdict(block)))
     return pd.DataFrame(rows, columns=["dataset", "repeat", "verdict"])
+
+
+#: Verdict words of a pooled or per-split difference (lower-is-better metrics).
+VERDICT_WORDS = ("better", "worse", "level")
+
+
+def difference_word(low: float, high: float) -> str:
+    """``better`` (interval below zero), ``worse`` (above zero), ``level`` (holds zero);
+    ``n/a`` without an interval."""
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return "n/a"
+    return "better" if high < 0 else "worse" if low > 0 else "level"
+
+
+def pooled_best_peer(tables: Mapping[int, pd.DataFrame], dataset: str) -> str | None:
+    """The peer with the lowest mean test RMSE over the repeats that all have it.
+
+    The pooled comparisons need one reference for every split; a split's own
+    best peer (:func:`best_peer`) can differ from split to split.
+    """
+    rows = pd.concat(
+        [t[(t["dataset"] == dataset) & (t["kind"] == "peer")] for t in tables.values()],
+        ignore_index=True,
+    )
+    if rows.empty:
+        return None
+    counts = rows.groupby("entry")["rmse"].count()
+    everywhere = counts[counts == len(tables)].index
+    means = rows[rows["entry"].isin(everywhere)].groupby("entry")["rmse"].mean().dropna()
+    if means.empty:
+        return None
+    return min(means.index, key=lambda p: (means[p], p))
+
+
+def pooled_table(
+    tables: Mapping[int, pd.DataFrame],
+    bootstraps: Mapping[int, Mapping[str, RunBootstrap]],
+    split: str = "test",
+    metrics: Sequence[str] = GOAL_METRICS,
+    peers: Mapping[str, str | None] | None = None,
+) -> pd.DataFrame:
+    """Every comparison of the overall tables pooled over split repeats.
+
+    Parameters
+    ----------
+    tables : mapping repeat -> :func:`overall_table` of that repeat (its entries,
+        kinds and peers).
+    bootstraps : mapping repeat -> {dataset: RunBootstrap} of the runs to score
+        (the test runs the tables were computed on, or the validation runs).
+    split : the label of the scored runs (``test``, ``validation``).
+    metrics : the lower-is-better metrics compared.
+    peers : dataset -> the ``best_peer`` reference (default :func:`pooled_best_peer`;
+        pass the test choice when scoring validation runs).
+
+    Returns
+    -------
+    DataFrame, one row per (dataset, entry, reference of :data:`REFERENCES`) that
+    every repeat's bootstrap holds, an entry never against itself: ``dataset,
+    split, entry, kind, reference, reference_entry, repeats``, per metric the
+    pooled difference ``<metric>`` (mean over repeats of the paired difference
+    entry minus reference, :func:`wheelgp.evaluate.intervals.pooled_difference`)
+    with ``<metric>_low``/``<metric>_high``, ``<metric>_verdict`` (better / worse /
+    level) and ``<metric>_splits`` (how many splits on their own found it
+    better, level and worse, e.g. ``0 better, 4 level, 1 worse``).
+    """
+    from wheelgp.evaluate.intervals import pooled_difference
+
+    repeats = sorted(tables)
+    if not repeats:
+        raise ValueError("pooled table: no per-repeat tables given")
+    rows = []
+    datasets = sorted(set().union(*(set(tables[r]["dataset"]) for r in repeats)))
+    for dataset in datasets:
+        boots = [bootstraps.get(r, {}).get(dataset) for r in repeats]
+        if any(b is None for b in boots):
+            continue
+        first = tables[repeats[0]]
+        block = first[first["dataset"] == dataset]
+        kinds = dict(zip(block["entry"], block["kind"], strict=True))
+        peer = pooled_best_peer(tables, dataset) if peers is None else peers.get(dataset)
+        references = {"basic": "basic", "se_ard": SE_ARD_PEER, "best_peer": peer}
+        for entry, kind in kinds.items():
+            if not all(entry in b.run_sums for b in boots):
+                continue
+            for name, reference in references.items():
+                if reference is None or reference == entry:
+                    continue
+                if not all(reference in b.run_sums for b in boots):
+                    continue
+                row = dict(
+                    dataset=dataset,
+                    split=split,
+                    entry=entry,
+                    kind=kind,
+                    reference=name,
+                    reference_entry=reference,
+                    repeats=len(boots),
+                )
+                pooled = pooled_difference(boots, entry, reference).set_index("metric")
+                single = [b.difference(entry, reference).set_index("metric") for b in boots]
+                for metric in metrics:
+                    p = pooled.loc[metric]
+                    row[metric], row[f"{metric}_low"], row[f"{metric}_high"] = (
+                        p["value"],
+                        p["low"],
+                        p["high"],
+                    )
+                    row[f"{metric}_verdict"] = difference_word(p["low"], p["high"])
+                    words = [
+                        difference_word(s.loc[metric, "low"], s.loc[metric, "high"]) for s in single
+                    ]
+                    row[f"{metric}_splits"] = ", ".join(
+                        f"{words.count(w)} {w}" for w in VERDICT_WORDS
+                    )
+                rows.append(row)
+    columns = ["dataset", "split", "entry", "kind", "reference", "reference_entry", "repeats"]
+    for metric in metrics:
+        columns += [
+            metric,
+            f"{metric}_low",
+            f"{metric}_high",
+            f"{metric}_verdict",
+            f"{metric}_splits",
+        ]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def pooled_markdown(
+    pooled: pd.DataFrame, labels: Mapping[str, str] | None = None, kinds=("final", "basic")
+) -> str:
+    """The pooled comparisons of :func:`pooled_table` as page sections, one per dataset.
+
+    Rows of ``kinds`` only (the peers' own comparisons are in the table files);
+    each cell is the pooled difference with its interval, its verdict, and the
+    per-split verdicts beside it.
+    """
+    from wheelgp.io import markdown_table
+
+    labels = dict(labels or {})
+    lines = []
+    metrics = [m for m in GOAL_METRICS if m in pooled]
+    shown = pooled[pooled["kind"].isin(kinds)]
+    # the best peer that is se_ard: the same comparison as the se_ard row
+    shown = shown[
+        ~((shown["reference"] == "best_peer") & (shown["reference_entry"] == SE_ARD_PEER))
+    ]
+    for (dataset, split), block in shown.groupby(["dataset", "split"], sort=True):
+        repeats = int(block["repeats"].iloc[0])
+        lines += [
+            f"**{labels.get(dataset, dataset)}**, pooled over {repeats} split(s), {split} runs "
+            "(difference: model minus reference, mean over the splits; negative: better):",
+            "",
+        ]
+        display = pd.DataFrame(
+            {
+                "entry": block["entry"].to_numpy(),
+                "reference": [
+                    r if r == e else f"{r} ({e})"
+                    for r, e in zip(block["reference"], block["reference_entry"], strict=True)
+                ],
+            }
+        )
+        for metric in metrics:
+            cells = interval_cells(block, metric)
+            display[f"{metric.upper()} pooled"] = [
+                f"{c} {v}" for c, v in zip(cells, block[f"{metric}_verdict"], strict=True)
+            ]
+            display[f"{metric.upper()} per split"] = block[f"{metric}_splits"].to_numpy()
+        lines += [markdown_table(display)]
+        lines += [f"Pooled verdict ({split} runs): {pooled_verdict(block)}", ""]
+    return "\n".join(lines)
+
+
+def pooled_verdict(block: pd.DataFrame) -> str:
+    """One line on the final models of one dataset against ``se_ard``, from the pooled intervals."""
+    finals = block[(block["kind"] == "final") & (block["reference"] == "se_ard")]
+    if finals.empty:
+        return f"no final model compared with {SE_ARD_PEER}."
+    parts = []
+    for metric in (m for m in GOAL_METRICS if f"{m}_verdict" in finals):
+        words = dict(zip(finals["entry"], finals[f"{metric}_verdict"], strict=True))
+        said = []
+        for word in ("better", "worse"):
+            names = [e for e, w in words.items() if w == word]
+            if names:
+                said.append(f"{word} for {', '.join(names)}")
+        level = sum(w == "level" for w in words.values())
+        if level:
+            said.append(f"level for {level} of {len(words)}")
+        parts.append(f"{metric.upper()} {'; '.join(said) or 'no interval'}")
+    return f"final models against {SE_ARD_PEER}: " + "; ".join(parts) + "."
+
+
+#: The column of a prediction table that says which runs a row scores (test when absent).
+SPLIT_COLUMN = "split"
+
+
+def predictions_of_split(predictions: pd.DataFrame, split: str) -> pd.DataFrame:
+    """The rows of a prediction table that score ``split``'s runs, without the split column.
+
+    A table without a :data:`SPLIT_COLUMN` holds test predictions only (what the
+    evaluation stage writes); one with it may also hold validation rows.
+    """
+    if SPLIT_COLUMN not in predictions:
+        return predictions if split == "test" else predictions.iloc[:0]
+    rows = predictions[predictions[SPLIT_COLUMN] == split]
+    return rows.drop(columns=SPLIT_COLUMN).reset_index(drop=True)
+
+
+def split_bootstraps(
+    gp_predictions: pd.DataFrame,
+    peer_predictions: pd.DataFrame,
+    intervals: Mapping | None = None,
+) -> dict[str, RunBootstrap]:
+    """Per dataset the by-run bootstrap of one split's predictions (entries as the overall table).
+
+    For the runs of a split other than the one :func:`overall_table` scores (the
+    validation runs); a dataset without GP predictions of these runs is left out.
+    """
+    out = {}
+    for dataset in sorted(set(gp_predictions["dataset"])):
+        gp_rows = gp_predictions[gp_predictions["dataset"] == dataset]
+        peer_rows = peer_predictions[peer_predictions["dataset"] == dataset]
+        out[dataset] = dataset_bootstrap(comparison_entries(gp_rows, peer_rows), intervals)
+    return out

@@ -1,0 +1,289 @@
+"""AutoEmulate's default flow beside the pipeline's models: ``python -m bench.autoemulate``.
+
+::
+
+    python -m bench.autoemulate results/<dataset>/repeat_<r> [...] [--cap 2000] [--out rows.csv]
+
+For each finished pipeline result ``results/<dataset>/repeat_<r>`` the command fits
+AutoEmulate (``autoemulate.AutoEmulate`` with its defaults: every emulator it ships,
+hyperparameters tuned and compared by its cross-validation) on the inputs and the
+training rows the pipeline's GPs use (``features/features.json``'s inputs, the
+split's training rows, the same seeded subsample of ``train_subsample`` rows that the
+evaluation stage fitted, read from ``evaluate/<method>/fitted.json``), predicts every
+test row, and scores it against every method's final model and the SE-ARD peer from
+the pipeline's own test predictions, with the same by-run bootstrap intervals as the
+pipeline's tables (:class:`wheelgp.evaluate.intervals.RunBootstrap`, the study's
+``evaluate.intervals`` defaults). ``--cap N`` adds a second AutoEmulate fit on N
+seeded training rows (every training row when the split has fewer).
+
+The predictive standard deviation includes the fitted likelihood noise where the
+chosen emulator has one (AutoEmulate's own predictive distribution of a GP is that of
+the latent function); an emulator without a predictive distribution gets no NLPD or
+coverage.
+
+AutoEmulate and its torch are benchmark-only requirements (``bench/requirements.txt``):
+only :func:`fit_autoemulate` imports them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import os
+import time
+
+import numpy as np
+import pandas as pd
+
+from wheelgp.evaluate.intervals import (
+    bootstrap_from_predictions,
+    format_interval,
+    predictions_frame,
+)
+from wheelgp.evaluate.models import design_matrix, subsample_rows
+from wheelgp.io import read_json
+
+#: Label of the AutoEmulate entries: ``autoemulate_<rows>``.
+ENTRY = "autoemulate"
+#: The pipeline's entries compared with AutoEmulate: every final model and this peer.
+PEER = "se_ard"
+#: Metrics of the report, in order.
+REPORT_METRICS = ("rmse", "r2", "nlpd", "coverage95")
+
+
+def repeat_inputs(repeat_dir) -> dict:
+    """What the pipeline's GPs saw in one result folder ``results/<dataset>/repeat_<r>``.
+
+    Returns a dict: ``features``, ``target``, the ``train``/``test`` split tables,
+    ``X_train, y_train, X_test, y_test`` (the features' columns, in order),
+    ``train_subsample`` and ``seed`` (the evaluation stage's: from the first
+    method's ``fitted.json``, so the seeded training rows are the ones its GPs
+    fitted) and ``methods`` (every method with test predictions).
+    """
+    chosen = read_json(os.path.join(repeat_dir, "features", "features.json"))
+    features, target = list(chosen["features"]), chosen["target"]
+    frames = {
+        s: pd.read_parquet(os.path.join(repeat_dir, "split", f"{s}.parquet"))
+        for s in ("train", "test")
+    }
+    methods = sorted(
+        os.path.basename(os.path.dirname(p))
+        for p in glob.glob(os.path.join(repeat_dir, "evaluate", "*", "predictions.parquet"))
+    )
+    if not methods:
+        raise ValueError(f"autoemulate bench: {repeat_dir} has no evaluate/<method>/predictions")
+    fitted = read_json(os.path.join(repeat_dir, "evaluate", methods[0], "fitted.json"))
+    out = {
+        "features": features,
+        "target": target,
+        "train": frames["train"],
+        "test": frames["test"],
+        "train_subsample": fitted.get("train_subsample"),
+        "seed": int(fitted.get("random_state", 0)),
+        "methods": methods,
+    }
+    for split in ("train", "test"):
+        out[f"X_{split}"], out[f"y_{split}"] = design_matrix(frames[split], features, target, split)
+    return out
+
+
+def training_rows(n_rows: int, rows: int | None, seed: int) -> np.ndarray:
+    """The seeded training rows of a fit on ``rows`` rows (every row for ``None``), as the
+    evaluation stage draws them (:func:`wheelgp.evaluate.models.subsample_rows`)."""
+    return subsample_rows(n_rows, rows, seed)
+
+
+def pipeline_predictions(repeat_dir, methods) -> pd.DataFrame:
+    """The pipeline's test predictions to compare: each method's final model (entry
+    ``<method>``) and the SE-ARD peer, in the long layout of the tables."""
+    frames = []
+    for method in methods:
+        p = pd.read_parquet(os.path.join(repeat_dir, "evaluate", method, "predictions.parquet"))
+        frames.append(p[p["model"] == "final"].assign(model=method))
+    peers = pd.read_parquet(os.path.join(repeat_dir, "peers", "predictions.parquet"))
+    frames.append(peers[peers["model"] == PEER])
+    columns = ["model", "run_id", "step", "y", "mean", "std"]
+    return pd.concat([f[columns] for f in frames], ignore_index=True)
+
+
+def comparison(
+    predictions: pd.DataFrame, n_train: dict, intervals: dict | None = None
+) -> pd.DataFrame:
+    """Every entry's test metrics, and each AutoEmulate entry minus every other entry.
+
+    ``predictions``: the long table of every entry (``model, run_id, step, y, mean,
+    std``); ``n_train``: entry -> the training rows it fitted. Returns one row per
+    (entry, reference): ``entry, n_train, reference`` (empty for the entry's own
+    metrics) and per metric of :data:`REPORT_METRICS` ``value, low, high`` columns
+    (``<metric>``, ``<metric>_low``, ``<metric>_high``): the entry's metric, or the
+    paired difference entry minus reference on the same resampled test runs.
+    """
+    options = {"resamples": 2000, "seed": 0, "level": 0.95, **(intervals or {})}
+    boot = bootstrap_from_predictions(
+        predictions, options["resamples"], options["seed"], options["level"]
+    )
+    rows = []
+    entries = list(boot.points)
+    for entry in entries:
+        rows.append(_row(entry, n_train, "", boot.intervals(entry)))
+    for entry in (e for e in entries if e.startswith(ENTRY)):
+        for reference in (e for e in entries if e != entry):
+            rows.append(_row(entry, n_train, reference, boot.difference(entry, reference)))
+    out = pd.DataFrame(rows)
+    out.attrs["n_test_runs"] = boot.n_runs
+    return out
+
+
+def _row(entry, n_train, reference, frame):
+    row = {"entry": entry, "n_train": int(n_train.get(entry, -1)), "reference": reference}
+    values = frame.set_index("metric")
+    for metric in REPORT_METRICS:
+        for column, key in (
+            ("value", metric),
+            ("low", f"{metric}_low"),
+            ("high", f"{metric}_high"),
+        ):
+            row[key] = float(values.loc[metric, column])
+    return row
+
+
+def report(table: pd.DataFrame) -> str:
+    """The comparison as text: each metric as ``value [low, high]``; a difference's verdict."""
+    shown = pd.DataFrame({"entry": table["entry"], "n_train": table["n_train"]})
+    shown["minus"] = table["reference"]
+    for metric in REPORT_METRICS:
+        cells = []
+        for value, low, high, reference in zip(
+            table[metric],
+            table[f"{metric}_low"],
+            table[f"{metric}_high"],
+            table["reference"],
+            strict=True,
+        ):
+            cell = format_interval(value, low, high)
+            if reference and metric in ("rmse", "nlpd") and np.isfinite(low):
+                cell += " better" if high < 0 else " worse" if low > 0 else " level"
+            cells.append(cell)
+        shown[metric] = cells
+    return shown.to_string(index=False)
+
+
+def fit_autoemulate(X, y, seed: int, log=print):
+    """AutoEmulate's default flow on ``(X, y)``: returns ``(predict, info)``.
+
+    ``predict(X_new) -> (mean, std)`` of the best emulator AutoEmulate chose (its
+    own comparison, refitted on every given row by AutoEmulate); ``std`` is NaN
+    where the emulator has no predictive distribution, and includes the fitted
+    likelihood noise of a GP. ``info``: the chosen emulator's name, its
+    parameters, AutoEmulate's summary table and the seconds it took.
+    """
+    import torch
+    from autoemulate import AutoEmulate
+
+    torch.manual_seed(seed)
+    t0 = time.perf_counter()
+    ae = AutoEmulate(
+        torch.as_tensor(X, dtype=torch.float32),
+        torch.as_tensor(y, dtype=torch.float32).reshape(-1, 1),
+        random_seed=seed,
+    )
+    seconds = time.perf_counter() - t0
+    best = ae.best_result()
+    summary = ae.summarise()
+    log(f"AutoEmulate on {len(y)} rows: {seconds:.0f} s; best {best.model_name}")
+    log(summary.to_string())
+    emulator = best.model
+
+    def predict(X_new):
+        x = torch.as_tensor(X_new, dtype=torch.float32)
+        out = emulator.predict(x)
+        if hasattr(out, "mean") and hasattr(out, "variance"):
+            mean = out.mean.detach().numpy().reshape(-1).astype(float)
+            var = out.variance.detach().numpy().reshape(-1).astype(float)
+            var = var + _noise_variance(emulator)
+            return mean, np.sqrt(np.maximum(var, 1e-300))
+        mean = torch.as_tensor(out).detach().numpy().reshape(-1).astype(float)
+        return mean, np.full(len(mean), np.nan)
+
+    info = {
+        "model": best.model_name,
+        "params": {k: str(v) for k, v in (getattr(best, "params", None) or {}).items()},
+        "summary": summary,
+        "seconds": seconds,
+    }
+    return predict, info
+
+
+def _noise_variance(emulator) -> float:
+    """The likelihood noise variance of a GP emulator in the target's units (0 if none).
+
+    AutoEmulate wraps the emulator with its target transform; the noise of the
+    GPyTorch likelihood is in the transformed units and is scaled back here.
+    """
+    inner = getattr(emulator, "model", emulator)
+    likelihood = getattr(inner, "likelihood", None)
+    noise = getattr(likelihood, "noise", None)
+    if noise is None:
+        return 0.0
+    value = float(noise.detach().reshape(-1)[0])
+    scale = 1.0
+    for transform in getattr(emulator, "y_transforms", None) or []:
+        std = getattr(transform, "std", None)
+        if std is not None:
+            scale *= float(np.asarray(std.detach() if hasattr(std, "detach") else std).ravel()[0])
+    return value * scale**2
+
+
+def run(repeat_dir, cap: int | None = None, log=print, fit=fit_autoemulate) -> pd.DataFrame:
+    """The comparison of :func:`comparison` for one result folder (one or two AutoEmulate fits)."""
+    data = repeat_inputs(repeat_dir)
+    predictions = pipeline_predictions(repeat_dir, data["methods"])
+    n_train = {m: data["train_subsample"] or len(data["y_train"]) for m in data["methods"]}
+    n_train[PEER] = n_train[data["methods"][0]]
+    sizes = [data["train_subsample"]]
+    if cap is not None:
+        sizes.append(min(cap, len(data["y_train"])))
+    frames, infos, no_std = [predictions], {}, []
+    for size in dict.fromkeys(sizes):
+        rows = training_rows(len(data["y_train"]), size, data["seed"])
+        predict, info = fit(data["X_train"][rows], data["y_train"][rows], data["seed"], log)
+        mean, std = predict(data["X_test"])
+        label = f"{ENTRY}_{len(rows)}"
+        if not np.isfinite(std).all():
+            no_std.append(label)
+            std = np.ones(len(mean))  # a placeholder: its NLPD and coverage are blanked below
+        frames.append(predictions_frame(label, data["test"], data["target"], mean, std))
+        n_train[label], infos[label] = len(rows), info
+    table = comparison(pd.concat(frames, ignore_index=True), n_train)
+    for label, info in infos.items():
+        table.loc[table["entry"] == label, "chosen"] = info["model"]
+        table.loc[table["entry"] == label, "fit_seconds"] = info["seconds"]
+    blank = table["entry"].isin(no_std) | table["reference"].isin(no_std)
+    for metric in ("nlpd", "coverage95"):
+        table.loc[blank, [metric, f"{metric}_low", f"{metric}_high"]] = np.nan
+    table.insert(0, "repeat_dir", str(repeat_dir))
+    return table
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m bench.autoemulate", description=__doc__)
+    parser.add_argument("repeat_dirs", nargs="+", metavar="REPEAT_DIR")
+    parser.add_argument(
+        "--cap",
+        type=int,
+        help="also fit AutoEmulate on this many seeded training rows (every row if fewer)",
+    )
+    parser.add_argument("--out", help="CSV of the comparison rows")
+    args = parser.parse_args(argv)
+    tables = []
+    for repeat_dir in args.repeat_dirs:
+        table = run(repeat_dir, args.cap)
+        print(f"\n== {repeat_dir}: {table.attrs.get('n_test_runs', '?')} test runs ==")
+        print(report(table))
+        tables.append(table)
+    if args.out:
+        pd.concat(tables, ignore_index=True).to_csv(args.out, index=False)
+
+
+if __name__ == "__main__":
+    main()

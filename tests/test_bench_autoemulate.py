@@ -1,0 +1,151 @@
+"""The AutoEmulate side-by-side benchmark: its data plumbing (no AutoEmulate needed), and
+one tiny real fit where AutoEmulate is installed."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from bench.autoemulate import comparison, repeat_inputs, report, run, training_rows
+from wheelgp.evaluate.models import subsample_rows
+
+FEATURES = ["a", "b"]
+RUNS, STEPS = 6, 30
+
+
+def split_frame(prefix, seed):
+    rng = np.random.default_rng(seed)
+    frame = pd.DataFrame(
+        {
+            "run_id": np.repeat([f"{prefix}{i}" for i in range(RUNS)], STEPS),
+            "step": np.tile(np.arange(STEPS), RUNS),
+            "a": rng.normal(size=RUNS * STEPS),
+            "b": rng.normal(size=RUNS * STEPS),
+            "unused": rng.normal(size=RUNS * STEPS),
+        }
+    )
+    frame["force_x"] = 2.0 * frame["a"] - frame["b"]
+    return frame
+
+
+@pytest.fixture
+def repeat_dir(tmp_path):
+    """A finished pipeline result in miniature: split, features, two methods and the peers."""
+    root = tmp_path / "results" / "scm" / "repeat_0"
+    for folder in ("split", "features", "peers", "evaluate/m1", "evaluate/m2"):
+        (root / folder).mkdir(parents=True)
+    train, test = split_frame("tr", 0), split_frame("te", 1)
+    train.to_parquet(root / "split" / "train.parquet", index=False)
+    test.to_parquet(root / "split" / "test.parquet", index=False)
+    (root / "features" / "features.json").write_text(
+        json.dumps({"features": FEATURES, "target": "force_x"})
+    )
+    y = test["force_x"].to_numpy()
+    error = np.random.default_rng(2).normal(size=len(y))
+
+    def predictions(model, scale, **extra):
+        return pd.DataFrame(
+            dict(
+                model=model,
+                run_id=test["run_id"],
+                step=test["step"],
+                y=y,
+                mean=y + scale * error,
+                std=scale,
+                **extra,
+            )
+        )
+
+    for method, scale in (("m1", 1.0), ("m2", 2.0)):
+        pd.concat(
+            [predictions("basic", 3.0), predictions("final", scale)], ignore_index=True
+        ).to_parquet(root / "evaluate" / method / "predictions.parquet", index=False)
+        (root / "evaluate" / method / "fitted.json").write_text(
+            json.dumps({"train_subsample": 50, "random_state": 7})
+        )
+    pd.concat([predictions("se_ard", 1.5), predictions("hgb", 0.5)], ignore_index=True).to_parquet(
+        root / "peers" / "predictions.parquet", index=False
+    )
+    return root
+
+
+def test_the_inputs_are_the_pipelines_features_and_seeded_rows(repeat_dir):
+    data = repeat_inputs(repeat_dir)
+    assert data["features"] == FEATURES and data["methods"] == ["m1", "m2"]
+    assert data["X_train"].shape == (RUNS * STEPS, 2) and data["seed"] == 7
+    assert data["train_subsample"] == 50
+    # the evaluation stage's own seeded subsample, and every row without a cap
+    assert np.array_equal(training_rows(180, 50, 7), subsample_rows(180, 50, 7))
+    assert len(training_rows(180, None, 7)) == 180
+
+
+def test_run_fits_on_the_gp_rows_and_on_the_capped_rows_and_compares_by_run(repeat_dir):
+    data = repeat_inputs(repeat_dir)
+    seen = []
+
+    def fake_fit(X, y, seed, log):
+        seen.append((X.copy(), y.copy(), seed))
+        slope = np.linalg.lstsq(X, y, rcond=None)[0]
+        # an exact emulator on the big fit, a noisy one on the small fit
+        noise = 0.0 if len(y) > 100 else 0.5
+
+        def predict(X_new):
+            mean = X_new @ slope + noise * np.sin(7 * X_new[:, 0])
+            return mean, np.full(len(mean), 0.1 + noise)
+
+        return predict, {"model": "FakeGP", "seconds": 0.0}
+
+    table = run(repeat_dir, cap=120, log=lambda *_: None, fit=fake_fit)
+    (X50, y50, seed50), (X120, _, _) = seen
+    rows = subsample_rows(RUNS * STEPS, 50, 7)
+    assert seed50 == 7 and np.array_equal(X50, data["X_train"][rows])
+    assert np.array_equal(y50, data["y_train"][rows]) and len(X120) == 120
+    own = table[table["reference"] == ""].set_index("entry")
+    # the pipeline's final models and the SE-ARD peer, not the basic models or other peers
+    assert list(own.index) == ["m1", "m2", "se_ard", "autoemulate_50", "autoemulate_120"]
+    assert own.loc["autoemulate_50", "n_train"] == 50 and own.loc["m1", "n_train"] == 50
+    assert own.loc["autoemulate_120", "chosen"] == "FakeGP"
+    assert own.loc["autoemulate_120", "rmse"] == pytest.approx(0.0, abs=1e-9)
+    diffs = table[table["entry"] == "autoemulate_120"].set_index("reference")
+    assert set(diffs.index) == {"", "m1", "m2", "se_ard", "autoemulate_50"}
+    assert diffs.loc["m1", "rmse_high"] < 0  # exact against an error of scale 1: better
+    assert diffs.loc["m1", "rmse"] == pytest.approx(-own.loc["m1", "rmse"])
+    text = report(table)
+    assert "autoemulate_120" in text and "better" in text
+
+
+def test_an_emulator_without_a_predictive_std_has_no_nlpd(repeat_dir):
+    def fit_mean_only(X, y, seed, log):
+        slope = np.linalg.lstsq(X, y, rcond=None)[0]
+        return (lambda X_new: (X_new @ slope, np.full(len(X_new), np.nan))), {
+            "model": "Ridge",
+            "seconds": 0.0,
+        }
+
+    table = run(repeat_dir, log=lambda *_: None, fit=fit_mean_only)
+    ae = table[table["entry"] == "autoemulate_50"]
+    assert ae["nlpd"].isna().all() and ae["rmse"].notna().all()
+    m1 = table[(table["entry"] == "m1") & (table["reference"] == "")]
+    assert m1["nlpd"].notna().all()
+
+
+def test_comparison_needs_the_same_test_rows_for_every_entry(repeat_dir):
+    frame = pd.read_parquet(repeat_dir / "peers" / "predictions.parquet")
+    short = pd.concat([frame[frame["model"] == "se_ard"], frame[frame["model"] == "hgb"][:-1]])
+    with pytest.raises(ValueError, match="predicts other test rows"):
+        comparison(short, {})
+
+
+@pytest.mark.slow
+def test_autoemulates_default_flow_on_a_small_problem():
+    pytest.importorskip("autoemulate")
+    from bench.autoemulate import fit_autoemulate
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, size=(80, 2))
+    y = np.sin(3 * X[:, 0]) + X[:, 1]
+    predict, info = fit_autoemulate(X, y, 0, log=lambda *_: None)
+    mean, std = predict(X[:10])
+    assert mean.shape == (10,) and info["model"]
+    assert np.sqrt(np.mean((mean - y[:10]) ** 2)) < 0.5 * np.std(y)
