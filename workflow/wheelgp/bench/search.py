@@ -11,6 +11,13 @@ Parts (all by default, or pick with flags):
                   synthetic data of that size);
 ``--recovery``    structure-recovery rates over ``--seeds`` seeds.
 
+The recovery benchmark (``--benchmark``, not part of the default run): every method of
+:data:`RECOVERY_METHODS` on every case of
+:data:`wheelgp.search.synthetic.BENCHMARK_CASES` over ``--seeds`` draws of ``--n`` points
+(``--only``/``--cases`` pick), rows to ``--out``; it prints the per-case summary and the
+per-method table of draws recovered as identifiability allows
+(:func:`recovery_table`); ``--table ROWS.csv ...`` prints both from written rows.
+
 Comparisons with the plain SE-ARD GP (not part of the default run):
 ``--ard-comparison SPLIT_DIR FEATURES_JSON`` runs a search and compares exact
 600-row fits; ``--pipeline-comparison results/<dataset>/repeat_<r> ...`` refits a
@@ -238,7 +245,10 @@ def recovery_rates(seeds=10, cases=None):
     return pd.DataFrame(rows)
 
 
-#: Methods the recovery benchmark compares: (label, method, settings).
+#: Methods the recovery benchmark compares: (label, method, settings). Every method of
+#: :data:`wheelgp.search.METHODS` with its library defaults (the thesis's halving, PC
+#: comparison and greedy BIC search only their own spaces: sums of base kernels on all
+#: inputs, or one kernel), and the compositional search as it was before the beam.
 RECOVERY_METHODS = [
     ("compositional", "compositional", {}),
     # the search as it was before the beam: CKS's three bases, one path, depth 3
@@ -259,7 +269,27 @@ RECOVERY_METHODS = [
     ),
     ("greedy_bic", "greedy_bic", {}),
     ("forward_bic", "forward_bic", {}),
+    ("halving", "halving", {}),
+    ("pc_compare", "pc_compare", {}),
+    ("greedy_aic", "greedy_aic", {}),
+    ("subset_bic", "subset_bic", {}),
 ]
+
+#: Nats per held-out point within which a found kernel predicts as well as the truth.
+RECOVERY_TOLERANCE = 0.02
+
+
+def recovered_as_identifiable(rows: pd.DataFrame, tolerance: float = RECOVERY_TOLERANCE):
+    """Per benchmark row: recovered as the draw allows (a boolean Series).
+
+    A draw is recovered when the found structure is the truth's canonical form
+    (``recovered``: :func:`wheelgp.search.synthetic.recovered`), or when the found
+    kernel's held-out log likelihood per point is within ``tolerance`` nats of the
+    truth's, fitted the same way on the same rows (:func:`fit_truth`): on a draw of
+    this size the data cannot tell the two apart, so no criterion could be asked to.
+    """
+    gap = rows["true_heldout_ll"] - rows["heldout_ll"]
+    return rows["recovered"].astype(bool) | (gap <= tolerance)
 
 
 def _predictive(expr, X, y, X_new, alpha):
@@ -393,6 +423,35 @@ def recovery_benchmark(
 BENCH_SPLITS = ("train", "val", "held", "extra")
 
 
+def recovery_table(df: pd.DataFrame, tolerance: float = RECOVERY_TOLERANCE) -> pd.DataFrame:
+    """Per method (rows) and case (columns): draws recovered as identifiability allows
+    (:func:`recovered_as_identifiable`) out of the draws run, e.g. ``9/10``.
+
+    Columns: ``method``, one per case in benchmark order, ``all`` (over every
+    case), ``structure`` (draws whose found structure is the truth's canonical
+    form, over every case) and ``cases_9_of_10`` (cases with at least 90 % of
+    their draws recovered). Methods in :data:`RECOVERY_METHODS` order.
+    """
+    df = df.assign(identifiable=recovered_as_identifiable(df, tolerance))
+    cases = list(dict.fromkeys(df["case"]))
+    labels = [m for m, _, _ in RECOVERY_METHODS if m in set(df["method"])]
+    labels += [m for m in dict.fromkeys(df["method"]) if m not in labels]
+    out = []
+    for method in labels:
+        g = df[df["method"] == method]
+        row = {"method": method}
+        enough = 0
+        for case in cases:
+            c = g[g["case"] == case]
+            row[case] = f"{int(c['identifiable'].sum())}/{len(c)}" if len(c) else ""
+            enough += bool(len(c)) and c["identifiable"].mean() >= 0.9
+        row["all"] = f"{int(g['identifiable'].sum())}/{len(g)}"
+        row["structure"] = f"{int(g['recovered'].sum())}/{len(g)}"
+        row["cases_9_of_10"] = f"{enough}/{g['case'].nunique()}"
+        out.append(row)
+    return pd.DataFrame(out)
+
+
 def recovery_summary(df: pd.DataFrame) -> pd.DataFrame:
     """Per case and method: recovered seeds, and for the others the held-out log
     likelihood gap to the truth (worst seed, nats/point; positive: found is worse)
@@ -406,7 +465,7 @@ def recovery_summary(df: pd.DataFrame) -> pd.DataFrame:
                 "case": case,
                 "method": method,
                 "recovered": f"{int(g['recovered'].sum())}/{len(g)}",
-                "within_0.02": int((g["recovered"] | (g["ll_gap"] <= 0.02)).sum()),
+                "within_0.02": int(recovered_as_identifiable(g).sum()),
                 "worst_ll_gap_missed": float(missed["ll_gap"].max()) if len(missed) else 0.0,
                 # misses where the truth was fitted and has the worse BIC: the criterion's
                 "missed_truth_worse_bic": (
@@ -667,11 +726,23 @@ def main(argv=None):
     parser.add_argument("--train", help="training split (Parquet)")
     parser.add_argument("--val", help="validation split (Parquet)")
     parser.add_argument("--target", default="force_x")
-    parser.add_argument("--only", nargs="+", help="methods to time (default: all)")
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        help="methods to time, or the recovery benchmark's methods (labels of "
+        "RECOVERY_METHODS; default: all)",
+    )
     parser.add_argument("--benchmark", action="store_true", help="the recovery benchmark")
     parser.add_argument("--cases", nargs="+", help="recovery benchmark cases (default: all)")
     parser.add_argument("--n", type=int, default=200, help="points per recovery draw")
     parser.add_argument("--out", help="CSV of the recovery benchmark's rows")
+    parser.add_argument(
+        "--table",
+        nargs="+",
+        metavar="CSV",
+        help="print the recovery tables of benchmark rows written by --out (several files: "
+        "their rows together)",
+    )
     parser.add_argument(
         "--ard-comparison",
         nargs=2,
@@ -695,6 +766,11 @@ def main(argv=None):
     )
     parser.add_argument("--method", default="compositional")
     args = parser.parse_args(argv)
+    if args.table:
+        df = pd.concat([pd.read_csv(p) for p in args.table], ignore_index=True)
+        print(recovery_summary(df).to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+        print(recovery_table(df).to_string(index=False))
+        return
     if args.structure_panel:
         with threadpool_limits(limits=2, user_api="blas"):
             df = pd.concat(
@@ -727,6 +803,11 @@ def main(argv=None):
         with threadpool_limits(limits=1, user_api="blas"):
             df = recovery_benchmark(args.seeds, args.cases, args.only, args.n, out=args.out)
         print(recovery_summary(df).to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+        print(
+            f"\nRecovered (the truth's canonical form, or within {RECOVERY_TOLERANCE} nats per"
+            " held-out point of the truth's fit), per method and case:"
+        )
+        print(recovery_table(df).to_string(index=False))
         return
     everything = not (args.likelihood or args.parallel or args.methods or args.recovery)
     blas = [(i["internal_api"], i["num_threads"]) for i in threadpool_info()]
