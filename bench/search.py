@@ -1,4 +1,4 @@
-"""Benchmarks of the kernel search: ``python -m wheelgp.bench.search``.
+"""Benchmarks of the kernel search: ``python -m bench.search``.
 
 Parts (all by default, or pick with flags):
 
@@ -13,7 +13,7 @@ Parts (all by default, or pick with flags):
 
 The recovery benchmark (``--benchmark``, not part of the default run): every method of
 :data:`RECOVERY_METHODS` on every case of
-:data:`wheelgp.search.synthetic.BENCHMARK_CASES` over ``--seeds`` draws of ``--n`` points
+:data:`bench.synthetic.BENCHMARK_CASES` over ``--seeds`` draws of ``--n`` points
 (``--only``/``--cases`` pick), rows to ``--out``; it prints the per-case summary and the
 per-method table of draws recovered as identifiability allows
 (:func:`recovery_table`); ``--table ROWS.csv ...`` prints both from written rows.
@@ -33,6 +33,7 @@ because other jobs on the machine inflate every figure.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import time
@@ -221,8 +222,8 @@ def method_timings(X, y, Xv, yv, methods=None, random_state=0):
 
 
 def recovery_rates(seeds=10, cases=None):
+    from bench.synthetic import recovered, sample_case
     from wheelgp.search import search
-    from wheelgp.search.synthetic import recovered, sample_case
 
     plan = [
         ("rbf_d0_plus_linear_d1", "compositional", 100, {"max_depth": 2}),
@@ -251,7 +252,7 @@ def recovery_rates(seeds=10, cases=None):
 #: inputs, or one kernel), and the compositional search as it was before the beam.
 RECOVERY_METHODS = [
     ("compositional", "compositional", {}),
-    # the search as it was before the beam: CKS's three bases, one path, depth 3
+    # the compositional search cut down to CKS's three bases, one path and depth 3
     (
         "compositional_cks3",
         "compositional",
@@ -283,7 +284,7 @@ def recovered_as_identifiable(rows: pd.DataFrame, tolerance: float = RECOVERY_TO
     """Per benchmark row: recovered as the draw allows (a boolean Series).
 
     A draw is recovered when the found structure is the truth's canonical form
-    (``recovered``: :func:`wheelgp.search.synthetic.recovered`), or when the found
+    (``recovered``: :func:`bench.synthetic.recovered`), or when the found
     kernel's held-out log likelihood per point is within ``tolerance`` nats of the
     truth's, fitted the same way on the same rows (:func:`fit_truth`): on a draw of
     this size the data cannot tell the two apart, so no criterion could be asked to.
@@ -341,7 +342,7 @@ def recovery_benchmark(
 ):
     """Per case, seed and method: recovered?, held-out log likelihood and extrapolation RMSE.
 
-    Data: :func:`wheelgp.search.synthetic.sample_benchmark_case` (``n`` points). The
+    Data: :func:`bench.synthetic.sample_benchmark_case` (``n`` points). The
     found kernel (as its search fitted it) and the generating structure (fitted by
     :func:`fit_truth`) condition on the same training rows in the same standardised
     units; the held-out log likelihood is the mean log predictive density of the
@@ -350,8 +351,8 @@ def recovery_benchmark(
     its first seeds first); ``overrides`` update every method's settings; ``out``
     (a CSV path) receives the rows so far after each search.
     """
+    from bench.synthetic import BENCHMARK_CASES, recovered, sample_benchmark_case
     from wheelgp.search import search, transform_inputs
-    from wheelgp.search.synthetic import BENCHMARK_CASES, recovered, sample_benchmark_case
 
     rows = []
     for seed in range(seeds):
@@ -708,7 +709,7 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.search", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.search", description=__doc__)
     parser.add_argument("--likelihood", action="store_true")
     parser.add_argument("--parallel", action="store_true")
     parser.add_argument("--methods", action="store_true")
@@ -771,25 +772,14 @@ def main(argv=None):
         print(recovery_summary(df).to_string(index=False, float_format=lambda v: f"{v:.3f}"))
         print(recovery_table(df).to_string(index=False))
         return
-    if args.structure_panel:
+    if args.structure_panel or args.pipeline_comparison:
+        if args.structure_panel:
+            dirs, score = args.structure_panel, structure_panel
+        else:
+            dirs = args.pipeline_comparison
+            score = functools.partial(pipeline_comparison, method=args.method)
         with threadpool_limits(limits=2, user_api="blas"):
-            df = pd.concat(
-                [structure_panel(d).assign(repeat_dir=d) for d in args.structure_panel],
-                ignore_index=True,
-            )
-        print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-        if args.out:
-            df.to_csv(args.out, index=False)
-        return
-    if args.pipeline_comparison:
-        with threadpool_limits(limits=2, user_api="blas"):
-            df = pd.concat(
-                [
-                    pipeline_comparison(d, method=args.method).assign(repeat_dir=d)
-                    for d in args.pipeline_comparison
-                ],
-                ignore_index=True,
-            )
+            df = pd.concat([score(d).assign(repeat_dir=d) for d in dirs], ignore_index=True)
         print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
         if args.out:
             df.to_csv(args.out, index=False)

@@ -2,7 +2,7 @@
 
 import pandas as pd
 
-from wheelgp.bench.search import RECOVERY_METHODS, recovered_as_identifiable, recovery_table
+from bench.search import RECOVERY_METHODS, recovered_as_identifiable, recovery_table
 
 
 def rows(method, case, recovered, gaps):
