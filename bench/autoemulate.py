@@ -41,7 +41,7 @@ from wheelgp.evaluate.intervals import (
     predictions_frame,
 )
 from wheelgp.evaluate.models import design_matrix, subsample_rows
-from wheelgp.io import read_json
+from wheelgp.io import read_json, write_parquet
 
 #: Label of the AutoEmulate entries: ``autoemulate_<rows>``.
 ENTRY = "autoemulate"
@@ -234,35 +234,68 @@ def _noise_variance(emulator) -> float:
     return value * scale**2
 
 
-def run(repeat_dir, cap: int | None = None, log=print, fit=fit_autoemulate) -> pd.DataFrame:
-    """The comparison of :func:`comparison` for one result folder (one or two AutoEmulate fits)."""
+def run(
+    repeat_dir, cap: int | None = None, log=print, fit=fit_autoemulate, cache=None
+) -> pd.DataFrame:
+    """The comparison of :func:`comparison` for one result folder (one or two AutoEmulate fits).
+
+    ``cache``: a Parquet file of AutoEmulate's test predictions (with ``n_train``,
+    ``chosen`` and ``fit_seconds`` columns). Where it exists and holds a fit of each
+    size, those predictions are scored and nothing is refitted; otherwise the fits
+    run and it is written. The pipeline's predictions are read after the fits, so a
+    study that finished meanwhile is compared whole.
+    """
     data = repeat_inputs(repeat_dir)
-    predictions = pipeline_predictions(repeat_dir, data["methods"])
-    n_train = {m: data["train_subsample"] or len(data["y_train"]) for m in data["methods"]}
-    n_train[PEER] = n_train[data["methods"][0]]
     sizes = [data["train_subsample"]]
     if cap is not None:
         sizes.append(min(cap, len(data["y_train"])))
-    frames, infos, no_std = [predictions], {}, []
-    for size in dict.fromkeys(sizes):
-        rows = training_rows(len(data["y_train"]), size, data["seed"])
-        predict, info = fit(data["X_train"][rows], data["y_train"][rows], data["seed"], log)
-        mean, std = predict(data["X_test"])
-        label = f"{ENTRY}_{len(rows)}"
-        if not np.isfinite(std).all():
+    sizes = [len(training_rows(len(data["y_train"]), s, data["seed"])) for s in sizes]
+    ours = _cached(cache, sizes)
+    if ours is None:
+        frames = []
+        for size in dict.fromkeys(sizes):
+            rows = training_rows(len(data["y_train"]), size, data["seed"])
+            predict, info = fit(data["X_train"][rows], data["y_train"][rows], data["seed"], log)
+            mean, std = predict(data["X_test"])
+            label = f"{ENTRY}_{len(rows)}"
+            frame = predictions_frame(label, data["test"], data["target"], mean, std)
+            frames.append(
+                frame.assign(n_train=len(rows), chosen=info["model"], fit_seconds=info["seconds"])
+            )
+        ours = pd.concat(frames, ignore_index=True)
+        if cache:
+            write_parquet(ours, cache)
+    methods = repeat_inputs(repeat_dir)["methods"]
+    n_train = {m: data["train_subsample"] or len(data["y_train"]) for m in methods}
+    n_train[PEER] = n_train[methods[0]]
+    no_std = []
+    for label, block in ours.groupby("model", sort=False):
+        n_train[label] = int(block["n_train"].iloc[0])
+        if not np.isfinite(block["std"]).all():
             no_std.append(label)
-            std = np.ones(len(mean))  # a placeholder: its NLPD and coverage are blanked below
-        frames.append(predictions_frame(label, data["test"], data["target"], mean, std))
-        n_train[label], infos[label] = len(rows), info
-    table = comparison(pd.concat(frames, ignore_index=True), n_train)
-    for label, info in infos.items():
-        table.loc[table["entry"] == label, "chosen"] = info["model"]
-        table.loc[table["entry"] == label, "fit_seconds"] = info["seconds"]
+    # a placeholder std where an emulator gave none: its NLPD and coverage are blanked below
+    scored = ours.assign(std=ours["std"].where(~ours["model"].isin(no_std), 1.0))
+    columns = ["model", "run_id", "step", "y", "mean", "std"]
+    predictions = pd.concat(
+        [pipeline_predictions(repeat_dir, methods), scored[columns]], ignore_index=True
+    )
+    table = comparison(predictions, n_train)
+    for label, block in ours.groupby("model", sort=False):
+        table.loc[table["entry"] == label, "chosen"] = block["chosen"].iloc[0]
+        table.loc[table["entry"] == label, "fit_seconds"] = float(block["fit_seconds"].iloc[0])
     blank = table["entry"].isin(no_std) | table["reference"].isin(no_std)
     for metric in ("nlpd", "coverage95"):
         table.loc[blank, [metric, f"{metric}_low", f"{metric}_high"]] = np.nan
     table.insert(0, "repeat_dir", str(repeat_dir))
     return table
+
+
+def _cached(path, sizes):
+    """The cached AutoEmulate predictions when they hold a fit of every size, else None."""
+    if not path or not os.path.exists(path):
+        return None
+    frame = pd.read_parquet(path)
+    return frame if set(sizes) <= set(frame["n_train"]) else None
 
 
 def main(argv=None):
@@ -274,10 +307,20 @@ def main(argv=None):
         help="also fit AutoEmulate on this many seeded training rows (every row if fewer)",
     )
     parser.add_argument("--out", help="CSV of the comparison rows")
+    parser.add_argument(
+        "--cache",
+        nargs="+",
+        metavar="PARQUET",
+        help="one file per REPEAT_DIR for AutoEmulate's test predictions: read where it "
+        "holds every fit (nothing refitted), written otherwise",
+    )
     args = parser.parse_args(argv)
+    caches = args.cache or [None] * len(args.repeat_dirs)
+    if len(caches) != len(args.repeat_dirs):
+        parser.error("--cache needs one file per REPEAT_DIR")
     tables = []
-    for repeat_dir in args.repeat_dirs:
-        table = run(repeat_dir, args.cap)
+    for repeat_dir, cache in zip(args.repeat_dirs, caches, strict=True):
+        table = run(repeat_dir, args.cap, cache=cache)
         print(f"\n== {repeat_dir}: {table.attrs.get('n_test_runs', '?')} test runs ==")
         print(report(table))
         tables.append(table)

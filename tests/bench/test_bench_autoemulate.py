@@ -149,3 +149,24 @@ def test_autoemulates_default_flow_on_a_small_problem():
     mean, std = predict(X[:10])
     assert mean.shape == (10,) and info["model"]
     assert np.sqrt(np.mean((mean - y[:10]) ** 2)) < 0.5 * np.std(y)
+
+
+def test_cached_predictions_are_scored_without_refitting(repeat_dir, tmp_path):
+    def fit_once(X, y, seed, log):
+        slope = np.linalg.lstsq(X, y, rcond=None)[0]
+        return (lambda X_new: (X_new @ slope, np.full(len(X_new), 0.2))), {
+            "model": "Once",
+            "seconds": 1.5,
+        }
+
+    def fail(*args):
+        raise AssertionError("refitted despite the cache")
+
+    cache = tmp_path / "ae.parquet"
+    first = run(repeat_dir, log=lambda *_: None, fit=fit_once, cache=cache)
+    again = run(repeat_dir, log=lambda *_: None, fit=fail, cache=cache)
+    pd.testing.assert_frame_equal(first, again)
+    assert again.loc[again["entry"] == "autoemulate_50", "fit_seconds"].iloc[0] == 1.5
+    # a cap the cache has no fit for: the fits run again
+    with pytest.raises(AssertionError, match="refitted"):
+        run(repeat_dir, cap=120, log=lambda *_: None, fit=fail, cache=cache)
