@@ -16,10 +16,11 @@ pipeline's tables (:class:`wheelgp.evaluate.intervals.RunBootstrap`, the study's
 ``evaluate.intervals`` defaults). ``--cap N`` adds a second AutoEmulate fit on N
 seeded training rows (every training row when the split has fewer).
 
-The predictive standard deviation includes the fitted likelihood noise where the
-chosen emulator has one (AutoEmulate's own predictive distribution of a GP is that of
-the latent function); an emulator without a predictive distribution gets no NLPD or
-coverage.
+AutoEmulate's default flow holds out a random part of the rows it is given as its own
+test set and fits the chosen emulator on the rest; the report states the rows given.
+The predictive standard deviation of a GP includes its fitted likelihood noise
+(AutoEmulate's default prediction is that of the latent function); an emulator
+without a predictive distribution gets no NLPD or coverage.
 
 AutoEmulate and its torch are benchmark-only requirements (``bench/requirements.txt``):
 only :func:`fit_autoemulate` imports them.
@@ -171,11 +172,11 @@ def report(table: pd.DataFrame) -> str:
 def fit_autoemulate(X, y, seed: int, log=print):
     """AutoEmulate's default flow on ``(X, y)``: returns ``(predict, info)``.
 
-    ``predict(X_new) -> (mean, std)`` of the best emulator AutoEmulate chose (its
-    own comparison, refitted on every given row by AutoEmulate); ``std`` is NaN
-    where the emulator has no predictive distribution, and includes the fitted
-    likelihood noise of a GP. ``info``: the chosen emulator's name, its
-    parameters, AutoEmulate's summary table and the seconds it took.
+    ``predict(X_new) -> (mean, std)`` of the best emulator of AutoEmulate's own
+    comparison, as AutoEmulate fitted it; ``std`` is NaN where the emulator has no
+    predictive distribution, and includes the fitted likelihood noise of a GP.
+    ``info``: the chosen emulator's name, AutoEmulate's summary table and the
+    seconds the flow took.
     """
     import torch
     from autoemulate import AutoEmulate
@@ -193,45 +194,22 @@ def fit_autoemulate(X, y, seed: int, log=print):
     log(f"AutoEmulate on {len(y)} rows: {seconds:.0f} s; best {best.model_name}")
     log(summary.to_string())
     emulator = best.model
+    inner = getattr(emulator, "model", emulator)
+    if hasattr(inner, "posterior_predictive"):
+        # a GP predicts the latent function by default: the noise joins the std here
+        inner.posterior_predictive = True
 
     def predict(X_new):
-        x = torch.as_tensor(X_new, dtype=torch.float32)
-        out = emulator.predict(x)
+        out = emulator.predict(torch.as_tensor(X_new, dtype=torch.float32))
         if hasattr(out, "mean") and hasattr(out, "variance"):
             mean = out.mean.detach().numpy().reshape(-1).astype(float)
             var = out.variance.detach().numpy().reshape(-1).astype(float)
-            var = var + _noise_variance(emulator)
             return mean, np.sqrt(np.maximum(var, 1e-300))
         mean = torch.as_tensor(out).detach().numpy().reshape(-1).astype(float)
         return mean, np.full(len(mean), np.nan)
 
-    info = {
-        "model": best.model_name,
-        "params": {k: str(v) for k, v in (getattr(best, "params", None) or {}).items()},
-        "summary": summary,
-        "seconds": seconds,
-    }
+    info = {"model": best.model_name, "summary": summary, "seconds": seconds}
     return predict, info
-
-
-def _noise_variance(emulator) -> float:
-    """The likelihood noise variance of a GP emulator in the target's units (0 if none).
-
-    AutoEmulate wraps the emulator with its target transform; the noise of the
-    GPyTorch likelihood is in the transformed units and is scaled back here.
-    """
-    inner = getattr(emulator, "model", emulator)
-    likelihood = getattr(inner, "likelihood", None)
-    noise = getattr(likelihood, "noise", None)
-    if noise is None:
-        return 0.0
-    value = float(noise.detach().reshape(-1)[0])
-    scale = 1.0
-    for transform in getattr(emulator, "y_transforms", None) or []:
-        std = getattr(transform, "std", None)
-        if std is not None:
-            scale *= float(np.asarray(std.detach() if hasattr(std, "detach") else std).ravel()[0])
-    return value * scale**2
 
 
 def run(
