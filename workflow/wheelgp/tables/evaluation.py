@@ -625,8 +625,9 @@ def pooled_table(
     pooled difference ``<metric>`` (mean over repeats of the paired difference
     entry minus reference, :func:`wheelgp.evaluate.intervals.pooled_difference`)
     with ``<metric>_low``/``<metric>_high``, ``<metric>_verdict`` (better / worse /
-    level) and ``<metric>_splits`` (how many splits on their own found it
-    better, level and worse, e.g. ``0 better, 4 level, 1 worse``).
+    level, ``n/a`` without an interval) and ``<metric>_splits`` (how many splits
+    on their own found it better, worse and level, and without an interval where
+    any has none, e.g. ``0 better, 1 worse, 4 level``).
     """
     from wheelgp.evaluate.intervals import pooled_difference
 
@@ -674,9 +675,8 @@ def pooled_table(
                     words = [
                         difference_word(s.loc[metric, "low"], s.loc[metric, "high"]) for s in single
                     ]
-                    row[f"{metric}_splits"] = ", ".join(
-                        f"{words.count(w)} {w}" for w in VERDICT_WORDS
-                    )
+                    counted = [*VERDICT_WORDS, *(["n/a"] if "n/a" in words else [])]
+                    row[f"{metric}_splits"] = ", ".join(f"{words.count(w)} {w}" for w in counted)
                 rows.append(row)
     columns = ["dataset", "split", "entry", "kind", "reference", "reference_entry", "repeats"]
     for metric in metrics:
