@@ -112,29 +112,29 @@ def test_a_stratum_with_one_run_gives_no_interval_and_mismatches_are_named():
 
 # --- the pooled table over per-repeat overall tables -------------------------------------------
 
-RUNS_PER_SPLIT = 6
-
 
 def repeat_predictions(repeat, final_scales, split="test"):
     """Predictions of one repeat in the evaluation stage's layout (basic, final, peers)."""
-    runs = [f"s{split}_{repeat}_{i}" for i in range(RUNS_PER_SPLIT)]
+    n_runs = len(final_scales)
+    runs = [f"s{split}_{repeat}_{i}" for i in range(n_runs)]
     run_id = np.repeat(runs, ROWS)
-    steps = np.tile(np.arange(ROWS), RUNS_PER_SPLIT)
+    steps = np.tile(np.arange(ROWS), n_runs)
 
     def frame(model, scales, **labels):
-        mean = np.repeat(scales, ROWS) * np.tile(Z, RUNS_PER_SPLIT)
+        mean = np.repeat(scales, ROWS) * np.tile(Z, n_runs)
         return pd.DataFrame(
             dict(model=model, run_id=run_id, step=steps, y=0.0, mean=mean, std=1.0, **labels)
         ).assign(dataset="scm", repeat=repeat)
 
     gp = pd.concat(
         [
-            frame("basic", np.full(RUNS_PER_SPLIT, 3.0), method="m"),
+            frame("basic", np.full(n_runs, 3.0), method="m"),
             frame("final", np.asarray(final_scales), method="m"),
         ]
     )
     peers = pd.concat(
-        [frame("se_ard", BASE), frame("hgb", np.full(RUNS_PER_SPLIT, 2.5))], ignore_index=True
+        [frame("se_ard", np.full(n_runs, 2.0)), frame("hgb", np.full(n_runs, 2.5))],
+        ignore_index=True,
     )
     return gp, peers
 
@@ -213,3 +213,10 @@ def test_validation_predictions_are_pooled_apart_from_the_test_rows():
     row = pooled[(pooled["entry"] == "m") & (pooled["reference"] == "se_ard")].iloc[0]
     assert row["split"] == "validation"
     assert row["rmse"] == pytest.approx(-0.5) and row["rmse_verdict"] == "better"
+
+
+def test_a_split_with_one_test_run_is_counted_without_an_interval():
+    tables, boots = repeats_of([BASE + STEPS, np.array([1.0])])
+    row = pooled_table(tables, boots).query("entry == 'm' and reference == 'se_ard'").iloc[0]
+    assert row["rmse_verdict"] == "n/a"  # no pooled interval: one stratum has no spread
+    assert row["rmse_splits"] == "0 better, 0 worse, 1 level, 1 n/a"
