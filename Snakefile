@@ -7,9 +7,25 @@ from snakemake.utils import min_version
 min_version("9.0")
 
 
-# The default study, unless --configfile names another one: Snakemake would otherwise merge the
-# two, and a smaller study would inherit the default's datasets.
-if not workflow.config_settings.configfiles:
+# The library of this checkout, for the workflow and (through PYTHONPATH) every job: an
+# installed wheelgp of another checkout must not be the one that runs.
+include: "workflow/rules/library.smk"
+
+
+# The default study, or the --configfile studies as overlays over it (wheelgp/study.py: a
+# mapping merges key by key, null removes a key, `datasets` is replaced as a whole). Snakemake's
+# own `configfile:` would merge every key, so a smaller study would inherit the default's
+# datasets: the overlays are merged here instead.
+if workflow.config_settings.configfiles:
+    config.clear()
+    config.update(
+        study_config(
+            "config/config.yaml",
+            workflow.config_settings.configfiles,
+            workflow.config_settings.config,
+        )
+    )
+else:
 
     configfile: "config/config.yaml"
 

@@ -1,6 +1,9 @@
 # wheelgp default study: simulated TerRA-like and SCM-like runs, every thesis stage.
 # Every key is explained in config/README.md; the schema with all defaults is
-# workflow/schemas/config.schema.yaml (an unknown key is an error).
+# workflow/schemas/config.schema.yaml (an unknown key is an error). Every other study file is
+# an overlay over this one (config/README.md, "Studies").
+
+study: default               # results/default/, data/simulated/default/
 
 datasets:
   terra:

@@ -1,8 +1,10 @@
-# The full multi-fidelity curve, as an overlay on the default study:
-#   snakemake -j2 --configfile config/config.yaml config/multifidelity.yaml
-# (Snakemake merges the two files, this one last). After a default run only the
-# multi-fidelity jobs rerun: 5, 10, 20, 40 and all SCM-like training runs, 3 seeds,
-# 600 GP rows per fit, 32 NARGP draws.
+# The full multi-fidelity curve, an overlay over the default study (config/config.yaml):
+#   snakemake -j2 --configfile config/multifidelity.yaml
+# The default study's data and methods in a study of its own (results/multifidelity/), with
+# the curve at 5, 10, 20, 40 and all SCM-like training runs, 3 seeds, 600 GP rows per fit,
+# 32 NARGP draws.
+
+study: multifidelity
 
 multifidelity:
   pairs:

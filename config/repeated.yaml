@@ -1,8 +1,9 @@
-# The default study over 5 seeded splits by run instead of one:
+# The default study over 5 seeded splits by run instead of one (an overlay over config/config.yaml):
 #   snakemake -j2 --configfile config/repeated.yaml
 # Repeat 0 is the default study's split (split.seed 42); repeats 1-4 use seeds derived from it.
 # Each repeat runs its own feature selection, search, tuning and evaluation; the per-repeat
-# tables are results/tables/repeat_<r>/, their mean and spread results/tables/overall.md.
+# tables are results/repeated/tables/repeat_<r>/, their mean and spread
+# results/repeated/tables/overall.md.
 #
 # Methods: the thesis's three (halving, pc_compare, greedy_bic: Algorithms 1-3), greedy_aic
 # (the best final GP of the first single split) and compositional (the project's own search,
@@ -10,47 +11,21 @@
 # search + evaluate cost 77 and 27 s per repeat (both datasets).
 #
 # Cost (2 cores): with the four other methods alone, 14 min 20 s wall for repeats 1-4 and the
-# tables, repeat 0 already built by a default-study run (about 3.5 min per repeat, measured with
+# tables, repeat 0 already built (about 3.5 min per repeat, measured with
 # a low-priority test run beside it). With compositional added (about 60 s more per repeat):
 # 24 min 24 s for repeats 1-4 and the tables after a default-study run, measured with the full
 # test suite running beside it for its first 17 minutes; expect about 19-20 min quiet.
 # The seeds of search and evaluation stay fixed; only the split changes between repeats.
 
-datasets:
-  terra:
-    label: TerRA-like (low fidelity)
-    simulate: {fidelity: terra, runs: 200, seed: 1, soil_mode: narrow}
-  scm:
-    label: SCM-like (medium fidelity)
-    simulate: {fidelity: scm, runs: 80, seed: 1, soil_mode: narrow}
-
-target: force_x
-
-features:
-  near_zero_std: 0.005
-  leak_columns: [force_y, force_z, torque_x, torque_y, torque_z]
+study: repeated
 
 split:
-  train: 0.7
-  validation: 0.2
-  test: 0.1
-  seed: 42
   repeats: 5
 
 search:
-  seed: 0
-  defaults: {input_transform: auto, n_jobs: 1}   # as the default study
-  methods:                   # the default study's settings (config/config.yaml says why no Periodic)
-    halving:
-      settings: {base_kernels: &bases [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct, Constant]}
-    pc_compare:
-      settings: {base_kernels: [RBF, Matern12, Matern32, Matern52, RationalQuadratic, DotProduct]}
-    greedy_bic:
-      settings: {base_kernels: *bases}
-    greedy_aic:
-      settings: {base_kernels: *bases}
-    compositional:
-      settings: {max_candidates: 150, restarts: 1, data_fresh_start: false}
+  methods:                   # the default study's methods less these two (see above)
+    subset_bic: null
+    forward_bic: null
 
-evaluate:
-  seed: 0
+multifidelity:
+  pairs: []                  # the curve is the default study's (repeat 0)

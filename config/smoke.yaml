@@ -1,7 +1,10 @@
 # A few runs per dataset and small GP budgets: CI and a first look (about a minute on 2 cores).
 #   snakemake -j2 --configfile config/smoke.yaml
 # The numbers it produces mean little (one test run per dataset); it checks that every
-# stage runs and that outputs are wired together.
+# stage runs and that outputs are wired together. An overlay over config/config.yaml: its own
+# datasets, one method, small budgets.
+
+study: smoke
 
 datasets:
   terra:
@@ -21,9 +24,16 @@ search:
     subsample: 150
     max_iter: 50
     n_jobs: 1                # at this size, starting worker processes costs more than it saves
+    input_transform: null    # the library's default (standard inputs): no transform probe
   methods:                   # one method keeps the job count (and start-up cost) down;
     greedy_bic:              # every method has its own unit tests
       settings: {base_kernels: [RBF, Matern52, DotProduct]}
+    halving: null
+    pc_compare: null
+    forward_bic: null
+    greedy_aic: null
+    subset_bic: null
+    compositional: null
 
 evaluate:
   settings:

@@ -15,6 +15,7 @@ from wheelgp.features.derived import alternative_columns
 from wheelgp.ingest import discover_runs
 from wheelgp.simulate import run_file_name
 from wheelgp.split import SPLITS, repeat_seed
+from wheelgp.study import check_study
 from wheelgp.threads import one_thread_per_job
 
 # Jobs inherit this environment: one BLAS/OpenMP thread each (wheelgp/threads.py says why).
@@ -22,11 +23,13 @@ one_thread_per_job()
 
 # Everything the config (and a look at the raw folders) decides fails here, before any job.
 try:
+    check_study(config)
     validate_config(config)
     check_data_sources(config)
 except WheelgpError as error:
     raise WorkflowError(str(error)) from None
 
+STUDY = config["study"]
 DATASETS = sorted(config["datasets"])
 METHODS = sorted(config["search"]["methods"])
 REPEATS = [str(r) for r in range(config["split"]["repeats"])]
@@ -72,7 +75,7 @@ def simulated_run_files(name):
     """The declared run files of simulated dataset ``name`` (their count is in the config)."""
     entry = config["datasets"][name]["simulate"]
     return [
-        f"data/simulated/{name}/{run_file_name(i, entry['format'])}"
+        f"{simulated_dir(name)}/{run_file_name(i, entry['format'])}"
         for i in range(entry["runs"])
     ]
 
@@ -137,14 +140,41 @@ def selection_settings():
 
 
 # --- paths ------------------------------------------------------------------------------------
-# Everything from the split on depends on the split, so it lives under a folder per repeat:
-#   results/<dataset>/repeat_<r>/{split,features,pca,search/<m>,evaluate/<m>,peers,
-#                                 learning_curve,figures}/...
-#   results/tables/repeat_<r>/overall.*, results/tables/repeat_<r>/<dataset>/{models_<m>,kernels}.*
-#   logs/<rule>/<dataset>/repeat_<r>[/<name>].log, benchmarks/<rule>/<dataset>/repeat_<r>[/<name>].tsv
-# Before the split (ingest, describe, whole-dataset figures) paths have no repeat. Rules build
-# every repeat path with these helpers; called with the defaults they give wildcard patterns,
-# with dataset=/repeat= values they give concrete files (rule all, aggregates).
+# Every study has its own folder (wheelgp/study.py), results/<study>/:
+#   <dataset>/{ingest,derive,describe,figures,simulate}/...        before the split
+#   <dataset>/repeat_<r>/{split,features,pca,search/<m>,evaluate/<m>,peers,
+#                         learning_curve,figures}/...              one split repeat
+#   tables/repeat_<r>/overall.*, tables/repeat_<r>/<dataset>/{models_<m>,kernels}.*, tables/*
+#   multifidelity/repeat_<r>/..., report.html
+#   logs/<rule>/<dataset>[/repeat_<r>][/<name>].log, benchmarks/<rule>/... .tsv alike
+# and its simulated runs go to data/simulated/<study>/<dataset>/. Rules build every path with
+# these helpers; called with the defaults they give wildcard patterns, with dataset=/repeat=
+# values they give concrete files (rule all, aggregates).
+
+
+def study_path(path):
+    """``results/<study>/<path>``: anything the study writes."""
+    return f"results/{STUDY}/{path}"
+
+
+def simulated_dir(name):
+    """``data/simulated/<study>/<dataset>``: the simulated runs of one dataset."""
+    return f"data/simulated/{STUDY}/{name}"
+
+
+def dataset_path(path, dataset="{dataset}"):
+    """``results/<study>/<dataset>/<path>``: a result of the whole dataset (before the split)."""
+    return study_path(f"{dataset}/{path}")
+
+
+def table_path(path):
+    """``results/<study>/tables/<path>``: a table across repeats (summary, benchmarks)."""
+    return study_path(f"tables/{path}")
+
+
+def report_path():
+    """``results/<study>/report.html``: where ``snakemake --report`` writes the study's page."""
+    return study_path("report.html")
 
 
 def repeat_dir(repeat="{repeat}"):
@@ -153,33 +183,56 @@ def repeat_dir(repeat="{repeat}"):
 
 
 def repeat_path(path, dataset="{dataset}", repeat="{repeat}"):
-    """``results/<dataset>/repeat_<r>/<path>``: a result of one dataset and split repeat."""
-    return f"results/{dataset}/{repeat_dir(repeat)}/{path}"
+    """``results/<study>/<dataset>/repeat_<r>/<path>``: one dataset and split repeat."""
+    return dataset_path(f"{repeat_dir(repeat)}/{path}", dataset)
 
 
 def repeat_table(path, repeat="{repeat}"):
-    """``results/tables/repeat_<r>/<path>``: a table of one repeat (``<dataset>/...`` or overall)."""
-    return f"results/tables/{repeat_dir(repeat)}/{path}"
+    """``results/<study>/tables/repeat_<r>/<path>``: a table of one repeat."""
+    return table_path(f"{repeat_dir(repeat)}/{path}")
 
 
 def repeat_table_links(path):
-    """Each repeat's ``path`` relative to ``results/tables/`` (links from the summary page)."""
+    """Each repeat's ``path`` relative to the study's ``tables/`` (links from the summary)."""
     return [f"{repeat_dir(r)}/{path}" for r in REPEATS]
 
 
 def _job_file(root, suffix, rule_name, name, dataset, repeat):
-    parts = [root, rule_name, dataset, repeat_dir(repeat), name]
+    parts = [study_path(root), rule_name, dataset, repeat and repeat_dir(repeat), name]
     return "/".join(p for p in parts if p) + suffix
 
 
 def repeat_log(rule_name, name=None, dataset="{dataset}", repeat="{repeat}"):
-    """``logs/<rule>/<dataset>/repeat_<r>[/<name>].log`` (``dataset=None``: across datasets)."""
+    """``results/<study>/logs/<rule>/<dataset>/repeat_<r>[/<name>].log``.
+
+    ``dataset=None``: a job across datasets; ``repeat=None``: a job before the split.
+    """
     return _job_file("logs", ".log", rule_name, name, dataset, repeat)
 
 
 def repeat_benchmark(rule_name, name=None, dataset="{dataset}", repeat="{repeat}"):
-    """``benchmarks/<rule>/<dataset>/repeat_<r>[/<name>].tsv``, like :func:`repeat_log`."""
+    """``results/<study>/benchmarks/<rule>/<dataset>/repeat_<r>[/<name>].tsv``, as the log."""
     return _job_file("benchmarks", ".tsv", rule_name, name, dataset, repeat)
+
+
+def dataset_log(rule_name, dataset="{dataset}"):
+    """``results/<study>/logs/<rule>/<dataset>.log``: a job of the whole dataset."""
+    return repeat_log(rule_name, None, dataset, None)
+
+
+def dataset_benchmark(rule_name, dataset="{dataset}"):
+    """``results/<study>/benchmarks/<rule>/<dataset>.tsv``: a job of the whole dataset."""
+    return repeat_benchmark(rule_name, None, dataset, None)
+
+
+def study_log(rule_name):
+    """``results/<study>/logs/<rule>.log``: a job of the whole study."""
+    return repeat_log(rule_name, None, None, None)
+
+
+def study_benchmark(rule_name):
+    """``results/<study>/benchmarks/<rule>.tsv``: a job of the whole study."""
+    return repeat_benchmark(rule_name, None, None, None)
 
 
 def per_method(pattern):
@@ -207,7 +260,7 @@ def split_table(wildcards):
 
     That is the derive table: the ingest columns and the derived inputs (``features.derived``).
     """
-    return f"results/{wildcards.dataset}/derive/table.parquet"
+    return dataset_path("derive/table.parquet", wildcards.dataset)
 
 
 def split_seed(wildcards):
@@ -231,9 +284,9 @@ def model_inputs(*splits):
 
 
 def dataset_figures(name):
-    figures = [f"results/{name}/figures/{f}.png" for f in DATASET_FIGURES]
+    figures = [dataset_path(f"figures/{f}.png", name) for f in DATASET_FIGURES]
     if has_height_maps(name):
-        figures.append(f"results/{name}/figures/height_map.png")
+        figures.append(dataset_path("figures/height_map.png", name))
     return figures
 
 
@@ -242,9 +295,9 @@ def benchmark_files():
     files = []
     for name in DATASETS:
         if dataset_source(name) == "simulate":
-            files.append(f"benchmarks/simulate/{name}.tsv")
-        files.append(f"benchmarks/ingest/{name}.tsv")
-        files.append(f"benchmarks/derive/{name}.tsv")
+            files.append(dataset_benchmark("simulate", name))
+        files.append(dataset_benchmark("ingest", name))
+        files.append(dataset_benchmark("derive", name))
         first = REPEATS[0]
         files += [repeat_benchmark("plot_tsne", f"{d}d", name, first) for d in (2, 3)]
         files += [repeat_benchmark("learning_curve", m, name, first) for m in METHODS]
@@ -256,7 +309,7 @@ def benchmark_files():
             files.append(repeat_benchmark("evaluate_peers", None, name, r))
             for rule_name in ("search", "evaluate"):
                 files += [repeat_benchmark(rule_name, m, name, r) for m in METHODS]
-    files.append("benchmarks/table_overall.tsv")
+    files.append(study_benchmark("table_overall"))
     return files
 
 
@@ -301,8 +354,8 @@ def multifidelity_cost_datasets():
 
 
 def multifidelity_figure(name, repeat="{repeat}"):
-    """``results/multifidelity/repeat_<r>/<name>``: a cross-pair output of one repeat."""
-    return f"results/multifidelity/{repeat_dir(repeat)}/{name}"
+    """``results/<study>/multifidelity/repeat_<r>/<name>``: a cross-pair output of one repeat."""
+    return study_path(f"multifidelity/{repeat_dir(repeat)}/{name}")
 
 
 def multifidelity_report_inputs(wildcards):
@@ -312,23 +365,27 @@ def multifidelity_report_inputs(wildcards):
             for pair in MULTIFIDELITY_PAIRS
         ],
         "costs": [
-            f"results/{n}/simulate/cost.json" for n in multifidelity_cost_datasets()
+            dataset_path("simulate/cost.json", n) for n in multifidelity_cost_datasets()
         ],
     }
 
 
 def get_final_output():
-    """Every dataset's front half; every repeat's tables; the figures of repeat 0.
+    """Every dataset's raw runs and front half; every repeat's tables; the figures of repeat 0.
 
     The exploratory figures of the split and the learning curves (costly, and the thesis's
     figures show one split) are drawn for repeat 0 only; ask for another repeat's by path.
     """
     outputs = []
     for name in DATASETS:
+        if dataset_source(name) == "simulate":
+            # Asked for here, not only as ingest's inputs: Snakemake does not rerun a job whose
+            # outputs are up to date for a missing input, so a deleted run would stay deleted.
+            outputs += simulated_run_files(name)
         outputs += [
-            f"results/{name}/ingest/report.md",
-            f"results/{name}/describe/statistics.md",
-            f"results/{name}/derive/columns.csv",
+            dataset_path("ingest/report.md", name),
+            dataset_path("describe/statistics.md", name),
+            dataset_path("derive/columns.csv", name),
         ]
         outputs += dataset_figures(name)
         first = REPEATS[0]
@@ -350,7 +407,7 @@ def get_final_output():
     if compare_inputs():
         outputs.append(repeat_table("inputs.md", REPEATS[0]))
     outputs += [repeat_table("overall.md", r) for r in REPEATS]
-    outputs += ["results/tables/overall.md", "results/tables/benchmarks.md"]
+    outputs += [table_path("overall.md"), table_path("benchmarks.md")]
     if MULTIFIDELITY_PAIRS:
         # repeat 0 only: the curve refits every model at every size and seed
         outputs += [

@@ -4,17 +4,17 @@
 
 rule plot_density:
     input:
-        table="results/{dataset}/ingest/table.parquet",
+        table=dataset_path("ingest/table.parquet"),
     output:
         png=report(
-            "results/{dataset}/figures/density.png",
+            dataset_path("figures/density.png"),
             caption="../report/density.rst",
             category="2 Exploratory analysis",
             subcategory="{dataset}",
         ),
-        svg="results/{dataset}/figures/density.svg",
+        svg=dataset_path("figures/density.svg"),
     log:
-        "logs/plot_density/{dataset}.log",
+        dataset_log("plot_density"),
     conda:
         "../envs/wheelgp.yaml"
     params:
@@ -124,17 +124,17 @@ rule plot_scree:
 
 rule plot_height_map:
     input:
-        height_maps="results/{dataset}/ingest/height_maps.parquet",
+        height_maps=dataset_path("ingest/height_maps.parquet"),
     output:
         png=report(
-            "results/{dataset}/figures/height_map.png",
+            dataset_path("figures/height_map.png"),
             caption="../report/height_map.rst",
             category="2 Exploratory analysis",
             subcategory="{dataset}",
         ),
-        svg="results/{dataset}/figures/height_map.svg",
+        svg=dataset_path("figures/height_map.svg"),
     log:
-        "logs/plot_height_map/{dataset}.log",
+        dataset_log("plot_height_map"),
     conda:
         "../envs/wheelgp.yaml"
     params:

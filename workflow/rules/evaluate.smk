@@ -97,7 +97,7 @@ rule compare_inputs:
     # Derived vs thesis inputs: a few models refitted on both input sets (repeat 0 by default).
     input:
         **model_inputs("train", "validation", "test"),
-        derived="results/{dataset}/derive/columns.csv",
+        derived=dataset_path("derive/columns.csv"),
         kernels=per_method(repeat_path("search/{method}/kernel.json")),
         fitted=per_method(repeat_path("evaluate/{method}/fitted.json")),
         peers=repeat_path("peers/predictions.parquet"),

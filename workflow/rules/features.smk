@@ -4,20 +4,20 @@
 
 rule derive:
     input:
-        table="results/{dataset}/ingest/table.parquet",
-        height_maps="results/{dataset}/ingest/height_maps.parquet",
+        table=dataset_path("ingest/table.parquet"),
+        height_maps=dataset_path("ingest/height_maps.parquet"),
     output:
-        table="results/{dataset}/derive/table.parquet",
+        table=dataset_path("derive/table.parquet"),
         columns=report(
-            "results/{dataset}/derive/columns.csv",
+            dataset_path("derive/columns.csv"),
             caption="../report/derived.rst",
             category="1 Data",
             subcategory="{dataset}",
         ),
     log:
-        "logs/derive/{dataset}.log",
+        dataset_log("derive"),
     benchmark:
-        "benchmarks/derive/{dataset}.tsv"
+        dataset_benchmark("derive")
     conda:
         "../envs/wheelgp.yaml"
     params:
@@ -32,18 +32,18 @@ rule derive:
 
 rule describe:
     input:
-        table="results/{dataset}/ingest/table.parquet",
+        table=dataset_path("ingest/table.parquet"),
     output:
-        table="results/{dataset}/describe/statistics.parquet",
-        csv="results/{dataset}/describe/statistics.csv",
+        table=dataset_path("describe/statistics.parquet"),
+        csv=dataset_path("describe/statistics.csv"),
         markdown=report(
-            "results/{dataset}/describe/statistics.md",
+            dataset_path("describe/statistics.md"),
             caption="../report/statistics.rst",
             category="1 Data",
             subcategory="{dataset}",
         ),
     log:
-        "logs/describe/{dataset}.log",
+        dataset_log("describe"),
     conda:
         "../envs/wheelgp.yaml"
     params:

@@ -2,19 +2,19 @@ rule ingest:
     input:
         unpack(raw_input),
     output:
-        table="results/{dataset}/ingest/table.parquet",
-        height_maps="results/{dataset}/ingest/height_maps.parquet",
+        table=dataset_path("ingest/table.parquet"),
+        height_maps=dataset_path("ingest/height_maps.parquet"),
         report=report(
-            "results/{dataset}/ingest/report.md",
+            dataset_path("ingest/report.md"),
             caption="../report/ingest.rst",
             category="1 Data",
             subcategory="{dataset}",
         ),
-        summary="results/{dataset}/ingest/report.json",
+        summary=dataset_path("ingest/report.json"),
     log:
-        "logs/ingest/{dataset}.log",
+        dataset_log("ingest"),
     benchmark:
-        "benchmarks/ingest/{dataset}.tsv"
+        dataset_benchmark("ingest")
     conda:
         "../envs/wheelgp.yaml"
     params:

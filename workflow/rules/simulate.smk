@@ -10,11 +10,11 @@ for name in SIMULATED:
             f"simulate_{name}"
         output:
             runs=simulated_run_files(name),
-            cost=f"results/{name}/simulate/cost.json",
+            cost=dataset_path("simulate/cost.json", name),
         log:
-            f"logs/simulate/{name}.log",
+            dataset_log("simulate", name),
         benchmark:
-            f"benchmarks/simulate/{name}.tsv"
+            dataset_benchmark("simulate", name)
         conda:
             "../envs/wheelgp.yaml"
         threads: 2

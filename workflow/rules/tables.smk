@@ -89,7 +89,7 @@ rule table_overall:
         features=expand(
             repeat_path("features/features.json"), dataset=DATASETS, repeat=REPEATS
         ),
-        derived=expand("results/{dataset}/derive/columns.csv", dataset=DATASETS),
+        derived=expand(dataset_path("derive/columns.csv"), dataset=DATASETS),
     output:
         parquet=per_repeat(repeat_table("overall.parquet")),
         csv=per_repeat(repeat_table("overall.csv")),
@@ -106,17 +106,17 @@ rule table_overall:
             caption="../report/table_runs.rst",
             category="4 Evaluation",
         ),
-        summary_parquet="results/tables/overall.parquet",
-        summary_csv="results/tables/overall.csv",
+        summary_parquet=table_path("overall.parquet"),
+        summary_csv=table_path("overall.csv"),
         summary_markdown=report(
-            "results/tables/overall.md",
+            table_path("overall.md"),
             caption="../report/table_repeats.rst",
             category="4 Evaluation",
         ),
     log:
-        "logs/table_overall.log",
+        study_log("table_overall"),
     benchmark:
-        "benchmarks/table_overall.tsv"
+        study_benchmark("table_overall")
     conda:
         "../envs/wheelgp.yaml"
     params:
@@ -166,15 +166,15 @@ rule benchmark_table:
     input:
         benchmarks=benchmark_files(),
     output:
-        parquet="results/tables/benchmarks.parquet",
-        csv="results/tables/benchmarks.csv",
+        parquet=table_path("benchmarks.parquet"),
+        csv=table_path("benchmarks.csv"),
         markdown=report(
-            "results/tables/benchmarks.md",
+            table_path("benchmarks.md"),
             caption="../report/benchmarks.rst",
             category="5 Where the time goes",
         ),
     log:
-        "logs/benchmark_table.log",
+        study_log("benchmark_table"),
     conda:
         "../envs/wheelgp.yaml"
     script:

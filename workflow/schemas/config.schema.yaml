@@ -107,6 +107,14 @@ definitions:
         description: "method settings, checked against wheelgp.search.DEFAULT_SETTINGS"
 
 properties:
+  study:
+    type: string
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$"
+    default: default
+    description: >
+      the study's name: its results, logs and benchmarks go to results/<study>/, its simulated
+      runs to data/simulated/<study>/ (default: `default` for config/config.yaml, the file's stem
+      for another study file)
   datasets:
     type: object
     minProperties: 1
