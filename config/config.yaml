@@ -28,7 +28,7 @@ ingest:
 
 features:
   near_zero_std: 0.005       # drop columns with std <= this (the thesis: std rounding to 0.00)
-  leak_columns: [force_y, force_z, torque_x, torque_y, torque_z]
+  # leak_columns unset: every force and torque but the target (TerRA's torque_y = -0.125 force_x)
 
 split:                       # by run, seeded; proportions exact to the run
   train: 0.7

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+import wheelgp
 from wheelgp.contract import (
     HEIGHT_MAP_COLUMNS,
     HEIGHT_MAP_LIST_COLUMN,
@@ -18,6 +20,16 @@ from wheelgp.contract import (
 )
 
 REPO = Path(__file__).resolve().parents[1]
+LIBRARY = REPO / "workflow"
+if Path(wheelgp.__file__).resolve().parent != LIBRARY / "wheelgp":
+    raise pytest.UsageError(
+        f"wheelgp is imported from {Path(wheelgp.__file__).parent}, not from this checkout's"
+        f" {LIBRARY / 'wheelgp'}: uninstall it (pip uninstall wheelgp) or run pytest here"
+    )
+# The Snakemake runs of the tests (subprocesses) import it from here too.
+os.environ["PYTHONPATH"] = os.pathsep.join(
+    [str(LIBRARY), *[p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]]
+)
 
 
 def run_frame(rows: int = 151, seed: int = 0) -> tuple[pd.DataFrame, np.ndarray]:

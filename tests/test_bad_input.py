@@ -264,7 +264,7 @@ DATA_CASES = [
     Case("csv_header_only", r"run_0000.csv: 0 rows, expected 5", csv_case(lambda fr: fr.iloc[:0])),
     Case(
         "csv_binary_garbage",
-        r"run_0000.csv( row \d+ \(line \d+\): \d+ fields|: cannot read)",
+        r"run_0000.csv( row \d+ \(line \d+\): \d+ fields|: cannot read|: holds NUL bytes)",
         csv_case(lambda fr: bytes(range(256)) * 8),
     ),
     Case(
@@ -432,6 +432,43 @@ DATA_CASES = [
     ),
 ]
 
+# Decided by the ingest job (the whole file is read): legal-looking files that are wrong.
+DATA_CASES += [
+    Case(
+        "pq_bool_column",
+        r"run_0000.parquet column velocity_x: true/false values \(bool\), expected numbers",
+        parquet_case(lambda: arrow_run(lambda k: k.assign(velocity_x=k["velocity_x"] > 0))),
+    ),
+    Case(
+        "runs_constant_target",
+        r"ingest: datasets.runs_constant_target: the target force_x is 1 in all 20 rows",
+        lambda folder: constant_target_runs(folder),
+    ),
+    Case(
+        "table_constant_target",
+        r"ingest: datasets.table_constant_target: the target y is 1 in all 30 rows",
+        table_case(plain(y=1.0)),
+    ),
+    Case(
+        "table_empty_group_cell",
+        r"table.csv row 5 \(line 6\) column g: empty group value"
+        r" \(datasets.table_empty_group_cell.table.group\)",
+        table_case(plain_with("g", ""), group="g"),
+    ),
+    Case(
+        "table_empty_group_parquet",
+        r"table.parquet row 5 column g: empty group value",
+        table_case(plain_with("g", None).astype({"g": float}), group="g", suffix=".parquet"),
+    ),
+]
+
+
+def constant_target_runs(folder: Path) -> dict:
+    for i in range(4):
+        kinematics, hm = run_frame(ROWS, seed=i)
+        write_run(folder / f"run_{i:04d}.parquet", kinematics.assign(force_x=1.0), hm)
+    return runs_entry(folder)
+
 
 def write_data_cases(workdir: Path, cases) -> dict:
     datasets = {}
@@ -485,7 +522,7 @@ def data_matrix(tmp_path_factory):
         "features": {"leak_columns": []},
     }
     (workdir / "config" / "matrix.yaml").write_text(yaml.safe_dump(study))
-    targets = [f"results/{c.name}/repeat_0/features/features.json" for c in DATA_CASES]
+    targets = [f"results/matrix/{c.name}/repeat_0/features/features.json" for c in DATA_CASES]
     result = subprocess.run(
         [*SNAKEMAKE, *targets, "--cores", "2", "-k", "--configfile", "config/matrix.yaml"],
         cwd=workdir,
@@ -515,7 +552,8 @@ def test_every_bad_data_case_fails_with_its_one_line_message(data_matrix):
 def test_bad_data_writes_no_results_for_the_bad_dataset(data_matrix):
     workdir, _ = data_matrix
     target = Path("repeat_0") / "features" / "features.json"
-    finished = [c.name for c in DATA_CASES if (workdir / "results" / c.name / target).exists()]
+    results = workdir / "results" / "matrix"
+    finished = [c.name for c in DATA_CASES if (results / c.name / target).exists()]
     assert finished == []
 
 
@@ -616,6 +654,105 @@ CONFIG_CASES = [
 ]
 
 
+def folder_with_entry(make_entry):
+    """A run folder of three good runs and one entry ``make_entry(folder)`` that is no file."""
+
+    def build(folder: Path) -> dict:
+        good_runs(folder)
+        make_entry(folder)
+        return {"datasets": {"mine": runs_entry(folder)}}
+
+    return build
+
+
+def table_bytes(content: bytes, name="t.csv", **entry):
+    def build(folder: Path) -> dict:
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / name).write_bytes(content)
+        table = {"path": str(folder / name), "target": "y", **entry}
+        return {"datasets": {"tab": {"table": table}}}
+
+    return build
+
+
+def xlsx_bytes() -> bytes:
+    import zipfile
+
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as book:
+        book.writestr("xl/workbook.xml", "<workbook/>")
+    return buffer.getvalue()
+
+
+PLAIN_CSV = plain().to_csv(index=False)
+
+# Decided by a look at the files before any job: each fails its `snakemake -n`.
+SOURCE_CASES = [
+    Case(
+        "source_dangling_link",
+        r"run_0000.parquet: a dangling symbolic link \(to gone.parquet\); the run cannot be"
+        r" read \(datasets.mine.runs.folder\)",
+        folder_with_entry(lambda f: (f / f"{BAD}.parquet").symlink_to("gone.parquet")),
+    ),
+    Case(
+        "source_link_loop",
+        r"run_0000.parquet: a symbolic link loop; the run cannot be read",
+        folder_with_entry(lambda f: (f / f"{BAD}.parquet").symlink_to(f"{BAD}.parquet")),
+    ),
+    Case(
+        "source_table_repeated_header",
+        r"t.csv column a: appears twice in the header",
+        table_bytes(PLAIN_CSV.replace("a,b,g,y", "a,a,g,y", 1).encode()),
+    ),
+    Case(
+        "source_table_semicolons",
+        r"t.csv: the header has no commas but 3 semicolons: it looks semicolon-separated",
+        table_bytes(plain().to_csv(index=False, sep=";").encode()),
+    ),
+    Case(
+        "source_table_tabs",
+        r"t.csv: the header has no commas but 3 tabs: it looks tab-separated",
+        table_bytes(plain().to_csv(index=False, sep="\t").encode()),
+    ),
+    Case(
+        "source_table_utf16",
+        r"t.csv: UTF-16-encoded text \(byte-order mark\); save it as UTF-8",
+        table_bytes(PLAIN_CSV.encode("utf-16")),
+    ),
+    Case(
+        "source_table_utf16_no_bom",
+        r"t.csv: holds NUL bytes \(UTF-16 text or a binary file\)",
+        table_bytes(PLAIN_CSV.encode("utf-16-le")),
+    ),
+    Case(
+        "source_table_latin1",
+        r"t.csv: not UTF-8 text \(byte 0xe9 at offset 3\); save it as UTF-8",
+        table_bytes(PLAIN_CSV.replace("b", "b\u00e9", 1).encode("latin-1")),
+    ),
+    Case(
+        "source_table_directory",
+        r"table .*t.csv is a directory, not a table file \(datasets.tab.table.path\)",
+        lambda folder: (
+            (folder / "t.csv").mkdir(parents=True)
+            or {"datasets": {"tab": {"table": {"path": str(folder / "t.csv"), "target": "y"}}}}
+        ),
+    ),
+    Case(
+        "source_table_xlsx",
+        r"t.xlsx: Excel workbooks are not supported; export the sheet as CSV or Parquet",
+        table_bytes(xlsx_bytes(), name="t.xlsx"),
+    ),
+    Case(
+        "source_table_nothing_left",
+        r"features: datasets.tab: no candidate input column in .*t.csv",
+        lambda folder: {
+            **table_study(target="y", group="g")(folder),
+            "features": {"exclude": ["a", "b"]},
+        },
+    ),
+]
+
+
 @pytest.fixture(scope="module")
 def config_matrix(tmp_path_factory):
     workdir = copy_repo(tmp_path_factory.mktemp("bad_config"))
@@ -633,7 +770,7 @@ def config_matrix(tmp_path_factory):
         return case.name, result
 
     with ThreadPoolExecutor(2) as pool:
-        results = dict(pool.map(run, CONFIG_CASES))
+        results = dict(pool.map(run, [*CONFIG_CASES, *SOURCE_CASES]))
     return workdir, results
 
 
@@ -641,7 +778,7 @@ def config_matrix(tmp_path_factory):
 def test_every_bad_config_fails_before_any_job_with_one_line(config_matrix):
     workdir, results = config_matrix
     verdict = {}
-    for case in CONFIG_CASES:
+    for case in [*CONFIG_CASES, *SOURCE_CASES]:
         result = results[case.name]
         output = result.stdout + result.stderr
         verdict[case.name] = (
@@ -656,3 +793,70 @@ def test_every_bad_config_fails_before_any_job_with_one_line(config_matrix):
     print("failing:", [name for name, ok in verdict.items() if not ok])
     assert [name for name, ok in verdict.items() if not ok] == []
     assert not (workdir / "results").exists()
+
+
+# --- legal but suspect: a warning line each, and the study goes on -----------------------------
+
+
+def target_with_sibling_inputs(folder: Path) -> dict:
+    good_runs(folder, 4)
+    entry = runs_entry(folder)
+    entry["runs"]["glob"] = "*.parquet"
+    return entry
+
+
+WARNING_CASES = [
+    Case(
+        "warn_directory_entry",
+        r"ingest: .*warn_directory_entry/run_0000.parquet: a directory, not a run file; skipped",
+        lambda folder: (
+            good_runs(folder, 4) or (folder / f"{BAD}.parquet").mkdir() or runs_entry(folder)
+        ),
+    ),
+    Case(
+        "warn_table_bool_column",
+        r"table.parquet column flag: true/false values \(bool\), read as 0/1",
+        table_case(plain().assign(flag=lambda f: f["a"] > 0), suffix=".parquet"),
+    ),
+    Case(
+        "warn_sibling_wheel_outputs",
+        r"config: features.leak_columns: force_x \(wheel outputs, like the target force_y\) stay"
+        r" inputs",
+        target_with_sibling_inputs,
+    ),
+]
+
+
+@pytest.fixture(scope="module")
+def warning_matrix(tmp_path_factory):
+    workdir = copy_repo(tmp_path_factory.mktemp("suspect_input"))
+    study = {
+        "datasets": write_data_cases(workdir, WARNING_CASES),
+        "target": "force_y",
+        "features": {"leak_columns": ["force_z", "torque_x", "torque_y", "torque_z"]},
+    }
+    (workdir / "config" / "suspect.yaml").write_text(yaml.safe_dump(study))
+    targets = [f"results/suspect/{c.name}/ingest/report.md" for c in WARNING_CASES]
+    result = subprocess.run(
+        [*SNAKEMAKE, *targets, "--cores", "2", "--configfile", "config/suspect.yaml"],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+    )
+    return workdir, result
+
+
+@pytest.mark.slow
+def test_every_suspect_input_gives_its_warning_line_and_the_study_goes_on(warning_matrix):
+    workdir, result = warning_matrix
+    output = result.stdout + result.stderr
+    assert result.returncode == 0, output[-3000:]
+    verdict = one_line_cases(output, WARNING_CASES)
+    print("missing warnings:", [name for name, ok in verdict.items() if not ok])
+    assert [name for name, ok in verdict.items() if not ok] == []
+    assert "Traceback" not in output
+    report = workdir / "results" / "suspect" / "warn_directory_entry" / "ingest" / "report.md"
+    skipped = report.read_text().split("## Skipped", 1)[1]
+    assert "run_0000.parquet" in skipped and "a directory, not a run file" in skipped
+    accepted = (workdir / "results/suspect/warn_directory_entry/ingest/report.json").read_text()
+    assert '"runs_accepted": 4' in accepted

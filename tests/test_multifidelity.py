@@ -198,14 +198,10 @@ def test_unsimulated_dataset_in_a_pair_needs_a_cost_per_run():
 
 
 def test_multifidelity_overlay_config_is_valid():
-    import yaml
-
-    study = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
-    study["multifidelity"] = yaml.safe_load((REPO / "config" / "multifidelity.yaml").read_text())[
-        "multifidelity"
-    ]
-    loaded = validate_config(study)
+    loaded = load_config(REPO / "config" / "multifidelity.yaml")
     assert loaded["multifidelity"]["high_runs"] == [5, 10, 20, 40, "all"]
+    assert loaded["multifidelity"]["pairs"] == [{"low": "terra", "high": "scm"}]
+    assert loaded["study"] == "multifidelity" and set(loaded["datasets"]) == {"terra", "scm"}
     assert load_config(REPO / "config" / "config.yaml")["multifidelity"]["pairs"]
 
 

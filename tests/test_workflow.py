@@ -85,7 +85,7 @@ def parquet_contents(root: Path) -> dict[str, pd.DataFrame]:
 def test_smoke_study_produces_sane_outputs(smoke):
     workdir, seconds = smoke
     print(f"smoke study wall time: {seconds:.1f} s")
-    results = workdir / "results"
+    results = workdir / "results" / "smoke"
     for dataset, fidelity_runs in (("terra", 10), ("scm", 6)):
         report = json.loads((results / dataset / "ingest" / "report.json").read_text())
         assert report["runs_accepted"] == fidelity_runs and report["runs_quarantined"] == 0
@@ -127,8 +127,8 @@ def test_noop_rerun_plans_nothing_and_is_quick(smoke):
 
 def test_report_builds_offline(smoke):
     workdir, _ = smoke
-    snakemake(workdir, "--configfile", "config/smoke.yaml", "--report", "results/report.html")
-    html = (workdir / "results" / "report.html").read_text(errors="replace")
+    snakemake(workdir, "--report", "results/smoke/report.html", "--configfile", "config/smoke.yaml")
+    html = (workdir / "results" / "smoke" / "report.html").read_text(errors="replace")
     assert len(html) > 100_000 and "Positional statistics" in html
 
 
@@ -160,19 +160,19 @@ def test_editing_or_deleting_a_simulated_run_replans_only_its_dataset(smoke, tmp
     workdir = copy_study(smoke[0], tmp_path / "edited")
     smoke_study = ("--configfile", "config/smoke.yaml")
     assert planned_jobs(workdir, *smoke_study) == []
-    run = workdir / "data" / "simulated" / "terra" / "run_0003.parquet"
+    run = workdir / "data" / "simulated" / "smoke" / "terra" / "run_0003.parquet"
     frame = pd.read_parquet(run)
     frame["force_x"] += 50.0
     frame.to_parquet(run, index=False)
     planned = planned_jobs(workdir, *smoke_study)
-    assert "results/terra/ingest/table.parquet" in planned
+    assert "results/smoke/terra/ingest/table.parquet" in planned
     assert not [p for p in planned if p.startswith("data/")], planned  # not re-simulated
     assert not [p for p in planned if "scm" in p and not aggregate(p)], planned
 
-    (workdir / "data" / "simulated" / "terra" / "run_0009.parquet").unlink()
+    (workdir / "data" / "simulated" / "smoke" / "terra" / "run_0009.parquet").unlink()
     planned = planned_jobs(workdir, *smoke_study)
-    assert "data/simulated/terra/run_0009.parquet" in planned
-    assert "results/terra/ingest/table.parquet" in planned
+    assert "data/simulated/smoke/terra/run_0009.parquet" in planned
+    assert "results/smoke/terra/ingest/table.parquet" in planned
     assert not [p for p in planned if "scm" in p and not aggregate(p)], planned
 
 
@@ -188,6 +188,7 @@ def test_jobs_run_as_separate_processes_give_the_local_results(smoke, tmp_path):
     study = yaml.safe_load((workdir / "config" / "smoke.yaml").read_text())
     study["datasets"] = {"scm": study["datasets"]["scm"]}
     study["multifidelity"]["pairs"] = []  # the pair needs the terra half
+    assert study["study"] == "smoke"  # the same folders as the local run's
     (workdir / "config" / "cluster.yaml").write_text(yaml.safe_dump(study))
     submit = f"bash {REPO / 'tests' / 'local_submit.sh'}"
     snakemake(
@@ -271,7 +272,7 @@ def user_runs(tmp_path_factory):
         "features": {"leak_columns": ["torque_x", "torque_y", "torque_z"]},
     }
     (workdir / "config" / "user.yaml").write_text(yaml.safe_dump(study))
-    targets = [f"results/{d}/{f}" for d in study["datasets"] for f in FRONT]
+    targets = [f"results/user/{d}/{f}" for d in study["datasets"] for f in FRONT]
     snakemake(workdir, *targets, "--configfile", "config/user.yaml")
     return workdir, targets
 
@@ -283,14 +284,14 @@ def test_changing_one_raw_file_replans_only_its_dataset(user_runs):
     write_run(workdir / "data" / "raw" / "rover_a" / "run_002.parquet", kinematics, hm)
     planned = planned_jobs(workdir, *targets, "--configfile", "config/user.yaml")
     assert planned, "a changed raw file must replan its dataset"
-    assert all(path.startswith("results/rover_a/") for path in planned), planned
-    assert "results/rover_a/ingest/table.parquet" in planned
+    assert all(path.startswith("results/user/rover_a/") for path in planned), planned
+    assert "results/user/rover_a/ingest/table.parquet" in planned
 
 
 def test_table_dataset_runs_through_the_same_stages(user_runs):
     workdir, _ = user_runs
     summary = json.loads(
-        (workdir / "results" / "plain" / "repeat_0" / "split" / "summary.json").read_text()
+        (workdir / "results" / "user" / "plain" / "repeat_0" / "split" / "summary.json").read_text()
     )
     assert {k: v["runs"] for k, v in summary.items()} == {"train": 7, "validation": 2, "test": 1}
     assert summary["train"]["rows"] == 42
@@ -300,16 +301,17 @@ def test_raising_split_repeats_adds_repeats_and_keeps_repeat_zero(user_runs):
     workdir, _ = user_runs
     study = yaml.safe_load((workdir / "config" / "user.yaml").read_text())
     study["split"] = {"repeats": 2}
+    study["study"] = "user"  # the same study folder as user.yaml's
     (workdir / "config" / "user2.yaml").write_text(yaml.safe_dump(study))
-    targets = [f"results/plain/repeat_{r}/features/features.json" for r in (0, 1)]
+    targets = [f"results/user/plain/repeat_{r}/features/features.json" for r in (0, 1)]
     planned = planned_jobs(workdir, *targets, "--configfile", "config/user2.yaml")
-    assert planned and all(p.startswith("results/plain/repeat_1/") for p in planned), planned
+    assert planned and all(p.startswith("results/user/plain/repeat_1/") for p in planned), planned
     snakemake(workdir, *targets, "--configfile", "config/user2.yaml")
     first, second = (
-        pd.read_parquet(workdir / f"results/plain/repeat_{r}/split/assignment.parquet")
+        pd.read_parquet(workdir / f"results/user/plain/repeat_{r}/split/assignment.parquet")
         for r in (0, 1)
     )
-    ids = pd.read_parquet(workdir / "results/plain/ingest/table.parquet")["run_id"]
+    ids = pd.read_parquet(workdir / "results/user/plain/ingest/table.parquet")["run_id"]
     pd.testing.assert_frame_equal(first, split_by_run(ids, THESIS_SPLIT, seed=42))
     assert list(first["run_id"]) == list(second["run_id"])
     assert not first["split"].equals(second["split"])
@@ -376,7 +378,7 @@ def test_runs_changed(tmp_path_factory):
         "evaluate": {"settings": {"train_subsample": 100, "tuning": {"n_restarts": [0, 1]}}},
     }
     (workdir / "config" / "probe.yaml").write_text(yaml.safe_dump(study))
-    first = workdir / "results" / "probe" / "repeat_0"
+    first = workdir / "results" / "probe" / "probe" / "repeat_0"
     targets = [str((first / name).relative_to(workdir)) for name in DECISIONS]
     snakemake(workdir, *targets, "--configfile", "config/probe.yaml")
     before = decision_files(first)

@@ -2,6 +2,7 @@
 # compute paths inline.
 
 import re
+import sys
 
 from wheelgp.config import (
     DATASET_SOURCES,
@@ -13,6 +14,7 @@ from wheelgp.config import (
 from wheelgp.errors import WheelgpError
 from wheelgp.features.derived import alternative_columns
 from wheelgp.ingest import discover_runs
+from wheelgp.ingest.sources import check_sources
 from wheelgp.simulate import run_file_name
 from wheelgp.split import SPLITS, repeat_seed
 from wheelgp.study import check_study
@@ -25,9 +27,13 @@ one_thread_per_job()
 try:
     check_study(config)
     validate_config(config)
+    SOURCE_WARNINGS, SKIPPED_ENTRIES = check_sources(config)
     check_data_sources(config)
 except WheelgpError as error:
     raise WorkflowError(str(error)) from None
+for line in SOURCE_WARNINGS:
+    # legal but suspect: one line each on the terminal, the study goes on
+    print(line, file=sys.stderr)
 
 STUDY = config["study"]
 DATASETS = sorted(config["datasets"])

@@ -23,5 +23,7 @@ rule ingest:
         rows_per_run=lambda w: rows_per_run(w.dataset),
         on_error=config["ingest"]["on_error"],
         bounds=config["ingest"]["bounds"],
+        target=lambda w: dataset_target(w.dataset),
+        skipped=lambda w: SKIPPED_ENTRIES.get(w.dataset, []),
     script:
         "../scripts/ingest.py"

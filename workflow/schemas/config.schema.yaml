@@ -157,9 +157,12 @@ properties:
         default: 0.005
         description: columns whose standard deviation is at most this are dropped
       leak_columns:
-        type: array
+        type: [array, "null"]
         items: {type: string}
-        default: [force_y, force_z, torque_x, torque_y, torque_z]
+        default: null
+        description: >
+          outputs of the wheel, never inputs; null: every force and torque but the target
+          (force_x -> force_y, force_z, torque_x, torque_y, torque_z)
       include:
         type: [array, "null"]
         items: {type: string}

@@ -4,6 +4,7 @@ from pathlib import Path
 
 from wheelgp.contract import RUN_ID, STEP
 from wheelgp.ingest import ingest_report, ingest_runs, ingest_table, quarantine_summary
+from wheelgp.ingest.runs import check_target_varies
 from wheelgp.io import write_json, write_parquet, write_text
 from wheelgp.logs import log_to, notice
 
@@ -33,6 +34,13 @@ else:
         bounds=params.bounds,
     )
 
+result.skipped = list(params.skipped)
+for line in [
+    *result.warnings,
+    *(f"ingest: {s['file']}: {s['reason']}; skipped" for s in result.skipped),
+]:
+    notice(log, line)
+check_target_varies(result.table, params.target, f"datasets.{dataset}")
 write_parquet(result.table, snakemake.output.table, sort_by=[RUN_ID, STEP])
 summary, markdown = ingest_report(dataset, params.source, result)
 write_json(summary, snakemake.output.summary)

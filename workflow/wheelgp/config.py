@@ -78,12 +78,21 @@ def validate_config(config: dict, schema_path: str | Path = SCHEMA_PATH) -> dict
         if any(e.validator == "additionalProperties" for e in errors):
             error = next(e for e in errors if e.validator == "additionalProperties")
         raise ConfigError(_describe(error))
+    _resolve_leak_columns(config)
     _check_split(config["split"])
     _check_datasets(config)
     _check_derived(config)
     _check_method_settings(config)
     _check_multifidelity(config)
     return config
+
+
+def _resolve_leak_columns(config: dict) -> None:
+    """``features.leak_columns: null`` is every wheel output but the target of run datasets."""
+    from wheelgp.ingest.sources import default_leak_columns
+
+    if config["features"]["leak_columns"] is None:
+        config["features"]["leak_columns"] = default_leak_columns(config["target"])
 
 
 def _check_multifidelity(config: dict) -> None:
@@ -261,10 +270,9 @@ def method_settings(config: dict, name: str) -> tuple[str, dict]:
 
 
 def load_config(path: str | Path) -> dict:
-    """Read a YAML study file and validate it."""
-    path = Path(path)
-    try:
-        config = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"config: {path}: not valid YAML ({exc})") from None
+    """Read a study file as the pipeline does (an overlay over the default study), validated."""
+    from wheelgp.study import DEFAULT_CONFIG, check_study, study_config
+
+    config = study_config(SCHEMA_PATH.parents[2] / DEFAULT_CONFIG, [path])
+    check_study(config)
     return validate_config(config)

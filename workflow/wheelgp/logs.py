@@ -4,7 +4,9 @@
 :class:`~wheelgp.errors.WheelgpError`: bad input, a config key, too few runs)
 reaches the terminal as its one-line message, without a Python traceback;
 the traceback goes to the log. Any other exception is a bug: it is logged and
-printed with its traceback as usual.
+printed with its traceback as usual. It also takes the job's lock
+(:mod:`wheelgp.joblock`): a job does not start while another live process writes its
+outputs.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import logging
 import sys
 
 from wheelgp.errors import WheelgpError
+from wheelgp.joblock import job_lock
 
 
 def one_line(error: BaseException) -> str:
@@ -41,6 +44,7 @@ def log_to(path: str, name: str) -> logging.Logger:
     logging.captureWarnings(True)
     log = logging.getLogger(name)
     sys.excepthook = _excepthook(log)
+    job_lock(path)  # one live writer of this job's outputs (wheelgp.joblock)
     return log
 
 

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import yaml
 
-from wheelgp.errors import WheelgpError
+from wheelgp.config import ConfigError
 
 #: The default study's file and name.
 DEFAULT_CONFIG = "config/config.yaml"
@@ -44,7 +44,7 @@ RESERVED_NAMES = ("tables", "multifidelity", "logs", "benchmarks")
 STUDY_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 
 
-class StudyError(WheelgpError):
+class StudyError(ConfigError):
     """A study file that cannot be read or merged, naming the file or key."""
 
 

@@ -35,6 +35,8 @@ def ingest_report(dataset: str, source: str, result: IngestResult) -> tuple[dict
         "layouts": dict(sorted(result.layouts.items())),
         "quarantined": result.quarantined,
     }
+    if result.skipped:
+        summary["skipped"] = result.skipped
     lines = [
         f"# Ingest report: {dataset}",
         "",
@@ -47,4 +49,7 @@ def ingest_report(dataset: str, source: str, result: IngestResult) -> tuple[dict
     ]
     if result.quarantined:
         lines += ["## Quarantined", "", markdown_table(pd.DataFrame(result.quarantined))]
+    if result.skipped:
+        lines += ["", "## Skipped (folder entries that are not run files)", ""]
+        lines += [markdown_table(pd.DataFrame(result.skipped))]
     return summary, "\n".join(lines) + "\n"

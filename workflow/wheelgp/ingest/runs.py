@@ -101,6 +101,9 @@ def read_arrow(path: str | Path) -> pa.Table:
 
 
 def _read_csv(path: Path) -> pa.Table:
+    from wheelgp.ingest.sources import check_csv_head
+
+    check_csv_head(path)  # encoding, separator, repeated header names: said as such
     try:
         return pacsv.read_csv(path)
     except pa.ArrowInvalid as exc:
@@ -163,14 +166,24 @@ def _check_columns(path: Path, names: list[str], expected: Iterable[str]) -> Non
 
 
 def numeric_column(
-    path: Path, name: str, column: pa.ChunkedArray, bound: tuple[float, str] | None = None
+    path: Path,
+    name: str,
+    column: pa.ChunkedArray,
+    bound: tuple[float, str] | None = None,
+    booleans: bool = False,
 ) -> np.ndarray:
     """``column`` as float64, or an error naming the first cell that is not a finite number.
 
     A magnitude beyond :data:`MAX_MAGNITUDE`, or beyond ``bound = (limit, config key)``,
-    is an error too.
+    is an error too. A true/false column is an error unless ``booleans`` (then 0/1).
     """
-    if pa.types.is_integer(column.type) or pa.types.is_floating(column.type):
+    if pa.types.is_boolean(column.type) and not booleans:
+        raise IngestError(
+            f"ingest: {path} column {name}: true/false values (bool), expected numbers"
+        )
+    if pa.types.is_boolean(column.type) and not column.null_count:
+        values = column.to_numpy(zero_copy_only=False).astype(np.float64)
+    elif pa.types.is_integer(column.type) or pa.types.is_floating(column.type):
         values = column.to_numpy(zero_copy_only=False).astype(np.float64)
     elif pa.types.is_null(column.type):
         raise IngestError(f"ingest: {path} {_row(path, 0)} column {name}: empty value")
@@ -307,6 +320,8 @@ class IngestResult:
     accepted: list[str] = field(default_factory=list)
     quarantined: list[dict] = field(default_factory=list)  # {run_id, file, reason}
     layouts: dict[str, int] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)  # legal but suspect, one line each
+    skipped: list[dict] = field(default_factory=list)  # folder entries not run files {file, reason}
 
 
 def ingest_runs(
@@ -362,3 +377,13 @@ def ingest_runs(
         raise IngestError("ingest: every run was quarantined; nothing left to analyse")
     result.table = pd.concat(frames, ignore_index=True)
     return result
+
+
+def check_target_varies(table: pd.DataFrame, target: str, where: str) -> None:
+    """A target with one value over every row leaves nothing to learn: an error."""
+    values = table[target].to_numpy(dtype=np.float64)
+    if len(values) and np.ptp(values) == 0:
+        raise IngestError(
+            f"ingest: {where}: the target {target} is {values[0]:g} in all {len(values)} rows;"
+            " a constant target leaves nothing to learn"
+        )

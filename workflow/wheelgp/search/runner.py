@@ -17,6 +17,9 @@ score), :meth:`~CandidateRunner.log` and :meth:`~CandidateRunner.mark_chosen`.
 from __future__ import annotations
 
 import logging
+import os
+import threading
+import time
 
 import numpy as np
 import pandas as pd
@@ -45,6 +48,36 @@ TRACE_COLUMNS = [
     "kernel_json",
     "fit_seconds",
 ]
+
+
+_WATCHED_PARENT: int | None = None
+
+
+def exit_with_parent(poll_seconds: float = 1.0) -> None:
+    """In a worker process: exit as soon as the process that started it is gone.
+
+    A loky worker otherwise keeps fitting candidates for minutes after its parent (a search
+    job, or any process running :class:`~wheelgp.search.KernelSearchRegressor`) was killed.
+    A daemon thread polls the parent pid; once the worker is re-parented it exits at once.
+    Idempotent: one watcher per worker process.
+    """
+    global _WATCHED_PARENT
+    if _WATCHED_PARENT is not None:
+        return
+    _WATCHED_PARENT = parent = os.getppid()
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(poll_seconds)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
+def _worker_task(args):
+    """:func:`_fit_task` in a worker process that ends with its parent."""
+    exit_with_parent()
+    return _fit_task(args)
 
 
 def make_logger(log):
@@ -130,7 +163,7 @@ class CandidateRunner:
             )
             tasks.append((expr, (X, y, d.X_val, d.y_val), kwargs))
         if self._parallel is not None and len(tasks) > 1:
-            results_iter = self._parallel(delayed(_fit_task)(t) for t in tasks)
+            results_iter = self._parallel(delayed(_worker_task)(t) for t in tasks)
         else:
             results_iter = (_fit_task(t) for t in tasks)
         results = []

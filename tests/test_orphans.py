@@ -1,0 +1,122 @@
+"""Orphans: a job does not start while another writer of its outputs lives, and search
+workers end with the process that started them."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+from conftest import LIBRARY
+
+from wheelgp.joblock import WriterAlive, acquire, job_lock, process_start, release
+
+HOLD = textwrap.dedent(
+    """
+    import sys, time
+    from wheelgp.logs import log_to
+    log_to(sys.argv[1], "orphan")
+    print("locked", flush=True)
+    time.sleep(60)
+    """
+)
+
+
+def start_holder(log: Path) -> subprocess.Popen:
+    """A process that starts like a rule script (``log_to``) and keeps running."""
+    log.parent.mkdir(parents=True, exist_ok=True)
+    process = subprocess.Popen(
+        [sys.executable, "-c", HOLD, str(log)],
+        stdout=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(LIBRARY)},
+    )
+    assert process.stdout.readline().strip() == "locked"
+    return process
+
+
+def test_a_job_refuses_to_start_while_its_writer_lives_and_takes_a_stale_lock(tmp_path):
+    log = tmp_path / "logs" / "search" / "scm.log"
+    holder = start_holder(log)
+    lock = log.with_name("scm.log.lock")
+    try:
+        assert lock.read_text().split()[0] == str(holder.pid)
+        with pytest.raises(WriterAlive, match=rf"another process \(pid {holder.pid}\) is still"):
+            job_lock(log)
+    finally:
+        holder.send_signal(signal.SIGKILL)
+        holder.wait()
+    assert lock.exists()  # killed: the lock stays, with a dead pid
+    assert job_lock(log) == lock  # stale, taken over
+    assert lock.read_text().split()[0] == str(os.getpid())
+    release(lock)
+    assert not lock.exists()
+
+
+def test_the_lock_goes_when_its_process_exits_and_a_reused_pid_is_not_its_writer(tmp_path):
+    log = tmp_path / "job.log"
+    done = subprocess.run(
+        [sys.executable, "-c", HOLD.replace("time.sleep(60)", ""), str(log)],
+        env={**os.environ, "PYTHONPATH": str(LIBRARY)},
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0 and not (tmp_path / "job.log.lock").exists()
+    # this process's pid with another start time: a pid reused after the writer died
+    lock = tmp_path / "other.lock"
+    lock.write_text(f"{os.getpid() + 0} 1\n".replace(str(os.getpid()), str(os.getppid())))
+    assert process_start(os.getppid()) != "1"
+    assert acquire(lock) == lock
+
+
+WORKERS = textwrap.dedent(
+    """
+    import os, sys, time
+    from joblib import Parallel, delayed
+    from wheelgp.search import runner
+
+    def work(folder):  # what runner._worker_task does, with a long task for a candidate fit
+        runner.exit_with_parent()
+        open(os.path.join(folder, str(os.getpid())), "w").close()
+        time.sleep(120)
+
+    Parallel(n_jobs=2, backend="loky")(delayed(work)(sys.argv[1]) for _ in range(2))
+    """
+)
+
+
+def alive(pid: int) -> bool:
+    return process_start(pid) is not None and "Z" not in _state(pid)
+
+
+def _state(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return "X"
+
+
+def test_search_workers_end_soon_after_their_parent_is_killed(tmp_path):
+    parent = subprocess.Popen(
+        [sys.executable, "-c", WORKERS, str(tmp_path)],
+        env={**os.environ, "PYTHONPATH": str(LIBRARY)},
+    )
+    deadline = time.monotonic() + 120
+    while len(list(tmp_path.iterdir())) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    workers = [int(p.name) for p in tmp_path.iterdir()]
+    assert len(workers) == 2 and all(alive(w) for w in workers)
+    parent.send_signal(signal.SIGKILL)
+    parent.wait()
+    deadline = time.monotonic() + 15
+    while any(alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    left = [w for w in workers if alive(w)]
+    for w in left:
+        os.kill(w, signal.SIGKILL)
+    assert left == [], "workers kept running after their parent was killed"
