@@ -160,6 +160,7 @@ def study(tmp_path_factory):
                 "links": ["repeat_0/overall.md"],
                 "intervals": {"resamples": 500, "seed": 0, "level": 0.95},
                 "labels": {"scm": "SCM"},
+                "units": {"scm": "run"},
                 "runs_keys": [["scm", 0]],
                 "fitted_keys": [["scm", m, 0] for m in methods],
                 "features_keys": [["scm", 0]],

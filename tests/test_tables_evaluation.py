@@ -191,6 +191,8 @@ def test_verdict_names_the_models_that_meet_the_goal(overall):
     without_good = table.drop(index="good").reset_index()
     verdict = dataset_verdict(without_good)
     assert verdict.startswith("No final model meets the goal (10 test runs)")
+    in_groups = dataset_verdict(without_good, "group")
+    assert in_groups.startswith("No final model meets the goal (10 test groups)")
     assert "overconfident" in verdict and "misses [0.92, 0.98]" in verdict
     # lower RMSE than basic on every run, but over-confident: NLPD is higher
     assert "does not beat basic: RMSE -1.01 [" in verdict and "] lower, NLPD " in verdict
@@ -343,6 +345,7 @@ def test_input_set_label_lists_the_derived_columns_the_features_hold():
     assert input_set_label(features, derived) == "thesis inputs + derived: slip_mean30, slip"
     assert input_set_label(["velocity_x", "gravity_x"], derived) == "thesis inputs"
     assert input_set_label(["velocity_x"], []) == "thesis inputs"
+    assert input_set_label(["a", "b"], [], table=True) == "the table's columns"
 
 
 def test_entry_transforms_read_the_fitted_models_and_the_peers():

@@ -156,24 +156,91 @@ def aggregate(path: str) -> bool:
     return any(part in path for part in downstream) or "multifidelity" in path
 
 
-def test_editing_or_deleting_a_simulated_run_replans_only_its_dataset(smoke, tmp_path):
+SMOKE_STUDY = ("--configfile", "config/smoke.yaml")
+TERRA_RUNS = Path("data") / "simulated" / "smoke" / "terra"
+
+
+def only_terra_chain(planned: list[str]) -> None:
+    """Every planned output is the terra dataset's or a cross-dataset aggregate's."""
+    assert "results/smoke/terra/ingest/table.parquet" in planned
+    assert not [p for p in planned if "scm" in p and not aggregate(p)], planned
+    assert not [p for p in planned if p.startswith("results/default/")], planned
+
+
+def test_deleting_one_simulated_run_alone_simulates_it_again(smoke, tmp_path):
+    workdir = copy_study(smoke[0], tmp_path / "deleted")
+    assert planned_jobs(workdir, *SMOKE_STUDY) == []
+    (workdir / TERRA_RUNS / "run_0004.parquet").unlink()
+    dry_run = snakemake(workdir, "-n", *SMOKE_STUDY).stdout
+    assert "Nothing to be done" not in dry_run and "simulate_terra" in dry_run
+    assert "simulate_scm" not in dry_run
+    planned = planned_jobs(workdir, *SMOKE_STUDY)
+    assert str(TERRA_RUNS / "run_0004.parquet") in planned
+    only_terra_chain(planned)
+
+
+def test_editing_one_simulated_run_alone_replans_its_dataset_only(smoke, tmp_path):
     workdir = copy_study(smoke[0], tmp_path / "edited")
-    smoke_study = ("--configfile", "config/smoke.yaml")
-    assert planned_jobs(workdir, *smoke_study) == []
-    run = workdir / "data" / "simulated" / "smoke" / "terra" / "run_0003.parquet"
+    run = workdir / TERRA_RUNS / "run_0003.parquet"
     frame = pd.read_parquet(run)
     frame["force_x"] += 50.0
     frame.to_parquet(run, index=False)
-    planned = planned_jobs(workdir, *smoke_study)
-    assert "results/smoke/terra/ingest/table.parquet" in planned
+    planned = planned_jobs(workdir, *SMOKE_STUDY)
     assert not [p for p in planned if p.startswith("data/")], planned  # not re-simulated
-    assert not [p for p in planned if "scm" in p and not aggregate(p)], planned
+    only_terra_chain(planned)
 
-    (workdir / "data" / "simulated" / "smoke" / "terra" / "run_0009.parquet").unlink()
-    planned = planned_jobs(workdir, *smoke_study)
-    assert "data/simulated/smoke/terra/run_0009.parquet" in planned
-    assert "results/smoke/terra/ingest/table.parquet" in planned
-    assert not [p for p in planned if "scm" in p and not aggregate(p)], planned
+
+def test_adding_one_simulated_run_alone_replans_its_dataset_only(smoke, tmp_path):
+    workdir = copy_study(smoke[0], tmp_path / "added")
+    study = yaml.safe_load((workdir / "config" / "smoke.yaml").read_text())
+    study["datasets"]["terra"]["simulate"]["runs"] = 11
+    (workdir / "config" / "added.yaml").write_text(yaml.safe_dump(study))  # study: smoke
+    planned = planned_jobs(workdir, "--configfile", "config/added.yaml")
+    assert str(TERRA_RUNS / "run_0010.parquet") in planned
+    only_terra_chain(planned)
+
+
+def test_studies_sit_side_by_side(smoke, tmp_path):
+    """Smoke, then a table study in the same checkout, then the default study planned:
+    three result sets in their own folders; neither run replans the other study."""
+    workdir = copy_study(smoke[0], tmp_path / "studies")
+    study = yaml.safe_load((workdir / "config" / "smoke.yaml").read_text())
+    rng = np.random.default_rng(3)
+    table = pd.DataFrame(rng.normal(size=(60, 3)), columns=["a", "b", "c"])
+    table["y"] = np.sin(table["a"]) + 0.5 * table["b"] + 0.1 * rng.normal(size=60)
+    table["batch"] = np.arange(60) // 6
+    (workdir / "data" / "raw").mkdir(parents=True, exist_ok=True)
+    table.to_csv(workdir / "data" / "raw" / "tab.csv", index=False)
+    study.update(
+        study="tab",
+        datasets={"tab": {"table": {"path": "data/raw/tab.csv", "target": "y", "group": "batch"}}},
+    )
+    study["multifidelity"]["pairs"] = []
+    (workdir / "config" / "tab.yaml").write_text(yaml.safe_dump(study))
+    tab_study = ("--configfile", "config/tab.yaml")
+    snakemake(workdir, *tab_study)
+    for args in (SMOKE_STUDY, tab_study):
+        assert "Nothing to be done" in snakemake(workdir, "-n", *args).stdout, args
+    results = workdir / "results"
+    assert (results / "tab" / "tables" / "overall.md").is_file()
+    assert (
+        results / "tab" / "tab" / "repeat_0" / "search" / "greedy_bic" / "kernel.json"
+    ).is_file()
+    for name, datasets in (("smoke", {"terra", "scm"}), ("tab", {"tab"})):
+        overall = pd.read_parquet(results / name / "tables" / "overall.parquet")
+        assert set(overall["dataset"]) == datasets, name
+    assert sorted(p.name for p in results.iterdir()) == ["smoke", "tab"]
+    # each study's report, as README shows it
+    for name, args in (("smoke", SMOKE_STUDY), ("tab", tab_study)):
+        snakemake(workdir, "--report", f"results/{name}/report.html", *args)
+        assert (results / name / "report.html").stat().st_size > 100_000
+    # the default study plans its own folders only, and then every job of its own
+    planned = planned_jobs(workdir)
+    assert planned and all(
+        p.startswith(("results/default/", "data/simulated/default/")) for p in planned
+    )
+    assert "results/default/tables/overall.md" in planned
+    assert "Nothing to be done" in snakemake(workdir, "-n", *SMOKE_STUDY).stdout
 
 
 def test_jobs_run_as_separate_processes_give_the_local_results(smoke, tmp_path):

@@ -114,6 +114,14 @@ def raw_input(wildcards):
     return {"table": entry["table"]["path"]}
 
 
+def resampled_unit(name):
+    """What a run is in dataset ``name``: ``run``, or a table's ``group`` or ``row``."""
+    entry = config["datasets"][name]
+    if "table" not in entry:
+        return "run"
+    return "group" if entry["table"]["group"] else "row"
+
+
 def rows_per_run(name):
     entry = config["datasets"][name]
     if "simulate" in entry:

@@ -124,6 +124,7 @@ rule table_overall:
         links=repeat_table_links("overall.md"),
         intervals=config["evaluate"]["intervals"],
         labels={d: config["datasets"][d].get("label", d) for d in DATASETS},
+        units={d: resampled_unit(d) for d in DATASETS},
         runs_keys=[[d, int(r)] for d, r in dataset_repeats()],
         fitted_keys=[[d, m, int(r)] for d in DATASETS for m in METHODS for r in REPEATS],
         features_keys=[[d, int(r)] for d in DATASETS for r in REPEATS],
@@ -171,7 +172,7 @@ rule benchmark_table:
         markdown=report(
             table_path("benchmarks.md"),
             caption="../report/benchmarks.rst",
-            category="5 Where the time goes",
+            category="6 Where the time goes",
         ),
     log:
         study_log("benchmark_table"),

@@ -19,6 +19,7 @@ Expects:
     params.links       each repeat's overall.md relative to the summary page
     params.intervals   config["evaluate"]["intervals"]: resamples, seed, level
     params.labels      {dataset: display name}
+    params.units       {dataset: run | group | row}: what its test "runs" are (tables: groups, rows)
     params.runs_keys   [dataset, repeat] of each per-run output, in their order
     params.fitted_keys    [dataset, method, repeat] of each input.fitted
     params.features_keys  [dataset, repeat] of each input.features and input.peer_fitted
@@ -93,6 +94,7 @@ for key, f, p in zip(
     strict=True,
 ):
     features[tuple(key)], peer_fitted[tuple(key)] = read_json(f)["features"], read_json(p)
+units = snakemake.params.units
 as_pcs = " (as their principal components)" if snakemake.params.model_inputs == "pca" else ""
 tables = {}
 for i, repeat in enumerate(repeats):
@@ -104,7 +106,10 @@ for i, repeat in enumerate(repeats):
         of_repeat(gp_predictions, repeat),
         of_repeat(peer_predictions, repeat),
         intervals,
-        inputs={d: input_set_label(features[(d, repeat)], derived[d]) + as_pcs for d in datasets},
+        inputs={
+            d: input_set_label(features[(d, repeat)], derived[d], units[d] != "run") + as_pcs
+            for d in datasets
+        },
         transforms={
             d: entry_transforms(
                 {m: f for (fd, m, r), f in fitted.items() if fd == d and r == repeat},
@@ -123,7 +128,7 @@ for i, repeat in enumerate(repeats):
     write_parquet(table, snakemake.output.parquet[i])
     write_csv(table, snakemake.output.csv[i])
     write_text(
-        overall_markdown(table, labels, intervals["level"], repeat=repeat),
+        overall_markdown(table, labels, intervals["level"], repeat=repeat, units=units),
         snakemake.output.markdown[i],
     )
     calibration = []

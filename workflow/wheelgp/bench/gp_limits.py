@@ -171,7 +171,9 @@ def _lags(text: str) -> tuple[int, ...]:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--results", default="results", help="a finished study's results/")
+    parser.add_argument(
+        "--results", default="results/default", help="a finished study's results/<study>/"
+    )
     parser.add_argument("--dataset", required=True)
     parser.add_argument("--repeat", type=int, default=0)
     parser.add_argument("--subsample", type=int, nargs="+", default=[600])

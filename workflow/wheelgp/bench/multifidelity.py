@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m wheelgp.bench.multifidelity", description=__doc__
     )
-    parser.add_argument("--results", type=Path, default=Path("results"))
+    parser.add_argument("--results", type=Path, default=Path("results/default"))
     parser.add_argument("--low", default="terra")
     parser.add_argument("--high", default="scm")
     parser.add_argument("--high-runs", type=int, default=10)

@@ -37,16 +37,32 @@ def ingest_report(dataset: str, source: str, result: IngestResult) -> tuple[dict
     }
     if result.skipped:
         summary["skipped"] = result.skipped
-    lines = [
-        f"# Ingest report: {dataset}",
-        "",
-        f"* source: {source}",
-        f"* runs accepted: {summary['runs_accepted']}",
-        f"* runs quarantined: {summary['runs_quarantined']}",
-        f"* rows: {summary['rows']} ({rows.min()}-{rows.max()} per run)",
-        f"* height-map layouts read: {summary['layouts']}",
-        "",
-    ]
+    if source == "table":
+        grouped = rows.max() > 1 or result.table[RUN_ID].str.startswith("row_").sum() == 0
+        unit = "groups" if grouped else "rows"
+        lines = [
+            f"# Ingest report: {dataset}",
+            "",
+            "* source: table",
+            f"* rows accepted: {summary['rows']}",
+            f"* rows quarantined: {summary['runs_quarantined']}",
+            f"* groups (kept together in the split): {summary['runs_accepted']}"
+            f" ({rows.min()}-{rows.max()} rows each)"
+            if unit == "groups"
+            else "* groups: none (each row is its own group in the split)",
+            "",
+        ]
+    else:
+        lines = [
+            f"# Ingest report: {dataset}",
+            "",
+            f"* source: {source}",
+            f"* runs accepted: {summary['runs_accepted']}",
+            f"* runs quarantined: {summary['runs_quarantined']}",
+            f"* rows: {summary['rows']} ({rows.min()}-{rows.max()} per run)",
+            f"* height-map layouts read: {summary['layouts']}",
+            "",
+        ]
     if result.quarantined:
         lines += ["## Quarantined", "", markdown_table(pd.DataFrame(result.quarantined))]
     if result.skipped:

@@ -146,16 +146,22 @@ def best_peer(boot: RunBootstrap, peers: Sequence[str]) -> str | None:
 THESIS_INPUTS = "thesis inputs"
 
 
-def input_set_label(features: Sequence[str], derived: Sequence[str]) -> str:
+#: The input set of a table dataset without derived columns.
+TABLE_INPUTS = "the table's columns"
+
+
+def input_set_label(features: Sequence[str], derived: Sequence[str], table: bool = False) -> str:
     """Which inputs a result used, in words: ``thesis inputs`` or ``thesis inputs + derived: ...``.
 
     ``features`` are the GP inputs of the dataset (``features.json``),
     ``derived`` the derive stage's columns (``derive/columns.csv``); the
-    derived columns the features hold are listed in the features' order.
+    derived columns the features hold are listed in the features' order. A table
+    dataset (``table``) has the table's columns, not the thesis's inputs.
     """
+    base = TABLE_INPUTS if table else THESIS_INPUTS
     derived = set(derived)
     used = [c for c in features if c in derived]
-    return THESIS_INPUTS if not used else f"{THESIS_INPUTS} + derived: {', '.join(used)}"
+    return base if not used else f"{base} + derived: {', '.join(used)}"
 
 
 def entry_transforms(
@@ -407,14 +413,20 @@ def per_run_table(block: pd.DataFrame, boot: RunBootstrap, regimes: pd.DataFrame
     return table.reset_index(drop=True)
 
 
-def dataset_verdict(block: pd.DataFrame) -> str:
-    """One honest line per dataset, computed from the intervals of the overall table."""
+def dataset_verdict(block: pd.DataFrame, unit: str = "run") -> str:
+    """One honest line per dataset, computed from the intervals of the overall table.
+
+    ``unit`` is what the bootstrap resamples: ``run`` (run files), ``group`` or ``row``
+    (a table with or without a group column).
+    """
     finals = block[block["kind"] == "final"]
     peer = block["best_peer"].iloc[0] if len(block) else ""
-    runs = int(block["n_test_runs"].iloc[0]) if len(block) else 0
-    if runs < 2:
+    n = int(block["n_test_runs"].iloc[0]) if len(block) else 0
+    runs = f"{n} test {unit}s"
+    if n < 2:
         return (
-            f"{runs} test run: no interval, no claim (a by-run bootstrap needs two runs or more)."
+            f"{n} test {unit}: no interval, no claim (a by-{unit} bootstrap needs two {unit}s"
+            " or more)."
         )
     meeting = finals[finals["meets_goal"]]
     if len(meeting):
@@ -422,7 +434,7 @@ def dataset_verdict(block: pd.DataFrame) -> str:
             f"{', '.join(meeting['entry'])} meet(s) the goal: lower RMSE and NLPD than basic, "
             f"{SE_ARD_PEER} and the best peer ({peer}) with every 95 % interval of the difference "
             f"below zero, and a coverage interval overlapping [{COVERAGE_TARGET[0]}, "
-            f"{COVERAGE_TARGET[1]}] ({runs} test runs)."
+            f"{COVERAGE_TARGET[1]}] ({runs})."
         )
     if finals.empty or finals["rmse"].isna().all():
         return "No final model was scored."
@@ -444,7 +456,7 @@ def dataset_verdict(block: pd.DataFrame) -> str:
     coverage = format_interval(best["coverage95"], best["coverage95_low"], best["coverage95_high"])
     calibrated = "overlaps" if best["coverage_ok"] else "misses"
     return (
-        f"No final model meets the goal ({runs} test runs). Lowest test RMSE: {best['entry']}, "
+        f"No final model meets the goal ({runs}). Lowest test RMSE: {best['entry']}, "
         f"which {'; '.join(parts)}; its 95 % coverage {coverage} {calibrated} "
         f"[{COVERAGE_TARGET[0]}, {COVERAGE_TARGET[1]}]."
     )
@@ -463,11 +475,16 @@ def overall_markdown(
     labels: Mapping[str, str] | None = None,
     level=0.95,
     repeat: int | None = None,
+    units: Mapping[str, str] | None = None,
 ):
-    """The overall table as a page: per dataset a verdict, metrics and paired differences."""
+    """The overall table as a page: per dataset a verdict, metrics and paired differences.
+
+    ``units`` maps a dataset to what its bootstrap resamples (``run``, ``group``, ``row``).
+    """
     from wheelgp.io import markdown_table
 
     labels = dict(labels or {})
+    units = dict(units or {})
     split = "" if repeat is None else f" (split repeat {repeat})"
     lines = [
         f"# Test-set comparison: final GP models, the basic GP and the peers{split}",
@@ -485,7 +502,7 @@ def overall_markdown(
         lines += [f"## {labels.get(dataset, dataset)}", ""]
         if "inputs" in block and block["inputs"].iloc[0]:
             lines += [f"**Inputs:** {block['inputs'].iloc[0]}.", ""]
-        lines += [f"**Verdict:** {dataset_verdict(block)}", ""]
+        lines += [f"**Verdict:** {dataset_verdict(block, units.get(dataset, 'run'))}", ""]
         metrics = _formatted(block, OVERALL_METRICS)
         metrics.insert(2, "n_train", block["n_train"].to_numpy())
         if "input_transform" in block and block["input_transform"].astype(bool).any():
