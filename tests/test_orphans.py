@@ -22,7 +22,7 @@ HOLD = textwrap.dedent(
     from wheelgp.logs import log_to
     log_to(sys.argv[1], "orphan")
     print("locked", flush=True)
-    time.sleep(60)
+    time.sleep(3600)
     """
 )
 
@@ -61,7 +61,7 @@ def test_a_job_refuses_to_start_while_its_writer_lives_and_takes_a_stale_lock(tm
 def test_the_lock_goes_when_its_process_exits_and_a_reused_pid_is_not_its_writer(tmp_path):
     log = tmp_path / "job.log"
     done = subprocess.run(
-        [sys.executable, "-c", HOLD.replace("time.sleep(60)", ""), str(log)],
+        [sys.executable, "-c", HOLD.replace("time.sleep(3600)", ""), str(log)],
         env={**os.environ, "PYTHONPATH": str(LIBRARY)},
         capture_output=True,
         text=True,
@@ -120,3 +120,36 @@ def test_search_workers_end_soon_after_their_parent_is_killed(tmp_path):
     for w in left:
         os.kill(w, signal.SIGKILL)
     assert left == [], "workers kept running after their parent was killed"
+
+
+@pytest.mark.slow
+def test_a_resumed_job_refuses_to_start_beside_its_orphan(tmp_path):
+    """An orphan of a killed Snakemake still writes a job's outputs: the resumed job stops."""
+    from test_workflow import copy_repo, snakemake
+
+    workdir = copy_repo(tmp_path / "repo")
+    log = workdir / "results" / "smoke" / "logs" / "simulate" / "terra.log"
+    orphan = start_holder(log)
+    try:
+        result = snakemake(
+            workdir,
+            "results/smoke/terra/simulate/cost.json",
+            "--configfile",
+            "config/smoke.yaml",
+            check=False,
+        )
+    finally:
+        orphan.send_signal(signal.SIGKILL)
+        orphan.wait()
+    output = result.stdout + result.stderr
+    assert result.returncode != 0
+    line = f"another process (pid {orphan.pid}) is still writing this job's outputs"
+    assert any(
+        line in row and not row.startswith(("Traceback", " ")) for row in output.splitlines()
+    )
+    assert not (workdir / "results" / "smoke" / "terra" / "simulate" / "cost.json").exists()
+    # the orphan gone, the same command runs the job
+    snakemake(
+        workdir, "results/smoke/terra/simulate/cost.json", "--configfile", "config/smoke.yaml"
+    )
+    assert (workdir / "results" / "smoke" / "terra" / "simulate" / "cost.json").is_file()
