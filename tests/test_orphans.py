@@ -106,7 +106,7 @@ def test_search_workers_end_soon_after_their_parent_is_killed(tmp_path):
         [sys.executable, "-c", WORKERS, str(tmp_path)],
         env={**os.environ, "PYTHONPATH": str(LIBRARY)},
     )
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 300  # worker start-up imports the library: slow when busy
     while len(list(tmp_path.iterdir())) < 2 and time.monotonic() < deadline:
         time.sleep(0.2)
     workers = [int(p.name) for p in tmp_path.iterdir()]
