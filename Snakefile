@@ -19,7 +19,7 @@ include: "workflow/rules/library.smk"
 if workflow.config_settings.configfiles:
     config.clear()
     config.update(
-        study_config(
+        overlay_study(
             "config/config.yaml",
             workflow.config_settings.configfiles,
             workflow.config_settings.config,
@@ -44,6 +44,7 @@ include: "workflow/rules/search.smk"
 include: "workflow/rules/evaluate.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/multifidelity.smk"
+include: "workflow/rules/surrogate.smk"
 
 
 rule all:

@@ -21,7 +21,3 @@ eda:
 
 multifidelity:
   pairs: []                  # the default study's curve is not part of the thesis's scale
-
-search:
-  defaults:
-    n_jobs: null             # the library's default, as before this file became an overlay

@@ -15,6 +15,9 @@ import pytest
 from conftest import REPO
 from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, splits
 
+# every test runs the evaluation scripts in a subprocess
+pytestmark = pytest.mark.slow
+
 kernels = pytest.importorskip("wheelgp.kernels")
 
 DRIVER = textwrap.dedent(
@@ -88,6 +91,8 @@ def study(tmp_path_factory):
                         ("timings", "parquet"),
                         ("fitted", "json"),
                         ("predictions", "parquet"),
+                        ("posterior", "json"),
+                        ("posterior_arrays", "npz"),
                     )
                 },
             )
@@ -138,6 +143,8 @@ def study(tmp_path_factory):
                     ("fitted", "json"),
                     ("predictions", "parquet"),
                     ("runs", "parquet"),
+                    ("posterior", "json"),
+                    ("posterior_arrays", "npz"),
                 )
             },
         ),

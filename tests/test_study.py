@@ -77,5 +77,5 @@ def test_bad_study_names_and_reserved_dataset_names_are_errors(tmp_path):
         check_study({"study": "s", "datasets": {"tables": {}}})
     path = tmp_path / "list.yaml"
     path.write_text(yaml.safe_dump([1, 2]))
-    with pytest.raises(ConfigError, match=r"list.yaml: a study file is a mapping"):
+    with pytest.raises(ConfigError, match=r"list.yaml: the file holds a list, not a mapping"):
         load_config(path)

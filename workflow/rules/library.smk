@@ -17,3 +17,11 @@ except WheelgpError as error:
     raise WorkflowError(str(error)) from None
 
 from wheelgp.study import study_config
+
+
+def overlay_study(base, overlays, overrides):
+    """The study of the --configfile overlays over ``base`` (wheelgp.study), or one line."""
+    try:
+        return study_config(base, overlays, overrides)
+    except WheelgpError as error:
+        raise WorkflowError(str(error)) from None

@@ -30,8 +30,6 @@ import re
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
-import yaml
-
 from wheelgp.config import ConfigError
 
 #: The default study's file and name.
@@ -79,23 +77,10 @@ def merge_overlay(base: Mapping, overlay: Mapping) -> dict:
 
 
 def read_study_file(path: str | Path) -> dict:
-    """A study file's mapping; an empty file is an empty overlay."""
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise StudyError(f"config: {path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise StudyError(f"config: {path}: cannot be read ({exc})") from None
-    except yaml.YAMLError as exc:
-        raise StudyError(f"config: {path}: not valid YAML ({exc})") from None
-    if data is None:
-        return {}
-    if not isinstance(data, dict):
-        raise StudyError(
-            f"config: {path}: a study file is a mapping of keys, not a {type(data).__name__}"
-        )
-    return data
+    """A study file's mapping, read strictly (:func:`wheelgp.config.read_config_file`)."""
+    from wheelgp.config import read_config_file
+
+    return read_config_file(path)
 
 
 def study_config(

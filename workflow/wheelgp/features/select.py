@@ -20,6 +20,7 @@ import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
 from wheelgp.errors import WheelgpError
+from wheelgp.evaluate.compare import paired_evidence
 
 
 class FeatureError(WheelgpError):
@@ -131,8 +132,9 @@ def choose_alternatives(
     difference from the reference are written into ``reasons``. ``table`` is
     the training split (``run_id`` gives the folds).
     """
-    from sklearn.ensemble import HistGradientBoostingRegressor
     from sklearn.model_selection import GroupKFold
+
+    from wheelgp.evaluate.peers import hgb_regressor
 
     kept = list(selection.features)
     reasons = selection.reasons.set_index("column")
@@ -149,20 +151,17 @@ def choose_alternatives(
             X = table[[*others, column]].to_numpy(dtype=float)
             predicted = np.empty_like(y)
             for train, held in GroupKFold(folds).split(X, groups=runs):
-                model = HistGradientBoostingRegressor(
-                    max_iter=ALTERNATIVE_TREE_ITERATIONS,
-                    early_stopping=False,
-                    random_state=random_state,
+                model = hgb_regressor(
+                    ALTERNATIVE_TREE_ITERATIONS, random_state, early_stopping=False
                 )
                 predicted[held] = model.fit(X[train], y[train]).predict(X[held])
             per_run[column] = pd.Series((y - predicted) ** 2).groupby(runs).mean()
         reference = present[0]
         winner, scores = reference, {}
         for column in present:
-            diff = per_run[column] - per_run[reference]
-            se = float(diff.std(ddof=1) / np.sqrt(len(diff)))
-            scores[column] = (float(np.sqrt(per_run[column].mean())), float(diff.mean()), se)
-            better = column != reference and diff.mean() + z * se < 0
+            mean, se, _ = paired_evidence((per_run[column] - per_run[reference]).to_numpy())
+            scores[column] = (float(np.sqrt(per_run[column].mean())), mean, se)
+            better = column != reference and mean + z * se < 0
             if better and per_run[column].mean() < per_run[winner].mean():
                 winner = column
         for column in present:

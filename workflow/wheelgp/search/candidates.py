@@ -21,9 +21,11 @@ import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 from threadpoolctl import threadpool_limits
 
+from wheelgp.evaluate.metrics import log_predictive_density, rmse
 from wheelgp.gp import FastGaussianProcessRegressor, aic, bic
 from wheelgp.gp.fit import RestartingLBFGS, fit_with_jitter
 from wheelgp.kernels import KernelExpr
+from wheelgp.search.starts import periodogram_peak
 
 
 def candidate_seed(random_state: int, key: str, salt: str = "") -> int:
@@ -47,17 +49,14 @@ def periodogram_period(x, y) -> float | None:
 
     Periodic kernels' likelihoods are multimodal in the period; one optimiser
     start at the periodogram's peak finds the right basin where random starts
-    mostly do not. Periods searched: 1/50 of the range of x to the range.
+    mostly do not. Periods searched: 1/50 of the range of x to the range
+    (:func:`~wheelgp.search.starts.periodogram_peak`).
     """
-    from scipy.signal import lombscargle
-
     x = np.asarray(x, dtype=float)
     span = float(x.max() - x.min())
     if span <= 0 or len(x) < 8:
         return None
-    periods = np.geomspace(span / 50.0, span, 200)
-    power = lombscargle(x, y - y.mean(), 2.0 * np.pi / periods)
-    return float(periods[int(np.argmax(power))])
+    return periodogram_peak(x, y, span / 50.0, span, 200)
 
 
 def periodic_starts(expr: KernelExpr, X, y) -> dict[int, float]:
@@ -97,7 +96,6 @@ def fit_candidate(
     jitter: list,
     blas_threads: int,
     optimize: bool = True,
-    fresh_start: bool = False,
     starts=(),
 ) -> FitResult:
     """Fit one candidate; never raises for numerical failure.
@@ -112,14 +110,6 @@ def fit_candidate(
     period_starts = periodic_starts(expr, X, y) if optimize else {}
     # explicit starts (theta vectors in this expression's order), e.g. data-driven ones
     extra_starts = [np.asarray(t, dtype=float) for t in starts] if optimize else []
-    if optimize and fresh_start and not mask.all():
-        # also start from scratch (defaults, periodogram periods): inherited values
-        # can hold a candidate in its parent's basin when the new structure wants another
-        fresh = expr.unfitted()
-        theta = fresh.to_sklearn(n_features).theta
-        for index, log_period in periodic_starts(fresh, X, y).items():
-            theta[index] = log_period
-        extra_starts.append(theta)
     k = int(expr.to_sklearn(n_features).n_dims)
     row = {
         "expression": str(expr),
@@ -164,14 +154,13 @@ def fit_candidate(
     lml, pred = scored["lml"], scored["pred"]
     fitted = KernelExpr.from_sklearn(gpr.kernel_)
     residuals = y_val - pred
-    var = np.maximum(scored["std"], 1e-12) ** 2
-    val_lpd = -0.5 * np.log(2 * np.pi * var) - residuals**2 / (2 * var)
+    val_lpd = log_predictive_density(y_val, pred, np.maximum(scored["std"], 1e-12))
     row.update(
         log_marginal_likelihood=lml,
         bic=bic(lml, k, len(y)),
         aic=aic(lml, k),
-        val_rmse=float(np.sqrt(np.mean(residuals**2))),
-        val_nlpd=float(np.mean(0.5 * np.log(2 * np.pi * var) + residuals**2 / (2 * var))),
+        val_rmse=rmse(y_val, pred),
+        val_nlpd=float(np.mean(-val_lpd)),
         alpha=alpha,
         status="ok",
         kernel_json=json.dumps(fitted.to_json(), sort_keys=True),
