@@ -157,7 +157,9 @@ def check_table_file(path: str | Path, key: str = "") -> list[str]:
     if path.is_dir():
         raise SourceError(f"ingest: table {path} is a directory, not a table file{where}")
     if not path.is_file():
-        raise SourceError(f"ingest: table {path} does not exist{where}")
+        if key:
+            raise SourceError(f"config: {key}.path: {path} does not exist")
+        raise SourceError(f"ingest: table {path} does not exist")
     if path.stat().st_size == 0:
         return []
     with open(path, "rb") as handle:
