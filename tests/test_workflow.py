@@ -194,7 +194,8 @@ def test_adding_one_simulated_run_alone_replans_its_dataset_only(smoke, tmp_path
     workdir = copy_study(smoke[0], tmp_path / "added")
     study = yaml.safe_load((workdir / "config" / "smoke.yaml").read_text())
     study["datasets"]["terra"]["simulate"]["runs"] = 11
-    (workdir / "config" / "added.yaml").write_text(yaml.safe_dump(study))  # study: smoke
+    # study: smoke; the keys in their order (Snakemake compares params as written)
+    (workdir / "config" / "added.yaml").write_text(yaml.safe_dump(study, sort_keys=False))
     planned = planned_jobs(workdir, "--configfile", "config/added.yaml")
     assert str(TERRA_RUNS / "run_0010.parquet") in planned
     only_terra_chain(planned)
