@@ -1,6 +1,9 @@
 # wheelgp default study: simulated TerRA-like and SCM-like runs, every thesis stage.
 # Every key is explained in config/README.md; the schema with all defaults is
-# workflow/schemas/config.schema.yaml (an unknown key is an error).
+# workflow/schemas/config.schema.yaml (an unknown key is an error). Every other study file is
+# an overlay over this one (config/README.md, "Studies").
+
+study: default               # results/default/, data/simulated/default/
 
 datasets:
   terra:
@@ -25,7 +28,7 @@ ingest:
 
 features:
   near_zero_std: 0.005       # drop columns with std <= this (the thesis: std rounding to 0.00)
-  leak_columns: [force_y, force_z, torque_x, torque_y, torque_z]
+  # leak_columns unset: every force and torque but the target (TerRA's torque_y = -0.125 force_x)
 
 split:                       # by run, seeded; proportions exact to the run
   train: 0.7

@@ -1,8 +1,12 @@
 # The thesis's scale: 500 simulated runs per fidelity (section 3.4.1). Expect tens of minutes.
 #   snakemake -j2 --configfile config/thesis.yaml
-# About 52,800 training rows per dataset: the basic/found/final GP models are sparse GPs on
-# every one of them (evaluate.settings.sparse, default exact_row_limit 2000), started from
-# the exact fits on the 600-row subsample.
+# An overlay over config/config.yaml: the default study's methods and settings (config/config.yaml
+# explains them: no Periodic in the thesis methods' bases, a candidate budget for compositional
+# search), with more runs. About 52,800 training rows per dataset: the basic/found/final GP
+# models are sparse GPs on every one of them (evaluate.settings.sparse, default exact_row_limit
+# 2000), started from the exact fits on the 600-row subsample.
+
+study: thesis
 
 datasets:
   terra:
@@ -15,10 +19,5 @@ datasets:
 eda:
   tsne_sample: 2000
 
-search:
-  seed: 0
-  # The default study's methods, with their library defaults (config/config.yaml says why).
-  # The thesis methods' bases leave Periodic out and compositional search has a candidate
-  # budget; with Periodic and 300 candidates the first thesis-scale run spent over 8 minutes
-  # in its first search.
-  methods: {halving: {}, pc_compare: {}, greedy_bic: {}, forward_bic: {}, greedy_aic: {}, subset_bic: {}, compositional: {}}
+multifidelity:
+  pairs: []                  # the default study's curve is not part of the thesis's scale

@@ -428,6 +428,14 @@ definitions:
     description: values tried (HistGradientBoostingRegressor's argument of this name)
 
 properties:
+  study:
+    type: string
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$"
+    default: default
+    description: >
+      the study's name: its results, logs and benchmarks go to results/<study>/, its simulated
+      runs to data/simulated/<study>/ (default: `default` for config/config.yaml, the file's stem
+      for another study file)
   datasets:
     type: object
     description: "dataset name -> one entry with exactly one of simulate, runs or table"
@@ -475,10 +483,10 @@ properties:
         default: 0.005
         description: columns whose standard deviation is at most this are dropped
       leak_columns:
-        type: array
+        type: [array, "null"]
         items: {type: string}
-        default: [force_y, force_z, torque_x, torque_y, torque_z]
-        description: "outputs of the wheel, never inputs: TerRA's torque_y is -0.125 force_x, so keeping it leaks the target"
+        default: null
+        description: "outputs of the wheel, never inputs (TerRA's torque_y is -0.125 force_x, so keeping it leaks the target); null: every force and torque but the target"
       include:
         type: [array, "null"]
         items: {type: string}

@@ -126,6 +126,7 @@ def validate_config(config: dict, schema_path: str | Path = SCHEMA_PATH) -> dict
     errors = list(_Validator(_schema(schema_path)).iter_errors(config))
     if errors:
         raise ConfigError(_describe(_first_error(errors)))
+    _resolve_leak_columns(config)
     _check_split(config["split"])
     _check_datasets(config)
     _check_derived(config)
@@ -133,6 +134,14 @@ def validate_config(config: dict, schema_path: str | Path = SCHEMA_PATH) -> dict
     _check_method_settings(config)
     _check_multifidelity(config)
     return config
+
+
+def _resolve_leak_columns(config: dict) -> None:
+    """``features.leak_columns: null`` is every wheel output but the target of run datasets."""
+    from wheelgp.ingest.sources import default_leak_columns
+
+    if config["features"]["leak_columns"] is None:
+        config["features"]["leak_columns"] = default_leak_columns(config["target"])
 
 
 def _check_method_settings(config: dict) -> None:
@@ -422,5 +431,9 @@ def check_config_files(paths) -> None:
 
 
 def load_config(path: str | Path) -> dict:
-    """Read a YAML study file strictly and validate it."""
-    return validate_config(read_config_file(path))
+    """Read a study file as the pipeline does (an overlay over the default study), validated."""
+    from wheelgp.study import DEFAULT_CONFIG, check_study, study_config
+
+    config = study_config(SCHEMA_PATH.parents[2] / DEFAULT_CONFIG, [path])
+    check_study(config)
+    return validate_config(config)
