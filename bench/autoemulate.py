@@ -41,7 +41,8 @@ from wheelgp.evaluate.intervals import (
     format_interval,
     predictions_frame,
 )
-from wheelgp.evaluate.models import design_matrix, subsample_rows
+from wheelgp.evaluate.models import design_matrix
+from wheelgp.gp.fit import subsample_rows
 from wheelgp.io import read_json, write_parquet
 
 #: Label of the AutoEmulate entries: ``autoemulate_<rows>``.

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from bench.autoemulate import comparison, repeat_inputs, report, run, training_rows
-from wheelgp.evaluate.models import subsample_rows
+from wheelgp.gp.fit import subsample_rows
 
 FEATURES = ["a", "b"]
 RUNS, STEPS = 6, 30
