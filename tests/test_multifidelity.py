@@ -9,7 +9,7 @@ import pytest
 from conftest import REPO
 
 from wheelgp.config import ConfigError, load_config, validate_config
-from wheelgp.evaluate.models import fit_gp
+from wheelgp.gp.fit import fit_gp
 from wheelgp.kernels import KernelExpr, OnColumns, parse_kernel
 from wheelgp.multifidelity.cost import SimulationClock, point_costs, seconds_per_run
 from wheelgp.multifidelity.intervals import curve_table
@@ -62,6 +62,22 @@ def test_ar1_recovers_rho_within_its_interval():
     assert std[0] < 0.05  # an informative interval, not a vacuous one
 
 
+def test_a_linear_rho_follows_a_gain_that_drifts_across_the_inputs():
+    rng = np.random.default_rng(1)
+    low = low_gp(rng)
+    X = rng.uniform(-1, 1, (60, 2))
+    gain = 1.0 + 0.8 * X[:, 0]  # the low fidelity's scale changes along input 0
+    y = gain * f_low(X) + 0.05 * rng.normal(size=60)
+    m = low.predict(X)[0]
+    linear = AR1(KERNEL, "linear").fit(X, y, m)
+    rho, std = linear.rho_posterior(X)
+    assert np.corrcoef(rho, gain)[0, 1] > 0.9
+    assert np.mean(np.abs(rho - gain) <= 2.5 * std + 0.1) > 0.8
+    constant, _ = AR1(KERNEL).fit(X, y, m).rho_posterior()
+    assert constant.shape == (1,) and rho.shape == (60,)
+
+
+@pytest.mark.slow
 def test_ar1_rho_is_not_shrunk_when_a_flexible_delta_could_absorb_it():
     # a large smooth discrepancy and a search kernel fitted to y itself: rho * f_low is
     # weakly identified. A Gaussian prior on rho whose scale is fitted by marginal
@@ -121,6 +137,7 @@ def test_nargp_beats_ar1_on_a_nonlinear_pair():
     assert errors["nargp"] < 0.7 * errors["ar1"]
 
 
+@pytest.mark.slow
 def test_nargp_linear_mean_estimates_the_linear_part_and_extrapolates_with_it():
     rng = np.random.default_rng(4)
     low = low_gp(rng, n=200, noise=0.01)
@@ -136,6 +153,7 @@ def test_nargp_linear_mean_estimates_the_linear_part_and_extrapolates_with_it():
     assert np.sqrt(np.mean((mean - 2.0 * f_low(Xt)) ** 2)) < 0.2 and np.all(std > 0)
 
 
+@pytest.mark.slow
 def test_nargp_prediction_is_seeded():
     rng = np.random.default_rng(3)
     low = low_gp(rng)
@@ -198,14 +216,10 @@ def test_unsimulated_dataset_in_a_pair_needs_a_cost_per_run():
 
 
 def test_multifidelity_overlay_config_is_valid():
-    import yaml
-
-    study = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
-    study["multifidelity"] = yaml.safe_load((REPO / "config" / "multifidelity.yaml").read_text())[
-        "multifidelity"
-    ]
-    loaded = validate_config(study)
+    loaded = load_config(REPO / "config" / "multifidelity.yaml")
     assert loaded["multifidelity"]["high_runs"] == [5, 10, 20, 40, "all"]
+    assert loaded["multifidelity"]["pairs"] == [{"low": "terra", "high": "scm"}]
+    assert loaded["study"] == "multifidelity" and set(loaded["datasets"]) == {"terra", "scm"}
     assert load_config(REPO / "config" / "config.yaml")["multifidelity"]["pairs"]
 
 
@@ -290,6 +304,7 @@ def test_uniformly_better_model_beats_the_reference():
     assert ar1["rmse_diff_high"] < 0 and ar1["beats_reference"]
 
 
+@pytest.mark.slow
 def test_curve_on_a_tiny_synthetic_pair_scores_every_model_on_every_test_run():
     rng = np.random.default_rng(0)
 

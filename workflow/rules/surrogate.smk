@@ -17,9 +17,9 @@ rule surrogate:
             subcategory="{dataset}",
         ),
     log:
-        "logs/surrogate/{dataset}.log",
+        dataset_log("surrogate"),
     benchmark:
-        "benchmarks/surrogate/{dataset}.tsv"
+        dataset_benchmark("surrogate")
     conda:
         "../envs/wheelgp.yaml"
     threads: 1

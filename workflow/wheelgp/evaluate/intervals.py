@@ -37,20 +37,20 @@ with ``(y, mean, std, run_id)`` arrays.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from statistics import NormalDist
 
 import numpy as np
 import pandas as pd
 
-#: Resamples of the default bootstrap (the Monte-Carlo error of a 2.5 % quantile
-#: at 2000 resamples is about 0.4 percentage points of probability).
-N_RESAMPLES = 2000
-#: Two-sided probability of every interval.
-INTERVAL_LEVEL = 0.95
-#: Fewest test runs that give an interval (one run has no between-run spread).
-MIN_RUNS = 2
+from wheelgp.evaluate.compare import (
+    INTERVAL_LEVEL,
+    N_RESAMPLES,
+    bootstrap_weights,
+    percentile_interval,
+)
+from wheelgp.evaluate.metrics import log_predictive_density
+
 #: Nominal probabilities of the central predictive intervals whose coverage is measured.
 COVERAGE_LEVELS = (0.5, 0.8, 0.9, 0.95, 0.99)
 #: Metrics in table order; ``coverage95`` is one of the coverage columns.
@@ -97,14 +97,13 @@ def run_sums(
     if np.any(std <= 0):
         raise ValueError("intervals: every predictive std must be positive")
     error = y - mean
-    var = std**2
     columns = [
         np.ones_like(y),
         error**2,
         np.abs(error),
         y,
         y**2,
-        0.5 * np.log(2.0 * math.pi * var) + 0.5 * error**2 / var,
+        -log_predictive_density(y, mean, std),
     ]
     for level in levels:
         z = NormalDist().inv_cdf(0.5 + level / 2.0)
@@ -136,18 +135,6 @@ def metrics_from_sums(sums: np.ndarray, levels: Sequence[float] = COVERAGE_LEVEL
     return out
 
 
-def bootstrap_weights(n_runs: int, n_resamples: int = N_RESAMPLES, seed: int = 0) -> np.ndarray:
-    """How often each run is drawn in each resample: ints of shape ``(n_resamples, n_runs)``.
-
-    Each row is a multinomial draw of ``n_runs`` runs with equal probability,
-    i.e. ``n_runs`` draws with replacement.
-    """
-    if n_runs < 1:
-        raise ValueError("intervals: no runs to resample")
-    rng = np.random.default_rng(seed)
-    return rng.multinomial(n_runs, np.full(n_runs, 1.0 / n_runs), size=n_resamples)
-
-
 def resampled_metrics(
     weights: np.ndarray, sums: np.ndarray, levels: Sequence[float] = COVERAGE_LEVELS
 ) -> dict:
@@ -159,23 +146,6 @@ def resampled_metrics(
     the same weights. Each metric comes back with shape ``(..., B)``.
     """
     return metrics_from_sums(weights @ sums, levels)
-
-
-def percentile_interval(
-    samples: np.ndarray, n_runs: int, level: float = INTERVAL_LEVEL
-) -> tuple[float, float]:
-    """Percentile interval of bootstrap ``samples`` of ``n_runs`` resampled runs.
-
-    NaN when any sample is NaN (a failed fit) or with fewer than
-    :data:`MIN_RUNS` runs (every resample is the same run: a zero-width
-    interval would claim a certainty the data do not give).
-    """
-    samples = np.asarray(samples, dtype=float)
-    if n_runs < MIN_RUNS or np.any(np.isnan(samples)):
-        return float("nan"), float("nan")
-    tail = (1.0 - level) / 2.0
-    low, high = np.quantile(samples, [tail, 1.0 - tail])
-    return float(low), float(high)
 
 
 class RunBootstrap:
@@ -399,3 +369,78 @@ def predictions_frame(
     for key, value in reversed(list((extra or {}).items())):
         frame.insert(0, key, value)
     return frame
+
+
+def stratum_weights(boot: RunBootstrap, stratum: int) -> np.ndarray:
+    """The run weights of one stratum of a pooled bootstrap (:func:`pooled_difference`).
+
+    Stratum 0 reuses ``boot``'s own weights, so a pooled result over one stratum
+    is that bootstrap's; stratum ``k`` draws its own with seed ``boot.seed + k``,
+    so the strata are resampled independently of each other.
+    """
+    if stratum == 0:
+        return boot.weights
+    return bootstrap_weights(boot.n_runs, boot.n_resamples, boot.seed + stratum)
+
+
+def pooled_difference(
+    boots: Sequence[RunBootstrap], name: str, reference: str, level: float | None = None
+) -> pd.DataFrame:
+    """Mean over strata (split repeats) of the paired difference ``name - reference``.
+
+    Each element of ``boots`` is the by-run bootstrap of one split repeat's test
+    (or validation) runs, holding both models. The statistic is the mean over
+    the strata of each stratum's paired difference; its interval comes from a
+    stratified bootstrap: in each resample every stratum's runs are resampled
+    within that stratum (:func:`stratum_weights`), the difference is taken on
+    the same run weights for both models, and the strata's differences are
+    averaged. So every split weighs the same however many test runs it has,
+    and the spread within each split is what the interval measures (the
+    choice of split is fixed, as in a stratified design).
+
+    Returns ``metric, value, low, high, beats, worse, strata``: ``beats``
+    (``worse``) where the metric is lower-is-better and the interval lies below
+    (above) zero. With one stratum every number equals
+    ``boots[0].difference(name, reference)``. NaN intervals where any stratum
+    has fewer than :data:`MIN_RUNS` runs or a NaN resample.
+    """
+    boots = list(boots)
+    if not boots:
+        raise ValueError("intervals: no strata to pool")
+    sizes = {b.n_resamples for b in boots}
+    if len(sizes) != 1:
+        raise ValueError(f"intervals: strata have different numbers of resamples {sorted(sizes)}")
+    levels = {b.coverage_levels for b in boots}
+    if len(levels) != 1:
+        raise ValueError("intervals: strata measure coverage at different levels")
+    level = boots[0].level if level is None else level
+    coverage_levels = boots[0].coverage_levels
+    points, samples = [], []
+    for k, boot in enumerate(boots):
+        for model in (name, reference):
+            if model not in boot.run_sums:
+                raise ValueError(f"intervals: stratum {k} has no model {model!r}")
+        weights = stratum_weights(boot, k)
+        a = resampled_metrics(weights, boot.run_sums[name], coverage_levels)
+        b = resampled_metrics(weights, boot.run_sums[reference], coverage_levels)
+        samples.append({m: a[m] - b[m] for m in boot.metrics})
+        points.append({m: boot.points[name][m] - boot.points[reference][m] for m in boot.metrics})
+    fewest = min(b.n_runs for b in boots)
+    rows = []
+    for metric in boots[0].metrics:
+        pooled = np.mean([s[metric] for s in samples], axis=0)
+        low, high = percentile_interval(pooled, fewest, level)
+        value = float(np.mean([p[metric] for p in points]))
+        lower_better = metric in LOWER_IS_BETTER
+        rows.append(
+            dict(
+                metric=metric,
+                value=value,
+                low=low,
+                high=high,
+                beats=bool(lower_better and high < 0),
+                worse=bool(lower_better and low > 0),
+                strata=len(boots),
+            )
+        )
+    return pd.DataFrame(rows)

@@ -1,4 +1,4 @@
-"""Benchmarks of the kernel search: ``python -m wheelgp.bench.search``.
+"""Benchmarks of the kernel search: ``python -m bench.search``.
 
 Parts (all by default, or pick with flags):
 
@@ -10,6 +10,13 @@ Parts (all by default, or pick with flags):
                   study (``--train``/``--val`` Parquet files and ``--target``, or
                   synthetic data of that size);
 ``--recovery``    structure-recovery rates over ``--seeds`` seeds.
+
+The recovery benchmark (``--benchmark``, not part of the default run): every method of
+:data:`RECOVERY_METHODS` on every case of
+:data:`bench.synthetic.BENCHMARK_CASES` over ``--seeds`` draws of ``--n`` points
+(``--only``/``--cases`` pick), rows to ``--out``; it prints the per-case summary and the
+per-method table of draws recovered as identifiability allows
+(:func:`recovery_table`); ``--table ROWS.csv ...`` prints both from written rows.
 
 Comparisons with the plain SE-ARD GP (not part of the default run):
 ``--ard-comparison SPLIT_DIR FEATURES_JSON`` runs a search and compares exact
@@ -26,6 +33,7 @@ because other jobs on the machine inflate every figure.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import time
@@ -214,8 +222,8 @@ def method_timings(X, y, Xv, yv, methods=None, random_state=0):
 
 
 def recovery_rates(seeds=10, cases=None):
+    from bench.synthetic import recovered, sample_case
     from wheelgp.search import search
-    from wheelgp.search.synthetic import recovered, sample_case
 
     plan = [
         ("rbf_d0_plus_linear_d1", "compositional", 100, {"max_depth": 2}),
@@ -238,10 +246,13 @@ def recovery_rates(seeds=10, cases=None):
     return pd.DataFrame(rows)
 
 
-#: Methods the recovery benchmark compares: (label, method, settings).
+#: Methods the recovery benchmark compares: (label, method, settings). Every method of
+#: :data:`wheelgp.search.METHODS` with its library defaults (the thesis's halving, PC
+#: comparison and greedy BIC search only their own spaces: sums of base kernels on all
+#: inputs, or one kernel), and the compositional search as it was before the beam.
 RECOVERY_METHODS = [
     ("compositional", "compositional", {}),
-    # the search as it was before the beam: CKS's three bases, one path, depth 3
+    # the compositional search cut down to CKS's three bases, one path and depth 3
     (
         "compositional_cks3",
         "compositional",
@@ -254,12 +265,31 @@ RECOVERY_METHODS = [
             "restarts": 0,
             "data_starts": False,
             "data_fresh_start": False,
-            "fresh_start": True,
         },
     ),
     ("greedy_bic", "greedy_bic", {}),
     ("forward_bic", "forward_bic", {}),
+    ("halving", "halving", {}),
+    ("pc_compare", "pc_compare", {}),
+    ("greedy_aic", "greedy_aic", {}),
+    ("subset_bic", "subset_bic", {}),
 ]
+
+#: Nats per held-out point within which a found kernel predicts as well as the truth.
+RECOVERY_TOLERANCE = 0.02
+
+
+def recovered_as_identifiable(rows: pd.DataFrame, tolerance: float = RECOVERY_TOLERANCE):
+    """Per benchmark row: recovered as the draw allows (a boolean Series).
+
+    A draw is recovered when the found structure is the truth's canonical form
+    (``recovered``: :func:`bench.synthetic.recovered`), or when the found
+    kernel's held-out log likelihood per point is within ``tolerance`` nats of the
+    truth's, fitted the same way on the same rows (:func:`fit_truth`): on a draw of
+    this size the data cannot tell the two apart, so no criterion could be asked to.
+    """
+    gap = rows["true_heldout_ll"] - rows["heldout_ll"]
+    return rows["recovered"].astype(bool) | (gap <= tolerance)
 
 
 def _predictive(expr, X, y, X_new, alpha):
@@ -273,10 +303,11 @@ def _predictive(expr, X, y, X_new, alpha):
 
 def _scores(expr, alpha, s, Xs):
     mean, std = _predictive(expr, Xs["train"], s["y_train"], Xs["held"], alpha)
-    var = np.maximum(std, 1e-12) ** 2
-    loglik = -0.5 * np.log(2 * np.pi * var) - (s["y_held"] - mean) ** 2 / (2 * var)
+    from wheelgp.evaluate.metrics import log_predictive_density, rmse
+
+    loglik = log_predictive_density(s["y_held"], mean, np.maximum(std, 1e-12))
     extra, _ = _predictive(expr, Xs["train"], s["y_train"], Xs["extra"], alpha)
-    return float(loglik.mean()), float(np.sqrt(np.mean((s["y_extra"] - extra) ** 2)))
+    return float(loglik.mean()), rmse(s["y_extra"], extra)
 
 
 def fit_truth(truth, X, y, X_val, y_val, seed, restarts=3):
@@ -301,7 +332,6 @@ def fit_truth(truth, X, y, X_val, y_val, seed, restarts=3):
         max_iter=COMMON_SETTINGS["max_iter"],
         jitter=COMMON_SETTINGS["jitter"],
         blas_threads=1,
-        fresh_start=False,
         starts=[t for t in starts if t is not None],
     )
 
@@ -311,7 +341,7 @@ def recovery_benchmark(
 ):
     """Per case, seed and method: recovered?, held-out log likelihood and extrapolation RMSE.
 
-    Data: :func:`wheelgp.search.synthetic.sample_benchmark_case` (``n`` points). The
+    Data: :func:`bench.synthetic.sample_benchmark_case` (``n`` points). The
     found kernel (as its search fitted it) and the generating structure (fitted by
     :func:`fit_truth`) condition on the same training rows in the same standardised
     units; the held-out log likelihood is the mean log predictive density of the
@@ -320,15 +350,17 @@ def recovery_benchmark(
     its first seeds first); ``overrides`` update every method's settings; ``out``
     (a CSV path) receives the rows so far after each search.
     """
+    from bench.synthetic import BENCHMARK_CASES, recovered, sample_benchmark_case
     from wheelgp.search import search, transform_inputs
-    from wheelgp.search.synthetic import BENCHMARK_CASES, recovered, sample_benchmark_case
 
     rows = []
     for seed in range(seeds):
         for case in cases or list(BENCHMARK_CASES):
             s = sample_benchmark_case(case, n, seed)
             truth = s["truth"].unfitted()
-            truth_scores = None
+            # the truth fitted on each method's input units (the same for every
+            # method that standardises on all training rows)
+            truth_fits = {}
             for label, method, settings in RECOVERY_METHODS:
                 if methods and label not in methods:
                     continue
@@ -339,16 +371,18 @@ def recovery_benchmark(
                 )
                 seconds = time.perf_counter() - t0
                 Xs = {k: transform_inputs(s[f"X_{k}"], result) for k in BENCH_SPLITS}
-                if truth_scores is None:
+                units = Xs["train"].tobytes()
+                if units not in truth_fits:
                     fit = fit_truth(truth, Xs["train"], s["y_train"], Xs["val"], s["y_val"], seed)
-                    truth_scores = _scores(fit.expr, fit.row["alpha"], s, Xs)
+                    truth_fits[units] = fit, _scores(fit.expr, fit.row["alpha"], s, Xs)
+                fit, truth_scores = truth_fits[units]
                 chosen = result.trace.loc[result.info["chosen_candidate"]]
                 found = _scores(result.kernel, float(chosen["alpha"]), s, Xs)
                 d = s["X_train"].shape[1]
                 tried = [
                     recovered(KernelExpr.from_json(json.loads(j)), s["truth"], d)
                     for j in result.trace["kernel_json"]
-                    if j
+                    if isinstance(j, str) and j
                 ]
                 rows.append(
                     {
@@ -389,6 +423,35 @@ def recovery_benchmark(
 BENCH_SPLITS = ("train", "val", "held", "extra")
 
 
+def recovery_table(df: pd.DataFrame, tolerance: float = RECOVERY_TOLERANCE) -> pd.DataFrame:
+    """Per method (rows) and case (columns): draws recovered as identifiability allows
+    (:func:`recovered_as_identifiable`) out of the draws run, e.g. ``9/10``.
+
+    Columns: ``method``, one per case in benchmark order, ``all`` (over every
+    case), ``structure`` (draws whose found structure is the truth's canonical
+    form, over every case) and ``cases_9_of_10`` (cases with at least 90 % of
+    their draws recovered). Methods in :data:`RECOVERY_METHODS` order.
+    """
+    df = df.assign(identifiable=recovered_as_identifiable(df, tolerance))
+    cases = list(dict.fromkeys(df["case"]))
+    labels = [m for m, _, _ in RECOVERY_METHODS if m in set(df["method"])]
+    labels += [m for m in dict.fromkeys(df["method"]) if m not in labels]
+    out = []
+    for method in labels:
+        g = df[df["method"] == method]
+        row = {"method": method}
+        enough = 0
+        for case in cases:
+            c = g[g["case"] == case]
+            row[case] = f"{int(c['identifiable'].sum())}/{len(c)}" if len(c) else ""
+            enough += bool(len(c)) and c["identifiable"].mean() >= 0.9
+        row["all"] = f"{int(g['identifiable'].sum())}/{len(g)}"
+        row["structure"] = f"{int(g['recovered'].sum())}/{len(g)}"
+        row["cases_9_of_10"] = f"{enough}/{g['case'].nunique()}"
+        out.append(row)
+    return pd.DataFrame(out)
+
+
 def recovery_summary(df: pd.DataFrame) -> pd.DataFrame:
     """Per case and method: recovered seeds, and for the others the held-out log
     likelihood gap to the truth (worst seed, nats/point; positive: found is worse)
@@ -402,7 +465,7 @@ def recovery_summary(df: pd.DataFrame) -> pd.DataFrame:
                 "case": case,
                 "method": method,
                 "recovered": f"{int(g['recovered'].sum())}/{len(g)}",
-                "within_0.02": int((g["recovered"] | (g["ll_gap"] <= 0.02)).sum()),
+                "within_0.02": int(recovered_as_identifiable(g).sum()),
                 "worst_ll_gap_missed": float(missed["ll_gap"].max()) if len(missed) else 0.0,
                 # misses where the truth was fitted and has the worse BIC: the criterion's
                 "missed_truth_worse_bic": (
@@ -420,56 +483,21 @@ def recovery_summary(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def run_bootstrap_difference(y, mean_a, std_a, mean_b, std_b, runs, n_boot=2000, seed=0):
-    """Paired differences a − b of RMSE and NLPD with a 95 % by-run bootstrap interval.
-
-    Whole runs are resampled (rows of one run are correlated). Returns
-    ``{"rmse": (diff, low, high), "nlpd": (diff, low, high)}``; an interval below
-    zero means a is better.
-    """
-    y, runs = np.asarray(y, float), np.asarray(runs)
-    err_a, err_b = (y - mean_a) ** 2, (y - mean_b) ** 2
-    nl_a = 0.5 * np.log(2 * np.pi * std_a**2) + err_a / (2 * std_a**2)
-    nl_b = 0.5 * np.log(2 * np.pi * std_b**2) + err_b / (2 * std_b**2)
-    labels, index = np.unique(runs, return_inverse=True)
-    k = len(labels)
-    sums = {
-        name: np.bincount(index, weights=v, minlength=k)
-        for name, v in (("ea", err_a), ("eb", err_b), ("na", nl_a), ("nb", nl_b))
-    }
-    count = np.bincount(index, minlength=k).astype(float)
-    rng = np.random.default_rng(seed)
-    draws = rng.integers(0, k, size=(n_boot, k))
-    weights = np.stack([np.bincount(d, minlength=k) for d in draws])  # (n_boot, k)
-
-    def stat(w):
-        n = w @ count
-        rmse = np.sqrt((w @ sums["ea"]) / n) - np.sqrt((w @ sums["eb"]) / n)
-        return rmse, (w @ sums["na"] - w @ sums["nb"]) / n
-
-    full = stat(np.ones(k))
-    boot = stat(weights)
-    out = {}
-    for i, name in enumerate(("rmse", "nlpd")):
-        low, high = np.quantile(boot[i], [0.025, 0.975])
-        out[name] = (float(full[i]), float(low), float(high))
-    return out
-
-
 def ard_comparison(
     split_dir, features_json, method="compositional", settings=None, seed=0, result=None
 ):
     """The searched kernel against a plain ``C·RBF(ARD) + White`` GP on a study's splits.
 
-    Both are fitted by the evaluation protocol (:func:`wheelgp.evaluate.models.fit_gp`:
+    Both are fitted by the evaluation protocol (:func:`wheelgp.gp.fit.fit_gp`:
     ML-II on the same seeded ``train_subsample`` training rows, standard scaling;
     the found kernel starts from its searched values) and scored on the validation
     and test splits. Returns one row per split with both models' RMSE/NLPD and the
     paired difference (found − ARD) with its by-run bootstrap interval. ``result``:
     a search already run on these splits (else ``method`` runs here).
     """
-    from wheelgp.evaluate.models import basic_kernel, fit_gp, subsample_rows
+    from wheelgp.evaluate.models import basic_kernel
     from wheelgp.evaluate.settings import DEFAULT_EVALUATION_SETTINGS as EVAL_DEFAULTS
+    from wheelgp.gp.fit import fit_gp, subsample_rows
     from wheelgp.io import read_json
     from wheelgp.search import search
 
@@ -503,23 +531,24 @@ def ard_comparison(
 def _paired_splits(models, X, y, frames, about, seed, chunk=2000):
     """Validation and test scores of two fitted GPs (``models``: a first, b second) and
     their paired difference a − b with its by-run bootstrap interval; one row per split."""
-    from wheelgp.evaluate.models import predict_gp
+    from wheelgp.evaluate.intervals import RunBootstrap
+    from wheelgp.evaluate.metrics import nlpd, rmse
+    from wheelgp.gp.fit import predict_gp
 
     (a, _), (b, _) = models.items()
     out = []
     for split in ("validation", "test"):
         pred = {m: predict_gp(fit, X[split], chunk) for m, fit in models.items()}
-        diff = run_bootstrap_difference(
-            y[split], *pred[a], *pred[b], frames[split]["run_id"].to_numpy(), seed=seed
-        )
+        boot = RunBootstrap(y[split], frames[split]["run_id"].to_numpy(), seed=seed)
+        for m, (mean, std) in pred.items():
+            boot.add(m, mean, std)
+        diff = boot.difference(a, b).set_index("metric")
         row = {"split": split, **about}
         for m, (mean, std) in pred.items():
-            row[f"{m}_rmse"] = float(np.sqrt(np.mean((y[split] - mean) ** 2)))
-            row[f"{m}_nlpd"] = float(
-                np.mean(0.5 * np.log(2 * np.pi * std**2) + (y[split] - mean) ** 2 / (2 * std**2))
-            )
+            row[f"{m}_rmse"] = rmse(y[split], mean)
+            row[f"{m}_nlpd"] = nlpd(y[split], mean, std)
         for metric in ("rmse", "nlpd"):
-            d, low, high = diff[metric]
+            d, low, high = diff.loc[metric, ["value", "low", "high"]]
             row[f"d_{metric}"], row[f"d_{metric}_low"], row[f"d_{metric}_high"] = d, low, high
         out.append(row)
     return pd.DataFrame(out)
@@ -556,9 +585,9 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     the validation half of "final − SE-ARD" (difference and by-run interval).
     """
     from wheelgp.evaluate.evaluate import fit_method_models
-    from wheelgp.evaluate.models import subsample_rows
     from wheelgp.evaluate.peers import fit_se_ard_peer
     from wheelgp.evaluate.settings import resolve_settings
+    from wheelgp.gp.fit import subsample_rows
     from wheelgp.gp.runs import RowRuns
     from wheelgp.io import read_json
 
@@ -579,17 +608,9 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     )
     final_seconds = time.perf_counter() - t0
     rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
-    val = subsample_rows(len(y["validation"]), settings["validation_subsample"], seed)
     runs = RowRuns.from_frame(frames["train"])
     peer = fit_se_ard_peer(
-        X["train"],
-        y["train"],
-        X["validation"][val],
-        y["validation"][val],
-        rows,
-        settings,
-        seed,
-        runs,
+        X["train"], y["train"], X["validation"], y["validation"], rows, settings, seed, runs
     )["se_ard"]
     about = {
         "method": method,
@@ -628,25 +649,17 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     interval). Returns one row per structure and split.
     """
     from wheelgp.evaluate.evaluate import Deployment
-    from wheelgp.evaluate.models import fit_gp, subsample_rows
     from wheelgp.evaluate.peers import fit_se_ard_peer
     from wheelgp.evaluate.settings import resolve_settings
+    from wheelgp.gp.fit import fit_gp, subsample_rows
     from wheelgp.gp.runs import RowRuns
 
     settings = resolve_settings(evaluation)
     features, _, frames, X, y = _repeat_splits(repeat_dir)
     rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
-    val = subsample_rows(len(y["validation"]), settings["validation_subsample"], seed)
     runs = RowRuns.from_frame(frames["train"])
     peer = fit_se_ard_peer(
-        X["train"],
-        y["train"],
-        X["validation"][val],
-        y["validation"][val],
-        rows,
-        settings,
-        seed,
-        runs,
+        X["train"], y["train"], X["validation"], y["validation"], rows, settings, seed, runs
     )["se_ard"].estimator
     deploy = Deployment(X["train"], y["train"], settings, seed, runs)
     out = []
@@ -665,7 +678,7 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.search", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.search", description=__doc__)
     parser.add_argument("--likelihood", action="store_true")
     parser.add_argument("--parallel", action="store_true")
     parser.add_argument("--methods", action="store_true")
@@ -683,11 +696,23 @@ def main(argv=None):
     parser.add_argument("--train", help="training split (Parquet)")
     parser.add_argument("--val", help="validation split (Parquet)")
     parser.add_argument("--target", default="force_x")
-    parser.add_argument("--only", nargs="+", help="methods to time (default: all)")
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        help="methods to time, or the recovery benchmark's methods (labels of "
+        "RECOVERY_METHODS; default: all)",
+    )
     parser.add_argument("--benchmark", action="store_true", help="the recovery benchmark")
     parser.add_argument("--cases", nargs="+", help="recovery benchmark cases (default: all)")
     parser.add_argument("--n", type=int, default=200, help="points per recovery draw")
     parser.add_argument("--out", help="CSV of the recovery benchmark's rows")
+    parser.add_argument(
+        "--table",
+        nargs="+",
+        metavar="CSV",
+        help="print the recovery tables of benchmark rows written by --out (several files: "
+        "their rows together)",
+    )
     parser.add_argument(
         "--ard-comparison",
         nargs=2,
@@ -711,25 +736,19 @@ def main(argv=None):
     )
     parser.add_argument("--method", default="compositional")
     args = parser.parse_args(argv)
-    if args.structure_panel:
-        with threadpool_limits(limits=2, user_api="blas"):
-            df = pd.concat(
-                [structure_panel(d).assign(repeat_dir=d) for d in args.structure_panel],
-                ignore_index=True,
-            )
-        print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-        if args.out:
-            df.to_csv(args.out, index=False)
+    if args.table:
+        df = pd.concat([pd.read_csv(p) for p in args.table], ignore_index=True)
+        print(recovery_summary(df).to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+        print(recovery_table(df).to_string(index=False))
         return
-    if args.pipeline_comparison:
+    if args.structure_panel or args.pipeline_comparison:
+        if args.structure_panel:
+            dirs, score = args.structure_panel, structure_panel
+        else:
+            dirs = args.pipeline_comparison
+            score = functools.partial(pipeline_comparison, method=args.method)
         with threadpool_limits(limits=2, user_api="blas"):
-            df = pd.concat(
-                [
-                    pipeline_comparison(d, method=args.method).assign(repeat_dir=d)
-                    for d in args.pipeline_comparison
-                ],
-                ignore_index=True,
-            )
+            df = pd.concat([score(d).assign(repeat_dir=d) for d in dirs], ignore_index=True)
         print(df.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
         if args.out:
             df.to_csv(args.out, index=False)
@@ -743,6 +762,11 @@ def main(argv=None):
         with threadpool_limits(limits=1, user_api="blas"):
             df = recovery_benchmark(args.seeds, args.cases, args.only, args.n, out=args.out)
         print(recovery_summary(df).to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+        print(
+            f"\nRecovered (the truth's canonical form, or within {RECOVERY_TOLERANCE} nats per"
+            " held-out point of the truth's fit), per method and case:"
+        )
+        print(recovery_table(df).to_string(index=False))
         return
     everything = not (args.likelihood or args.parallel or args.methods or args.recovery)
     blas = [(i["internal_api"], i["num_threads"]) for i in threadpool_info()]

@@ -1,6 +1,6 @@
 """The kernel search on real public data, as a new user would run it.
 
-``python -m wheelgp.bench.real [--data co2 sunspots diabetes star98]
+``python -m bench.real [--data co2 sunspots diabetes star98]
 [--methods compositional greedy_bic] [--folds 5] [--seed 0] [--out rows.csv]``
 
 Every data set ships inside a Python package, so nothing is downloaded:
@@ -33,7 +33,7 @@ interval (rows resampled on the tables; blocks of ``--block`` consecutive
 points on the series, whose errors are correlated): a model beats the plain GP
 only where the interval lies below zero.
 
-statsmodels is a benchmark-only dependency (``workflow/envs/bench.txt``);
+statsmodels is a benchmark-only dependency (``bench/requirements.txt``);
 without it the two statsmodels sets are skipped with a message.
 """
 
@@ -48,6 +48,8 @@ import numpy as np
 import pandas as pd
 from sklearn.exceptions import ConvergenceWarning
 from threadpoolctl import threadpool_limits
+
+from wheelgp.evaluate.metrics import rmse
 
 SERIES = ("co2", "sunspots")
 TABLES = ("diabetes", "star98")
@@ -81,7 +83,7 @@ def load(name: str) -> tuple[np.ndarray, np.ndarray]:
         import statsmodels.datasets as sm_data
     except ImportError as error:
         raise LookupError(
-            f"data set {name!r} needs statsmodels (pip install -r workflow/envs/bench.txt)"
+            f"data set {name!r} needs statsmodels (pip install -r bench/requirements.txt)"
         ) from error
     if name == "co2":
         weekly = sm_data.co2.load_pandas().data["co2"]
@@ -111,7 +113,8 @@ def rasmussen_co2_kernel():
 
 
 def _plain_gp(X, y, seed):
-    from wheelgp.evaluate.models import FitConfig, basic_kernel, fit_gp
+    from wheelgp.evaluate.models import basic_kernel
+    from wheelgp.gp.fit import FitConfig, fit_gp
 
     config = FitConfig(n_restarts=2)
     return fit_gp(basic_kernel(X.shape[1], ard=X.shape[1] > 1), X, y, config, seed)
@@ -122,7 +125,7 @@ class _ExpertGP:
     amplitudes in ppm (no target scaling), ML-II from their values."""
 
     def __init__(self, X, y, seed):
-        from wheelgp.evaluate.models import FitConfig, fit_gp
+        from wheelgp.gp.fit import FitConfig, fit_gp
 
         self.offset = float(np.mean(y))
         config = FitConfig(input_scaling="none", normalize_y=False)
@@ -172,7 +175,7 @@ class _PointModel:
 
     def __init__(self, estimator, X, y):
         self.estimator = estimator.fit(X, y)
-        self.std = float(np.sqrt(np.mean((y - self.estimator.predict(X)) ** 2)))
+        self.std = rmse(y, self.estimator.predict(X))
 
     def predict(self, X):
         return self.estimator.predict(X), np.full(len(X), max(self.std, 1e-12))
@@ -307,7 +310,7 @@ def verdict(row) -> str:
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m wheelgp.bench.real", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m bench.real", description=__doc__)
     parser.add_argument("--data", nargs="+", default=list(SERIES + TABLES))
     parser.add_argument("--methods", nargs="*", default=["compositional", "greedy_bic"])
     parser.add_argument("--folds", type=int, default=5)

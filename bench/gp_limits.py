@@ -1,6 +1,6 @@
 """What limits the plain SE-ARD GP on a study's splits: rows, inducing points, noise, slip history.
 
-``python -m wheelgp.bench.gp_limits --results results --dataset terra`` reads
+``python -m bench.gp_limits --results results --dataset terra`` reads
 one split repeat of a finished study (``results/<dataset>/repeat_<r>/split/``
 and the feature filter's ``features/features.json``) and fits the evaluation
 stage's SE-ARD peer, ``C * RBF(ARD) + White``, the way the stage fits it: by
@@ -113,9 +113,10 @@ def limits_grid(
     """
     from wheelgp.evaluate.evaluate import refit_sparse
     from wheelgp.evaluate.metrics import nlpd, r2, rmse
-    from wheelgp.evaluate.models import design_matrix, predict_gp, subsample_rows
+    from wheelgp.evaluate.models import design_matrix
     from wheelgp.evaluate.peers import fit_se_ard
     from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
+    from wheelgp.gp.fit import predict_gp, subsample_rows
 
     base = resolve_settings(settings)
     rows = []
@@ -171,7 +172,9 @@ def _lags(text: str) -> tuple[int, ...]:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--results", default="results", help="a finished study's results/")
+    parser.add_argument(
+        "--results", default="results/default", help="a finished study's results/<study>/"
+    )
     parser.add_argument("--dataset", required=True)
     parser.add_argument("--repeat", type=int, default=0)
     parser.add_argument("--subsample", type=int, nargs="+", default=[600])
