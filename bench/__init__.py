@@ -18,6 +18,8 @@ packages of these commands only are pinned in ``bench/requirements.txt``.
   on the same rows, kernel and inducing points (needs ``bench/requirements.txt``);
 * ``python -m bench.sparse_study``: sparse GPs on every training row
   against the exact subsample models and HGB on default-study data;
+* ``python -m bench.run_term``: the SE-ARD GP with white noise and with
+  the run term on growing numbers of rows for the hyperparameters;
 * ``python -m bench.multifidelity``: the multi-fidelity stage's AR1
   beside emukit's linear multi-fidelity model on the same split.
 """

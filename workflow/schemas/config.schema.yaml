@@ -310,6 +310,15 @@ definitions:
         enum: [validation_rmse, validation_nlpd]
         default: validation_rmse
         description: how the final model's tuning candidate is chosen on the validation runs
+      noise:
+        enum: [white, run]
+        default: white
+        description: >
+          residual model of every evaluation GP (basic, found, final, SE-ARD peer, inputs
+          comparison, learning curves; exact and sparse): white = white noise only (the thesis's
+          models); run = white noise plus a term correlated within a run and independent across
+          runs, a per-run offset and a within-run Ornstein-Uhlenbeck drift in the time step
+          (wheelgp.gp.runs, docs/run_term.md); a test run's predictions add its prior variance
       tuning:
         type: object
         additionalProperties: false
@@ -591,6 +600,14 @@ properties:
       settings:
         $ref: "#/definitions/evaluation_settings"
         default: {}
+      white_noise_methods:
+        type: array
+        items: {type: string}
+        uniqueItems: true
+        default: [halving, pc_compare]
+        description: >
+          search methods whose basic, found and final models keep white noise only whatever
+          evaluate.settings.noise says: the thesis's own methods, reproduced as published
       intervals:
         type: object
         additionalProperties: false

@@ -56,14 +56,24 @@ from wheelgp.gp.fit import (
     predict_gp,
     subsample_rows,
 )
+from wheelgp.gp.runs import RowRuns
 from wheelgp.kernels.expr import KernelExpr
 
 #: The three GP models of every method, in table order.
 GP_MODELS = ("basic", "found", "final")
 #: Columns of the result table of :func:`evaluate_method` / ``evaluate_peers``
 #: (``model_kind``: ``exact``/``sparse`` for a GP, ``peer`` otherwise; ``inducing``: m of a
-#: sparse GP).
-RESULT_COLUMNS = ("model", "model_kind", "inducing", "status", "n_train", "n_test", *METRIC_COLUMNS)
+#: sparse GP; ``noise``: a GP's residual model, ``run`` or ``white``, empty for the other peers).
+RESULT_COLUMNS = (
+    "model",
+    "model_kind",
+    "inducing",
+    "noise",
+    "status",
+    "n_train",
+    "n_test",
+    *METRIC_COLUMNS,
+)
 #: Columns of the timing table.
 TIMING_COLUMNS = ("model", "train_seconds", "fit_seconds", "predict_seconds")
 
@@ -94,6 +104,7 @@ def fit_models(
     path: Sequence = (),
     deploy=None,
     groups_validation=None,
+    runs: RowRuns | None = None,
 ) -> tuple[dict[str, FittedGP], pd.DataFrame]:
     """Fit the basic, found and final GP models (no test set involved).
 
@@ -124,6 +135,8 @@ def fit_models(
     groups_validation : array of shape (m,), optional
         the run of each validation row: the unit :func:`choose_kernel`'s
         intervals resample (``None``: every row its own).
+    runs : RowRuns, optional
+        the run and step of each training row (needed with ``noise: run``).
 
     Returns
     -------
@@ -139,10 +152,11 @@ def fit_models(
         y_train,
         evaluation_protocol(settings),
         random_state,
+        runs=runs,
     )
     jitter = jitter_from(alpha)
     protocol = evaluation_protocol(settings, input_scaling)
-    found = fit_gp(found_kernel, X_train, y_train, protocol, random_state, jitter)
+    found = fit_gp(found_kernel, X_train, y_train, protocol, random_state, jitter, runs=runs)
     options = [(found_kernel, jitter, found, structure(kernel))]
     if settings["tuning"]["search_path"]:
         d = X_train.shape[1]
@@ -150,7 +164,7 @@ def fit_models(
     rows = (X_train, y_train, X_validation, y_validation)
     start = time.perf_counter()
     index, fit, kernel_trace = choose_kernel(
-        options, *rows, settings, random_state, protocol, deploy, groups_validation
+        options, *rows, settings, random_state, protocol, deploy, groups_validation, runs
     )
     choose_seconds = time.perf_counter() - start
     chosen_kernel, chosen_jitter = options[index][:2]
@@ -163,6 +177,7 @@ def fit_models(
         jitter=chosen_jitter,
         protocol=protocol,
         deploy=deploy,
+        runs=runs,
     )
     final.info["kernel_index"] = index
     # the kernel choice is part of the tuning (the found fit it reused counted once)
@@ -188,6 +203,7 @@ def choose_kernel(
     protocol,
     deploy=None,
     groups_validation=None,
+    runs: RowRuns | None = None,
 ) -> tuple[int, FittedGP, list[dict]]:
     """The final model's kernel among ``options``, chosen on the validation rows.
 
@@ -203,7 +219,7 @@ def choose_kernel(
     fits, rows, predictions = [], [], []
     for kernel, jitter, fit, label in options:
         if fit is None:
-            fit = fit_gp(kernel, X_train, y_train, protocol, random_state, jitter)
+            fit = fit_gp(kernel, X_train, y_train, protocol, random_state, jitter, runs=runs)
         fits.append(fit)
         model = deploy(fit)
         prediction = validation_prediction(model, X_validation, settings)
@@ -248,8 +264,15 @@ class Deployment:
     share it.
     """
 
-    def __init__(self, X_all: np.ndarray, y_all: np.ndarray, settings: Mapping, random_state=0):
-        self.X_all, self.y_all, self.settings = X_all, y_all, settings
+    def __init__(
+        self,
+        X_all: np.ndarray,
+        y_all: np.ndarray,
+        settings: Mapping,
+        random_state=0,
+        runs: RowRuns | None = None,
+    ):
+        self.X_all, self.y_all, self.settings, self.runs = X_all, y_all, settings, runs
         self.random_state = random_state
         self.sparse = beyond_exact_limit(len(y_all), settings)
         self._memo: dict[int, tuple[FittedGP, FittedGP]] = {}
@@ -261,7 +284,7 @@ class Deployment:
         if key not in self._memo:
             if model.ok:
                 sparse = refit_sparse(
-                    model, self.X_all, self.y_all, self.settings, self.random_state
+                    model, self.X_all, self.y_all, self.settings, self.random_state, self.runs
                 )
             else:
                 m = min(self.settings["sparse"]["inducing"], len(self.y_all))
@@ -279,16 +302,30 @@ class Deployment:
 
 
 def refit_sparse(
-    start: FittedGP, X_all: np.ndarray, y_all: np.ndarray, settings: Mapping, random_state=0
+    start: FittedGP,
+    X_all: np.ndarray,
+    y_all: np.ndarray,
+    settings: Mapping,
+    random_state=0,
+    runs: RowRuns | None = None,
 ) -> FittedGP:
     """``start`` (an exact fit) refitted as a sparse GP on every row of (X_all, y_all).
 
-    Its hyperparameters, bounds and fit options are the start; so is its input
-    scaler, because its length scales were fitted on those inputs.
+    Its hyperparameters, bounds and fit options are the start (its run term
+    too, with ``runs`` the rows' runs and steps); so is its input scaler,
+    because its length scales were fitted on those inputs.
     """
     scaler = copy.deepcopy(start.pipeline[0])
     return fit_sparse(
-        start.kernel_, X_all, y_all, start.config, settings["sparse"], random_state, scaler
+        start.kernel_,
+        X_all,
+        y_all,
+        start.config,
+        settings["sparse"],
+        random_state,
+        scaler,
+        runs=runs,
+        run_term=start.run_term_,
     )
 
 
@@ -334,6 +371,7 @@ def score_models(
     for name, model in models.items():
         row = {"model": name, "model_kind": getattr(model, "kind", "peer")}
         row["inducing"] = getattr(model, "inducing", None)
+        row["noise"] = getattr(model, "noise", None)
         row.update(status=model.status, n_train=model.n_train)
         row["n_test"] = len(y_test)
         if model.ok:
@@ -377,7 +415,9 @@ def fit_method_models(
     X_train, y_train = X_all[rows], y_all[rows]
     X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
     groups_val = validation[RUN_ID].to_numpy() if RUN_ID in validation else None
-    deploy = Deployment(X_all, y_all, settings, random_state)
+    runs_all = RowRuns.from_frame(train)
+    runs = runs_all.take(rows) if runs_all is not None else None
+    deploy = Deployment(X_all, y_all, settings, random_state, runs_all)
     path = search_path(kernel_expr) if isinstance(kernel_expr, Mapping) else ()
     exact, trace = fit_models(
         kernel_expr,
@@ -392,6 +432,7 @@ def fit_method_models(
         path,
         deploy,
         groups_val,
+        runs,
     )
     models = on_all_rows(exact, deploy)
     if isinstance(kernel_expr, Mapping):

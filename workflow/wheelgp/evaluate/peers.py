@@ -60,6 +60,7 @@ from wheelgp.evaluate.metrics import rmse
 from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_protocol
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import FittedGP, fit_gp, predict_gp, subsample_rows
+from wheelgp.gp.runs import RowRuns
 
 
 @dataclass(frozen=True)
@@ -122,6 +123,11 @@ class FittedPeer:
     @property
     def inducing(self) -> int | None:
         return self.estimator.inducing if isinstance(self.estimator, FittedGP) else None
+
+    @property
+    def noise(self) -> str | None:
+        """A GP peer's residual model (``run``/``white``); None for the other peers."""
+        return self.estimator.noise if isinstance(self.estimator, FittedGP) else None
 
 
 def hgb_candidates(peers: Mapping) -> list[dict]:
@@ -215,19 +221,22 @@ def fit_se_ard(
     settings: Mapping,
     random_state=0,
     noise_floor: float | None = None,
+    runs: RowRuns | None = None,
 ) -> FittedPeer:
     """The plain SE-ARD GP ``C * RBF(ARD) + White``, with restarts, on the GP rows given.
 
     ``noise_floor``: a lower bound of its noise level (``FitConfig.noise_floor``);
     the evaluation's peer keeps the kernel's own (None), ``bench.gp_limits``
-    varies it.
+    varies it. Its residual model is the evaluation's ``noise`` (``runs``: the
+    rows' runs and steps, needed with ``noise: run``).
     """
     config = replace(
         evaluation_protocol(settings),
         n_restarts=settings["peers"]["se_ard_restarts"],
         noise_floor=noise_floor,
     )
-    model = fit_gp(basic_kernel(X_train.shape[1], ard=True), X_train, y_train, config, random_state)
+    kernel = basic_kernel(X_train.shape[1], ard=True)
+    model = fit_gp(kernel, X_train, y_train, config, random_state, runs=runs)
     choice = {"config": config.to_dict()}
     if model.ok:
         mean, _ = predict_gp(model, X_validation, settings["predict_chunk"])
@@ -239,7 +248,12 @@ def fit_se_ard(
 
 
 def se_ard_on_all_rows(
-    peer: FittedPeer, X_all: np.ndarray, y_all: np.ndarray, settings: Mapping, random_state=0
+    peer: FittedPeer,
+    X_all: np.ndarray,
+    y_all: np.ndarray,
+    settings: Mapping,
+    random_state=0,
+    runs: RowRuns | None = None,
 ) -> FittedPeer:
     """The SE-ARD peer refitted as a sparse GP on every training row, as the GP models are.
 
@@ -250,7 +264,7 @@ def se_ard_on_all_rows(
     start = peer.estimator
     if not peer.ok:
         return replace(peer, n_train=len(y_all))
-    model = refit_sparse(start, X_all, y_all, settings, random_state)
+    model = refit_sparse(start, X_all, y_all, settings, random_state, runs)
     model.info["start_seconds"] = start.fit_seconds
     choice = {**peer.choice, **model.summary()}
     seconds = start.fit_seconds + model.fit_seconds
@@ -265,6 +279,7 @@ def fit_se_ard_peer(
     gp_rows: np.ndarray,
     settings: Mapping,
     random_state=0,
+    runs: RowRuns | None = None,
 ) -> dict[str, FittedPeer]:
     """The SE-ARD peer as the evaluation reports it, by the GP models' rule.
 
@@ -275,11 +290,17 @@ def fit_se_ard_peer(
     ``{"se_ard": sparse, "se_ard_exact": exact}``.
     """
     exact = fit_se_ard(
-        X_train[gp_rows], y_train[gp_rows], X_validation, y_validation, settings, random_state
+        X_train[gp_rows],
+        y_train[gp_rows],
+        X_validation,
+        y_validation,
+        settings,
+        random_state,
+        runs=None if runs is None else runs.take(gp_rows),
     )
     if not beyond_exact_limit(len(y_train), settings):
         return {"se_ard": exact}
-    sparse = se_ard_on_all_rows(exact, X_train, y_train, settings, random_state)
+    sparse = se_ard_on_all_rows(exact, X_train, y_train, settings, random_state, runs)
     return {"se_ard": sparse, "se_ard_exact": exact}
 
 
@@ -299,8 +320,10 @@ def fit_peers(
     gp_rows: np.ndarray,
     settings: Mapping,
     random_state=0,
+    runs: RowRuns | None = None,
 ) -> dict[str, FittedPeer]:
-    """Fit every peer (no test set involved); ``gp_rows`` is the GP models' subsample."""
+    """Fit every peer (no test set involved); ``gp_rows`` is the GP models' subsample,
+    ``runs`` the training rows' runs and steps (the SE-ARD peer's run term)."""
     on_subsample = settings["peers"]["on_subsample"]
     names = [n for n, kind in PEERS.items() if on_subsample or not kind.on_gp_rows]
     models = {}
@@ -308,7 +331,14 @@ def fit_peers(
         if PEERS[name].family == "gp":  # on the GP rows, sparse on every row past the limit
             models.update(
                 fit_se_ard_peer(
-                    X_train, y_train, X_validation, y_validation, gp_rows, settings, random_state
+                    X_train,
+                    y_train,
+                    X_validation,
+                    y_validation,
+                    gp_rows,
+                    settings,
+                    random_state,
+                    runs,
                 )
             )
             continue
@@ -341,7 +371,8 @@ def evaluate_peers(
     X_train, y_train = design_matrix(train, feature_columns, target, "train")
     X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
     rows = subsample_rows(len(y_train), settings["train_subsample"], random_state)
-    models = fit_peers(X_train, y_train, X_val, y_val, rows, settings, random_state)
+    runs = RowRuns.from_frame(train)
+    models = fit_peers(X_train, y_train, X_val, y_val, rows, settings, random_state, runs)
     names = list(models)
 
     # the test split is read here and nowhere else, after every fit is done

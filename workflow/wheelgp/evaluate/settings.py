@@ -23,6 +23,17 @@ from collections.abc import Mapping
 #:     (``subsample`` 600); the greedy methods search on 400 rows, subset_bic
 #:     on 300 and compositional on 250, and their kernels are refitted here on
 #:     a different, larger draw (docs/search.md, section 2).
+#: ``noise``
+#:     the residual model of every evaluation GP fit (basic, found, final, the
+#:     SE-ARD peer, the inputs comparison, the learning curves), exact and
+#:     sparse: ``"white"`` (default), white noise only, the thesis's models, or
+#:     ``"run"``, white noise plus the run term of :mod:`wheelgp.gp.runs` (a
+#:     per-run offset and a within-run Ornstein-Uhlenbeck drift in the time
+#:     step, fitted with the kernel; a new run's predictions carry its prior
+#:     variance). White stays the default because the validation runs say so:
+#:     on the default study's split the run term drives the fitted white noise
+#:     to its lower bound and the sparse GP on every training row that the
+#:     study deploys is worse with it on both datasets (docs/run_term.md).
 #: ``predict_chunk``
 #:     test/validation rows predicted per call (bounds the n_chunk x n_train
 #:     cross-covariance in memory).
@@ -108,6 +119,7 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
     "train_subsample": 600,
     "predict_chunk": 2000,
     "criterion": "validation_rmse",
+    "noise": "white",
     "tuning": {
         "n_restarts": [0, 1],
         "noise_floor": [None, 1e-3],

@@ -248,8 +248,7 @@ def _fit_low_fidelity(low, high, s, config, random_state, info) -> _LowFit:
 
 
 def _high_fidelity_arrays(low, high, low_gp, evaluation, random_state) -> _HighArrays:
-    """Every high-fidelity split with the low-fidelity GP's prediction on its rows; the
-    validation rows cut to ``validation_subsample``."""
+    """Every high-fidelity split with the low-fidelity GP's prediction on its rows."""
     splits = {}
     for split in ("train", "validation", "test"):
         table = getattr(high, split)
