@@ -190,6 +190,8 @@ def study(tmp_path_factory):
                 **{f"summary_{k}": v for k, v in tables("summary").items()},
                 "calibration": [str(root / "calibration.parquet")],
                 **{f"runs_{k}": [v] for k, v in tables("runs").items()},
+                "pooled_parquet": str(root / "pooled.parquet"),
+                "pooled_csv": str(root / "pooled.csv"),
             },
         ),
         dict(

@@ -273,14 +273,14 @@ def test_smoke_surrogate_predicts_a_simulated_run_in_a_fresh_process(tmp_path):
     from wheelgp.simulate import write_dataset
 
     workdir = copy_repo(tmp_path / "study")
-    snakemake(workdir, "results/scm/surrogate/card.md", "--configfile", "config/smoke.yaml")
-    card = (workdir / "results/scm/surrogate/card.md").read_text()
+    snakemake(workdir, "results/smoke/scm/surrogate/card.md", "--configfile", "config/smoke.yaml")
+    card = (workdir / "results/smoke/scm/surrogate/card.md").read_text()
     assert "Surrogate.load" in card and "Test accuracy" in card
-    meta = json.loads((workdir / "results/scm/surrogate/surrogate.json").read_text())
+    meta = json.loads((workdir / "results/smoke/scm/surrogate/surrogate.json").read_text())
     assert meta["reproduction"]["max_relative_mean"] < 1e-8
     assert meta["reproduction"]["max_relative_std"] < 1e-8
     kept = tmp_path / "surrogate"
-    shutil.move(workdir / "results/scm/surrogate", kept)
+    shutil.move(workdir / "results/smoke/scm/surrogate", kept)
     shutil.rmtree(workdir / "results")
     runs = tmp_path / "new"
     write_dataset(runs, fidelity="scm", n_runs=1, seed=123)

@@ -482,7 +482,8 @@ def test_changing_only_test_runs_changes_no_decision(test_runs_changed, name):
 
 # --- the DAG: the test split is read by the evaluation rules only ----------------------------
 
-TEST_READERS = {"evaluate", "evaluate_peers", "learning_curve", "multifidelity"}
+# the surrogate reads the test runs only for its card's accuracy, after choosing on validation
+TEST_READERS = {"evaluate", "evaluate_peers", "learning_curve", "multifidelity", "surrogate"}
 
 
 def jobs_reading(dry_run: str, pattern: str) -> set[str]:

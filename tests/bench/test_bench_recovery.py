@@ -14,13 +14,15 @@ from wheelgp.search import search
 pytestmark = pytest.mark.slow
 
 SEEDS = (0, 1, 2)
+# the truths are defined in the inputs' own units: no rank-Gauss transform
+STANDARD = {"n_jobs": 1, "input_transform": "standard"}
 
 
 def recovery_count(case, method, n, settings):
     hits = 0
     for seed in SEEDS:
         X, y, X_val, y_val, truth = sample_case(case, n, seed)
-        result = search(method, X, y, X_val, y_val, {"n_jobs": 1, **settings}, random_state=seed)
+        result = search(method, X, y, X_val, y_val, {**STANDARD, **settings}, random_state=seed)
         hits += recovered(result.kernel, truth)
     return hits
 
@@ -39,12 +41,16 @@ def test_compositional_with_linear_on_all_inputs_finds_the_truth_or_its_linear_s
     ]
     for seed in SEEDS:
         X, y, X_val, y_val, _ = sample_case("rbf_d0_plus_linear_d1", 100, seed)
-        result = search("compositional", X, y, X_val, y_val, {"n_jobs": 1, "max_depth": 2}, seed)
+        result = search("compositional", X, y, X_val, y_val, {**STANDARD, "max_depth": 2}, seed)
         assert any(recovered(result.kernel, k, 2) for k in allowed), str(result.kernel)
 
 
 def test_compositional_recovers_periodic_times_rbf_in_one_dimension():
-    assert recovery_count("periodic_times_rbf_1d", "compositional", 120, {"max_depth": 3}) >= 2
+    # a product of a Periodic and an SE on 120 points needs the fresh data-driven starts and
+    # two random restarts to leave its parent's basin; the default study's cheaper budget
+    # (one restart, no fresh starts) recovers it less often
+    settings = {"max_depth": 3, "restarts": 2, "data_fresh_start": True}
+    assert recovery_count("periodic_times_rbf_1d", "compositional", 120, settings) >= 2
 
 
 def test_greedy_bic_recovers_periodic_plus_linear():

@@ -489,6 +489,12 @@ def surrogate_inputs(wildcards):
     return inputs
 
 
+def own_config(name):
+    """The config as one dataset's results see it: its own entry and the shared sections."""
+    shared = {k: v for k, v in config.items() if k not in ("datasets", "multifidelity")}
+    return {**shared, "dataset": config["datasets"][name]}
+
+
 def surrogate_params(wildcards):
     """What the surrogate script needs from the config (candidates in input order)."""
     import hashlib
@@ -504,7 +510,8 @@ def surrogate_params(wildcards):
         "evaluate_settings": config["evaluate"]["settings"],
         "intervals": config["evaluate"]["intervals"],
         "repeat": int(SURROGATE_REPEAT),
+        # this dataset's entry and the shared sections: another dataset's change keeps it
         "config_hash": hashlib.sha256(
-            json.dumps(config, sort_keys=True, default=str).encode()
+            json.dumps(own_config(name), sort_keys=True, default=str).encode()
         ).hexdigest(),
     }
