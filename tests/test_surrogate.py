@@ -262,37 +262,6 @@ def test_cli_predicts_files_and_folders_and_counts_rows_outside_the_domain(folde
     assert not target.exists()
 
 
-@pytest.mark.slow
-def test_smoke_surrogate_predicts_a_simulated_run_in_a_fresh_process(tmp_path):
-    """The smoke study's SCM-like surrogate, alone in a copy whose other results are deleted."""
-    import shutil
-
-    from conftest import REPO
-    from test_workflow import copy_repo, snakemake
-
-    from wheelgp.simulate import write_dataset
-
-    workdir = copy_repo(tmp_path / "study")
-    snakemake(workdir, "results/smoke/scm/surrogate/card.md", "--configfile", "config/smoke.yaml")
-    card = (workdir / "results/smoke/scm/surrogate/card.md").read_text()
-    assert "Surrogate.load" in card and "Test accuracy" in card
-    meta = json.loads((workdir / "results/smoke/scm/surrogate/surrogate.json").read_text())
-    assert meta["reproduction"]["max_relative_mean"] < 1e-8
-    assert meta["reproduction"]["max_relative_std"] < 1e-8
-    kept = tmp_path / "surrogate"
-    shutil.move(workdir / "results/smoke/scm/surrogate", kept)
-    shutil.rmtree(workdir / "results")
-    runs = tmp_path / "new"
-    write_dataset(runs, fidelity="scm", n_runs=1, seed=123)
-    out = tmp_path / "predicted.parquet"
-    result = cli("predict", kept, runs, "-o", out, cwd=tmp_path)
-    assert result.returncode == 0, result.stderr
-    predicted = pd.read_parquet(out)
-    assert len(predicted) == 151 and predicted["std"].gt(0).all()
-    assert np.isfinite(predicted["mean"]).all()
-    assert not (workdir / "results").exists() and REPO.exists()
-
-
 def test_choice_is_the_lowest_validation_score_or_the_named_model():
     """``surrogate.model: auto`` takes the lowest validation criterion; a name (a study that
     wants a particular method deployed, e.g. the simplest kernel) overrides it; a failed fit

@@ -524,3 +524,33 @@ def test_only_evaluation_rules_read_the_test_split(inputs, tmp_path):
     assert not {"select_features", "pca"} & jobs_reading(out, r"(validation|test)\.parquet")
     assert "split" not in jobs_reading(out, r"features\.json")
     assert re.search(r"repeat_1/search/greedy_bic/kernel\.json", out)
+
+
+def test_smoke_surrogate_predicts_a_simulated_run_in_a_fresh_process(smoke, tmp_path):
+    """The smoke study's SCM-like surrogate, alone in a copy whose other results are deleted,
+    predicts a newly simulated run from the command line."""
+    from wheelgp.simulate import write_dataset
+
+    workdir = copy_study(smoke[0], tmp_path / "study")
+    folder = workdir / "results" / "smoke" / "scm" / "surrogate"
+    card = (folder / "card.md").read_text()
+    assert "Surrogate.load" in card and "Test accuracy" in card
+    meta = json.loads((folder / "surrogate.json").read_text())
+    assert meta["reproduction"]["max_relative_mean"] < 1e-8
+    assert meta["reproduction"]["max_relative_std"] < 1e-8
+    kept = tmp_path / "surrogate"
+    shutil.move(folder, kept)
+    shutil.rmtree(workdir / "results")
+    runs = tmp_path / "new"
+    write_dataset(runs, fidelity="scm", n_runs=1, seed=123)
+    out = tmp_path / "predicted.parquet"
+    result = subprocess.run(
+        [sys.executable, "-m", "wheelgp", "predict", str(kept), str(runs), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert result.returncode == 0, result.stderr
+    predicted = pd.read_parquet(out)
+    assert len(predicted) == 151 and predicted["std"].gt(0).all()
+    assert np.isfinite(predicted["mean"]).all()
