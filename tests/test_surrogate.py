@@ -322,3 +322,21 @@ def test_a_run_aware_fit_exports_its_new_run_variance(kind):
     want_mean, want_std = predict_gp(model, Xt)
     np.testing.assert_allclose(mean, want_mean, rtol=1e-6, atol=1e-8)
     np.testing.assert_allclose(std, want_std, rtol=1e-6)
+
+
+def test_rank_gauss_equals_the_quantile_transformer_it_replaces():
+    """The surrogate's own rank-Gauss map gives the fitted transformer's numbers exactly:
+    ties, rows beyond the training range on both sides, and the training rows themselves."""
+    from sklearn.preprocessing import QuantileTransformer
+
+    from wheelgp.surrogate.posterior import rank_gauss
+
+    rng = np.random.default_rng(4)
+    X = np.column_stack([rng.normal(size=300), rng.integers(0, 5, 300), rng.exponential(size=300)])
+    qt = QuantileTransformer(output_distribution="normal", n_quantiles=100).fit(X)
+    new = np.vstack([X, rng.normal(scale=5, size=(50, 3)), [[-1e6, -3, -1], [1e6, 9, 50]]])
+    expected = qt.transform(new)
+    got = rank_gauss(new, qt.quantiles_, qt.references_)
+    np.testing.assert_array_equal(got, expected)
+    assert np.isfinite(got).all() and got.min() < -5 and got.max() > 5
+    np.testing.assert_array_equal(rank_gauss(new[:1], qt.quantiles_, qt.references_), expected[:1])

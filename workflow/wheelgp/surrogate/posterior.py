@@ -32,6 +32,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
+from scipy import special
 from scipy.linalg import solve_triangular
 from sklearn.preprocessing import (
     FunctionTransformer,
@@ -154,10 +155,47 @@ def scale_inputs(X: np.ndarray, transform: Mapping, arrays: Mapping, quantile=No
         out /= arrays["transform_scale"]
         return out
     if kind == "rank_gauss":
-        return quantile.transform(np.asarray(X, dtype=float))
+        return rank_gauss(X, quantile.quantiles_, quantile.references_)
     if kind == "none":
         return np.asarray(X, dtype=float)
     raise PosteriorError(f"posterior: unknown input transform {kind!r}")
+
+
+#: sklearn's margin of the rank-Gauss map at the ends of the training quantiles
+_RANK_BOUND = 1e-7
+_RANK_CLIP = (
+    special.ndtri(_RANK_BOUND - np.spacing(1)),
+    special.ndtri(1 - (_RANK_BOUND - np.spacing(1))),
+)
+
+
+def rank_gauss(X: np.ndarray, quantiles: np.ndarray, references: np.ndarray) -> np.ndarray:
+    """``QuantileTransformer(output_distribution="normal").transform`` of rows ``X`` (n, d),
+    the same operations without its per-call validation (an online step is one row).
+
+    Per input: the mean of the ascending and the descending interpolation of the
+    training ``quantiles`` (n_quantiles, d) onto their ``references`` (ties), the
+    rows within 1e-7 of either end mapped to the end, then the standard normal
+    quantile function, clipped where it would be infinite.
+    """
+    X = np.array(X, dtype=float, ndmin=2)
+    out = np.empty_like(X)
+    for j in range(X.shape[1]):
+        q, col = quantiles[:, j], X[:, j]
+        with np.errstate(invalid="ignore"):
+            low = col - _RANK_BOUND < q[0]
+            high = col + _RANK_BOUND > q[-1]
+        u = col.copy()
+        finite = ~np.isnan(col)
+        u[finite] = 0.5 * (
+            np.interp(col[finite], q, references)
+            - np.interp(-col[finite], -q[::-1], -references[::-1])
+        )
+        u[high] = 1.0
+        u[low] = 0.0
+        out[:, j] = u
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.clip(special.ndtri(out), *_RANK_CLIP)
 
 
 def rebuild_quantile(transform: Mapping, arrays: Mapping) -> QuantileTransformer:
