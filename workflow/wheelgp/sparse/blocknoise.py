@@ -47,19 +47,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import cho_solve, lapack, solve_triangular
+from scipy.linalg import cho_solve, solve_triangular
 
 from wheelgp.gp.runs import RunBlocks, RunTerm
-from wheelgp.sparse.covariance import cross_covariance
+from wheelgp.sparse.covariance import cholesky_lower, cross_covariance, jittered_kmm
 
 __all__ = ["BlockState", "sgpr_bound_runs"]
-
-
-def _chol(A, what):
-    c, info = lapack.dpotrf(A, lower=1, clean=1)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"sparse GP: {what} is not positive definite")
-    return c
 
 
 class BlockState:
@@ -75,10 +68,8 @@ class BlockState:
         self.s2 = s2 = float(nm.N)
         if not s2 > 0:
             raise ValueError("sparse GP: the kernel needs a WhiteKernel noise term (sigma^2 > 0)")
-        Kmm = np.array(mm.K, dtype=float, copy=True)
-        m = Kmm.shape[0]
-        Kmm[np.diag_indices(m)] += jitter * float(np.mean(mm.D))
-        self.L = L = _chol(Kmm, "K_mm")
+        m = mm.K.shape[0]
+        self.L = L = cholesky_lower(jittered_kmm(mm, jitter), "K_mm")
         self.A = A = solve_triangular(L, nm.K.T, lower=True, check_finite=False)  # m×n
         S = np.empty((n, m))
         u = np.empty(n)
@@ -89,7 +80,7 @@ class BlockState:
         for r, idx in enumerate(blocks.index):
             Sr = blocks.block(term, r) if term is not None else np.zeros((len(idx), len(idx)))
             Sr[np.diag_indices(len(idx))] += s2
-            Lr = _chol(Sr, f"the noise covariance of run {r}")
+            Lr = cholesky_lower(Sr, f"the noise covariance of run {r}")
             logdet += 2.0 * float(np.log(np.diagonal(Lr)).sum())
             u[idx] = cho_solve((Lr, True), y[idx], check_finite=False)
             S[idx] = cho_solve((Lr, True), A[:, idx].T, check_finite=False)
@@ -104,7 +95,7 @@ class BlockState:
         B = 0.5 * (B + B.T)
         B[np.diag_indices(m)] += 1.0
         self.B = B
-        self.LB = LB = _chol(B, "I + A Sigma^-1 A^T")
+        self.LB = LB = cholesky_lower(B, "I + A Sigma^-1 A^T")
         self.b = b = A @ u
         self.c = c = cho_solve((LB, True), b, check_finite=False)
         self.S, self.u = S, u

@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg import lapack
 from sklearn.gaussian_process import kernels as sk
 
 from wheelgp.kernels.on_dimension import OnDimension
@@ -43,7 +44,7 @@ from wheelgp.kernels.registry import (
     spec_of,
 )
 
-__all__ = ["cross_covariance"]
+__all__ = ["cholesky_lower", "cross_covariance", "jittered_kmm"]
 
 
 def _free(kernel, name):
@@ -388,3 +389,19 @@ def cross_covariance(kernel, X, Z):
     if np.ndim(node.K) == 0:
         node.K = np.full((X.shape[0], Z.shape[0]), float(node.K))
     return node
+
+
+def cholesky_lower(A, what):
+    """The lower Cholesky factor of ``A``; not positive definite: an error naming ``what``."""
+    c, info = lapack.dpotrf(A, lower=1, clean=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"sparse GP: {what} is not positive definite")
+    return c
+
+
+def jittered_kmm(node_mm, jitter):
+    """K_mm + jitter · mean(k(z, z)) · I (the jitter scales with the kernel's variance)."""
+    Kmm = np.array(node_mm.K, dtype=float, copy=True)
+    m = Kmm.shape[0]
+    Kmm[np.diag_indices(m)] += jitter * float(np.mean(node_mm.D))
+    return Kmm

@@ -44,31 +44,16 @@ import copy
 import math
 
 import numpy as np
-from scipy.linalg import blas, lapack, solve_triangular
+from scipy.linalg import blas, solve_triangular
 from scipy.optimize import minimize
 from sklearn.base import BaseEstimator, RegressorMixin
 
 from wheelgp.gp.runs import RunBlocks
 from wheelgp.sparse.blocknoise import BlockState, sgpr_bound_runs
-from wheelgp.sparse.covariance import cross_covariance
+from wheelgp.sparse.covariance import cholesky_lower, cross_covariance, jittered_kmm
 from wheelgp.sparse.inducing import initial_inducing
 
 __all__ = ["SparseGPRegressor", "sgpr_bound"]
-
-
-def _chol(A, what):
-    c, info = lapack.dpotrf(A, lower=1, clean=1)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"sparse GP: {what} is not positive definite")
-    return c
-
-
-def _jittered_kmm(node_mm, jitter):
-    """K_mm + jitter · mean(k(z, z)) · I (the jitter scales with the kernel's variance)."""
-    Kmm = np.array(node_mm.K, dtype=float, copy=True)
-    m = Kmm.shape[0]
-    Kmm[np.diag_indices(m)] += jitter * float(np.mean(node_mm.D))
-    return Kmm
 
 
 class _State:
@@ -86,7 +71,7 @@ class _State:
         if not s2 > 0:
             raise ValueError("sparse GP: the kernel needs a WhiteKernel noise term (sigma^2 > 0)")
         Knm = nm.K
-        self.L = L = _chol(_jittered_kmm(mm, jitter), "K_mm")
+        self.L = L = cholesky_lower(jittered_kmm(mm, jitter), "K_mm")
         # Ah = L^-1 K_mn (m×n) and A = Ah Ah^T = L^-1 Psi L^-T from one syrk; forming
         # Psi = K_mn K_nm first would save the triangular solve but loses digits
         # in proportion to cond(K_mm), which the optimiser's line search notices
@@ -95,7 +80,7 @@ class _State:
         self.A = A = A + np.tril(A, -1).T
         B = A / s2
         B[np.diag_indices(A.shape[0])] += 1.0
-        self.LB = LB = _chol(B, "I + A / sigma^2")
+        self.LB = LB = cholesky_lower(B, "I + A / sigma^2")
         self.Lb = Lb = Ah @ y  # L^-1 K_mn y
         self.c1 = c1 = solve_triangular(LB, Lb, lower=True)
         self.yy = yy = float(y @ y)
