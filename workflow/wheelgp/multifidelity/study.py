@@ -172,7 +172,7 @@ def multifidelity_curve(
     config = PROTOCOL if not s["n_restarts"] else PROTOCOL.__class__(n_restarts=s["n_restarts"])
 
     low_fit = _fit_low_fidelity(low, high, s, config, random_state, info)
-    arrays = _high_fidelity_arrays(low, high, low_fit.gp, evaluation, random_state)
+    arrays = _high_fidelity_arrays(low, high, low_fit.gp)
     sizes = resolve_sizes(s["high_runs"], len(set(arrays.train_runs)))
     scores, rho_rows, timing_rows = [], [], []
     for seed in range(int(s["seeds"])):
@@ -247,7 +247,7 @@ def _fit_low_fidelity(low, high, s, config, random_state, info) -> _LowFit:
     return _LowFit(low_gp, low_runs, test_runs, int(len(picked)), time.perf_counter() - start)
 
 
-def _high_fidelity_arrays(low, high, low_gp, evaluation, random_state) -> _HighArrays:
+def _high_fidelity_arrays(low, high, low_gp) -> _HighArrays:
     """Every high-fidelity split with the low-fidelity GP's prediction on its rows."""
     splits = {}
     for split in ("train", "validation", "test"):
