@@ -210,11 +210,6 @@ DATA_CASES = [
         csv_case(lambda fr: fr.assign(temperature=1.0)),
     ),
     Case(
-        "csv_duplicate_column",
-        r"run_0000.csv column velocity_x: appears twice",
-        csv_case(duplicate_header),
-    ),
-    Case(
         "csv_non_numeric",
         r"run_0000.csv row 3 \(line 4\) column velocity_x: 'abc' is not",
         csv_case(set_cell("velocity_x", "abc")),
@@ -262,11 +257,6 @@ DATA_CASES = [
     ),
     Case("csv_empty_file", r"run_0000.csv: cannot read the file \(empty", csv_case(lambda fr: b"")),
     Case("csv_header_only", r"run_0000.csv: 0 rows, expected 5", csv_case(lambda fr: fr.iloc[:0])),
-    Case(
-        "csv_binary_garbage",
-        r"run_0000.csv( row \d+ \(line \d+\): \d+ fields|: cannot read|: holds NUL bytes)",
-        csv_case(lambda fr: bytes(range(256)) * 8),
-    ),
     Case(
         "csv_height_map_column_missing",
         r"run_0000.csv column hm_4095: missing",
@@ -492,11 +482,19 @@ def in_traceback(lines: list[str], i: int) -> bool:
     return j >= 0 and lines[j].startswith("Traceback (most recent call last)")
 
 
+#: A message longer than this is no readable line (a whole CSV header, say).
+MAX_LINE = 400
+
+
 def one_line_cases(output: str, cases) -> dict[str, bool]:
     lines = output.splitlines()
     verdict = {}
     for case in cases:
-        hits = [i for i, line in enumerate(lines) if re.search(case.expected, line)]
+        hits = [
+            i
+            for i, line in enumerate(lines)
+            if re.search(case.expected, line) and len(line) <= MAX_LINE
+        ]
         verdict[case.name] = bool(hits) and not all(in_traceback(lines, i) for i in hits)
     return verdict
 
@@ -512,6 +510,7 @@ def test_a_message_counts_only_outside_a_traceback():
     assert one_line_cases(plain, [case]) == {"c": True}
     assert one_line_cases(inside, [case]) == {"c": False}
     assert one_line_cases("nothing here\n", [case]) == {"c": False}
+    assert one_line_cases("a.csv row 3 column x: bad" + ";x" * 300, [case]) == {"c": False}
 
 
 @pytest.fixture(scope="module")
@@ -749,6 +748,11 @@ def xlsx_bytes() -> bytes:
     return buffer.getvalue()
 
 
+def in_run_study(build_entry):
+    """A study of one run dataset ``mine`` whose folder ``build_entry(folder)`` writes."""
+    return lambda folder: {"datasets": {"mine": build_entry(folder)}}
+
+
 PLAIN_CSV = plain().to_csv(index=False)
 
 # Decided by a look at the files before any job: each fails its `snakemake -n`.
@@ -763,6 +767,35 @@ SOURCE_CASES = [
         "source_link_loop",
         r"run_0000.parquet: a symbolic link loop; the run cannot be read",
         folder_with_entry(lambda f: (f / f"{BAD}.parquet").symlink_to(f"{BAD}.parquet")),
+    ),
+    # run CSV files: their first bytes decide (with ingest.on_error: fail)
+    Case(
+        "source_runs_duplicate_column",
+        r"run_0000.csv column velocity_x: appears twice in the header"
+        r" \(datasets.mine.runs.folder\)",
+        in_run_study(csv_case(duplicate_header)),
+    ),
+    Case(
+        "source_runs_binary_garbage",
+        r"run_0000.csv: holds NUL bytes \(UTF-16 text or a binary file\)",
+        in_run_study(csv_case(lambda fr: bytes(range(256)) * 8)),
+    ),
+    Case(
+        "source_runs_semicolons",
+        r"run_0000.csv: the header has no commas but 4113 semicolons: it looks"
+        r" semicolon-separated; write it comma-separated \(datasets.mine.runs.folder\)$",
+        in_run_study(csv_case(lambda fr: fr.to_csv(index=False, sep=";").encode())),
+    ),
+    Case(
+        "source_runs_tabs",
+        r"run_0000.csv: the header has no commas but 4113 tabs: it looks tab-separated",
+        in_run_study(csv_case(lambda fr: fr.to_csv(index=False, sep="\t").encode())),
+    ),
+    Case(
+        "source_runs_utf16",
+        r"run_0000.csv: UTF-16-encoded text \(byte-order mark\); save it as UTF-8"
+        r" \(datasets.mine.runs.folder\)",
+        in_run_study(csv_case(lambda fr: csv_text(fr).encode("utf-16"))),
     ),
     Case(
         "source_table_repeated_header",

@@ -251,3 +251,24 @@ def test_a_missing_table_column_names_its_config_key(tmp_path):
         IngestError, match=r"column g: missing \(the group column, datasets.p.table.group\)"
     ):
         ingest_table(path, "y", group="g", key="datasets.p.table")
+
+
+def test_a_run_folder_s_csv_heads_are_read_before_any_job_unless_bad_runs_are_quarantined(
+    tmp_path,
+):
+    from wheelgp.ingest.sources import SourceError, check_sources
+
+    csv_run(tmp_path, "run_0001.csv")
+    bad = csv_run(tmp_path, "run_0002.csv")
+    bad.write_text(pd.read_csv(bad).to_csv(index=False, sep=";"))
+    entry = {"runs": {"folder": str(tmp_path), "glob": "*.csv"}}
+    features = {"leak_columns": ["torque_y"], "exclude": [], "include": None}
+    config = {"datasets": {"mine": entry}, "features": features, "target": "force_x"}
+    with pytest.raises(
+        SourceError,
+        match=r"run_0002.csv: the header has no commas but 4113 semicolons: it looks"
+        r" semicolon-separated; write it comma-separated \(datasets.mine.runs.folder\)$",
+    ):
+        check_sources({**config, "ingest": {"on_error": "fail"}})
+    warnings, skipped = check_sources({**config, "ingest": {"on_error": "quarantine"}})
+    assert skipped == {"mine": []}

@@ -153,3 +153,124 @@ def test_a_resumed_job_refuses_to_start_beside_its_orphan(tmp_path):
         workdir, "results/smoke/terra/simulate/cost.json", "--configfile", "config/smoke.yaml"
     )
     assert (workdir / "results" / "smoke" / "terra" / "simulate" / "cost.json").is_file()
+
+
+def children(pid: int) -> list[int]:
+    """Live processes whose parent is ``pid`` (from /proc)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            found.append(int(stat.parent.name))
+    return found
+
+
+def cpu_seconds(pid: int) -> float:
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+SEARCH = textwrap.dedent(
+    """
+    import numpy as np
+    from wheelgp.search import KernelSearchRegressor
+
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(1500, 6))
+    y = np.sin(X[:, 0]) * X[:, 1] + 0.1 * rng.normal(size=1500)
+    settings = {"n_jobs": 2, "subsample": 1200, "input_transform": "standard"}
+    KernelSearchRegressor("greedy_bic", settings=settings).fit(X, y)
+    """
+)
+
+
+@pytest.mark.slow
+def test_kernel_search_workers_end_soon_after_the_regressor_process_is_killed():
+    """KernelSearchRegressor(n_jobs=2) killed with -9: its loky workers stop fitting."""
+    parent = subprocess.Popen(
+        [sys.executable, "-c", SEARCH], env={**os.environ, "PYTHONPATH": str(LIBRARY)}
+    )
+    try:
+        deadline = time.monotonic() + 300
+        workers = []
+        # two workers, each well into its candidate fits (past the imports)
+        while time.monotonic() < deadline and parent.poll() is None:
+            workers = children(parent.pid)
+            if len(workers) >= 2 and sum(cpu_seconds(w) > 4 for w in workers) >= 2:
+                break
+            time.sleep(0.5)
+        assert parent.poll() is None, "the search ended before its workers were seen"
+        busy = [w for w in workers if cpu_seconds(w) > 4]
+        assert len(busy) >= 2, workers
+    finally:
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+    deadline = time.monotonic() + 15
+    while any(alive(w) for w in busy) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    left = [w for w in busy if alive(w)]
+    for w in left:
+        os.kill(w, signal.SIGKILL)
+    assert left == [], "search workers kept fitting after the regressor's process was killed"
+
+
+@pytest.mark.slow
+def test_kill_9_of_snakemake_alone_leaves_an_orphan_the_resume_will_not_run_beside(tmp_path):
+    """kill -9 of the Snakemake process only (its job runs on): the resume, as docs/usage.md
+    gives it, refuses the job while that orphan lives, and finishes it once the orphan ends."""
+    from test_workflow import SNAKEMAKE, copy_repo, snakemake
+
+    workdir = copy_repo(tmp_path / "repo")
+    study = ("--configfile", "config/smoke.yaml")
+    target = "results/smoke/scm/simulate/cost.json"
+    lock = workdir / "results" / "smoke" / "logs" / "simulate" / "scm.log.lock"
+    with open(tmp_path / "first.out", "w") as out:
+        first = subprocess.Popen(
+            [*SNAKEMAKE, "-j1", target, *study],
+            cwd=workdir,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+    orphan = None
+    try:
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline and first.poll() is None:
+            text = lock.read_text() if lock.exists() else ""
+            if text.strip():
+                orphan = int(text.split()[0])
+                break
+            time.sleep(0.02)
+        assert orphan is not None, (tmp_path / "first.out").read_text()[-3000:]
+        os.kill(orphan, signal.SIGSTOP)  # the orphan lives (stopped) as long as the test needs
+        os.kill(first.pid, signal.SIGKILL)  # Snakemake alone, not its process group
+        first.wait()
+        assert alive(orphan) and orphan != first.pid
+
+        snakemake(workdir, "--unlock", *study)
+        resumed = snakemake(workdir, "--rerun-incomplete", target, *study, check=False)
+        output = resumed.stdout + resumed.stderr
+        assert resumed.returncode != 0, output[-3000:]
+        line = f"another process (pid {orphan}) is still writing this job's outputs"
+        rows = [row for row in output.splitlines() if line in row]
+        assert rows and not any(row.startswith(("Traceback", " ")) for row in rows), output
+        assert "Traceback" not in output
+        assert alive(orphan)
+    finally:
+        if orphan is not None:
+            os.kill(orphan, signal.SIGCONT)
+    deadline = time.monotonic() + 300
+    while alive(orphan) and time.monotonic() < deadline:  # the orphan finishes its job
+        time.sleep(0.2)
+    assert not alive(orphan)
+    snakemake(workdir, "--unlock", *study)
+    snakemake(workdir, "--rerun-incomplete", target, *study)
+    assert (workdir / target).is_file()
+    dry = snakemake(workdir, "-n", target, *study)
+    assert "Nothing to be done" in dry.stdout + dry.stderr

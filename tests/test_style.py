@@ -42,3 +42,24 @@ def test_conda_environment_pins_equal_environment_txt():
     env = yaml.safe_load((REPO / "workflow" / "envs" / "wheelgp.yaml").read_text())
     pip = next(d["pip"] for d in env["dependencies"] if isinstance(d, dict))
     assert pins(pip) == txt
+
+
+def test_report_categories_are_numbered_once_each():
+    """The report's sidebar lists its categories by number: one name per number."""
+    import re
+
+    names = set()
+    for rules in sorted((REPO / "workflow" / "rules").glob("*.smk")):
+        names |= set(re.findall(r'category="(\d+) ([^"]+)"', rules.read_text()))
+    numbers = sorted(int(number) for number, _ in names)
+    assert len(names) >= 7 and numbers == list(range(1, len(names) + 1)), sorted(names)
+
+
+@pytest.mark.parametrize(
+    "path", ["report.html", "results/smoke/report.html", "data/simulated/smoke/terra/x.parquet"]
+)
+def test_what_the_studies_and_their_reports_write_is_ignored_by_git(path):
+    if not (REPO / ".git").exists():
+        pytest.skip("not a git checkout")
+    done = subprocess.run(["git", "check-ignore", "-q", path], cwd=REPO)
+    assert done.returncode == 0, f"{path} is not ignored by .gitignore"

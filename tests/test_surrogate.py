@@ -340,3 +340,25 @@ def test_rank_gauss_equals_the_quantile_transformer_it_replaces():
     np.testing.assert_array_equal(got, expected)
     assert np.isfinite(got).all() and got.min() < -5 and got.max() > 5
     np.testing.assert_array_equal(rank_gauss(new[:1], qt.quantiles_, qt.references_), expected[:1])
+
+
+def test_the_card_names_a_table_dataset_s_groups_not_runs(deployed):
+    import copy
+
+    from wheelgp.surrogate.build import surrogate_card
+
+    surrogate = copy.copy(deployed[0])
+    surrogate.meta = copy.deepcopy(surrogate.meta)
+    surrogate.meta["test"] = {
+        "n_runs": 12,
+        "n_rows": 40,
+        "level": 0.95,
+        "metrics": [{"metric": "rmse", "value": 1.0, "low": 0.5, "high": 1.5}],
+        "calibration": [{"nominal": 0.9, "value": 0.9, "low": 0.8, "high": 1.0}],
+    }
+    surrogate.meta["provenance"]["unit"] = "group"
+    card = surrogate_card(surrogate, "results/tab/tab/surrogate")
+    assert "validation groups" in card and "(12 test groups, 40 rows; 95 % by-group" in card
+    assert "test runs" not in card and "validation runs" not in card
+    surrogate.meta["provenance"].pop("unit")  # a run dataset's card (and an older folder's)
+    assert "(12 test runs, 40 rows; 95 % by-run" in surrogate_card(surrogate, "s")

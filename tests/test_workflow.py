@@ -7,6 +7,7 @@ of the repository, so nothing here touches the working tree's results/.
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -130,6 +131,57 @@ def test_report_builds_offline(smoke):
     snakemake(workdir, "--report", "results/smoke/report.html", "--configfile", "config/smoke.yaml")
     html = (workdir / "results" / "smoke" / "report.html").read_text(errors="replace")
     assert len(html) > 100_000 and "Positional statistics" in html
+
+
+def readme_commands(study: str) -> list[list[str]]:
+    """The README's `snakemake ...` commands (in backticks) that name ``study``'s file."""
+    text = (REPO / "README.md").read_text()
+    commands = re.findall(r"`(snakemake [^`]+)`", " ".join(text.split()))
+    return [c.split()[1:] for c in commands if f"config/{study}.yaml" in c]
+
+
+def test_the_readme_commands_work_as_shown_after_the_smoke_study(smoke):
+    """The report and the by-path command of README.md, word for word, on the smoke study."""
+    workdir, _ = smoke
+    commands = readme_commands("smoke")
+    assert [c[0] for c in commands] == ["--report", "-j2"], commands
+    for words in commands:
+        result = snakemake(workdir, *words)
+        output = result.stdout + result.stderr
+        assert "Missing metadata" not in output and "Traceback" not in output, output[-3000:]
+    html = (workdir / "results" / "smoke" / "report.html").read_text(errors="replace")
+    assert len(html) > 100_000 and "surrogate" in html.lower()
+    assert not (workdir / "report.html").exists()
+    # the by-path target was read as a target, not as a second study file
+    assert "Nothing to be done" in output
+    assert "results/smoke/terra/figures/density.png" in " ".join(commands[1])
+
+
+MARK = """
+import os as _os
+if _os.environ.get("WHEELGP_MARK"):
+    with open(_os.environ["WHEELGP_MARK"], "a") as _mark:
+        _mark.write(_os.path.dirname(_os.path.abspath(__file__)) + "\\n")
+"""
+
+
+def test_a_second_checkout_runs_its_own_library_beside_another_one_s(tmp_path):
+    """Two clones, the first one's library on the path (as an editable install of it puts
+    it): Snakemake in the second imports the second's library, and so does every job."""
+    first, second = copy_repo(tmp_path / "first"), copy_repo(tmp_path / "second")
+    for clone in (first, second):
+        init = clone / "workflow" / "wheelgp" / "__init__.py"
+        init.write_text(init.read_text() + MARK)
+    mark = tmp_path / "imports.txt"
+    target = "results/smoke/terra/simulate/cost.json"
+    env = {**os.environ, "PYTHONPATH": str(first / "workflow"), "WHEELGP_MARK": str(mark)}
+    result = subprocess.run(
+        [*SNAKEMAKE, "-j1", target, *SMOKE_STUDY], cwd=second, env=env, capture_output=True
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    imported = mark.read_text().splitlines()
+    assert len(imported) >= 2  # the workflow and the job
+    assert set(imported) == {str((second / "workflow" / "wheelgp").resolve())}, imported
 
 
 def test_same_config_and_seed_give_equal_parquet_contents(smoke, tmp_path):

@@ -510,6 +510,7 @@ def surrogate_params(wildcards):
         "evaluate_settings": config["evaluate"]["settings"],
         "intervals": config["evaluate"]["intervals"],
         "repeat": int(SURROGATE_REPEAT),
+        "unit": resampled_unit(name),
         # this dataset's entry and the shared sections: another dataset's change keeps it
         "config_hash": hashlib.sha256(
             json.dumps(own_config(name), sort_keys=True, default=str).encode()

@@ -13,7 +13,7 @@ rule surrogate:
         card=report(
             surrogate_path("card.md"),
             caption="../report/surrogate.rst",
-            category="5 Surrogate",
+            category="6 Surrogate",
             subcategory="{dataset}",
         ),
     log:

@@ -174,7 +174,7 @@ rule benchmark_table:
         markdown=report(
             table_path("benchmarks.md"),
             caption="../report/benchmarks.rst",
-            category="6 Where the time goes",
+            category="7 Where the time goes",
         ),
     log:
         study_log("benchmark_table"),

@@ -74,7 +74,7 @@ fig = force_over_time_figure(
     derived_rows,
     runs,
     {gp: f"best searched GP ({best})" if best else "SE-ARD GP", "hgb": "HGB"},
-    f"{snakemake.params.label}: force_x on test runs (derived inputs)",
+    f"{snakemake.params.label}: {chosen['target']} on test runs (derived inputs)",
     snakemake.params.dt,
 )
 save_figure(fig, snakemake.output.png, snakemake.output.svg)

@@ -60,6 +60,7 @@ provenance = {
     "config_hash": params["config_hash"],
     "criterion": criterion,
     "source": f"{'peers (se_ard)' if chosen == 'se_ard' else f'evaluate/{chosen} (final)'}",
+    "unit": params["unit"],
 }
 if "cost" in snakemake.input.keys():
     cost = read_json(snakemake.input.cost)

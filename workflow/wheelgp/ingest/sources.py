@@ -79,6 +79,21 @@ def check_run_entries(folder, pattern, on_error: str, key: str = "") -> list[dic
     return skipped
 
 
+def check_run_heads(folder, pattern, key: str = "") -> None:
+    """The first bytes of every CSV run file: encoding, separator and header names.
+
+    A run folder written with another separator or encoding is wrong in every file, and
+    its first bytes say so: it fails before any job, naming the first such file.
+    """
+    for name in sorted(globlib.glob(str(Path(folder) / pattern), recursive=True)):
+        path = Path(name)
+        if path.suffix.lower() == ".csv" and path.is_file():
+            try:
+                check_csv_head(path)
+            except SourceError as exc:
+                raise SourceError(f"{exc}{_where(key)}") from None
+
+
 def check_text_head(path: Path, head: bytes) -> None:
     """The first bytes of a CSV file: UTF-8 text (or an error saying which encoding it is)."""
     for bom, name in (
@@ -209,6 +224,8 @@ def check_sources(config: dict) -> tuple[list[str], dict[str, list[dict]]]:
             key = f"datasets.{name}.runs.folder"
             folder, pattern = entry["runs"]["folder"], entry["runs"]["glob"]
             skipped = check_run_entries(folder, pattern, on_error, key)
+            if on_error == "fail":  # else the ingest job quarantines such a run
+                check_run_heads(folder, pattern, key)
             skipped_all[name] = skipped
             for item in skipped:
                 warnings.append(f"ingest: {item['file']}: {item['reason']}; skipped ({key})")

@@ -245,16 +245,22 @@ def test_summary(predictions: pd.DataFrame, n_resamples=2000, seed=0, level=0.95
     }
 
 
+def _count(n: int, what: str) -> str:
+    return f"{n} {what}" + ("" if n == 1 else "s")
+
+
 def surrogate_card(surrogate: Surrogate, folder: str) -> str:
     """The surrogate card (Markdown): inputs, domain, kernel, test accuracy, calibration, use."""
     meta = surrogate.meta
     model, test = meta["model"], meta.get("test", {})
+    # what the split holds out and the intervals resample: runs, or a table's groups or rows
+    unit = meta["provenance"].get("unit", "run")
     lines = [
         f"# Surrogate card: {meta['target']} of {meta['provenance'].get('dataset')}",
         "",
         f"**Model**: {model['name']} ({model['kind']} GP on {model['n_train']} training rows"
         + (f", {model['inducing']} inducing inputs" if model.get("inducing") else "")
-        + f"), chosen on the validation runs by {meta['provenance'].get('criterion')}.",
+        + f"), chosen on the validation {unit}s by {meta['provenance'].get('criterion')}.",
         "",
         f"**Kernel**: `{model['kernel_text']}`",
         "",
@@ -273,7 +279,7 @@ def surrogate_card(surrogate: Surrogate, folder: str) -> str:
         "",
         f"or `python -m wheelgp predict {folder} new_runs/ -o predictions.parquet`.",
         "",
-        "## Selection (validation runs)",
+        f"## Selection (validation {unit}s)",
         "",
     ]
     sel = pd.DataFrame(meta["selection"])
@@ -281,8 +287,8 @@ def surrogate_card(surrogate: Surrogate, folder: str) -> str:
     if test:
         lines += [
             "",
-            f"## Test accuracy ({test['n_runs']} test runs, {test['n_rows']} rows;"
-            f" {100 * test['level']:.0f} % by-run bootstrap intervals)",
+            f"## Test accuracy ({_count(test['n_runs'], f'test {unit}')}, {test['n_rows']} rows;"
+            f" {100 * test['level']:.0f} % by-{unit} bootstrap intervals)",
             "",
             _markdown(pd.DataFrame(test["metrics"])[["metric", "value", "low", "high"]]),
             "",
