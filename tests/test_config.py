@@ -427,3 +427,22 @@ def test_derivable_columns_are_the_columns_the_derive_stage_adds():
     more = resolve_derived_settings({"terrain": True, "sinkage": True, "history": {"lags": [2]}})
     assert {"terrain_rise_ahead", "sinkage", "slip_lag2"} <= set(derivable_columns(more))
     assert derivable_columns(resolve_derived_settings({"enabled": False})) == []
+
+
+def test_the_default_leak_list_follows_the_target():
+    from wheelgp.ingest.sources import check_sources
+
+    default = validate_config(config())["features"]["leak_columns"]
+    assert default == ["force_y", "force_z", "torque_x", "torque_y", "torque_z"]
+    chosen = validate_config(config(target="force_y"))
+    assert chosen["features"]["leak_columns"] == [
+        "force_x",
+        "force_z",
+        "torque_x",
+        "torque_y",
+        "torque_z",
+    ]
+    assert check_sources(chosen)[0] == []  # no sibling wheel output stays an input: no warning
+    own = validate_config(config(target="force_y", features={"leak_columns": ["torque_y"]}))
+    assert own["features"]["leak_columns"] == ["torque_y"]
+    assert "force_x, force_z, torque_x, torque_z (wheel outputs" in check_sources(own)[0][0]

@@ -401,3 +401,14 @@ def test_overall_table_and_page_say_which_inputs_and_transform_a_result_used():
     assert "**Inputs:** thesis inputs + derived: slip." in text
     assert "| good | final | 800 | rank_gauss (search: standard) |" in text
     assert "| basic | basic | 800 | standard |" in text
+
+
+def test_a_table_dataset_s_verdicts_count_its_groups(overall):
+    table = overall[0].reset_index()
+    one = table.assign(dataset="tab")
+    # one test group: no interval, said in the dataset's own unit
+    n = int(one["n_test_runs"].iloc[0])
+    verdicts = repeats_verdicts({0: one}, {"tab": "group"})
+    assert f"{n} test groups" in verdicts["verdict"].iloc[0]
+    assert "run" not in verdicts["verdict"].iloc[0]
+    assert f"{n} test runs" in repeats_verdicts({0: one})["verdict"].iloc[0]

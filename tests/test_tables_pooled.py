@@ -220,3 +220,10 @@ def test_a_split_with_one_test_run_is_counted_without_an_interval():
     row = pooled_table(tables, boots).query("entry == 'm' and reference == 'se_ard'").iloc[0]
     assert row["rmse_verdict"] == "n/a"  # no pooled interval: one stratum has no spread
     assert row["rmse_splits"] == "0 better, 0 worse, 1 level, 1 n/a"
+
+
+def test_a_table_dataset_s_pooled_page_speaks_of_its_groups():
+    tables, boots = repeats_of([BASE + np.roll(STEPS, r) for r in range(2)])
+    page = pooled_markdown(pooled_table(tables, boots), {"scm": "mine"}, units={"scm": "group"})
+    assert "pooled over 2 split(s), test groups" in page and "test runs" not in page
+    assert "Pooled verdict (test groups)" in page

@@ -157,7 +157,7 @@ for i, repeat in enumerate(repeats):
             *runs_outputs[(dataset, repeat)],
             title=(
                 f"{labels.get(dataset, dataset)}, split repeat {repeat}: "
-                "each test run's RMSE and 95 % coverage"
+                f"each test {units[dataset]}'s RMSE and 95 % coverage"
             ),
         )
     write_parquet(pd.concat(calibration, ignore_index=True), snakemake.output.calibration[i])
@@ -187,13 +187,16 @@ write_csv(pooled, snakemake.output.pooled_csv)
 links = ", ".join(
     f"[repeat {r}]({link})" for r, link in zip(repeats, snakemake.params.links, strict=True)
 )
-verdicts = repeats_verdicts(tables)
+verdicts = repeats_verdicts(tables, units)
 lines = []
 for dataset, rows in verdicts.groupby("dataset", sort=True):
-    lines.append(f"**{labels.get(dataset, dataset)}**, verdict of each split (by-run intervals):")
+    lines.append(
+        f"**{labels.get(dataset, dataset)}**, verdict of each split"
+        f" (by-{units[dataset]} intervals):"
+    )
     lines += [f"- repeat {r.repeat}: {r.verdict}" for r in rows.itertuples()]
     lines.append("")
-    lines.append(pooled_markdown(pooled[pooled["dataset"] == dataset], labels))
+    lines.append(pooled_markdown(pooled[pooled["dataset"] == dataset], labels, units=units))
 write_table_files(
     repeats_summary(tables),
     snakemake.output.summary_parquet,
@@ -202,8 +205,9 @@ write_table_files(
     title="Test-set comparison over split repeats: mean and spread",
     footer=(
         f"Mean and sample standard deviation over {len(repeats)} seeded split(s) by run"
-        " (nan with one split); `meets_goal_repeats`: in how many splits the row"
-        " met the goal, `beats_<reference>_repeats`: in how many the 95 % by-run bootstrap"
+        " (a table dataset's runs are its groups, or its rows; nan with one split);"
+        " `meets_goal_repeats`: in how many splits the row met the goal,"
+        " `beats_<reference>_repeats`: in how many the 95 % by-run bootstrap"
         " interval of its RMSE and NLPD differences to the reference lay below zero. The"
         " spread shows how much the choice of test runs alone moves a number; a model beats"
         " another only where the by-run bootstrap interval of their difference excludes"

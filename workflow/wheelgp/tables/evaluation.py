@@ -573,17 +573,22 @@ def repeats_summary(
     return summary
 
 
-def repeats_verdicts(tables: Mapping[int, pd.DataFrame]) -> pd.DataFrame:
+def repeats_verdicts(
+    tables: Mapping[int, pd.DataFrame], units: Mapping[str, str] | None = None
+) -> pd.DataFrame:
     """``dataset, repeat, verdict``: each split repeat's one-line verdict per dataset.
 
     ``tables`` maps each repeat to its :func:`overall_table`; the verdicts are
-    :func:`dataset_verdict` of each dataset's rows, so the summary over repeats says
-    in words what every split's intervals allowed.
+    :func:`dataset_verdict` of each dataset's rows (``units``: what each dataset's
+    bootstrap resamples, ``run`` by default), so the summary over repeats says in words
+    what every split's intervals allowed.
     """
+    units = dict(units or {})
     rows = []
     for repeat in sorted(tables):
         for dataset, block in tables[repeat].groupby("dataset", sort=True):
-            rows.append(dict(dataset=dataset, repeat=repeat, verdict=dataset_verdict(block)))
+            verdict = dataset_verdict(block, units.get(dataset, "run"))
+            rows.append(dict(dataset=dataset, repeat=repeat, verdict=verdict))
     return pd.DataFrame(rows, columns=["dataset", "repeat", "verdict"])
 
 
@@ -713,17 +718,22 @@ def pooled_table(
 
 
 def pooled_markdown(
-    pooled: pd.DataFrame, labels: Mapping[str, str] | None = None, kinds=("final", "basic")
+    pooled: pd.DataFrame,
+    labels: Mapping[str, str] | None = None,
+    kinds=("final", "basic"),
+    units: Mapping[str, str] | None = None,
 ) -> str:
     """The pooled comparisons of :func:`pooled_table` as page sections, one per dataset.
 
     Rows of ``kinds`` only (the peers' own comparisons are in the table files);
     each cell is the pooled difference with its interval, its verdict, and the
-    per-split verdicts beside it.
+    per-split verdicts beside it. ``units``: what each dataset's split holds out
+    (``run`` by default; a table's ``group`` or ``row``).
     """
     from wheelgp.io import markdown_table
 
     labels = dict(labels or {})
+    units = dict(units or {})
     lines = []
     metrics = [m for m in GOAL_METRICS if m in pooled]
     shown = pooled[pooled["kind"].isin(kinds)]
@@ -734,7 +744,8 @@ def pooled_markdown(
     for (dataset, split), block in shown.groupby(["dataset", "split"], sort=True):
         repeats = int(block["repeats"].iloc[0])
         lines += [
-            f"**{labels.get(dataset, dataset)}**, pooled over {repeats} split(s), {split} runs "
+            f"**{labels.get(dataset, dataset)}**, pooled over {repeats} split(s),"
+            f" {split} {units.get(dataset, 'run')}s "
             "(difference: model minus reference, mean over the splits; negative: better):",
             "",
         ]
@@ -754,7 +765,8 @@ def pooled_markdown(
             ]
             display[f"{metric.upper()} per split"] = block[f"{metric}_splits"].to_numpy()
         lines += [markdown_table(display)]
-        lines += [f"Pooled verdict ({split} runs): {pooled_verdict(block)}", ""]
+        unit = units.get(dataset, "run")
+        lines += [f"Pooled verdict ({split} {unit}s): {pooled_verdict(block)}", ""]
     return "\n".join(lines)
 
 
