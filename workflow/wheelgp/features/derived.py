@@ -334,16 +334,22 @@ def _first_order(
     Each run starts at ``initial`` of its first row; ``drive`` against the
     state's sign is scaled by ``unloading``.
     """
-    out = np.empty_like(drive)
-    bounds = np.r_[starts, len(drive)]
+    # the recursion on Python floats (the same IEEE operations as on numpy scalars,
+    # several times faster per row)
+    drive_, decay_, initial_ = (
+        np.asarray(a, dtype=float).tolist() for a in (drive, decay, initial)
+    )
+    out = [0.0] * len(drive_)
+    bounds = np.r_[starts, len(drive_)].tolist()
     for first, stop in zip(bounds[:-1], bounds[1:], strict=True):
-        state = initial[first]
+        state = initial_[first]
         out[first] = state
         for i in range(first + 1, stop):
-            push = drive[i] * unloading if drive[i] * state < 0 else drive[i]
-            state = (state + push) / decay[i]
+            d = drive_[i]
+            push = d * unloading if d * state < 0 else d
+            state = (state + push) / decay_[i]
             out[i] = state
-    return np.clip(out, -1.0, 1.0)
+    return np.clip(np.asarray(out, dtype=float), -1.0, 1.0)
 
 
 def run_starts(frame: pd.DataFrame) -> np.ndarray:

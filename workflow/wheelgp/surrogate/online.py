@@ -28,14 +28,13 @@ from collections import deque
 from collections.abc import Mapping
 
 import numpy as np
-from scipy.linalg import blas
 
 from wheelgp.features.derived import (
     rim_clearance_height,
     shear_memory_variants,
     terrain_features,
 )
-from wheelgp.surrogate.posterior import STD_FLOOR, noise_variance
+from wheelgp.surrogate.fast import RowPredictor
 
 __all__ = ["OnlineStepper"]
 
@@ -75,7 +74,7 @@ class OnlineStepper:
         ]
         self._terrain = list(settings.get("terrain", [])) if self._enabled else []
         self._sinkage = bool(settings.get("sinkage", False)) and self._enabled
-        # the model: PCA, transform and posterior as plain arrays
+        # the model: PCA as plain arrays, then the posterior's one-row predictor
         pca = s.pca
         if pca is not None:
             k = pca.n_components
@@ -87,15 +86,8 @@ class OnlineStepper:
             )
         else:
             self._pca = None
-        post = s.posterior
-        self._post = post
-        self._weights = post.weights
-        # Fortran-ordered factors for BLAS's triangular solve of one vector (no wrapper checks)
-        self._L = np.asfortranarray(post.L)
-        self._LB = np.asfortranarray(post.LB) if post.LB is not None else None
-        self._y_mean = float(post.target_scaling["mean"])
-        self._y_std = float(post.target_scaling["std"])
-        self._noise = noise_variance(post.noise)
+        self._row = RowPredictor(s.posterior)
+        self._x = np.empty(len(self.features))
         self._domain = list(
             zip(s.domain_columns, s.domain_low.tolist(), s.domain_high.tolist(), strict=True)
         )
@@ -143,7 +135,7 @@ class OnlineStepper:
                     else:
                         state_ = (self._shear[name] + abs(drive)) / decay
                     self._shear[name] = state_
-                    direction = float(np.tanh(slip / self._settings["slip_direction_scale"]))
+                    direction = math.tanh(slip / self._settings["slip_direction_scale"])
                     v[name] = _clip(direction * _clip(state_))
         if self._terrain or self._sinkage:
             maps = np.asarray(state["height_map"], dtype=np.float32).reshape(1, -1)
@@ -174,19 +166,14 @@ class OnlineStepper:
         """The predictive mean and std (noise included) of this time step."""
         v = self._values(state)
         self.t += 1
-        x = np.array([[v[c] for c in self.features]], dtype=float)
         self.in_domain = all(low <= v[c] <= high for c, low, high in self._domain)
+        x = [v[c] for c in self.features]
         if self._pca is not None:
             mean_, scale_, centre, components = self._pca
-            x = ((x - mean_) / scale_ - centre) @ components
-        post = self._post
-        K, D, _ = post.covariance(post.scale(x))
-        mean = float(K[0] @ self._weights) * self._y_std + self._y_mean
-        a = blas.dtrsv(self._L, K[0], lower=1)
-        prior = float(D if np.ndim(D) == 0 else D[0])
-        latent = prior - float(a @ a)
-        if self._LB is not None:
-            b = blas.dtrsv(self._LB, a, lower=1)
-            latent += float(b @ b)
-        std = max(math.sqrt(max(latent + self._noise, 0.0)) * self._y_std, STD_FLOOR)
-        return mean, std
+            row = self._x
+            row[:] = x
+            row -= mean_
+            row /= scale_
+            row -= centre
+            x = (row @ components).tolist()
+        return self._row(x)

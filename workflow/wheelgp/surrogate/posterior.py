@@ -43,6 +43,13 @@ from sklearn.preprocessing import (
 
 from wheelgp.kernels import KernelExpr
 from wheelgp.sparse.covariance import cross_covariance
+from wheelgp.surrogate.fast import (
+    FACTOR_RTOL,
+    StationaryCovariance,
+    factor_variance,
+    stationary_parts,
+    variance_factor,
+)
 
 __all__ = [
     "NOISE_VERSION",
@@ -141,12 +148,15 @@ def export_posterior(model) -> tuple[dict, dict[str, np.ndarray]]:
 
 
 # --------------------------------------------------------------------------- prediction steps
-def scale_inputs(X: np.ndarray, transform: Mapping, arrays: Mapping, quantile=None) -> np.ndarray:
+def scale_inputs(
+    X: np.ndarray, transform: Mapping, arrays: Mapping, quantile=None, mirrored=None
+) -> np.ndarray:
     """The fit's input transform applied to model-input rows ``X`` (n, d).
 
     ``standard``/``robust``: ``(X - center) / scale`` (sklearn's own order of
     operations); ``rank_gauss``: through the training quantiles (``quantile``, the
-    rebuilt transformer of :func:`rebuild_quantile`); ``none``: ``X``.
+    rebuilt transformer of :func:`rebuild_quantile`, and ``mirrored``, its
+    :func:`mirrored_quantiles`); ``none``: ``X``.
     """
     kind = transform["kind"]
     if kind in ("standard", "robust"):
@@ -155,7 +165,7 @@ def scale_inputs(X: np.ndarray, transform: Mapping, arrays: Mapping, quantile=No
         out /= arrays["transform_scale"]
         return out
     if kind == "rank_gauss":
-        return rank_gauss(X, quantile.quantiles_, quantile.references_)
+        return rank_gauss(X, quantile.quantiles_, quantile.references_, mirrored)
     if kind == "none":
         return np.asarray(X, dtype=float)
     raise PosteriorError(f"posterior: unknown input transform {kind!r}")
@@ -169,33 +179,41 @@ _RANK_CLIP = (
 )
 
 
-def rank_gauss(X: np.ndarray, quantiles: np.ndarray, references: np.ndarray) -> np.ndarray:
+def rank_gauss(
+    X: np.ndarray, quantiles: np.ndarray, references: np.ndarray, mirrored=None
+) -> np.ndarray:
     """``QuantileTransformer(output_distribution="normal").transform`` of rows ``X`` (n, d),
     the same operations without its per-call validation (an online step is one row).
 
     Per input: the mean of the ascending and the descending interpolation of the
     training ``quantiles`` (n_quantiles, d) onto their ``references`` (ties), the
     rows within 1e-7 of either end mapped to the end, then the standard normal
-    quantile function, clipped where it would be infinite.
+    quantile function, clipped where it would be infinite. ``mirrored``
+    (:func:`mirrored_quantiles`) saves rebuilding the descending tables per call.
     """
     X = np.array(X, dtype=float, ndmin=2)
-    out = np.empty_like(X)
-    for j in range(X.shape[1]):
-        q, col = quantiles[:, j], X[:, j]
+    columns = np.ascontiguousarray(X.T)
+    out = np.empty_like(columns)
+    if mirrored is None:
+        mirrored = mirrored_quantiles(quantiles, references)
+    for j, col in enumerate(columns):
+        q = quantiles[:, j]
+        u = out[j]
+        np.subtract(np.interp(col, q, references), np.interp(-col, *mirrored[j]), out=u)
+        u *= 0.5
         with np.errstate(invalid="ignore"):
-            low = col - _RANK_BOUND < q[0]
-            high = col + _RANK_BOUND > q[-1]
-        u = col.copy()
-        finite = ~np.isnan(col)
-        u[finite] = 0.5 * (
-            np.interp(col[finite], q, references)
-            - np.interp(-col[finite], -q[::-1], -references[::-1])
-        )
-        u[high] = 1.0
-        u[low] = 0.0
-        out[:, j] = u
+            u[col + _RANK_BOUND > q[-1]] = 1.0
+            u[col - _RANK_BOUND < q[0]] = 0.0
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.clip(special.ndtri(out), *_RANK_CLIP)
+        special.ndtri(out, out=out)
+    np.clip(out, *_RANK_CLIP, out=out)
+    return out.T
+
+
+def mirrored_quantiles(quantiles: np.ndarray, references: np.ndarray) -> list:
+    """Per input, the descending interpolation's tables ``(-q[::-1], -references[::-1])``."""
+    back = np.ascontiguousarray(-references[::-1])
+    return [(np.ascontiguousarray(-quantiles[::-1, j]), back) for j in range(quantiles.shape[1])]
 
 
 def rebuild_quantile(transform: Mapping, arrays: Mapping) -> QuantileTransformer:
@@ -289,7 +307,20 @@ class Posterior:
             if self.transform["kind"] == "rank_gauss"
             else None
         )
+        self._mirrored = (
+            mirrored_quantiles(self._quantile.quantiles_, self._quantile.references_)
+            if self._quantile is not None
+            else None
+        )
         self._lean = compile_covariance(self.kernel, self.inputs)
+        # the fast path (wheelgp.surrogate.fast): a stationary kernel's GEMM covariance and
+        # the variance factor, each used where it applies
+        parts = stationary_parts(self.kernel)
+        self._stationary = None
+        if parts is not None:
+            name, constant, length_scale = parts
+            self._stationary = (StationaryCovariance(name, self.inputs, length_scale), constant)
+        self.factor = self._checked_factor()
 
     def covariance(self, Xs: np.ndarray):
         """``(K, D, N)`` of scaled rows ``Xs`` against the posterior's inputs
@@ -307,30 +338,87 @@ class Posterior:
         return int(self.meta["n_features"])
 
     def scale(self, X: np.ndarray) -> np.ndarray:
-        return scale_inputs(X, self.transform, self.arrays, self._quantile)
+        return scale_inputs(X, self.transform, self.arrays, self._quantile, self._mirrored)
+
+    def _checked_factor(self):
+        """:func:`~wheelgp.surrogate.fast.variance_factor`, where it gives the triangular
+        solves' std at the posterior's own inputs to :data:`~wheelgp.surrogate.fast.FACTOR_RTOL`
+        (else None: prediction keeps the solves)."""
+        factor = variance_factor(self.kind, self.L, self.LB)
+        if factor is None:
+            return None
+        probe = self.inputs[:512]
+        K, D, _ = self.covariance(probe)
+        noise = noise_variance(self.noise)
+        want = predictive_std(
+            latent_variance(self.kind, K, D, self.L, self.LB), noise, self.target_scaling
+        )
+        prior = D if np.ndim(D) else np.full(len(probe), float(D))
+        got = predictive_std(
+            prior - factor_variance(np.array(K, order="C"), *factor), noise, self.target_scaling
+        )
+        if not np.all(np.abs(got - want) <= FACTOR_RTOL * want):
+            return None
+        return factor
+
+    def _block(self, Xs: np.ndarray, work=None):
+        """``(K, D, c)`` of scaled rows ``Xs``: the covariance is ``c * K``, C-ordered."""
+        if self._stationary is not None:
+            covariance, constant = self._stationary
+            return covariance.block(Xs, work), constant, constant
+        K, D, _ = self.covariance(Xs)
+        return np.ascontiguousarray(K, dtype=float), D, 1.0
 
     def predict(
-        self, X: np.ndarray, return_std: bool = True, chunk: int = 4096, new_run: bool = True
+        self,
+        X: np.ndarray,
+        return_std: bool = True,
+        chunk: int = 256,
+        new_run: bool = True,
     ):
-        """Predictive mean (and std, noise included) of model-input rows ``X`` (n, d)."""
+        """Predictive mean (and std, noise included) of model-input rows ``X`` (n, d).
+
+        Rows go through the input transform 16384 at a time and through the
+        covariance and the posterior ``chunk`` at a time (a block that stays in
+        cache).
+        """
         X = np.asarray(X, dtype=float)
         if X.ndim != 2 or X.shape[1] != self.n_features:
             raise PosteriorError(
                 f"posterior: expected rows of {self.n_features} inputs, got shape {X.shape}"
             )
-        means, stds = [], []
+        n = len(X)
+        mean = np.empty(n)
+        std = np.empty(n) if return_std else None
         noise = noise_variance(self.noise, new_run) if return_std else 0.0
-        for start in range(0, len(X), chunk):
-            Xs = self.scale(X[start : start + chunk])
-            K, D, _ = self.covariance(Xs)
-            means.append(predictive_mean(K, self.weights, self.target_scaling))
-            if return_std:
-                latent = latent_variance(self.kind, K, D, self.L, self.LB)
-                stds.append(predictive_std(latent, noise, self.target_scaling))
-        mean = np.concatenate(means) if means else np.zeros(0)
+        y_std, y_mean = self.target_scaling["std"], self.target_scaling["mean"]
+        work = None
+        for outer in range(0, n, 16384):
+            Xs_all = self.scale(X[outer : outer + 16384])
+            for inner in range(0, len(Xs_all), chunk):
+                Xs = Xs_all[inner : inner + chunk]
+                rows = slice(outer + inner, outer + inner + len(Xs))
+                K, D, c = self._block(Xs, work)
+                if work is None and self._stationary is not None:
+                    work = np.empty_like(K)
+                m = K @ self.weights
+                if c != 1.0:
+                    m *= c
+                mean[rows] = m * y_std + y_mean
+                if not return_std:
+                    continue
+                if self.factor is not None:
+                    latent = factor_variance(K, *self.factor)
+                    if c != 1.0:
+                        latent *= c * c
+                    latent = D - latent
+                else:
+                    Kc = c * K if c != 1.0 else K
+                    latent = latent_variance(self.kind, Kc, D, self.L, self.LB)
+                std[rows] = predictive_std(latent, noise, self.target_scaling)
         if not return_std:
             return mean
-        return mean, (np.concatenate(stds) if stds else np.zeros(0))
+        return mean, std
 
 
 # --------------------------------------------------------------------------- a lean covariance
