@@ -5,7 +5,9 @@
 Prints: load time, file size, batch throughput (steps/s) of ``predict`` on raw
 rows with and without the standard deviation (whole chain: derive, features,
 PCA, transform, GP), the same for the GP alone on model inputs, the online
-step latency (median, p99) and the simulator's own CPU seconds per run from the
+step latency (median, p99), the arithmetic bound of the standard deviation on
+this core (the variance's m^2-flop triangular product and the kernel's m
+exponentials a row) and the simulator's own CPU seconds per run from the
 study's cost records (copied into the surrogate's provenance from
 ``results/<dataset>/simulate/cost.json``) with the per-step speed-up. The rows
 are synthetic runs drawn inside the training domain (uniform between the
@@ -50,6 +52,23 @@ def timed(function, repeats: int = 3) -> float:
     return best
 
 
+def variance_bound(post, rows: int = 2048):
+    """``(flops, seconds, exp_seconds)`` per row of the two costs every row with the
+    std pays: the variance factor's triangular product (m^2 flops) and one
+    exponential per stored input; None without a factor."""
+    from wheelgp.surrogate.fast import factor_variance
+
+    if post.factor is None:
+        return None
+    m = post.inputs.shape[0]
+    rng = np.random.default_rng(0)
+    K = rng.random((rows, m))
+    work = np.empty_like(K)
+    product = timed(lambda: factor_variance(np.copyto(work, K) or work, *post.factor), 5)
+    exponential = timed(lambda: np.exp(-K, out=work), 5)
+    return m * m, product / rows, exponential / rows
+
+
 def main(argv=None) -> None:
     from wheelgp.surrogate import Surrogate
 
@@ -71,6 +90,7 @@ def main(argv=None) -> None:
         X = surrogate.model_matrix(surrogate.derived_frame(runs))
         gp_std = timed(lambda: surrogate.posterior.predict(X))
         gp_mean = timed(lambda: surrogate.posterior.predict(X, return_std=False))
+        bound = variance_bound(surrogate.posterior)
         stepper = surrogate.online()
         states = runs[surrogate.raw_columns].to_numpy()[: args.steps]
         latencies = np.empty(len(states))
@@ -96,6 +116,14 @@ def main(argv=None) -> None:
         f"  online step         {1e6 * median:8.1f} us median, {1e6 * p99:8.1f} us p99"
         f" ({len(states)} steps)"
     )
+    if bound is not None:
+        flops, per_row, exp_per_row = bound
+        print(
+            f"  bound (std)         {flops} flops/row in the variance's triangular product:"
+            f" {1e6 * per_row:.2f} us/row here ({flops / per_row / 1e9:.3g} GFLOP/s),"
+            f" + {1e6 * exp_per_row:.2f} us/row for the kernel's exponentials"
+            f" -> at most {1 / (per_row + exp_per_row):.3g} steps/s with std"
+        )
     prov = surrogate.meta["provenance"]
     cost = prov.get("simulator_seconds_per_run")
     if cost:

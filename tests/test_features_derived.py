@@ -223,6 +223,29 @@ def test_one_shear_memory_keeps_its_plain_name_and_several_are_alternatives():
     assert alternative_columns(resolve_derived_settings({"enabled": False})) == {}
 
 
+@pytest.mark.parametrize("n_runs", [3, 40])
+def test_shear_memory_of_many_runs_at_once_equals_each_run_alone(n_runs):
+    """Few runs step on floats, many step together (one step of every run at a time):
+    both are each run's own recursion, to the bit, whatever the run lengths."""
+    rng = np.random.default_rng(5)
+    lengths = rng.integers(1, 60, n_runs)
+    starts = np.r_[0, np.cumsum(lengths)[:-1]]
+    omega = rng.normal(2.0, 1.5, lengths.sum())
+    v = rng.normal(0.2, 0.1, lengths.sum())
+    for slip in (
+        lambda o, x, st: relaxed_slip(o, x, st, 0.125, 0.02, 1 / 300, unloading=10.0),
+        lambda o, x, st: mobilised_slip(o, x, st, 0.125, 0.05, 1 / 300),
+    ):
+        together = slip(omega, v, starts)
+        alone = np.concatenate(
+            [
+                slip(omega[a : a + n], v[a : a + n], np.array([0]))
+                for a, n in zip(starts, lengths, strict=True)
+            ]
+        )
+        np.testing.assert_array_equal(together, alone)
+
+
 def test_mobilised_slip_turns_at_once_and_remembers_only_the_magnitude():
     omega = np.r_[np.full(300, 2.0), np.full(300, 0.5)]  # slip +0.5, then braking at -0.5
     v = np.full(len(omega), 0.125)

@@ -334,22 +334,50 @@ def _first_order(
     Each run starts at ``initial`` of its first row; ``drive`` against the
     state's sign is scaled by ``unloading``.
     """
-    # the recursion on Python floats (the same IEEE operations as on numpy scalars,
-    # several times faster per row)
-    drive_, decay_, initial_ = (
-        np.asarray(a, dtype=float).tolist() for a in (drive, decay, initial)
-    )
+    drive = np.asarray(drive, dtype=float)
+    decay = np.asarray(decay, dtype=float)
+    starts = np.asarray(starts, dtype=np.int64)
+    lengths = np.diff(np.r_[starts, len(drive)])
+    if len(starts) >= 16:  # many runs: one step of every run at a time
+        return np.clip(
+            _first_order_across_runs(drive, decay, initial, starts, lengths, unloading), -1.0, 1.0
+        )
+    # few (long) runs: the recursion on Python floats, the same IEEE operations
+    drive_, decay_ = drive.tolist(), decay.tolist()
+    initial_ = np.asarray(initial, dtype=float).tolist()
     out = [0.0] * len(drive_)
-    bounds = np.r_[starts, len(drive_)].tolist()
-    for first, stop in zip(bounds[:-1], bounds[1:], strict=True):
+    for first, length in zip(starts.tolist(), lengths.tolist(), strict=True):
         state = initial_[first]
         out[first] = state
-        for i in range(first + 1, stop):
+        for i in range(first + 1, first + length):
             d = drive_[i]
             push = d * unloading if d * state < 0 else d
             state = (state + push) / decay_[i]
             out[i] = state
     return np.clip(np.asarray(out, dtype=float), -1.0, 1.0)
+
+
+def _first_order_across_runs(drive, decay, initial, starts, lengths, unloading):
+    """:func:`_first_order`'s recursion (before the clip) stepping every run at once:
+    the same operations on each element, so the same numbers."""
+    out = np.empty_like(drive)
+    state = np.asarray(initial, dtype=float)[starts]
+    out[starts] = state
+    order = np.argsort(-lengths, kind="stable")  # the runs still going at step t lead
+    starts, lengths = starts[order], lengths[order]
+    state = state[order]
+    active = len(starts)
+    for t in range(1, int(lengths.max(initial=0))):
+        while lengths[active - 1] <= t:
+            active -= 1
+        rows = starts[:active] + t
+        d = drive[rows]
+        now = state[:active]
+        push = np.where(d * now < 0, d * unloading, d)
+        now += push
+        now /= decay[rows]
+        out[rows] = now
+    return out
 
 
 def run_starts(frame: pd.DataFrame) -> np.ndarray:
@@ -382,11 +410,14 @@ def trailing_mean(values: np.ndarray, starts: np.ndarray, window: int) -> np.nda
     (an expanding mean), so no value is borrowed from before the run.
     """
     out = np.empty_like(values, dtype=float)
-    bounds = np.r_[starts, len(values)]
+    values = np.asarray(values, dtype=float)
+    bounds = np.r_[starts, len(values)].astype(np.int64)
+    cumsum = np.zeros(int(np.diff(bounds).max(initial=0)) + 1)
+    bounds = bounds.tolist()
     for first, stop in zip(bounds[:-1], bounds[1:], strict=True):
-        run = np.asarray(values[first:stop], dtype=float)
-        cumsum = np.r_[0.0, np.cumsum(run)]
-        upper = np.arange(1, len(run) + 1)
+        n = stop - first
+        np.cumsum(values[first:stop], out=cumsum[1 : n + 1])  # cumsum[0] stays 0
+        upper = np.arange(1, n + 1)
         lower = np.maximum(upper - window, 0)
         out[first:stop] = (cumsum[upper] - cumsum[lower]) / (upper - lower)
     return out

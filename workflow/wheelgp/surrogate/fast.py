@@ -194,16 +194,16 @@ class StationaryCovariance:
         if work is None or work.shape != S.shape:
             work = np.empty_like(S)
         np.sqrt(S, out=work)  # a = sqrt(2 nu) r
-        if name == "Matern32":  # (1 + a) e^-a
+        if name == "Matern32":  # (1 + a) / e^a
             S[...] = work
             S += 1.0
-        else:  # (1 + a + a^2 / 3) e^-a, a^2 = S
+        else:  # (1 + a + a^2 / 3) / e^a, a^2 = S
             S *= 1.0 / 3.0
             S += 1.0
             S += work
-        np.negative(work, out=work)
-        np.exp(work, out=work)
-        S *= work
+        with np.errstate(over="ignore"):  # e^a = inf far away: k = 0 there, as e^-a gives
+            np.exp(work, out=work)
+        S /= work
         return S
 
 
