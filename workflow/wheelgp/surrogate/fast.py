@@ -157,8 +157,10 @@ class StationaryCovariance:
 
     def __init__(self, name: str, Z: np.ndarray, length_scale: np.ndarray):
         self.name = name
-        self.gain = _DISTANCE_SCALE[name] / np.asarray(length_scale, dtype=float)
-        Zs = np.asarray(Z, dtype=float) * self.gain
+        Z = np.asarray(Z, dtype=float)
+        gain = _DISTANCE_SCALE[name] / np.asarray(length_scale, dtype=float)
+        self.gain = np.broadcast_to(gain, (Z.shape[1],)).copy()  # one per input
+        Zs = Z * self.gain
         zz = np.einsum("ij,ij->i", Zs, Zs)
         m = Zs.shape[0]
         if name == "RBF":  # the GEMM gives -s, exp needs no negation
@@ -194,16 +196,16 @@ class StationaryCovariance:
         if work is None or work.shape != S.shape:
             work = np.empty_like(S)
         np.sqrt(S, out=work)  # a = sqrt(2 nu) r
-        if name == "Matern32":  # (1 + a) / e^a
+        if name == "Matern32":  # (1 + a) e^-a
             S[...] = work
             S += 1.0
-        else:  # (1 + a + a^2 / 3) / e^a, a^2 = S
+        else:  # (1 + a + a^2 / 3) e^-a, a^2 = S
             S *= 1.0 / 3.0
             S += 1.0
             S += work
-        with np.errstate(over="ignore"):  # e^a = inf far away: k = 0 there, as e^-a gives
-            np.exp(work, out=work)
-        S /= work
+        np.negative(work, out=work)
+        np.exp(work, out=work)
+        S *= work
         return S
 
 
@@ -259,9 +261,8 @@ class RowPredictor:
         self._stationary = post._stationary
         if self._stationary is not None:
             covariance, self._c = self._stationary
-            self._gain = covariance.gain
+            self._gain = covariance.gain.tolist()
             self._augmented_row = np.empty(d + 2)
-            self._augmented_row[d + 1] = 1.0
             self._s = np.empty((1, covariance.m))
             self._work = np.empty((1, covariance.m))
         if post.factor is not None:
@@ -299,10 +300,10 @@ class RowPredictor:
         xs = self.scaled(x)
         if self._stationary is not None:
             covariance, c = self._stationary
+            scaled = [v * g for v, g in zip(xs, self._gain, strict=True)]
+            scaled += (sum(v * v for v in scaled), 1.0)
             row = self._augmented_row
-            d = len(xs)
-            np.multiply(xs, self._gain, out=row[:d])
-            row[d] = row[:d] @ row[:d]
+            row[:] = scaled
             k = np.dot(row, covariance.augmented, out=self._s[0])
             covariance.values(self._s, self._work)
             prior = c
