@@ -15,8 +15,10 @@ step of one run and updates it incrementally, with the formulas of
 * terrain and sinkage (only where chosen): the library's functions on the
   step's height map.
 
-Then the PCA (where used), the input transform and the posterior, with the
-arrays precomputed at construction and no DataFrame per step. Over a whole
+Then the PCA (where used) and the posterior's one-row predictor
+(:class:`wheelgp.surrogate.fast.RowPredictor`: the input transform on plain
+floats, one GEMV and one triangular product), with every array precomputed at
+construction and no DataFrame per step. Over a whole
 run it gives :meth:`Surrogate.predict`'s numbers (tests/test_surrogate.py
 holds it to 1e-10).
 """
@@ -105,7 +107,9 @@ class OnlineStepper:
 
     # ------------------------------------------------------------------ derived inputs
     def _values(self, state) -> dict[str, float]:
-        if isinstance(state, Mapping) or hasattr(state, "keys"):
+        if isinstance(state, np.ndarray) and state.ndim == 1:
+            v = dict(zip(self.columns, state.astype(float).tolist(), strict=True))
+        elif isinstance(state, Mapping) or hasattr(state, "keys"):
             v = {c: float(state[c]) for c in self.columns}
         else:
             v = {c: float(x) for c, x in zip(self.columns, state, strict=True)}

@@ -24,7 +24,10 @@ estimator. Prediction is split into small functions, each one formula:
 The kernel is the fit's own sklearn kernel rebuilt from its ``KernelExpr`` JSON
 with the fitted log-hyperparameters ``theta`` (stored bit for bit), and every
 covariance comes from :func:`wheelgp.sparse.covariance.cross_covariance`, the
-function the sparse GP fits and predicts with.
+function the sparse GP fits and predicts with. :meth:`Posterior.predict` evaluates
+the same formulas with the precomputations of :mod:`wheelgp.surrogate.fast` (the
+variance as one triangular product, a stationary kernel's covariance from one
+GEMM), each where it applies and, for the factor, where it is checked to agree.
 """
 
 from __future__ import annotations
