@@ -340,3 +340,17 @@ def test_rank_gauss_equals_the_quantile_transformer_it_replaces():
     np.testing.assert_array_equal(got, expected)
     assert np.isfinite(got).all() and got.min() < -5 and got.max() > 5
     np.testing.assert_array_equal(rank_gauss(new[:1], qt.quantiles_, qt.references_), expected[:1])
+
+
+def test_bench_command_prints_every_figure(folder, capsys):
+    """python -m bench.surrogate: load time, size, batch with and without the std (raw rows,
+    GP alone), online median and p99, the variance's bound, the simulator line."""
+    from bench import surrogate as bench
+
+    path, _ = folder
+    bench.main([str(path), "--rows", "1500", "--steps", "300"])
+    out = capsys.readouterr().out
+    for label in ("load time", "file size", "batch, raw rows", "batch, GP alone", "online step"):
+        assert label in out
+    assert out.count("steps/s with std") == 3 and "us median" in out and "us p99" in out
+    assert "flops/row" in out and "no cost records" in out
