@@ -65,7 +65,8 @@ def variance_bound(post, rows: int = 2048):
     K = rng.random((rows, m))
     work = np.empty_like(K)
     product = timed(lambda: factor_variance(np.copyto(work, K) or work, *post.factor), 5)
-    exponential = timed(lambda: np.exp(-K, out=work), 5)
+    negative = -K
+    exponential = timed(lambda: np.exp(negative, out=work), 5)
     return m * m, product / rows, exponential / rows
 
 

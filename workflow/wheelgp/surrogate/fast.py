@@ -22,7 +22,8 @@ formulas into products that BLAS runs near its peak:
   (:math:`[x, \lVert x\rVert^2, 1]\,[-2z, 1, \lVert z\rVert^2]^\top`, with the
   kernel's own factor :math:`\sqrt{2\nu}/\ell` folded into the scaling), then a
   few in-place passes over a block that stays in cache. The constant
-  :math:`c` is folded into the mean weights and into :math:`F`.
+  :math:`c` scales each block's mean (by :math:`c`) and its
+  :math:`\lVert k^\top F\rVert^2` (by :math:`c^2`) at the end.
 
 Both give the posterior's numbers to rounding (the surrogate's tests hold them
 to the pipeline's own predictions at 1e-8 and the online step to the batch at
