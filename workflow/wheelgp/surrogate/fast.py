@@ -7,8 +7,8 @@ formulas into products that BLAS runs near its peak:
   :math:`F F^\top = M`, where the latent variance is
   :math:`k_{**} - k_*^\top M k_*` (exact GP: :math:`M = K^{-1} = L^{-\top}L^{-1}`,
   so :math:`F = L^{-\top}`; sparse GP:
-  :math:`M = L^{-\top}(I - L_B^{-\top}L_B^{-1})L^{-1}`, factored through a QR
-  decomposition). A row's variance is then
+  :math:`M = L^{-\top}(I - L_B^{-\top}L_B^{-1})L^{-1}`, factored without
+  forming it). A row's variance is then
   :math:`k_{**} - \lVert k_*^\top F\rVert^2`: one triangular matrix product
   (:math:`m^2` flops a row, the least a quadratic form in :math:`m` inducing
   inputs can take) instead of one or two triangular solves. The factor is
@@ -36,7 +36,7 @@ import math
 from bisect import bisect_left, bisect_right
 
 import numpy as np
-from scipy.linalg import blas, lapack, qr
+from scipy.linalg import blas, lapack
 
 __all__ = [
     "FACTOR_RTOL",
@@ -69,13 +69,13 @@ _DISTANCE_SCALE = {
 def variance_factor(kind: str, L: np.ndarray, LB: np.ndarray | None = None):
     """``(F, lower)``: a triangular factor of :math:`M` (see the module), or None.
 
-    Exact GP: :math:`F = L^{-\top}` (upper). Sparse GP: with
-    :math:`G = I - L_B^{-\top}L_B^{-1} = R R^\top` (Cholesky),
-    :math:`M = (R^\top L^{-1})^\top (R^\top L^{-1})`, and the QR factorisation
-    :math:`R^\top L^{-1} = Q U` gives :math:`F = U^\top` (lower) without forming
-    :math:`M` (forming it and taking its Cholesky factor loses about a digit more).
-    ``F`` is C-ordered. None where a factorisation fails (a numerically singular
-    :math:`G`).
+    Exact GP: :math:`F = L^{-\top}` (upper). Sparse GP: with the upper-triangular
+    factor :math:`U` of :math:`G = I - L_B^{-\top}L_B^{-1} = U U^\top` (the
+    Cholesky factor of :math:`G` with rows and columns reversed),
+    :math:`F = L^{-\top} U`, upper as a product of two upper triangles, and
+    :math:`F F^\top = L^{-\top} G L^{-1} = M` without forming :math:`M` (forming
+    it and taking its Cholesky factor loses about a digit). ``F`` is C-ordered.
+    None where a factorisation fails (a numerically singular :math:`G`).
     """
     Linv = _triangular_inverse(L)
     if Linv is None:
@@ -86,11 +86,12 @@ def variance_factor(kind: str, L: np.ndarray, LB: np.ndarray | None = None):
     if LBinv is None:
         return None
     G = np.eye(len(LBinv)) - LBinv.T @ LBinv
-    R, info = lapack.dpotrf(0.5 * (G + G.T), lower=1, clean=1)
+    flipped = G[::-1, ::-1]
+    R, info = lapack.dpotrf(0.5 * (flipped + flipped.T), lower=1, clean=1)
     if info != 0:
         return None
-    U = qr(R.T @ Linv, mode="r", check_finite=False)[0]
-    return np.ascontiguousarray(np.triu(U).T), True
+    U = R[::-1, ::-1]  # upper, U U^T = G
+    return np.ascontiguousarray(np.triu(Linv.T @ U)), False
 
 
 def _triangular_inverse(L: np.ndarray) -> np.ndarray | None:
