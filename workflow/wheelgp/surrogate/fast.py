@@ -314,17 +314,18 @@ class RowPredictor:
             k = np.ascontiguousarray(K[0])
             prior = float(D if np.ndim(D) == 0 else D[0])
             c = 1.0
-        mean = float(k @ self._weights) * c * self._y_std + self._y_mean
+        dot = blas.ddot  # a BLAS call: a third of numpy's 1-d matmul overhead
+        mean = dot(k, self._weights) * c * self._y_std + self._y_mean
         if self._factor is not None:
             F, lower = self._factor
             q = blas.dtrmv(F, k, lower=lower, trans=1)
-            latent = prior - float(q @ q) * (c * c)
+            latent = prior - dot(q, q) * (c * c)
         else:
             kc = k * c if c != 1.0 else k
             a = blas.dtrsv(self._L, kc, lower=1)
-            latent = prior - float(a @ a)
+            latent = prior - dot(a, a)
             if self._LB is not None:
                 b = blas.dtrsv(self._LB, a, lower=1)
-                latent += float(b @ b)
+                latent += dot(b, b)
         std = math.sqrt(max(latent + self._noise, 0.0)) * self._y_std
         return mean, max(std, self._floor)
