@@ -362,3 +362,17 @@ def test_the_card_names_a_table_dataset_s_groups_not_runs(deployed):
     assert "test runs" not in card and "validation runs" not in card
     surrogate.meta["provenance"].pop("unit")  # a run dataset's card (and an older folder's)
     assert "(12 test runs, 40 rows; 95 % by-run" in surrogate_card(surrogate, "s")
+
+
+def test_bench_command_prints_every_figure(folder, capsys):
+    """python -m bench.surrogate: load time, size, batch with and without the std (raw rows,
+    GP alone), online median and p99, the variance's bound, the simulator line."""
+    from bench import surrogate as bench
+
+    path, _ = folder
+    bench.main([str(path), "--rows", "1500", "--steps", "300"])
+    out = capsys.readouterr().out
+    for label in ("load time", "file size", "batch, raw rows", "batch, GP alone", "online step"):
+        assert label in out
+    assert out.count("steps/s with std") == 3 and "us median" in out and "us p99" in out
+    assert "flops/row" in out and "no cost records" in out
