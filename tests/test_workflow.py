@@ -184,16 +184,6 @@ def test_a_second_checkout_runs_its_own_library_beside_another_one_s(tmp_path):
     assert set(imported) == {str((second / "workflow" / "wheelgp").resolve())}, imported
 
 
-def test_same_config_and_seed_give_equal_parquet_contents(smoke, tmp_path):
-    first, _ = smoke
-    second = copy_repo(tmp_path / "again")
-    snakemake(second, "--configfile", "config/smoke.yaml")
-    a, b = parquet_contents(first), parquet_contents(second)
-    assert a.keys() == b.keys() and len(a) > 20
-    for name in a:
-        pd.testing.assert_frame_equal(a[name], b[name], check_exact=False, rtol=1e-9, obj=name)
-
-
 def copy_study(source: Path, dest: Path) -> Path:
     """A finished study folder, mtimes and Snakemake metadata included."""
     shutil.copytree(source, dest, symlinks=True)
@@ -296,39 +286,33 @@ def test_studies_sit_side_by_side(smoke, tmp_path):
     assert "Nothing to be done" in snakemake(workdir, "-n", *SMOKE_STUDY).stdout
 
 
-def test_jobs_run_as_separate_processes_give_the_local_results(smoke, tmp_path):
-    """The cluster-generic executor with a submit script that starts each job on its own.
+def test_a_second_run_as_separate_processes_gives_the_same_contents(smoke, tmp_path):
+    """The same config and seed give the same results, whoever runs the jobs.
 
-    One dataset of the smoke study (its scm half: every job starts a Snakemake of its
-    own, so the whole study would cost twice the local run); its results must equal
-    the local run's.
+    A second run of the smoke study in a fresh copy, with the cluster-generic executor and
+    a submit script that starts each job as a process of its own (every job starts a
+    Snakemake of its own, as on a cluster node). Its targets are every Parquet table of
+    the local run (the figures only draw them): each must hold the same contents.
     """
     local, _ = smoke
+    a = parquet_contents(local)
     workdir = copy_repo(tmp_path / "cluster")
-    study = yaml.safe_load((workdir / "config" / "smoke.yaml").read_text())
-    study["datasets"] = {"scm": study["datasets"]["scm"]}
-    study["multifidelity"]["pairs"] = []  # the pair needs the terra half
-    assert study["study"] == "smoke"  # the same folders as the local run's
-    (workdir / "config" / "cluster.yaml").write_text(yaml.safe_dump(study))
     submit = f"bash {REPO / 'tests' / 'local_submit.sh'}"
     snakemake(
         workdir,
+        *a,  # targets before --configfile, which takes every value after it
         "--executor",
         "cluster-generic",
         "--cluster-generic-submit-cmd",
         submit,
         "--jobs",
         "2",
-        "--configfile",
-        "config/cluster.yaml",
+        "--seconds-between-status-checks",
+        "1",
+        *SMOKE_STUDY,
     )
-    a = {
-        k: v
-        for k, v in parquet_contents(local).items()
-        if "/scm/" in k and "multifidelity" not in k
-    }
-    b = {k: v for k, v in parquet_contents(workdir).items() if "/scm/" in k}
-    assert a.keys() == b.keys() and len(a) > 10
+    b = parquet_contents(workdir)
+    assert a.keys() == b.keys() and len(a) > 20
     for name in a:
         pd.testing.assert_frame_equal(a[name], b[name], check_exact=False, rtol=1e-9, obj=name)
 
