@@ -145,16 +145,12 @@ def _resolve_leak_columns(config: dict) -> None:
 
 
 def _check_method_settings(config: dict) -> None:
-    """Each method's layered settings pass the resolver its search job runs."""
-    from wheelgp.search import DEFAULT_SETTINGS
-    from wheelgp.search.settings import resolve_settings
-
+    """Each method's layered settings (the ones its search job runs) pass its declaration."""
     for name in config["search"]["methods"]:
         algorithm, settings = method_settings(config, name)
-        try:
-            resolve_settings(name, DEFAULT_SETTINGS[algorithm], settings)
-        except ValueError as exc:
-            raise ConfigError(f"config: search.methods.{name}.settings: {exc}") from None
+        check_settings(
+            _method_definitions()[algorithm], settings, f"config: search.methods.{name}.settings"
+        )
 
 
 def check_settings(definition: str, settings: dict, head: str) -> None:
@@ -173,8 +169,6 @@ def check_settings(definition: str, settings: dict, head: str) -> None:
 
 def _name_algorithms(config: dict) -> None:
     """A method entry's ``algorithm`` defaults to its name (a default no schema can state)."""
-    from wheelgp.search import METHODS
-
     search = config.get("search")
     methods = search.get("methods") if isinstance(search, dict) else None
     if not isinstance(methods, dict):
@@ -185,10 +179,10 @@ def _name_algorithms(config: dict) -> None:
         if not isinstance(entry, dict):
             continue
         algorithm = entry.setdefault("algorithm", name)
-        if algorithm not in METHODS:
+        if algorithm not in _method_definitions():
             raise ConfigError(
                 f"config: search.methods.{name}: unknown algorithm {algorithm!r}"
-                f" (known: {', '.join(METHODS)})"
+                f" (known: {', '.join(_method_definitions())})"
             )
 
 
@@ -358,13 +352,31 @@ def _check_features(config: dict) -> None:
                 )
 
 
+@functools.cache
+def _method_definitions() -> dict[str, str]:
+    """Each search algorithm (``wheelgp.search.METHODS``) and the schema definition of its
+    settings, from the ``search_method`` rules of the schema."""
+    out = {}
+    for rule in _schema()["definitions"]["search_method"]["allOf"]:
+        condition = rule["if"]["properties"]["algorithm"]
+        ref = rule["then"]["properties"]["settings"]["$ref"].rsplit("/", 1)[-1]
+        out.update(dict.fromkeys(condition.get("enum", [condition.get("const")]), ref))
+    return out
+
+
+def method_defaults(algorithm: str) -> dict:
+    """Every setting of search ``algorithm`` with its default, as the schema declares it
+    (equal to ``wheelgp.search.DEFAULT_SETTINGS[algorithm]``; a test checks it). Read from
+    the schema, the workflow plans its jobs without importing the numerical library."""
+    declared = _schema()["definitions"][_method_definitions()[algorithm]]["properties"]
+    return {key: copy.deepcopy(entry.get("default")) for key, entry in declared.items()}
+
+
 def method_settings(config: dict, name: str) -> tuple[str, dict]:
     """The library algorithm and its full settings for search entry ``name``."""
-    from wheelgp.search import DEFAULT_SETTINGS
-
     entry = config["search"]["methods"][name]
     algorithm = entry.get("algorithm", name)
-    defaults = DEFAULT_SETTINGS[algorithm]
+    defaults = method_defaults(algorithm)
     shared = {k: v for k, v in config["search"]["defaults"].items() if k in defaults}
     return algorithm, {**defaults, **shared, **entry["settings"]}
 
