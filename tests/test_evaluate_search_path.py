@@ -6,8 +6,9 @@ import pytest
 from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, one_blas_thread, splits  # noqa: F401
 
 from wheelgp.evaluate import evaluate_method, final_model_spec, resolve_settings
-from wheelgp.evaluate.compare import simplest_not_beaten
+from wheelgp.evaluate.compare import choose_on_validation, simplest_not_beaten
 from wheelgp.evaluate.evaluate import Deployment, search_path
+from wheelgp.evaluate.metrics import nlpd, rmse
 from wheelgp.evaluate.models import design_matrix, evaluation_protocol
 from wheelgp.gp.fit import fit_gp
 from wheelgp.gp.runs import RowRuns
@@ -177,3 +178,130 @@ def test_the_final_model_drops_a_term_the_validation_runs_do_not_support():
     chosen = rows.loc[rows["validation_rmse"].idxmin(), "kernel"]
     assert plain["final_kernel"]["expression"] == chosen
     assert "beaten_by_lowest" not in rows
+
+
+def test_one_rule_scores_the_options_and_keeps_the_first_of_ties():
+    rng = np.random.default_rng(2)
+    runs = np.repeat(np.arange(10), 20)
+    y = rng.normal(size=len(runs))
+    noise = rng.normal(size=len(y))
+    same = _predictions(y + 0.5 * noise)
+    # a tie in the criterion goes to the first option; a failed option scores NaN
+    index, rows = choose_on_validation([same, same, None], [5, 5, 3], y, runs, prefer_simpler=False)
+    assert index == 0 and "beaten_by_lowest" not in rows[0]
+    assert rows[0]["validation_rmse"] == pytest.approx(rmse(y, same[0]))
+    assert rows[0]["validation_nlpd"] == pytest.approx(nlpd(y, *same))
+    assert np.isnan(rows[2]["validation_rmse"]) and np.isnan(rows[2]["validation_nlpd"])
+    # every option failed: the first (the caller's own kernel) is kept
+    assert choose_on_validation([None, None], [5, 3], y, runs)[0] == 0
+    # the criterion decides: option 1 has the lower RMSE, option 0 the lower NLPD
+    sharp, wide = (y + 0.5 * noise, np.full(len(y), 0.5)), (y + 0.45 * noise, np.full(len(y), 3.0))
+    both = [sharp, wide]
+    assert choose_on_validation(both, [5, 5], y, runs, "validation_rmse", False)[0] == 1
+    assert choose_on_validation(both, [5, 5], y, runs, "validation_nlpd", False)[0] == 0
+    # prefer_simpler: the lowest is kept only where it beats the simpler option
+    index, rows = choose_on_validation(both, [9, 5], y, runs, "validation_nlpd", True)
+    assert index == 0 and [r["beaten_by_lowest"] for r in rows] == [False, True]
+    close = [_predictions(y + 0.5 * noise), _predictions(y + 0.5 * noise + 0.05 * noise**2)]
+    index, rows = choose_on_validation(close, [9, 5], y, runs, "validation_rmse", True)
+    assert index == 1 and not any(r["beaten_by_lowest"] for r in rows)
+    with pytest.raises(ValueError, match="criterion"):
+        choose_on_validation(both, [5, 5], y, runs, "aic")
+
+
+#: Three path kernels on two inputs of different sizes (3, 6 and 4 hyperparameters).
+PATH = (
+    "Constant * RBF(d0) + White",
+    "Constant * RBF(d0) + Constant * Periodic(d1) + White",
+    "Constant * RBF(d0) * DotProduct(d1) + White",
+)
+
+
+class _Canned:
+    """A regressor whose validation prediction is given: the estimator's path fits."""
+
+    def __init__(self, expr, canned):
+        self.kernel = expr.to_sklearn()
+        self.prediction = canned[str(expr.unfitted())]
+
+    def fit(self, X, y):
+        return self
+
+    def predict(self, X, return_std=False):
+        if self.prediction is None:  # a failed fit
+            raise np.linalg.LinAlgError("not positive definite")
+        return self.prediction
+
+
+def _estimator_choice(monkeypatch, predictions, y, runs, prefer_simpler):
+    """The index ``KernelSearchRegressor``'s path choice takes on ``predictions``."""
+    import json
+    from types import SimpleNamespace
+
+    import wheelgp.search.api as api
+    from wheelgp.search import KernelSearchRegressor
+
+    exprs = [parse_kernel(k) for k in PATH]
+    canned = {str(e.unfitted()): p for e, p in zip(exprs, predictions, strict=True)}
+    monkeypatch.setattr(
+        KernelSearchRegressor, "_gp", staticmethod(lambda e, a, refit: _Canned(e, canned))
+    )
+    monkeypatch.setattr(api, "transform_inputs", lambda X, result: X)
+    trace = pd.DataFrame(
+        {"kernel_json": [json.dumps(e.to_json()) for e in exprs], "alpha": 1e-10},
+        index=[7, 3, 5],
+    )
+    model = KernelSearchRegressor(prefer_simpler=prefer_simpler)
+    X = np.zeros((len(y), 2))
+    path = model._path_scores([7, 3, 5], SimpleNamespace(trace=trace), X, y, X, y, runs)
+    assert path["hyperparameters"].tolist() == [3, 6, 4]
+    assert path["candidate"].tolist() == [7, 3, 5] and path["chosen"].sum() == 1
+    return int(np.flatnonzero(path["chosen"])[0])
+
+
+def _pipeline_choice(monkeypatch, predictions, y, runs, prefer_simpler):
+    """The index the pipeline's ``choose_kernel`` takes on ``predictions``."""
+    from types import SimpleNamespace
+
+    import wheelgp.evaluate.evaluate as evaluate_module
+
+    settings = resolve_settings(
+        {"criterion": "validation_nlpd", "tuning": {"prefer_simpler": prefer_simpler}}
+    )
+    fits = [SimpleNamespace(status="ok", kind="exact", option=i) for i in range(len(PATH))]
+    options = [(parse_kernel(k).to_sklearn(), None, f, k) for k, f in zip(PATH, fits, strict=True)]
+    monkeypatch.setattr(
+        evaluate_module, "validation_prediction", lambda model, X, s: predictions[model.option]
+    )
+    X = np.zeros((len(y), 2))
+    protocol = evaluation_protocol(settings)
+    index, fit, rows = evaluate_module.choose_kernel(
+        options, X, y, X, y, settings, 0, protocol, None, runs
+    )
+    assert fit is fits[index] and [r["hyperparameters"] for r in rows] == [3, 6, 4]
+    return index
+
+
+def test_the_estimator_and_the_pipeline_choose_the_same_option(monkeypatch):
+    rng = np.random.default_rng(3)
+    runs = np.repeat(np.arange(12), 15)
+    y = rng.normal(size=len(runs))
+    chosen = set()
+    for scenario in range(12):
+        scales = rng.uniform(0.2, 1.0, size=len(PATH)) * rng.choice([0.3, 1.0, 3.0])
+        predictions = [
+            (y + s * rng.normal(size=len(y)), np.full(len(y), rng.uniform(0.3, 1.5)))
+            for s in scales
+        ]
+        if scenario % 4 == 3:
+            predictions[scenario % 3] = None  # a failed fit
+        for prefer_simpler in (True, False):
+            ours = _estimator_choice(monkeypatch, predictions, y, runs, prefer_simpler)
+            pipeline = _pipeline_choice(monkeypatch, predictions, y, runs, prefer_simpler)
+            rule = choose_on_validation(
+                predictions, [3, 6, 4], y, runs, "validation_nlpd", prefer_simpler
+            )[0]
+            assert ours == pipeline == rule
+            chosen.add((prefer_simpler, ours))
+    # the scenarios reach different choices under both switches
+    assert len({i for p, i in chosen if p}) > 1 and len({i for p, i in chosen if not p}) > 1

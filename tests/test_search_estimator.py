@@ -124,27 +124,29 @@ def test_refit_re_optimises_the_found_hyperparameters_on_all_rows():
 
 
 def _check_path_choice(model):
-    """The path trace: the lowest validation NLPD is chosen; each option's gain over
-    the SE-ARD atom (the reference) is significant above 1.96 standard errors."""
+    """The path trace: the rule of the pipeline's final model (the lowest validation
+    NLPD, or with ``prefer_simpler`` the fewest hyperparameters it does not beat)."""
     path = model.path_trace_
     # the searched kernel first, then the ARD atoms and incumbents of the search's path
     assert path["candidate"].iloc[0] == model.search_info_["chosen_candidate"]
     assert set(path["candidate"][1:]) <= set(model.search_info_["path_candidates"])
-    assert len(path) > 1 and path["chosen"].sum() == 1 and path["reference"].sum() == 1
-    reference = path.loc[path["reference"]].iloc[0]
-    assert reference["expression"] == "Constant × RBF(ard) + White"
-    assert reference["lpd_gain"] == 0.0
-    gain = reference["val_nlpd"] - path["val_nlpd"]
-    assert np.allclose(path["lpd_gain"], gain)
-    assert (path["beats_reference"] == (path["lpd_gain"] > 1.96 * path["lpd_gain_se"])).all()
+    assert len(path) > 1 and path["chosen"].sum() == 1
+    assert "Constant × RBF(ard) + White" in set(path["expression"])
+    lowest = path.loc[path["validation_nlpd"].idxmin()]
     best = path.loc[path["chosen"]].iloc[0]
-    assert best["val_nlpd"] == path["val_nlpd"].min()
+    if model.prefer_simpler:
+        assert not lowest["beaten_by_lowest"] and not best["beaten_by_lowest"]
+        level = path.loc[~path["beaten_by_lowest"]]
+        assert best["hyperparameters"] == level["hyperparameters"].min()
+    else:
+        assert "beaten_by_lowest" not in path
+        assert best["candidate"] == lowest["candidate"]
     assert str(model.expression_.unfitted()) == str(parse_kernel(best["expression"]).unfitted())
     return path, best
 
 
 @pytest.mark.slow
-def test_choose_path_keeps_the_path_kernel_with_the_lowest_validation_nlpd():
+def test_choose_path_keeps_the_simplest_path_kernel_the_lowest_does_not_beat():
     rng = np.random.default_rng(0)
     X = rng.uniform(-2, 2, size=(120, 3))
     y = np.sin(2 * X[:, 0]) + 0.5 * X[:, 1] ** 2 + 0.1 * rng.normal(size=120)
@@ -152,9 +154,12 @@ def test_choose_path_keeps_the_path_kernel_with_the_lowest_validation_nlpd():
     model = KernelSearchRegressor("compositional", settings).fit(X, y)
     path, best = _check_path_choice(model)
     # the searched additive kernel predicts the 24 validation rows best, but not
-    # significantly better than the plain GP
-    assert best["candidate"] == path["candidate"].iloc[0] and not best["reference"]
-    assert best["lpd_gain"] > 0 and not path["beats_reference"].any()
+    # significantly better than the plain GP, which has fewer hyperparameters
+    assert path["validation_nlpd"].idxmin() == 0
+    assert best["expression"] == "Constant × RBF(ard) + White"
+    lowest = KernelSearchRegressor("compositional", settings, prefer_simpler=False).fit(X, y)
+    path, best = _check_path_choice(lowest)
+    assert best["candidate"] == path["candidate"].iloc[0]
     plain = KernelSearchRegressor("compositional", settings, choose_path=False).fit(X, y)
     assert plain.path_trace_ is None
     assert str(plain.expression_) == plain.search_info_["chosen_expression"]
@@ -164,7 +169,7 @@ def test_choose_path_keeps_the_path_kernel_with_the_lowest_validation_nlpd():
 
 
 @pytest.mark.slow
-def test_path_trace_says_where_a_path_kernel_beats_the_se_ard_atom():
+def test_a_path_kernel_that_beats_the_se_ard_atom_is_chosen():
     # a cycle of period 1 over 40 units, sampled 3 to 4 times per period: SE cannot
     # interpolate it, a Periodic can
     rng = np.random.default_rng(1)
@@ -174,4 +179,5 @@ def test_path_trace_says_where_a_path_kernel_beats_the_se_ard_atom():
     settings = {"max_candidates": 20, "input_transform": "standard"}
     model = KernelSearchRegressor("compositional", settings).fit(X, y)
     path, best = _check_path_choice(model)
-    assert best["beats_reference"] and "Periodic(d0)" in best["expression"]
+    assert "Periodic(d0)" in best["expression"]
+    assert path.set_index("expression").loc["Constant × RBF(ard) + White", "beaten_by_lowest"]

@@ -7,8 +7,7 @@ evidence is the run (the *group*), never the row. Two tools, one per use:
   with its cluster-robust standard error and a design-effect-discounted sum. A
   quick test, for decisions made many times inside a fit: the compositional
   search's validation veto (:func:`wheelgp.search.compositional.worse_on_validation`),
-  the estimator's path trace (``KernelSearchRegressor.path_trace_``) and the
-  feature selection's choice among alternatives (per-run CV errors, one value
+  and the feature selection's choice among alternatives (per-run CV errors, one value
   per run: :func:`wheelgp.features.select.choose_alternatives`).
 * :func:`bootstrap_weights` and :func:`percentile_interval`: the by-run
   bootstrap, whole runs resampled with replacement, every model of a comparison
@@ -20,8 +19,12 @@ evidence is the run (the *group*), never the row. Two tools, one per use:
   own run (the thesis's Algorithm 1), halving's RMSE interval
   (:func:`wheelgp.search.halving.bootstrap_rmse_interval`).
 
-On top of the bootstrap, :func:`simplest_not_beaten` chooses the pipeline's final
-kernel among several on the validation runs (``tuning.prefer_simpler``).
+On top of the bootstrap, :func:`choose_on_validation` is the one rule that chooses
+a final kernel among several from their validation predictions: the lowest
+validation criterion, or (``prefer_simpler``) the simplest option the lowest does
+not beat (:func:`simplest_not_beaten`). The pipeline's final model
+(:func:`wheelgp.evaluate.evaluate.choose_kernel`) and the estimator's path choice
+(``KernelSearchRegressor``) both choose by it; each fits and deploys its options.
 """
 
 from __future__ import annotations
@@ -29,6 +32,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+
+from wheelgp.evaluate.metrics import nlpd, rmse
 
 #: Resamples of the default bootstrap (the Monte-Carlo error of a 2.5 % quantile
 #: at 2000 resamples is about 0.4 percentage points of probability).
@@ -97,6 +102,59 @@ def percentile_interval(
     return float(low), float(high)
 
 
+#: The validation criteria :func:`choose_on_validation` chooses by.
+CRITERIA = ("validation_rmse", "validation_nlpd")
+
+
+def lowest(scores: Sequence[float]) -> int:
+    """Index of the lowest score (the first of ties; 0 when every score is NaN)."""
+    scores = np.asarray(scores, dtype=float)
+    return 0 if np.all(np.isnan(scores)) else int(np.nanargmin(scores))
+
+
+def choose_on_validation(
+    predictions: Sequence,
+    sizes: Sequence[int],
+    y,
+    groups=None,
+    criterion: str = "validation_rmse",
+    prefer_simpler: bool = True,
+) -> tuple[int, list[dict]]:
+    """The chosen option among several, from their predictions of the validation rows.
+
+    ``predictions``: each option's ``(mean, std)`` of the validation rows ``y``
+    (None for a failed option); ``sizes``: their hyperparameter counts; ``groups``:
+    the run of each validation row (None: every row its own). The option with the
+    lowest ``criterion`` (one of :data:`CRITERIA`) wins, the first of ties (so the
+    first option, the caller's own kernel, wins unless another is better, and wins
+    when every option failed). With ``prefer_simpler`` and more than one option,
+    the option with the fewest hyperparameters that the lowest does not beat wins
+    instead (:func:`simplest_not_beaten`).
+
+    Returns ``(index, one trace row per option)``: each row's ``validation_rmse``
+    and ``validation_nlpd`` (NaN for a failed option) and, where
+    ``prefer_simpler`` decided, ``beaten_by_lowest``.
+    """
+    if criterion not in CRITERIA:
+        raise ValueError(f"criterion must be one of {CRITERIA}, not {criterion!r}")
+    if len(predictions) != len(sizes):
+        raise ValueError(f"{len(predictions)} predictions for {len(sizes)} option sizes")
+    rows = []
+    for prediction in predictions:
+        if prediction is None:
+            rows.append({"validation_rmse": float("nan"), "validation_nlpd": float("nan")})
+        else:
+            mean, std = prediction
+            rows.append({"validation_rmse": rmse(y, mean), "validation_nlpd": nlpd(y, mean, std)})
+    index = lowest([row[criterion] for row in rows])
+    if prefer_simpler and len(predictions) > 1:
+        metric = criterion.removeprefix("validation_")
+        index, beaten = simplest_not_beaten(index, predictions, sizes, y, groups, metric)
+        for row, flag in zip(rows, beaten, strict=True):
+            row["beaten_by_lowest"] = flag
+    return index, rows
+
+
 def simplest_not_beaten(
     best: int, predictions: Sequence, sizes: Sequence[int], y, groups, metric: str
 ) -> tuple[int, list[bool]]:
@@ -113,8 +171,7 @@ def simplest_not_beaten(
     Ties in size go to the lower ``metric``, then to the earlier option. A failed
     option (prediction None) is never chosen. Returns ``(index, beaten per option)``.
 
-    The pipeline's final model chooses its kernel by it
-    (:func:`wheelgp.evaluate.evaluate.choose_kernel`, with ``tuning.prefer_simpler``).
+    The rule of :func:`choose_on_validation` with ``prefer_simpler``.
     """
     from wheelgp.evaluate.intervals import RunBootstrap
 

@@ -35,16 +35,14 @@ import numpy as np
 import pandas as pd
 
 from wheelgp.contract import RUN_ID
-from wheelgp.evaluate.compare import simplest_not_beaten
+from wheelgp.evaluate.compare import choose_on_validation
 from wheelgp.evaluate.metrics import METRIC_COLUMNS, regression_metrics
 from wheelgp.evaluate.models import (
     basic_kernel,
     design_matrix,
     evaluation_protocol,
-    lowest,
     tune_final,
     validation_prediction,
-    validation_scores,
 )
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import (
@@ -208,12 +206,13 @@ def choose_kernel(
     """The final model's kernel among ``options``, chosen on the validation rows.
 
     ``options`` are ``(kernel, jitter, fit or None, label)``; each is fitted with
-    ``protocol`` (a given fit is reused) and scored as deployed. The lowest
-    validation ``criterion`` wins; with ``tuning.prefer_simpler``, the kernel
-    with the fewest hyperparameters that the lowest does not beat wins instead
-    (:func:`simplest_not_beaten`). The first option (the method's found kernel)
-    wins ties, so one option is no choice at all. Returns ``(index, its
-    protocol fit, one trace row per option)``.
+    ``protocol`` (a given fit is reused) and scored as deployed. The choice is
+    :func:`~wheelgp.evaluate.compare.choose_on_validation`'s on the deployed
+    models' validation predictions: the lowest validation ``criterion``, or with
+    ``tuning.prefer_simpler`` the kernel with the fewest hyperparameters that the
+    lowest does not beat. The first option (the method's found kernel) wins
+    ties, so one option is no choice at all. Returns ``(index, its protocol fit,
+    one trace row per option)``.
     """
     deploy = deploy or (lambda model: model)
     fits, rows, predictions = [], [], []
@@ -222,21 +221,26 @@ def choose_kernel(
             fit = fit_gp(kernel, X_train, y_train, protocol, random_state, jitter, runs=runs)
         fits.append(fit)
         model = deploy(fit)
-        prediction = validation_prediction(model, X_validation, settings)
-        predictions.append(prediction)
-        scores = validation_scores(model, X_validation, y_validation, settings, prediction)
+        predictions.append(validation_prediction(model, X_validation, settings))
         rows.append(
-            {"kernel": label, "hyperparameters": int(kernel.n_dims), **protocol.to_dict(), **scores}
+            {
+                "kernel": label,
+                "hyperparameters": int(kernel.n_dims),
+                **protocol.to_dict(),
+                "status": model.status,
+                "scored_kind": model.kind,
+            }
         )
-    index = lowest([r[settings["criterion"]] for r in rows])
-    if settings["tuning"]["prefer_simpler"] and len(options) > 1:
-        sizes = [r["hyperparameters"] for r in rows]
-        metric = settings["criterion"].removeprefix("validation_")
-        index, beaten = simplest_not_beaten(
-            index, predictions, sizes, y_validation, groups_validation, metric
-        )
-        for row, flag in zip(rows, beaten, strict=True):
-            row["beaten_by_lowest"] = flag
+    index, scores = choose_on_validation(
+        predictions,
+        [row["hyperparameters"] for row in rows],
+        y_validation,
+        groups_validation,
+        settings["criterion"],
+        settings["tuning"]["prefer_simpler"],
+    )
+    for row, score in zip(rows, scores, strict=True):
+        row.update(score)
     return index, fits[index], rows
 
 

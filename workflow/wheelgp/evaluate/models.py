@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Kernel, WhiteKernel
 
+from wheelgp.evaluate.compare import lowest
 from wheelgp.evaluate.metrics import nlpd, rmse
 
 # the fitting itself lives in wheelgp.gp.fit; re-exported here for the evaluation stage
@@ -155,12 +156,6 @@ def same_units(a: FitConfig, b: FitConfig) -> bool:
     """Two fit options whose hyperparameters mean the same: same input scaling and
     target normalisation."""
     return a.input_scaling == b.input_scaling and a.normalize_y == b.normalize_y
-
-
-def lowest(scores: Sequence[float]) -> int:
-    """Index of the lowest score (the first of ties; 0 when every score is NaN)."""
-    scores = np.asarray(scores, dtype=float)
-    return 0 if np.all(np.isnan(scores)) else int(np.nanargmin(scores))
 
 
 def tune_final(

@@ -15,9 +15,9 @@ from wheelgp.gp import FastGaussianProcessRegressor
 from wheelgp.gp.fit import subsample_rows
 from wheelgp.kernels import KernelExpr
 
-#: ``path_trace_``: a path kernel beats the reference where its mean gain in
-#: validation log density exceeds this many standard errors (a 95 % interval)
-PATH_Z = 1.96
+#: The validation criterion of ``choose_path`` (the pipeline's final model chooses by
+#: ``evaluate.settings.criterion``, validation RMSE in the shipped studies).
+PATH_CRITERION = "validation_nlpd"
 
 
 class KernelSearchRegressor(RegressorMixin, BaseEstimator):
@@ -101,6 +101,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         refit=True,
         max_rows=3000,
         choose_path=True,
+        prefer_simpler=True,
         random_state=0,
     ):
         self.method = method
@@ -109,6 +110,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.refit = refit
         self.max_rows = max_rows
         self.choose_path = choose_path
+        self.prefer_simpler = prefer_simpler
         self.random_state = random_state
 
     def fit(self, X, y, X_val=None, y_val=None, groups=None, groups_val=None):
@@ -193,67 +195,37 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         return [chosen, *(int(c) for c in path if int(c) != chosen)]
 
     def _path_scores(self, path, result, X_tr, y_tr, X_val, y_val, groups_val) -> pd.DataFrame:
-        """Each path kernel refitted by ML-II on ``X_tr``, scored on the validation rows
-        and compared with the reference (:meth:`_reference`; the searched kernel where
-        the reference's fit fails); the lowest validation NLPD is chosen."""
-        from wheelgp.evaluate.compare import paired_evidence
-        from wheelgp.evaluate.metrics import log_predictive_density, rmse
+        """Each path kernel refitted by ML-II on ``X_tr`` and predicting the validation
+        rows; the choice is :func:`wheelgp.evaluate.compare.choose_on_validation`'s,
+        the pipeline's rule, on :data:`PATH_CRITERION` and ``prefer_simpler``."""
+        from wheelgp.evaluate.compare import choose_on_validation
         from wheelgp.search.api import transform_inputs
 
         Xt, Xv = transform_inputs(X_tr, result), transform_inputs(X_val, result)
-        exprs = [KernelExpr.from_json(json.loads(result.trace.loc[c, "kernel_json"])) for c in path]
-        rows, densities = [], []
-        for candidate, expr in zip(path, exprs, strict=True):
+        rows, predictions = [], []
+        for candidate in path:
+            expr = KernelExpr.from_json(json.loads(result.trace.loc[candidate, "kernel_json"]))
             gpr = self._gp(expr, float(result.trace.loc[candidate, "alpha"]), refit=True)
             try:
                 self._fit_quietly(gpr, Xt, y_tr)
                 mean, std = gpr.predict(Xv, return_std=True)
-                lpd = log_predictive_density(y_val, mean, np.maximum(std, 1e-12))
-                val_rmse = rmse(y_val, mean)
+                predictions.append((mean, np.maximum(std, 1e-12)))
             except (np.linalg.LinAlgError, ValueError):  # a path kernel that fails is skipped
-                lpd, val_rmse = None, np.nan
-            densities.append(lpd)
+                predictions.append(None)
             rows.append(
                 {
                     "candidate": int(candidate),
                     "expression": str(expr),
-                    "val_nlpd": np.nan if lpd is None else -float(np.mean(lpd)),
-                    "val_rmse": val_rmse,
+                    "hyperparameters": int(gpr.kernel.n_dims),
                 }
             )
-        frame = pd.DataFrame(rows)
-        reference = self._reference(path, exprs, result)
-        reference = reference if densities[reference] is not None else 0
-        frame["reference"] = np.arange(len(frame)) == reference
-        gains = [
-            (np.nan, np.nan)
-            if lpd is None or densities[reference] is None
-            else paired_evidence(lpd - densities[reference], groups_val)[:2]
-            for lpd in densities
-        ]
-        frame["lpd_gain"] = [g for g, _ in gains]
-        frame["lpd_gain_se"] = [se for _, se in gains]
-        frame["beats_reference"] = frame["lpd_gain"] > PATH_Z * frame["lpd_gain_se"]
-        scores = frame["val_nlpd"].fillna(np.inf).to_numpy()
-        # the searched kernel (first) keeps ties, and wins when every refit failed
-        frame["chosen"] = np.arange(len(frame)) == (
-            int(np.argmin(scores)) if np.isfinite(scores).any() else 0
+        sizes = [row["hyperparameters"] for row in rows]
+        index, scores = choose_on_validation(
+            predictions, sizes, y_val, groups_val, PATH_CRITERION, bool(self.prefer_simpler)
         )
+        frame = pd.DataFrame([{**row, **score} for row, score in zip(rows, scores, strict=True)])
+        frame["chosen"] = np.arange(len(frame)) == index
         return frame
-
-    @staticmethod
-    def _reference(path, exprs, result) -> int:
-        """Index in ``path`` (whose kernels are ``exprs``) of ``path_trace_``'s reference:
-        the plain SE-ARD GP ``C·SE(ard) + White`` (the transform probe's kernel) where the
-        path holds it, else the path's simplest kernel (the first of
-        ``info["path_candidates"]``; on one input, the best single atom)."""
-        from wheelgp.search.api import TRANSFORM_PROBE
-
-        plain = TRANSFORM_PROBE.canonical().key
-        for i, expr in enumerate(exprs):
-            if expr.unfitted().canonical().key == plain:
-                return i
-        return path.index(int(result.info["path_candidates"][0]))
 
     @staticmethod
     def _gp(expr, alpha, refit):
