@@ -305,3 +305,13 @@ def test_the_estimator_and_the_pipeline_choose_the_same_option(monkeypatch):
             chosen.add((prefer_simpler, ours))
     # the scenarios reach different choices under both switches
     assert len({i for p, i in chosen if p}) > 1 and len({i for p, i in chosen if not p}) > 1
+    # errors that every row of a run shares: by rows the simplest option is beaten,
+    # by runs it is not, so both callers must pass the runs on
+    rng = np.random.default_rng(0)
+    y, errors = rng.normal(size=len(runs)), rng.normal(size=len(runs))
+    scale, std = np.tile([0.6, 1.6], 6)[runs], np.full(len(runs), 0.5)
+    predictions = [(y + 0.5 * scale * errors, std), (y + 0.5 * errors, std), None]
+    by_row = choose_on_validation(predictions, [3, 6, 4], y, None, "validation_nlpd")[0]
+    assert by_row == 1
+    assert _estimator_choice(monkeypatch, predictions, y, runs, True) == 0
+    assert _pipeline_choice(monkeypatch, predictions, y, runs, True) == 0

@@ -31,17 +31,14 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     only limits the candidate fits. For a method that records a *path*
     (compositional: its ARD atoms, among them the plain SE-ARD kernel, and the
     incumbent of each depth), ``choose_path`` first refits each path kernel on
-    every training row and keeps the one whose validation NLPD is lowest: the
-    search chose by BIC on its subsample, where a term can help that the rows it
-    left out do not confirm. ``path_trace_`` also says whether each option's gain
-    over the plain SE-ARD atom (on one input, the best single atom) is
-    significant: its 95 % interval of the paired difference in validation log
-    density above zero (rows, or with ``groups`` whole groups, as the units:
-    :func:`wheelgp.evaluate.compare.paired_evidence`). It does not decide:
-    random validation rows measure interpolation, and a structure that matters
-    for extrapolation (a cycle) rarely shows a significant gain there. Inputs go
-    through the search's fitted
-    input transform (``settings["input_transform"]``); the target is
+    every training row and chooses among them on the validation rows by the
+    pipeline's rule (:func:`wheelgp.evaluate.compare.choose_on_validation`): the
+    lowest validation NLPD (:data:`PATH_CRITERION`) or, with ``prefer_simpler``,
+    the kernel with the fewest hyperparameters that the lowest does not beat by
+    the by-run 95 % bootstrap interval (rows, or with ``groups`` whole groups, as
+    the runs). The search chose by BIC on its subsample, where a term can help
+    that the rows it left out do not confirm. Inputs go through the search's
+    fitted input transform (``settings["input_transform"]``); the target is
     normalised (``normalize_y=True``).
 
     Parameters
@@ -68,6 +65,13 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     choose_path : bool, default=True
         Choose the final kernel among the search's path on the validation rows
         (above); the searched kernel wins ties. False: the searched kernel.
+    prefer_simpler : bool, default=True
+        ``choose_path``'s rule, as the pipeline's ``tuning.prefer_simpler`` (on in
+        every shipped study): the simplest path kernel the lowest validation NLPD
+        does not beat. A validation share of a few dozen random rows gives wide
+        intervals, so the simplest kernel often stays, and random rows measure
+        interpolation: False keeps the lowest validation NLPD, for data whose
+        structure matters beyond the training rows (a cycle to extrapolate).
     random_state : int, default=0
 
     Attributes
@@ -78,11 +82,11 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         The final model's kernel structure and the values its fit started from.
     path_trace_ : pandas.DataFrame or None
         ``choose_path``'s options (``candidate``: the search trace's row, the
-        searched kernel first), their validation NLPD and RMSE, which is the
-        ``reference`` (above), the mean gain in validation log density per row over
-        it with its standard error (``lpd_gain``, ``lpd_gain_se``), whether the gain
-        is significant (``beats_reference``) and which was ``chosen``; None where the
-        method records no path or ``choose_path`` is off.
+        searched kernel first; ``expression``; ``hyperparameters``), their
+        ``validation_rmse`` and ``validation_nlpd`` (NaN where a refit failed),
+        with ``prefer_simpler`` whether the lowest beats each (``beaten_by_lowest``),
+        and which was ``chosen``; None where the method records no path or
+        ``choose_path`` is off.
     trace_ : pandas.DataFrame
         One row per candidate the search tried.
     search_info_ : dict
