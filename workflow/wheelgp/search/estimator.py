@@ -15,9 +15,9 @@ from wheelgp.gp import FastGaussianProcessRegressor
 from wheelgp.gp.fit import subsample_rows
 from wheelgp.kernels import KernelExpr
 
-#: ``path_trace_``: a path kernel beats the reference where its mean gain in
-#: validation log density exceeds this many standard errors (a 95 % interval)
-PATH_Z = 1.96
+#: The validation criterion of ``choose_path`` (the pipeline's final model chooses by
+#: ``evaluate.settings.criterion``, validation RMSE in the shipped studies).
+PATH_CRITERION = "validation_nlpd"
 
 
 class KernelSearchRegressor(RegressorMixin, BaseEstimator):
@@ -31,17 +31,14 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     only limits the candidate fits. For a method that records a *path*
     (compositional: its ARD atoms, among them the plain SE-ARD kernel, and the
     incumbent of each depth), ``choose_path`` first refits each path kernel on
-    every training row and keeps the one whose validation NLPD is lowest: the
-    search chose by BIC on its subsample, where a term can help that the rows it
-    left out do not confirm. ``path_trace_`` also says whether each option's gain
-    over the plain SE-ARD atom (on one input, the best single atom) is
-    significant: its 95 % interval of the paired difference in validation log
-    density above zero (rows, or with ``groups`` whole groups, as the units:
-    :func:`wheelgp.evaluate.compare.paired_evidence`). It does not decide:
-    random validation rows measure interpolation, and a structure that matters
-    for extrapolation (a cycle) rarely shows a significant gain there. Inputs go
-    through the search's fitted
-    input transform (``settings["input_transform"]``); the target is
+    every training row and chooses among them on the validation rows by the
+    pipeline's rule (:func:`wheelgp.evaluate.compare.choose_on_validation`): the
+    lowest validation NLPD (:data:`PATH_CRITERION`) or, with ``prefer_simpler``,
+    the kernel with the fewest hyperparameters that the lowest does not beat by
+    the by-run 95 % bootstrap interval (rows, or with ``groups`` whole groups, as
+    the runs). The search chose by BIC on its subsample, where a term can help
+    that the rows it left out do not confirm. Inputs go through the search's
+    fitted input transform (``settings["input_transform"]``); the target is
     normalised (``normalize_y=True``).
 
     Parameters
@@ -68,6 +65,13 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     choose_path : bool, default=True
         Choose the final kernel among the search's path on the validation rows
         (above); the searched kernel wins ties. False: the searched kernel.
+    prefer_simpler : bool, default=True
+        ``choose_path``'s rule, as the pipeline's ``tuning.prefer_simpler`` (on in
+        every shipped study): the simplest path kernel the lowest validation NLPD
+        does not beat. A validation share of a few dozen random rows gives wide
+        intervals, so the simplest kernel often stays, and random rows measure
+        interpolation: False keeps the lowest validation NLPD, for data whose
+        structure matters beyond the training rows (a cycle to extrapolate).
     random_state : int, default=0
 
     Attributes
@@ -78,11 +82,11 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         The final model's kernel structure and the values its fit started from.
     path_trace_ : pandas.DataFrame or None
         ``choose_path``'s options (``candidate``: the search trace's row, the
-        searched kernel first), their validation NLPD and RMSE, which is the
-        ``reference`` (above), the mean gain in validation log density per row over
-        it with its standard error (``lpd_gain``, ``lpd_gain_se``), whether the gain
-        is significant (``beats_reference``) and which was ``chosen``; None where the
-        method records no path or ``choose_path`` is off.
+        searched kernel first; ``expression``; ``hyperparameters``), their
+        ``validation_rmse`` and ``validation_nlpd`` (NaN where a refit failed),
+        with ``prefer_simpler`` whether the lowest beats each (``beaten_by_lowest``),
+        and which was ``chosen``; None where the method records no path or
+        ``choose_path`` is off.
     trace_ : pandas.DataFrame
         One row per candidate the search tried.
     search_info_ : dict
@@ -101,6 +105,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         refit=True,
         max_rows=3000,
         choose_path=True,
+        prefer_simpler=True,
         random_state=0,
     ):
         self.method = method
@@ -109,6 +114,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.refit = refit
         self.max_rows = max_rows
         self.choose_path = choose_path
+        self.prefer_simpler = prefer_simpler
         self.random_state = random_state
 
     def fit(self, X, y, X_val=None, y_val=None, groups=None, groups_val=None):
@@ -193,67 +199,37 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         return [chosen, *(int(c) for c in path if int(c) != chosen)]
 
     def _path_scores(self, path, result, X_tr, y_tr, X_val, y_val, groups_val) -> pd.DataFrame:
-        """Each path kernel refitted by ML-II on ``X_tr``, scored on the validation rows
-        and compared with the reference (:meth:`_reference`; the searched kernel where
-        the reference's fit fails); the lowest validation NLPD is chosen."""
-        from wheelgp.evaluate.compare import paired_evidence
-        from wheelgp.evaluate.metrics import log_predictive_density, rmse
+        """Each path kernel refitted by ML-II on ``X_tr`` and predicting the validation
+        rows; the choice is :func:`wheelgp.evaluate.compare.choose_on_validation`'s,
+        the pipeline's rule, on :data:`PATH_CRITERION` and ``prefer_simpler``."""
+        from wheelgp.evaluate.compare import choose_on_validation
         from wheelgp.search.api import transform_inputs
 
         Xt, Xv = transform_inputs(X_tr, result), transform_inputs(X_val, result)
-        exprs = [KernelExpr.from_json(json.loads(result.trace.loc[c, "kernel_json"])) for c in path]
-        rows, densities = [], []
-        for candidate, expr in zip(path, exprs, strict=True):
+        rows, predictions = [], []
+        for candidate in path:
+            expr = KernelExpr.from_json(json.loads(result.trace.loc[candidate, "kernel_json"]))
             gpr = self._gp(expr, float(result.trace.loc[candidate, "alpha"]), refit=True)
             try:
                 self._fit_quietly(gpr, Xt, y_tr)
                 mean, std = gpr.predict(Xv, return_std=True)
-                lpd = log_predictive_density(y_val, mean, np.maximum(std, 1e-12))
-                val_rmse = rmse(y_val, mean)
+                predictions.append((mean, np.maximum(std, 1e-12)))
             except (np.linalg.LinAlgError, ValueError):  # a path kernel that fails is skipped
-                lpd, val_rmse = None, np.nan
-            densities.append(lpd)
+                predictions.append(None)
             rows.append(
                 {
                     "candidate": int(candidate),
                     "expression": str(expr),
-                    "val_nlpd": np.nan if lpd is None else -float(np.mean(lpd)),
-                    "val_rmse": val_rmse,
+                    "hyperparameters": int(gpr.kernel.n_dims),
                 }
             )
-        frame = pd.DataFrame(rows)
-        reference = self._reference(path, exprs, result)
-        reference = reference if densities[reference] is not None else 0
-        frame["reference"] = np.arange(len(frame)) == reference
-        gains = [
-            (np.nan, np.nan)
-            if lpd is None or densities[reference] is None
-            else paired_evidence(lpd - densities[reference], groups_val)[:2]
-            for lpd in densities
-        ]
-        frame["lpd_gain"] = [g for g, _ in gains]
-        frame["lpd_gain_se"] = [se for _, se in gains]
-        frame["beats_reference"] = frame["lpd_gain"] > PATH_Z * frame["lpd_gain_se"]
-        scores = frame["val_nlpd"].fillna(np.inf).to_numpy()
-        # the searched kernel (first) keeps ties, and wins when every refit failed
-        frame["chosen"] = np.arange(len(frame)) == (
-            int(np.argmin(scores)) if np.isfinite(scores).any() else 0
+        sizes = [row["hyperparameters"] for row in rows]
+        index, scores = choose_on_validation(
+            predictions, sizes, y_val, groups_val, PATH_CRITERION, bool(self.prefer_simpler)
         )
+        frame = pd.DataFrame([{**row, **score} for row, score in zip(rows, scores, strict=True)])
+        frame["chosen"] = np.arange(len(frame)) == index
         return frame
-
-    @staticmethod
-    def _reference(path, exprs, result) -> int:
-        """Index in ``path`` (whose kernels are ``exprs``) of ``path_trace_``'s reference:
-        the plain SE-ARD GP ``C·SE(ard) + White`` (the transform probe's kernel) where the
-        path holds it, else the path's simplest kernel (the first of
-        ``info["path_candidates"]``; on one input, the best single atom)."""
-        from wheelgp.search.api import TRANSFORM_PROBE
-
-        plain = TRANSFORM_PROBE.canonical().key
-        for i, expr in enumerate(exprs):
-            if expr.unfitted().canonical().key == plain:
-                return i
-        return path.index(int(result.info["path_candidates"][0]))
 
     @staticmethod
     def _gp(expr, alpha, refit):
