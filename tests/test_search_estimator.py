@@ -151,13 +151,13 @@ def test_choose_path_keeps_the_simplest_path_kernel_the_lowest_does_not_beat():
     X = rng.uniform(-2, 2, size=(120, 3))
     y = np.sin(2 * X[:, 0]) + 0.5 * X[:, 1] ** 2 + 0.1 * rng.normal(size=120)
     settings = {"n_jobs": 1, "max_candidates": 40}
-    model = KernelSearchRegressor("compositional", settings).fit(X, y)
+    model = KernelSearchRegressor("compositional", settings, prefer_simpler=True).fit(X, y)
     path, best = _check_path_choice(model)
     # the searched additive kernel predicts the 24 validation rows best, but not
     # significantly better than the plain GP, which has fewer hyperparameters
     assert path["validation_nlpd"].idxmin() == 0
     assert best["expression"] == "Constant × RBF(ard) + White"
-    lowest = KernelSearchRegressor("compositional", settings, prefer_simpler=False).fit(X, y)
+    lowest = KernelSearchRegressor("compositional", settings).fit(X, y)  # the default
     path, best = _check_path_choice(lowest)
     assert best["candidate"] == path["candidate"].iloc[0]
     plain = KernelSearchRegressor("compositional", settings, choose_path=False).fit(X, y)
@@ -177,7 +177,9 @@ def test_a_path_kernel_that_beats_the_se_ard_atom_is_chosen():
     y = np.sin(2 * np.pi * X[:, 0]) + 0.3 * X[:, 1] + 0.1 * rng.normal(size=150)
     # standard inputs: a rank-Gauss warp would bend the cycle
     settings = {"max_candidates": 20, "input_transform": "standard"}
-    model = KernelSearchRegressor("compositional", settings).fit(X, y)
+    model = KernelSearchRegressor("compositional", settings, prefer_simpler=True).fit(X, y)
     path, best = _check_path_choice(model)
     assert "Periodic(d0)" in best["expression"]
     assert path.set_index("expression").loc["Constant × RBF(ard) + White", "beaten_by_lowest"]
+    default = KernelSearchRegressor("compositional", settings).fit(X, y)
+    assert "Periodic(d0)" in _check_path_choice(default)[1]["expression"]

@@ -65,13 +65,16 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     choose_path : bool, default=True
         Choose the final kernel among the search's path on the validation rows
         (above); the searched kernel wins ties. False: the searched kernel.
-    prefer_simpler : bool, default=True
-        ``choose_path``'s rule, as the pipeline's ``tuning.prefer_simpler`` (on in
-        every shipped study): the simplest path kernel the lowest validation NLPD
-        does not beat. A validation share of a few dozen random rows gives wide
-        intervals, so the simplest kernel often stays, and random rows measure
-        interpolation: False keeps the lowest validation NLPD, for data whose
-        structure matters beyond the training rows (a cycle to extrapolate).
+    prefer_simpler : bool, default=False
+        ``choose_path`` by the pipeline's ``tuning.prefer_simpler`` rule: the
+        simplest path kernel the lowest validation NLPD does not beat by the
+        by-group 95 % interval. Off by default, unlike the pipeline, whose
+        validation split holds whole runs: a held-out share of a few dozen random
+        rows gives intervals so wide that the simplest kernel nearly always stays
+        (ridge regression on scikit-learn's diabetes table), and random rows
+        measure interpolation only, not a structure that matters beyond the
+        training rows (a cycle to extrapolate). On with ``groups`` that are real
+        units (runs, subjects, sites) of enough of them.
     random_state : int, default=0
 
     Attributes
@@ -105,7 +108,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         refit=True,
         max_rows=3000,
         choose_path=True,
-        prefer_simpler=True,
+        prefer_simpler=False,
         random_state=0,
     ):
         self.method = method
