@@ -31,7 +31,7 @@ from pathlib import Path
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_workflow import SNAKEMAKE, TIMING, copy_repo  # noqa: E402
+from workflow_run import SNAKEMAKE, TIMING, copy_repo  # noqa: E402
 
 SMOKE = ("--configfile", "config/smoke.yaml")
 #: Wall-clock outputs: never compared.

@@ -23,7 +23,7 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 from conftest import run_frame, write_run
-from test_workflow import SNAKEMAKE, copy_repo
+from workflow_run import SNAKEMAKE, copy_repo
 
 from wheelgp.contract import HEIGHT_MAP_COLUMNS, HEIGHT_MAP_LIST_COLUMN
 

@@ -125,7 +125,7 @@ def test_search_workers_end_soon_after_their_parent_is_killed(tmp_path):
 @pytest.mark.slow
 def test_a_resumed_job_refuses_to_start_beside_its_orphan(tmp_path):
     """An orphan of a killed Snakemake still writes a job's outputs: the resumed job stops."""
-    from test_workflow import copy_repo, snakemake
+    from workflow_run import copy_repo, snakemake
 
     workdir = copy_repo(tmp_path / "repo")
     log = workdir / "results" / "smoke" / "logs" / "simulate" / "terra.log"
@@ -224,7 +224,7 @@ def test_kernel_search_workers_end_soon_after_the_regressor_process_is_killed():
 def test_kill_9_of_snakemake_alone_leaves_an_orphan_the_resume_will_not_run_beside(tmp_path):
     """kill -9 of the Snakemake process only (its job runs on): the resume, as docs/usage.md
     gives it, refuses the job while that orphan lives, and finishes it once the orphan ends."""
-    from test_workflow import SNAKEMAKE, copy_repo, snakemake
+    from workflow_run import SNAKEMAKE, copy_repo, snakemake
 
     workdir = copy_repo(tmp_path / "repo")
     study = ("--configfile", "config/smoke.yaml")

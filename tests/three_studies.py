@@ -30,7 +30,7 @@ import pandas as pd
 import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_workflow import copy_repo, planned_jobs, snakemake  # noqa: E402
+from workflow_run import copy_repo, planned_jobs, snakemake  # noqa: E402
 
 STUDIES = {
     "default": ((), {"terra", "scm"}),

@@ -22,6 +22,7 @@ dependencies:
       - PyYAML==6.0.3
       - jsonschema==4.26.0
       - pytest==9.2.0
+      - pytest-xdist==3.8.0
       - snakefmt==2.1.0
       - ruff==0.17.5
       - -e ../..
