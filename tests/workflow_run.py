@@ -13,7 +13,7 @@ import pandas as pd
 from conftest import REPO
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
-COPIED = ("Snakefile", "workflow", "config")
+COPIED = ("Snakefile", "workflow", "config", "profiles")
 # Columns that hold wall-clock measurements; everything else must be reproducible.
 TIMING = re.compile(r"(?i)(seconds|time)")
 
