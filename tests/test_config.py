@@ -243,29 +243,16 @@ def test_every_schema_key_has_a_description_and_a_default():
     assert len(keys) > 150  # every search and evaluation setting is declared
 
 
-def _algorithm_definitions(schema):
-    """algorithm -> its settings definition, read from the schema's conditions."""
-    out = {}
-    for rule in schema["definitions"]["search_method"]["allOf"]:
-        condition = rule["if"]["properties"]["algorithm"]
-        names = condition.get("enum", [condition.get("const")])
-        ref = rule["then"]["properties"]["settings"]["$ref"].rsplit("/", 1)[-1]
-        out.update(dict.fromkeys(names, ref))
-    return out
-
-
 def test_every_method_has_its_settings_declared_with_the_library_defaults():
-    from wheelgp.config import load_schema
+    """The schema's method names and defaults, which the workflow plans with
+    (``config.method_defaults``), are the library's."""
+    from wheelgp.config import _method_definitions, load_schema, method_defaults
     from wheelgp.search import DEFAULT_SETTINGS, METHODS
 
     schema = load_schema()
-    definitions = _algorithm_definitions(schema)
-    assert set(definitions) == set(METHODS)
-    for method, definition in definitions.items():
-        declared = schema["definitions"][definition]["properties"]
-        assert {k: v.get("default") for k, v in declared.items()} == DEFAULT_SETTINGS[method], (
-            method
-        )
+    assert set(_method_definitions()) == set(METHODS)
+    for method in METHODS:
+        assert method_defaults(method) == DEFAULT_SETTINGS[method], method
     every = {k for s in DEFAULT_SETTINGS.values() for k in s}
     assert set(schema["definitions"]["search_defaults"]["properties"]) == every
     assert set(schema["definitions"]["setting"]) == every

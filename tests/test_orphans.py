@@ -101,6 +101,17 @@ def _state(pid: int) -> str:
         return "X"
 
 
+def survivors(pids: list[int], seconds: float = 15) -> list[int]:
+    """Those of ``pids`` still alive after up to ``seconds``; each is then killed."""
+    deadline = time.monotonic() + seconds
+    while any(alive(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    left = [p for p in pids if alive(p)]
+    for p in left:
+        os.kill(p, signal.SIGKILL)
+    return left
+
+
 def test_search_workers_end_soon_after_their_parent_is_killed(tmp_path):
     parent = subprocess.Popen(
         [sys.executable, "-c", WORKERS, str(tmp_path)],
@@ -113,13 +124,7 @@ def test_search_workers_end_soon_after_their_parent_is_killed(tmp_path):
     assert len(workers) == 2 and all(alive(w) for w in workers)
     parent.send_signal(signal.SIGKILL)
     parent.wait()
-    deadline = time.monotonic() + 15
-    while any(alive(w) for w in workers) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    left = [w for w in workers if alive(w)]
-    for w in left:
-        os.kill(w, signal.SIGKILL)
-    assert left == [], "workers kept running after their parent was killed"
+    assert survivors(workers) == [], "workers kept running after their parent was killed"
 
 
 @pytest.mark.slow
@@ -211,12 +216,7 @@ def test_kernel_search_workers_end_soon_after_the_regressor_process_is_killed():
     finally:
         parent.send_signal(signal.SIGKILL)
         parent.wait()
-    deadline = time.monotonic() + 15
-    while any(alive(w) for w in busy) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    left = [w for w in busy if alive(w)]
-    for w in left:
-        os.kill(w, signal.SIGKILL)
+    left = survivors(busy)
     assert left == [], "search workers kept fitting after the regressor's process was killed"
 
 

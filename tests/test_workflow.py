@@ -25,6 +25,7 @@ from workflow_run import (
     parquet_contents,
     planned_jobs,
     snakemake,
+    write_table_study,
 )
 
 pytestmark = pytest.mark.slow
@@ -174,19 +175,7 @@ def test_studies_sit_side_by_side(smoke, tmp_path):
     """Smoke, then a table study in the same checkout, then the default study planned:
     three result sets in their own folders; neither run replans the other study."""
     workdir = copy_study(smoke[0], tmp_path / "studies")
-    study = yaml.safe_load((workdir / "config" / "smoke.yaml").read_text())
-    rng = np.random.default_rng(3)
-    table = pd.DataFrame(rng.normal(size=(60, 3)), columns=["a", "b", "c"])
-    table["y"] = np.sin(table["a"]) + 0.5 * table["b"] + 0.1 * rng.normal(size=60)
-    table["batch"] = np.arange(60) // 6
-    (workdir / "data" / "raw").mkdir(parents=True, exist_ok=True)
-    table.to_csv(workdir / "data" / "raw" / "tab.csv", index=False)
-    study.update(
-        study="tab",
-        datasets={"tab": {"table": {"path": "data/raw/tab.csv", "target": "y", "group": "batch"}}},
-    )
-    study["multifidelity"]["pairs"] = []
-    (workdir / "config" / "tab.yaml").write_text(yaml.safe_dump(study))
+    write_table_study(workdir)
     tab_study = ("--configfile", "config/tab.yaml")
     snakemake(workdir, *tab_study)
     for args in (SMOKE_STUDY, tab_study):

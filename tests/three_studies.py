@@ -25,35 +25,16 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
-import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from workflow_run import copy_repo, planned_jobs, snakemake  # noqa: E402
+from workflow_run import copy_repo, planned_jobs, snakemake, write_table_study  # noqa: E402
 
 STUDIES = {
     "default": ((), {"terra", "scm"}),
     "smoke": (("--configfile", "config/smoke.yaml"), {"terra", "scm"}),
     "tab": (("--configfile", "config/tab.yaml"), {"tab"}),
 }
-
-
-def write_table_study(workdir: Path) -> None:
-    """config/tab.yaml: one table dataset (60 rows, 10 groups) with the smoke study's budgets."""
-    rng = np.random.default_rng(3)
-    table = pd.DataFrame(rng.normal(size=(60, 3)), columns=["a", "b", "c"])
-    table["y"] = np.sin(table["a"]) + 0.5 * table["b"] + 0.1 * rng.normal(size=60)
-    table["batch"] = np.arange(60) // 6
-    (workdir / "data" / "raw").mkdir(parents=True, exist_ok=True)
-    table.to_csv(workdir / "data" / "raw" / "tab.csv", index=False)
-    study = yaml.safe_load((workdir / "config" / "smoke.yaml").read_text())
-    study.update(
-        study="tab",
-        datasets={"tab": {"table": {"path": "data/raw/tab.csv", "target": "y", "group": "batch"}}},
-    )
-    study["multifidelity"]["pairs"] = []
-    (workdir / "config" / "tab.yaml").write_text(yaml.safe_dump(study, sort_keys=False))
 
 
 def check_study(workdir: Path, name: str) -> list[str]:

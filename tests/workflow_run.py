@@ -9,7 +9,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+import yaml
 from conftest import REPO
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
@@ -61,3 +63,20 @@ def parquet_contents(root: Path) -> dict[str, pd.DataFrame]:
 
 
 SMOKE_STUDY = ("--configfile", "config/smoke.yaml")
+
+
+def write_table_study(workdir: Path) -> None:
+    """config/tab.yaml: one table dataset (60 rows, 10 groups) with the smoke study's budgets."""
+    rng = np.random.default_rng(3)
+    table = pd.DataFrame(rng.normal(size=(60, 3)), columns=["a", "b", "c"])
+    table["y"] = np.sin(table["a"]) + 0.5 * table["b"] + 0.1 * rng.normal(size=60)
+    table["batch"] = np.arange(60) // 6
+    (workdir / "data" / "raw").mkdir(parents=True, exist_ok=True)
+    table.to_csv(workdir / "data" / "raw" / "tab.csv", index=False)
+    study = yaml.safe_load((workdir / "config" / "smoke.yaml").read_text())
+    study.update(
+        study="tab",
+        datasets={"tab": {"table": {"path": "data/raw/tab.csv", "target": "y", "group": "batch"}}},
+    )
+    study["multifidelity"]["pairs"] = []
+    (workdir / "config" / "tab.yaml").write_text(yaml.safe_dump(study, sort_keys=False))
