@@ -47,7 +47,12 @@ MULTIFIDELITY_LOW = {pair["high"]: pair["low"] for pair in MULTIFIDELITY_PAIRS}
 DATASET_FIGURES = ["density"]
 #: Exploratory figures of one split repeat (they show the training/validation runs).
 REPEAT_FIGURES = ["correlation", "target_density", "tsne_2d", "tsne_3d", "scree"]
+#: The dimensions of the t-SNE embeddings (figures tsne_<d>d).
+TSNE_DIMS = [2, 3]
 SIMULATED = [d for d in DATASETS if "simulate" in config["datasets"][d]]
+#: Datasets of runs (simulated or the user's), which have height maps, and table datasets.
+TABLE_DATASETS = [d for d in DATASETS if "table" in config["datasets"][d]]
+HEIGHT_MAP_DATASETS = [d for d in DATASETS if d not in TABLE_DATASETS]
 if config["surrogate"]["model"] not in ("auto", *METHODS, "se_ard"):
     raise WorkflowError(
         f"config: surrogate.model: {config['surrogate']['model']!r} is not auto, se_ard"
@@ -60,6 +65,11 @@ wildcard_constraints:
     split="|".join(SPLITS),
     method="|".join(re.escape(m) for m in METHODS),
     repeat="|".join(REPEATS),
+
+
+def dataset_regex(names):
+    """A wildcard constraint matching exactly the dataset names ``names`` (none: nothing)."""
+    return "|".join(re.escape(d) for d in names) or "(?!)"
 
 
 def dataset_config(wildcards):
@@ -330,7 +340,7 @@ def benchmark_files():
         files.append(dataset_benchmark("ingest", name))
         files.append(dataset_benchmark("derive", name))
         first = REPEATS[0]
-        files += [repeat_benchmark("plot_tsne", f"{d}d", name, first) for d in (2, 3)]
+        files.append(repeat_benchmark("plot_tsne", None, name, first))
         files += [repeat_benchmark("learning_curve", m, name, first) for m in METHODS]
         if name in MULTIFIDELITY_LOW:
             files.append(repeat_benchmark("multifidelity", None, name, first))

@@ -31,6 +31,50 @@ rule derive:
 
 
 rule describe:
+    # The whole dataset described in one job (all rows, nothing decided on them): its
+    # positional statistics, the densities and, for run data, the height map.
+    input:
+        table=dataset_path("ingest/table.parquet"),
+        height_maps=dataset_path("ingest/height_maps.parquet"),
+    output:
+        table=dataset_path("describe/statistics.parquet"),
+        csv=dataset_path("describe/statistics.csv"),
+        markdown=report(
+            dataset_path("describe/statistics.md"),
+            caption="../report/statistics.rst",
+            category="1 Data",
+            subcategory="{dataset}",
+        ),
+        density_png=report(
+            dataset_path("figures/density.png"),
+            caption="../report/density.rst",
+            category="2 Exploratory analysis",
+            subcategory="{dataset}",
+        ),
+        density_svg=dataset_path("figures/density.svg"),
+        height_map_png=report(
+            dataset_path("figures/height_map.png"),
+            caption="../report/height_map.rst",
+            category="2 Exploratory analysis",
+            subcategory="{dataset}",
+        ),
+        height_map_svg=dataset_path("figures/height_map.svg"),
+    log:
+        dataset_log("describe"),
+    wildcard_constraints:
+        dataset=dataset_regex(HEIGHT_MAP_DATASETS),
+    conda:
+        "../envs/wheelgp.yaml"
+    params:
+        label=dataset_label,
+        sample=config["eda"]["density_sample"],
+        seed=config["eda"]["seed"],
+    script:
+        "../scripts/describe.py"
+
+
+use rule describe as describe_table with:
+    # A table dataset has no height maps: the statistics and the densities.
     input:
         table=dataset_path("ingest/table.parquet"),
     output:
@@ -42,14 +86,15 @@ rule describe:
             category="1 Data",
             subcategory="{dataset}",
         ),
-    log:
-        dataset_log("describe"),
-    conda:
-        "../envs/wheelgp.yaml"
-    params:
-        label=dataset_label,
-    script:
-        "../scripts/describe.py"
+        density_png=report(
+            dataset_path("figures/density.png"),
+            caption="../report/density.rst",
+            category="2 Exploratory analysis",
+            subcategory="{dataset}",
+        ),
+        density_svg=dataset_path("figures/density.svg"),
+    wildcard_constraints:
+        dataset=dataset_regex(TABLE_DATASETS),
 
 
 rule select_features:

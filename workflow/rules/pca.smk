@@ -25,14 +25,16 @@ rule pca:
 
 
 rule pca_scores:
+    # One job for the three splits (each only transformed): a job per split would cost more
+    # start-up than work.
     input:
-        split=repeat_path("split/{split}.parquet"),
+        splits=expand(repeat_path("split/{split}.parquet"), split=SPLITS, allow_missing=True),
         model=repeat_path("pca/model.json"),
         features=repeat_path("features/features.json"),
     output:
-        scores=repeat_path("pca/{split}.parquet"),
+        scores=expand(repeat_path("pca/{split}.parquet"), split=SPLITS, allow_missing=True),
     log:
-        repeat_log("pca_scores", "{split}"),
+        repeat_log("pca_scores"),
     conda:
         "../envs/wheelgp.yaml"
     script:

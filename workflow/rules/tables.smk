@@ -2,55 +2,44 @@
 # summary over repeats; where the time goes.
 
 
-rule table_method:
+rule table_dataset:
+    # Every per-method table and the kernels of one dataset and repeat in one job (a job per
+    # method would cost more start-up than work): a method's tables, then the kernels.
     input:
-        metrics=repeat_path("evaluate/{method}/metrics.parquet"),
-        timings=repeat_path("evaluate/{method}/timings.parquet"),
-        fitted=repeat_path("evaluate/{method}/fitted.json"),
-    output:
-        parquet=repeat_table("{dataset}/models_{method}.parquet"),
-        csv=repeat_table("{dataset}/models_{method}.csv"),
-        markdown=report(
-            repeat_table("{dataset}/models_{method}.md"),
-            caption="../report/table_method.rst",
-            category="4 Evaluation",
-            subcategory="{dataset}, repeat {repeat}",
-        ),
-        times_csv=repeat_table("{dataset}/times_{method}.csv"),
-        times_markdown=repeat_table("{dataset}/times_{method}.md"),
-    log:
-        repeat_log("table_method", "{method}"),
-    conda:
-        "../envs/wheelgp.yaml"
-    params:
-        label=dataset_label,
-    script:
-        "../scripts/table_method.py"
-
-
-rule table_kernels:
-    input:
+        metrics=per_method(repeat_path("evaluate/{method}/metrics.parquet")),
+        timings=per_method(repeat_path("evaluate/{method}/timings.parquet")),
+        fitted=per_method(repeat_path("evaluate/{method}/fitted.json")),
         kernels=per_method(repeat_path("search/{method}/kernel.json")),
         infos=per_method(repeat_path("search/{method}/info.json")),
         features=model_inputs()["features"],
     output:
-        parquet=repeat_table("{dataset}/kernels.parquet"),
-        csv=repeat_table("{dataset}/kernels.csv"),
+        parquet=per_method(repeat_table("{dataset}/models_{method}.parquet")),
+        csv=per_method(repeat_table("{dataset}/models_{method}.csv")),
         markdown=report(
+            per_method(repeat_table("{dataset}/models_{method}.md")),
+            caption="../report/table_method.rst",
+            category="4 Evaluation",
+            subcategory="{dataset}, repeat {repeat}",
+        ),
+        times_csv=per_method(repeat_table("{dataset}/times_{method}.csv")),
+        times_markdown=per_method(repeat_table("{dataset}/times_{method}.md")),
+        kernels_parquet=repeat_table("{dataset}/kernels.parquet"),
+        kernels_csv=repeat_table("{dataset}/kernels.csv"),
+        kernels_markdown=report(
             repeat_table("{dataset}/kernels.md"),
             caption="../report/table_kernels.rst",
             category="3 Kernel search",
             subcategory="{dataset}, repeat {repeat}",
         ),
     log:
-        repeat_log("table_kernels"),
+        repeat_log("table_dataset"),
     conda:
         "../envs/wheelgp.yaml"
     params:
         methods=METHODS,
         label=dataset_label,
     script:
-        "../scripts/table_kernels.py"
+        "../scripts/table_dataset.py"
 
 
 rule table_overall:

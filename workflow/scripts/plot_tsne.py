@@ -1,4 +1,12 @@
-"""Snakemake script: seeded t-SNE of the training features in 2-D or 3-D (Figs 3.5/3.10)."""
+"""Snakemake script: seeded t-SNE of the training features in 2-D and 3-D (Figs 3.5/3.10).
+
+Expects (rule with wildcards ``dataset`` and ``repeat``):
+    input.train, input.features   the training split and the chosen features
+    params.dims      the embeddings' dimensions, in the order of output.png and output.svg
+    params.label, params.sample, params.perplexity, params.max_iter, params.seed
+    output.png, output.svg   one figure per dimension
+    log[0]
+"""
 
 import pandas as pd
 
@@ -14,14 +22,15 @@ params = snakemake.params
 chosen = read_json(snakemake.input.features)
 train = pd.read_parquet(snakemake.input.train)
 sample = sample_rows(train, params.sample, params.seed)
-dims = int(snakemake.wildcards.dims)
-embedding = tsne_embedding(
-    sample[chosen["features"]].to_numpy(float),
-    dims,
-    params.perplexity,
-    params.max_iter,
-    params.seed,
-)
-title = f"t-SNE {dims}-D of {len(sample)} training rows: {params.label}"
-fig = tsne_figure(embedding, sample[chosen["target"]].to_numpy(), chosen["target"], title)
-save_figure(fig, snakemake.output.png, snakemake.output.svg)
+figures = zip(params.dims, snakemake.output.png, snakemake.output.svg, strict=True)
+for dims, png, svg in figures:
+    embedding = tsne_embedding(
+        sample[chosen["features"]].to_numpy(float),
+        int(dims),
+        params.perplexity,
+        params.max_iter,
+        params.seed,
+    )
+    title = f"t-SNE {dims}-D of {len(sample)} training rows: {params.label}"
+    fig = tsne_figure(embedding, sample[chosen["target"]].to_numpy(), chosen["target"], title)
+    save_figure(fig, png, svg)

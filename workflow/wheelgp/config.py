@@ -62,7 +62,10 @@ _Validator = _with_defaults(jsonschema.Draft202012Validator)
 
 @functools.cache
 def _schema(schema_path: str | Path = SCHEMA_PATH) -> dict:
-    return yaml.safe_load(Path(schema_path).read_text())
+    # libyaml's loader where PyYAML has it: the same document, read several times faster
+    # (every Snakemake start, and every job of a cluster run, validates the config)
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    return yaml.load(Path(schema_path).read_text(), Loader=loader)
 
 
 def load_schema() -> dict:
