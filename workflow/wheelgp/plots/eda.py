@@ -16,15 +16,30 @@ def sample_rows(frame: pd.DataFrame, n: int, seed: int) -> pd.DataFrame:
     return frame.sample(n=n, random_state=seed).sort_index()
 
 
-def _kde_line(ax, values: np.ndarray, label: str) -> None:
-    from scipy.stats import gaussian_kde  # scipy.stats costs ~1 s to import; only two plots need it
+def gaussian_kde_1d(values: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """Gaussian kernel density of ``values`` at ``grid``, bandwidth by Scott's rule.
 
+    The density of ``scipy.stats.gaussian_kde(values)(grid)`` for one dimension (standard
+    deviation ``std(values, ddof=1) * n ** (-1/5)``), without importing scipy.stats, which
+    costs a second or two per job for these figures alone.
+    """
+    values = np.asarray(values, dtype=float)
+    n = values.size
+    bandwidth = np.sqrt(np.cov(values, ddof=1)) * n ** (-1.0 / 5.0)
+    density = np.empty(len(grid))
+    for start in range(0, len(grid), 32):  # 32 grid points at a time: memory O(32 n)
+        z = (grid[start : start + 32, None] - values[None, :]) / bandwidth
+        density[start : start + 32] = np.exp(-0.5 * z * z).sum(axis=1)
+    return density / (n * bandwidth * np.sqrt(2.0 * np.pi))
+
+
+def _kde_line(ax, values: np.ndarray, label: str) -> None:
     values = values[np.isfinite(values)]
     if values.size < 2 or np.ptp(values) == 0:
         ax.axvline(values[0] if values.size else 0.0, label=f"{label} (constant)", ls=":")
         return
     grid = np.linspace(values.min(), values.max(), 256)
-    ax.plot(grid, gaussian_kde(values)(grid), label=label)
+    ax.plot(grid, gaussian_kde_1d(values, grid), label=label)
 
 
 def density_figure(table: pd.DataFrame, columns: list[str], title: str, sample: int, seed: int):
