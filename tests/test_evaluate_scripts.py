@@ -112,23 +112,6 @@ def study(tmp_path_factory):
                 output={"curve": str(root / f"{method}_curve.parquet")},
             )
         )
-        jobs.append(
-            dict(
-                script="table_method.py",
-                wildcards=wc,
-                params={"label": "SCM", "intervals": {"resamples": 500}},
-                input={
-                    "metrics": str(root / f"{method}_metrics.parquet"),
-                    "timings": str(root / f"{method}_timings.parquet"),
-                    "fitted": str(root / f"{method}_fitted.json"),
-                },
-                output={
-                    **tables(f"{method}_table"),
-                    "times_csv": str(root / f"{method}_times.csv"),
-                    "times_markdown": str(root / f"{method}_times.md"),
-                },
-            )
-        )
     jobs += [
         dict(
             script="evaluate_peers.py",
@@ -149,15 +132,24 @@ def study(tmp_path_factory):
             },
         ),
         dict(
-            script="table_kernels.py",
+            script="table_dataset.py",
             wildcards={"dataset": "scm", "repeat": "0"},
             params={"methods": methods, "label": "SCM"},
             input={
+                **{
+                    k: [str(root / f"{m}_{k}.{e}") for m in methods]
+                    for k, e in (("metrics", "parquet"), ("timings", "parquet"), ("fitted", "json"))
+                },
                 "kernels": [str(root / f"{m}.json") for m in methods],
                 "infos": [str(root / f"{m}_info.json") for m in methods],
                 "features": data["features"],
             },
-            output=tables("kernels"),
+            output={
+                **{k: [tables(f"{m}_table")[k] for m in methods] for k in tables("x")},
+                "times_csv": [str(root / f"{m}_times.csv") for m in methods],
+                "times_markdown": [str(root / f"{m}_times.md") for m in methods],
+                **{f"kernels_{k}": v for k, v in tables("kernels").items()},
+            },
         ),
         dict(
             script="table_overall.py",

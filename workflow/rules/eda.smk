@@ -50,12 +50,18 @@ rule plot_tsne:
         features=repeat_path("features/features.json"),
     output:
         png=report(
-            expand(repeat_path("figures/tsne_{dims}d.png"), dims=TSNE_DIMS, allow_missing=True),
+            expand(
+                repeat_path("figures/tsne_{dims}d.png"),
+                dims=TSNE_DIMS,
+                allow_missing=True,
+            ),
             caption="../report/tsne.rst",
             category="2 Exploratory analysis",
             subcategory="{dataset}, repeat {repeat}",
         ),
-        svg=expand(repeat_path("figures/tsne_{dims}d.svg"), dims=TSNE_DIMS, allow_missing=True),
+        svg=expand(
+            repeat_path("figures/tsne_{dims}d.svg"), dims=TSNE_DIMS, allow_missing=True
+        ),
     log:
         repeat_log("plot_tsne"),
     benchmark:

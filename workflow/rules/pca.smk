@@ -28,11 +28,15 @@ rule pca_scores:
     # One job for the three splits (each only transformed): a job per split would cost more
     # start-up than work.
     input:
-        splits=expand(repeat_path("split/{split}.parquet"), split=SPLITS, allow_missing=True),
+        splits=expand(
+            repeat_path("split/{split}.parquet"), split=SPLITS, allow_missing=True
+        ),
         model=repeat_path("pca/model.json"),
         features=repeat_path("features/features.json"),
     output:
-        scores=expand(repeat_path("pca/{split}.parquet"), split=SPLITS, allow_missing=True),
+        scores=expand(
+            repeat_path("pca/{split}.parquet"), split=SPLITS, allow_missing=True
+        ),
     log:
         repeat_log("pca_scores"),
     conda:

@@ -34,7 +34,5 @@ splits = {
 fig = target_density_figure(splits, target, f"Target density: {label}")
 save_figure(fig, output.target_density_png, output.target_density_svg)
 
-fig = scree_figure(
-    pd.read_parquet(inputs.explained), snakemake.params.threshold, f"PCA: {label}"
-)
+fig = scree_figure(pd.read_parquet(inputs.explained), snakemake.params.threshold, f"PCA: {label}")
 save_figure(fig, output.scree_png, output.scree_svg)
