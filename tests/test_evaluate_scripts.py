@@ -97,21 +97,6 @@ def study(tmp_path_factory):
                 },
             )
         )
-        jobs.append(
-            dict(
-                script="learning_curve.py",
-                wildcards=wc,
-                params={"settings": settings, "seed": seed},
-                input={
-                    "train": data["train"],
-                    "test": data["test"],
-                    "features": data["features"],
-                    "kernel": str(root / f"{method}.json"),
-                    "fitted": str(root / f"{method}_fitted.json"),
-                },
-                output={"curve": str(root / f"{method}_curve.parquet")},
-            )
-        )
     jobs += [
         dict(
             script="evaluate_peers.py",
@@ -187,11 +172,27 @@ def study(tmp_path_factory):
             },
         ),
         dict(
-            script="plot_learning_curves.py",
+            script="learning_curve.py",
             wildcards={"dataset": "scm", "repeat": "0"},
-            params={"label": "SCM"},
-            input={"curves": [str(root / f"{m}_curve.parquet") for m in methods]},
-            output={"png": str(root / "curves.png"), "svg": str(root / "curves.svg")},
+            params={
+                "methods": methods,
+                "settings": settings,
+                "seed": seed,
+                "label": "SCM",
+                "score": "fraction_of_full",
+            },
+            input={
+                "train": data["train"],
+                "test": data["test"],
+                "features": data["features"],
+                "kernels": [str(root / f"{m}.json") for m in methods],
+                "fitted": [str(root / f"{m}_fitted.json") for m in methods],
+            },
+            output={
+                "curves": [str(root / f"{m}_curve.parquet") for m in methods],
+                "png": str(root / "curves.png"),
+                "svg": str(root / "curves.svg"),
+            },
         ),
         dict(
             script="plot_comparison.py",

@@ -341,7 +341,7 @@ def benchmark_files():
         files.append(dataset_benchmark("derive", name))
         first = REPEATS[0]
         files.append(repeat_benchmark("plot_tsne", None, name, first))
-        files += [repeat_benchmark("learning_curve", m, name, first) for m in METHODS]
+        files.append(repeat_benchmark("learning_curve", None, name, first))
         if name in MULTIFIDELITY_LOW:
             files.append(repeat_benchmark("multifidelity", None, name, first))
         if compare_inputs():

@@ -55,30 +55,14 @@ rule evaluate_peers:
 
 
 rule learning_curve:
+    # Every method's curve of one dataset and repeat in one job, then their figure: a job per
+    # method would import the GP stack once per method for a few seconds of fits each.
     input:
         **model_inputs("train", "test"),
-        kernel=repeat_path("search/{method}/kernel.json"),
-        fitted=repeat_path("evaluate/{method}/fitted.json"),
+        kernels=per_method(repeat_path("search/{method}/kernel.json")),
+        fitted=per_method(repeat_path("evaluate/{method}/fitted.json")),
     output:
-        curve=repeat_path("learning_curve/{method}.parquet"),
-    log:
-        repeat_log("learning_curve", "{method}"),
-    benchmark:
-        repeat_benchmark("learning_curve", "{method}")
-    conda:
-        "../envs/wheelgp.yaml"
-    threads: 1
-    params:
-        settings=config["evaluate"]["settings"],
-        seed=config["evaluate"]["seed"],
-    script:
-        "../scripts/learning_curve.py"
-
-
-rule plot_learning_curves:
-    input:
         curves=per_method(repeat_path("learning_curve/{method}.parquet")),
-    output:
         png=report(
             repeat_path("figures/learning_curves.png"),
             caption="../report/learning_curves.rst",
@@ -87,14 +71,20 @@ rule plot_learning_curves:
         ),
         svg=repeat_path("figures/learning_curves.svg"),
     log:
-        repeat_log("plot_learning_curves"),
+        repeat_log("learning_curve"),
+    benchmark:
+        repeat_benchmark("learning_curve")
     conda:
         "../envs/wheelgp.yaml"
+    threads: 1
     params:
+        methods=METHODS,
+        settings=config["evaluate"]["settings"],
+        seed=config["evaluate"]["seed"],
         label=dataset_label,
         score="fraction_of_full",
     script:
-        "../scripts/plot_learning_curves.py"
+        "../scripts/learning_curve.py"
 
 
 rule compare_inputs:

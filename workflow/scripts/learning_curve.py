@@ -1,13 +1,20 @@
-"""Snakemake script: the final model's test score against training size (Figs 3.12/3.13).
+"""Snakemake script: each method's final model's test score against training size, and the
+learning curves of every method of one dataset in one figure (Figs 3.12/3.13).
 
-Expects (rule with wildcards ``dataset`` and ``method``):
+Expects (rule with wildcards ``dataset`` and ``repeat``):
     input.train, input.test   split Parquet files
     input.features   JSON {"features": [...], "target": "force_x"}
-    input.kernel     the search's kernel.json
-    input.fitted     evaluate's fitted JSON (the final model's hyperparameters and options)
+    input.kernels    the search's kernel.json of each method (in the order of params.methods)
+    input.fitted     evaluate's fitted JSON of each method (the final model's hyperparameters
+                     and options)
+    params.methods   the method names
     params.settings  config["evaluate"]["settings"] (dict)
     params.seed      config["evaluate"]["seed"] (int)
-    output.curve     Parquet: dataset, method, size, seed, status, r2, rmse, fraction_of_full
+    params.label     the dataset's display name
+    params.score     "fraction_of_full" (as the thesis) or "r2": the figure's score
+    output.curves    one Parquet per method: dataset, method, size, seed, status, r2, rmse,
+                     fraction_of_full
+    output.png, output.svg   the figure
     log[0]
 """
 
@@ -16,25 +23,38 @@ import pandas as pd
 from wheelgp.evaluate import final_model_spec, learning_curve
 from wheelgp.io import read_json, write_parquet
 from wheelgp.logs import log_to
+from wheelgp.plots.common import save_figure
+from wheelgp.plots.evaluation import learning_curve_figure
 
 log = log_to(snakemake.log[0], "learning_curve")
 
-chosen = read_json(snakemake.input.features)
-kernel, options, alpha = final_model_spec(
-    read_json(snakemake.input.kernel), read_json(snakemake.input.fitted)
+params, inputs = snakemake.params, snakemake.input
+methods = list(params.methods)
+jobs = list(zip(methods, inputs.kernels, inputs.fitted, snakemake.output.curves, strict=True))
+chosen = read_json(inputs.features)
+curves = []
+for method, kernel_file, fitted_file, curve_file in jobs:
+    kernel, options, alpha = final_model_spec(read_json(kernel_file), read_json(fitted_file))
+    curve = learning_curve(
+        kernel,
+        pd.read_parquet(inputs.train),  # read for each method: nothing carries over
+        pd.read_parquet(inputs.test),
+        chosen["features"],
+        chosen["target"],
+        params.settings,
+        options,
+        params.seed,
+        alpha,
+    )
+    curve.insert(0, "method", method)
+    curve.insert(0, "dataset", snakemake.wildcards.dataset)
+    write_parquet(curve, curve_file, sort_by=["size", "seed"])
+    log.info("%s\n%s", method, curve.to_string(index=False))
+    curves.append(pd.read_parquet(curve_file))
+
+fig = learning_curve_figure(
+    pd.concat(curves, ignore_index=True),
+    f"Score vs. training size: {params.label}",
+    params.score,
 )
-curve = learning_curve(
-    kernel,
-    pd.read_parquet(snakemake.input.train),
-    pd.read_parquet(snakemake.input.test),
-    chosen["features"],
-    chosen["target"],
-    snakemake.params.settings,
-    options,
-    snakemake.params.seed,
-    alpha,
-)
-curve.insert(0, "method", snakemake.wildcards.method)
-curve.insert(0, "dataset", snakemake.wildcards.dataset)
-write_parquet(curve, snakemake.output.curve, sort_by=["size", "seed"])
-log.info("\n%s", curve.to_string(index=False))
+save_figure(fig, snakemake.output.png, snakemake.output.svg)
