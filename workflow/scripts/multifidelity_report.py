@@ -15,9 +15,8 @@ import pandas as pd
 from wheelgp.io import read_json, write_parquet, write_text
 from wheelgp.logs import log_to
 from wheelgp.multifidelity.cost import point_costs, seconds_per_run
-from wheelgp.multifidelity.intervals import curve_table
+from wheelgp.multifidelity.intervals import REFERENCE, curve_table
 from wheelgp.multifidelity.report import curve_markdown
-from wheelgp.multifidelity.study import REFERENCE
 from wheelgp.plots.common import save_figure
 from wheelgp.plots.multifidelity import curve_figure
 

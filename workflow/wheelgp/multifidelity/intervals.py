@@ -35,6 +35,8 @@ PER_RUN_COLUMNS = (
     "inside95",
 )
 
+#: The model every other model of the curve is compared with: the high-fidelity GP alone.
+REFERENCE = "single_gp"
 
 #: The per-run table's columns for the statistics of
 #: :func:`wheelgp.evaluate.intervals.run_sums` (95 % coverage only).

@@ -43,7 +43,7 @@ from wheelgp.evaluate.models import design_matrix
 from wheelgp.evaluate.peers import fit_peer, predict_peer
 from wheelgp.evaluate.settings import resolve_settings
 from wheelgp.gp.fit import PROTOCOL, fit_gp, predict_gp, subsample_rows
-from wheelgp.multifidelity.intervals import PER_RUN_COLUMNS, SUM_COLUMNS
+from wheelgp.multifidelity.intervals import PER_RUN_COLUMNS, REFERENCE, SUM_COLUMNS
 from wheelgp.multifidelity.models import AR1, NARGP, LowFidelityGP, as_expr, augment
 from wheelgp.multifidelity.pairing import (
     PairingError,
@@ -56,7 +56,6 @@ from wheelgp.multifidelity.pairing import (
 
 #: Models of the curve, in table order; ``single_gp`` is the reference.
 MODELS = ("single_gp", "ar1", "nargp", "hgb", "hgb_with_low")
-REFERENCE = "single_gp"
 #: Models that use the low-fidelity runs (their cost includes them).
 USES_LOW = ("ar1", "nargp", "hgb_with_low")
 #: Defaults of the curve settings (the config's ``multifidelity`` block).

@@ -23,6 +23,7 @@ from wheelgp.evaluate.intervals import (
     format_interval,
     interval_cells,
 )
+from wheelgp.evaluate.peer_kinds import PEER_INPUT_TRANSFORMS
 
 #: Display names of the thesis's three models (Tables 3.3-3.8).
 MODEL_LABELS = {"basic": "Basic model", "found": "Found model", "final": "Final model"}
@@ -181,10 +182,9 @@ def entry_transforms(
     basic model (from the first method in name order, as
     :func:`comparison_entries`), each method's final model (its chosen
     ``input_scaling``, and the input transform its search fitted the kernel
-    under) and each peer (:data:`wheelgp.evaluate.peers.PEER_INPUT_TRANSFORMS`;
+    under) and each peer (:data:`wheelgp.evaluate.peer_kinds.PEER_INPUT_TRANSFORMS`;
     ``search_transform`` empty where no search was involved).
     """
-    from wheelgp.evaluate.peers import PEER_INPUT_TRANSFORMS
 
     def scaling(record, model):
         config = record.get("models", {}).get(model, {}).get("config", {})
