@@ -74,6 +74,8 @@ rule learning_curve:
         repeat_log("learning_curve"),
     benchmark:
         repeat_benchmark("learning_curve")
+    # as long as a search: started as soon as it is ready (rule search)
+    priority: 1
     conda:
         "../envs/wheelgp.yaml"
     threads: 1

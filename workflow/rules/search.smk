@@ -12,6 +12,9 @@ rule search:
         repeat_log("search", "{method}"),
     benchmark:
         repeat_benchmark("search", "{method}")
+    # The longest jobs of a study start first (a ready search before any other ready job),
+    # so that none of them is left to run alone at the end.
+    priority: 1
     conda:
         "../envs/wheelgp.yaml"
     threads: lambda w: method_settings(config, w.method)[1].get("n_jobs", 1)
