@@ -43,7 +43,7 @@ from wheelgp.evaluate.models import design_matrix
 from wheelgp.evaluate.peers import fit_peer, predict_peer
 from wheelgp.evaluate.settings import resolve_settings
 from wheelgp.gp.fit import PROTOCOL, fit_gp, predict_gp, subsample_rows
-from wheelgp.multifidelity.intervals import PER_RUN_COLUMNS, REFERENCE, SUM_COLUMNS
+from wheelgp.multifidelity.intervals import PER_RUN_COLUMNS, SUM_COLUMNS
 from wheelgp.multifidelity.models import AR1, NARGP, LowFidelityGP, as_expr, augment
 from wheelgp.multifidelity.pairing import (
     PairingError,
