@@ -239,3 +239,59 @@ def test_sparse_regressor_with_a_run_term_recovers_the_drift():
     assert white.run_term_ is None and white.new_run_variance == 0.0
     with pytest.raises(ValueError, match="runs and steps"):
         SparseGPRegressor(k, run_term=RunTerm()).fit(X, y)
+
+
+# --------------------------------------------------------------------------- universal kriging
+def _intercept_basis(X):
+    return np.column_stack([np.ones(len(X)), X[:, 0]])
+
+
+def test_restricted_likelihood_with_a_run_term_has_the_exact_gradient():
+    from wheelgp.gp.kriging import restricted_log_likelihood
+
+    X, y, run, step = _rows()
+    blocks, H = RunBlocks(run, step), _intercept_basis(X)
+    n = KERNEL.n_dims
+    theta = np.concatenate([KERNEL.theta, TERM.theta])
+
+    def f(t):
+        kernel, term = KERNEL.clone_with_theta(t[:n]), TERM.with_theta(t[n:])
+        return restricted_log_likelihood(kernel, X, y, H, 1e-10, False, None, blocks, term)
+
+    value, grad = restricted_log_likelihood(KERNEL, X, y, H, 1e-10, True, None, blocks, TERM)
+    assert value == pytest.approx(f(theta), rel=1e-12)
+    assert len(grad) == n + 3
+    np.testing.assert_allclose(grad, _numeric_gradient(f, theta), rtol=1e-5, atol=1e-5)
+    # a zero term is the white-noise REML
+    zero = RunTerm(offset=0.0, drift=0.0, time_scale=10.0)
+    white = restricted_log_likelihood(KERNEL, X, y, H, 1e-10)
+    assert restricted_log_likelihood(KERNEL, X, y, H, 1e-10, False, None, blocks, zero) == white
+
+
+def test_run_aware_kriging_recovers_a_slope_that_white_noise_misses():
+    """A GLS slope on a run-level input of drifting runs: white noise threads each run
+    (a tiny length scale on that input) and puts the slope far from the truth; the run
+    term recovers the drift's time scale and a slope whose interval covers the truth."""
+    from wheelgp.gp.kriging import UniversalKrigingGPR
+
+    X, y, run, step = _drifting(3)
+    kernel = C(1.0) * RBF([1.0, 1.0]) + WhiteKernel(0.1)
+    fits = {}
+    for name, term in (("white", None), ("run", RunTerm())):
+        gp = UniversalKrigingGPR(kernel, basis=_intercept_basis, run_term=term, normalize_y=True)
+        fits[name] = gp.fit(X, y, runs=run, steps=step) if term else gp.fit(X, y)
+    true_slope = 0.3 / np.std(y)  # normalize_y: target units per std of y
+    run_gp, white_gp = fits["run"], fits["white"]
+    assert 10.0 < run_gp.run_term_.time_scale < 40.0  # the drift's 20 steps
+    for gp, covers in ((run_gp, True), (white_gp, False)):
+        slope, std = gp.beta_[1], np.sqrt(gp.beta_cov_[1, 1])
+        assert bool(abs(slope - true_slope) < 2 * std) is covers
+    # the fitted REML includes the term: the likelihood at the fitted θ is the fit's value
+    theta = np.concatenate([run_gp.kernel_.theta, run_gp.run_term_.theta])
+    assert run_gp.log_marginal_likelihood(theta) == pytest.approx(
+        run_gp.log_marginal_likelihood_value_, rel=1e-8
+    )
+    # a new run's prediction carries the term's prior variance
+    _, std_run = run_gp.predict(X[:5], return_std=True)
+    _, std_plain = super(UniversalKrigingGPR, run_gp).predict(X[:5], return_std=True)
+    assert np.all(std_run >= std_plain)

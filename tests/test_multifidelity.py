@@ -10,6 +10,7 @@ from conftest import REPO
 
 from wheelgp.config import ConfigError, load_config, validate_config
 from wheelgp.gp.fit import fit_gp
+from wheelgp.gp.runs import RowRuns
 from wheelgp.kernels import KernelExpr, OnColumns, parse_kernel
 from wheelgp.multifidelity.cost import SimulationClock, point_costs, seconds_per_run
 from wheelgp.multifidelity.intervals import curve_table
@@ -60,6 +61,53 @@ def test_ar1_recovers_rho_within_its_interval():
     rho, std = AR1(KERNEL).fit(X, y, low.predict(X)[0]).rho_posterior()
     assert abs(rho[0] - 1.5) <= 1.96 * std[0]
     assert std[0] < 0.05  # an informative interval, not a vacuous one
+
+
+def _drifting_runs(rng, runs=12, steps=20, rho=1.5):
+    """High-fidelity runs whose residual drifts within each run (an OU process of
+    variance 0.25, 15 steps): trajectories through the inputs, as the simulated runs."""
+    run = np.repeat(np.arange(runs), steps)
+    step = np.tile(np.arange(steps), runs).astype(float)
+    X = np.empty((len(run), 2))
+    drift = np.empty(len(run))
+    a = np.exp(-1 / 15)
+    for r in range(runs):
+        start, direction = rng.uniform(-1, 1, 2), rng.normal(size=2)
+        X[run == r] = np.clip(start + 0.05 * np.outer(np.arange(steps), direction), -1, 1)
+        d = np.empty(steps)
+        d[0] = rng.normal()
+        for t in range(1, steps):
+            d[t] = a * d[t - 1] + np.sqrt(1 - a * a) * rng.normal()
+        drift[run == r] = 0.5 * d
+    y = rho * f_low(X) + drift + 0.02 * rng.normal(size=len(run))
+    return X, y, RowRuns(run.astype(str), step)
+
+
+@pytest.mark.slow
+def test_run_aware_delta_recovers_rho_where_white_noise_threads_the_runs():
+    """White-noise δ follows each run's drift with short length scales and moves ρ; with
+    the run term δ takes the drift (its time scale near the true 15 steps) and ρ's
+    interval covers the truth in every draw, closer on average than white noise's."""
+    from dataclasses import replace
+
+    from wheelgp.gp.fit import PROTOCOL
+
+    run_config = replace(PROTOCOL, noise="run")
+    errors = {"run": [], "white": []}
+    for seed in range(2, 6):
+        rng = np.random.default_rng(seed)
+        low = low_gp(rng)
+        X, y, runs = _drifting_runs(rng)
+        m = low.predict(X)[0]
+        ar1 = AR1(KERNEL, config=run_config).fit(X, y, m, runs)
+        rho, std = ar1.rho_posterior()
+        assert abs(rho[0] - 1.5) <= 1.96 * std[0], (seed, rho[0], std[0])
+        assert 5.0 < ar1.model_.run_term_.time_scale < 40.0
+        errors["run"].append(abs(rho[0] - 1.5))
+        errors["white"].append(abs(AR1(KERNEL).fit(X, y, m).rho_posterior()[0][0] - 1.5))
+    assert np.mean(errors["run"]) < 0.6 * np.mean(errors["white"])
+    with pytest.raises(ValueError, match="run_id and step"):
+        AR1(KERNEL, config=run_config).fit(X, y, m)
 
 
 def test_a_linear_rho_follows_a_gain_that_drifts_across_the_inputs():
@@ -305,7 +353,8 @@ def test_uniformly_better_model_beats_the_reference():
 
 
 @pytest.mark.slow
-def test_curve_on_a_tiny_synthetic_pair_scores_every_model_on_every_test_run():
+@pytest.mark.parametrize("noise", ["white", "run"])
+def test_curve_on_a_tiny_synthetic_pair_scores_every_model_on_every_test_run(noise):
     rng = np.random.default_rng(0)
 
     def table(runs, fidelity_scale):
@@ -313,7 +362,8 @@ def test_curve_on_a_tiny_synthetic_pair_scores_every_model_on_every_test_run():
         for run in runs:
             X = rng.uniform(-1, 1, (12, 2))
             y = fidelity_scale * f_low(X) + (0.3 * X[:, 0] if fidelity_scale != 1 else 0)
-            frames.append(pd.DataFrame({"run_id": run, "a": X[:, 0], "b": X[:, 1], "y": y}))
+            frame = {"run_id": run, "step": np.arange(12), "a": X[:, 0], "b": X[:, 1], "y": y}
+            frames.append(pd.DataFrame(frame))
         return pd.concat(frames, ignore_index=True)
 
     runs = [f"run_{i:02d}" for i in range(12)]
@@ -328,7 +378,13 @@ def test_curve_on_a_tiny_synthetic_pair_scores_every_model_on_every_test_run():
         validation=table(runs[6:8], 2.0),
         test=table(runs[8:9], 2.0),
     )
-    settings = {"high_runs": [2, "all"], "seeds": 1, "train_subsample": 40, "nargp_samples": 2}
+    settings = {
+        "high_runs": [2, "all"],
+        "seeds": 1,
+        "train_subsample": 40,
+        "nargp_samples": 2,
+        "noise": noise,
+    }
     evaluation = {"peers": {"hgb_max_iter": 10, "hgb_grid": {"max_leaf_nodes": [7, 15]}}}
     per_run, rho, timings, fitted = multifidelity_curve(low, high, settings, evaluation=evaluation)
     assert sorted(per_run["n_high_runs"].unique()) == [2, 6]
@@ -338,6 +394,8 @@ def test_curve_on_a_tiny_synthetic_pair_scores_every_model_on_every_test_run():
     assert fitted["n_low_runs"] == 9  # run_08 is a high-fidelity test scenario
     assert set(per_run.loc[per_run["model"] == "hgb", "n_low_runs"]) == {0}
     assert len(rho) == 2 and np.all(np.abs(rho["rho"] - 2.0) < 0.5)
+    assert ("run_term" in fitted["low_gp"]) == (noise == "run")
+    assert fitted["low_gp"]["config"]["noise"] == noise
 
 
 def test_kernel_of_the_method_with_the_lowest_validation_rmse_is_chosen():

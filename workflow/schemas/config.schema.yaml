@@ -675,6 +675,7 @@ properties:
       nargp_samples: {$ref: "#/definitions/positive_int", default: 16, description: "Monte Carlo draws of the low-fidelity posterior per NARGP prediction"}
       rho: {enum: [constant, linear], default: constant, description: "AR1's scale factor: constant, or linear in the inputs (for a low fidelity whose gain over the high one drifts across the inputs)"}
       n_restarts: {type: integer, minimum: 0, default: 0, description: optimizer restarts of every GP fit}
+      noise: {enum: [white, run], default: white, description: "residual model of every GP of the curve (low-fidelity GP, single-fidelity GP, AR1's delta, NARGP): white noise only, or white noise plus the run term (wheelgp.gp.runs)"}
       n_bootstrap: {$ref: "#/definitions/positive_int", default: 2000, description: by-run bootstrap resamples of the test runs}
       cost_per_run:
         type: object

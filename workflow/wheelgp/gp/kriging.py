@@ -42,6 +42,11 @@ The weighted sum of the gradient is the same one the fast likelihood
 (:mod:`wheelgp.gp.likelihood`) computes for the ordinary likelihood, with
 :math:`(Py)(Py)^\top - P` in place of :math:`\alpha\alpha^\top - K^{-1}`, so
 any kernel that has the fast path has it here too.
+
+With a run term (:mod:`wheelgp.gp.runs`), :math:`K` holds it block by block,
+exactly as in the ordinary likelihood: the GLS weights then discount the
+rows of a run by what they share, and the term's three log hyperparameters
+get their gradient from the same weight matrix.
 """
 
 from __future__ import annotations
@@ -59,6 +64,7 @@ from wheelgp.gp.likelihood import (
     _Weight,
     supports_fast_path,
 )
+from wheelgp.gp.runs import RunBlocks, RunTerm
 
 __all__ = ["UniversalKrigingGPR", "restricted_log_likelihood"]
 
@@ -71,8 +77,13 @@ def restricted_log_likelihood(
     alpha=1e-10,
     eval_gradient: bool = False,
     distances: _Distances | None = None,
+    run_blocks: RunBlocks | None = None,
+    run_term: RunTerm | None = None,
 ):
     """REML of ``kernel`` (at its current θ) for (X, y) with regression basis ``H``.
+
+    ``run_blocks``/``run_term``: the rows' runs and the run term added to K
+    (its three log hyperparameters are appended to the gradient).
 
     Returns ``lml`` or ``(lml, grad)`` (gradient in sklearn's log-θ space);
     ``-inf`` (and a zero gradient) when K or :math:`H^\\top K^{-1} H` is not
@@ -90,7 +101,11 @@ def restricted_log_likelihood(
     else:
         K = kernel(X)
     K[np.diag_indices(n)] += alpha
-    fail = (-np.inf, np.zeros(kernel.n_dims)) if eval_gradient else -np.inf
+    with_runs = run_blocks is not None and run_term is not None
+    if with_runs:
+        run_blocks.add_to(K, run_term)
+    n_grad = kernel.n_dims + (3 if with_runs else 0)
+    fail = (-np.inf, np.zeros(n_grad)) if eval_gradient else -np.inf
     try:
         factor = cho_factor(K, lower=True, check_finite=False)
         Ki_H = cho_solve(factor, H, check_finite=False)
@@ -116,6 +131,8 @@ def restricted_log_likelihood(
         grad = 0.5 * np.asarray(node.grad(_Weight(W)), dtype=float)
     else:
         grad = 0.5 * np.einsum("ij,ijk->k", W, dK)
+    if with_runs:
+        grad = np.concatenate([grad, 0.5 * run_blocks.gradient(W, run_term)])
     return lml, grad
 
 
@@ -157,6 +174,7 @@ class UniversalKrigingGPR(FastGaussianProcessRegressor):
         copy_X_train=True,
         n_targets=None,
         random_state=None,
+        run_term: RunTerm | None = None,
     ):
         super().__init__(
             kernel,
@@ -167,6 +185,7 @@ class UniversalKrigingGPR(FastGaussianProcessRegressor):
             copy_X_train=copy_X_train,
             n_targets=n_targets,
             random_state=random_state,
+            run_term=run_term,
         )
         self.basis = basis
 
@@ -189,20 +208,34 @@ class UniversalKrigingGPR(FastGaussianProcessRegressor):
         return np.ascontiguousarray(y)
 
     def log_marginal_likelihood(self, theta=None, eval_gradient=False, clone_kernel=True):
-        """The restricted likelihood at ``theta`` (``None``: the fitted value)."""
+        """The restricted likelihood at ``theta`` (``None``: the fitted value); with a run
+        term, ``theta`` as in :meth:`FastGaussianProcessRegressor.log_marginal_likelihood`."""
         if theta is None:
             if eval_gradient:
                 raise ValueError("gradient can only be evaluated for theta != None")
             return self.log_marginal_likelihood_value_
+        theta, runs, term, extended = self._split_theta(theta)
         kernel, dist = self._kernel_and_distances(theta, clone_kernel)
-        return restricted_log_likelihood(
-            kernel, dist.X, self._target(), self._train_basis(), self.alpha, eval_gradient, dist
+        out = restricted_log_likelihood(
+            kernel,
+            dist.X,
+            self._target(),
+            self._train_basis(),
+            self.alpha,
+            eval_gradient,
+            dist,
+            runs,
+            term,
         )
+        if eval_gradient and runs is not None and not extended:
+            return out[0], out[1][: kernel.n_dims]
+        return out
 
-    def fit(self, X, y):
+    def fit(self, X, y, runs=None, steps=None):
+        """Fit on (X, y); ``runs``/``steps`` (one per row) are needed with a ``run_term``."""
         if self.basis is None:
             raise ValueError("UniversalKrigingGPR needs a basis")
-        super().fit(X, y)
+        super().fit(X, y, runs, steps)
         # sklearn's fit leaves alpha_ = K^-1 y; the GLS mean replaces it
         H = self._train_basis()
         y_n = self._target()

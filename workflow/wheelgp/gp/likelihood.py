@@ -725,16 +725,7 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
         hyperparameters (the gradient then covers them too)."""
         if theta is None:
             return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
-        runs = getattr(self, "_wheelgp_runs", None)
-        term, extended = None, False
-        if runs is not None:
-            theta = np.asarray(theta, dtype=float)
-            k = self.kernel_.n_dims
-            extended = len(theta) == k + 3
-            if extended:
-                theta, term = theta[:k], self.run_term.with_theta(theta[k:])
-            else:
-                term = self.run_term_
+        theta, runs, term, extended = self._split_theta(theta)
         y = self.y_train_
         if y.ndim == 2 and y.shape[1] == 1:
             y = y[:, 0]
@@ -755,6 +746,19 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
         if eval_gradient and runs is not None and not extended:
             return out[0], out[1][: kernel.n_dims]
         return out
+
+    def _split_theta(self, theta):
+        """``(kernel θ, run blocks, run term, extended)`` of a likelihood call's ``theta``:
+        with a run term in the fit, ``theta`` is the kernel's θ (the fitted term is used)
+        or θ followed by the term's three log hyperparameters (``extended``)."""
+        runs = getattr(self, "_wheelgp_runs", None)
+        if runs is None:
+            return theta, None, None, False
+        theta = np.asarray(theta, dtype=float)
+        k = self.kernel_.n_dims
+        if len(theta) == k + 3:
+            return theta[:k], runs, self.run_term.with_theta(theta[k:]), True
+        return theta, runs, self.run_term_, False
 
     def _kernel_and_distances(self, theta, clone_kernel: bool):
         """The fitted kernel at ``theta`` and the training inputs' cached distances."""

@@ -142,11 +142,15 @@ class LowFidelityGP:
     noise_variance: float
 
     @classmethod
-    def fit(cls, kernel, X, y, config: FitConfig = PROTOCOL, random_state=0) -> LowFidelityGP:
-        model = fit_gp(as_expr(kernel), X, y, config, random_state)
+    def fit(
+        cls, kernel, X, y, config: FitConfig = PROTOCOL, random_state=0, runs=None
+    ) -> LowFidelityGP:
+        """``runs``: the rows' :class:`~wheelgp.gp.runs.RowRuns` (``config.noise == "run"``)."""
+        model = fit_gp(as_expr(kernel), X, y, config, random_state, runs=runs)
         _require_ok(model, "low-fidelity")
+        # what a row of a new run adds beside f_L: white noise and the run term
         noise = white_noise_level(model.kernel_) * target_scale(y, config) ** 2
-        return cls(model, noise)
+        return cls(model, noise + model.new_run_variance)
 
     def predict(self, X: np.ndarray, chunk: int = 2000) -> tuple[np.ndarray, np.ndarray]:
         """Posterior mean and latent variance of :math:`f_L` at ``X``."""
@@ -226,7 +230,9 @@ class AR1:
     residual_start: bool = False
     model_: FittedGP | None = field(default=None, repr=False)
 
-    def fit(self, X: np.ndarray, y: np.ndarray, low_mean: np.ndarray) -> AR1:
+    def fit(self, X: np.ndarray, y: np.ndarray, low_mean: np.ndarray, runs=None) -> AR1:
+        """``runs``: the rows' :class:`~wheelgp.gp.runs.RowRuns`, needed with
+        ``config.noise == "run"`` (δ then has the run term beside its white noise)."""
         if self.config.input_scaling not in AFFINE_SCALINGS:
             raise ValueError(
                 f"AR1: input scaling {self.config.input_scaling!r} is not affine, so rho * m "
@@ -237,9 +243,11 @@ class AR1:
         self.basis_ = AR1Basis(d, self.rho)
         kernel = on_input_columns(self.delta_kernel, range(d))
         if self.residual_start:
-            kernel = self._residual_kernel(kernel, Z, y)
+            kernel = self._residual_kernel(kernel, Z, y, runs)
         regressor = partial(UniversalKrigingGPR, basis=self.basis_)
-        self.model_ = fit_gp(kernel, Z, y, self.config, self.random_state, regressor=regressor)
+        self.model_ = fit_gp(
+            kernel, Z, y, self.config, self.random_state, regressor=regressor, runs=runs
+        )
         _require_ok(self.model_, "AR1")
         self.n_features_ = d
         gp = self.model_.pipeline[-1]
@@ -253,12 +261,12 @@ class AR1:
         self.beta_cov_ = gp.beta_cov_[:p, :p]
         return self
 
-    def _residual_kernel(self, kernel: sk.Kernel, Z: np.ndarray, y: np.ndarray) -> sk.Kernel:
+    def _residual_kernel(self, kernel: sk.Kernel, Z: np.ndarray, y: np.ndarray, runs) -> sk.Kernel:
         """The kernel fitted by ML to the least-squares residual of ``y`` on the basis."""
         Zs = make_scaler(self.config.input_scaling).fit_transform(Z)
         H = self.basis_(Zs)
         coef, *_ = np.linalg.lstsq(H, y, rcond=None)
-        start = fit_gp(kernel, Z, y - H @ coef, self.config, self.random_state)
+        start = fit_gp(kernel, Z, y - H @ coef, self.config, self.random_state, runs=runs)
         return start.kernel_ if start.ok else kernel
 
     def _rho_moments(self, X: np.ndarray, low_mean: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -321,7 +329,8 @@ class NARGP:
         k_f = OnDimension(sk.RBF(1.0, DEFAULT_BOUNDS["length_scale"]), d)
         return k_x * k_f + on_input_columns(self.kernel, range(d))
 
-    def fit(self, X: np.ndarray, y: np.ndarray, low_mean: np.ndarray) -> NARGP:
+    def fit(self, X: np.ndarray, y: np.ndarray, low_mean: np.ndarray, runs=None) -> NARGP:
+        """``runs``: the rows' :class:`~wheelgp.gp.runs.RowRuns` (``config.noise == "run"``)."""
         d = X.shape[1]
         regressor = FastGaussianProcessRegressor
         if self.linear_mean:
@@ -337,6 +346,7 @@ class NARGP:
             self.config,
             self.random_state,
             regressor=regressor,
+            runs=runs,
         )
         _require_ok(self.model_, "NARGP")
         return self

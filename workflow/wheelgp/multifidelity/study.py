@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -43,6 +43,7 @@ from wheelgp.evaluate.models import design_matrix
 from wheelgp.evaluate.peers import fit_peer, predict_peer
 from wheelgp.evaluate.settings import resolve_settings
 from wheelgp.gp.fit import PROTOCOL, fit_gp, predict_gp, subsample_rows
+from wheelgp.gp.runs import RowRuns
 from wheelgp.multifidelity.intervals import PER_RUN_COLUMNS, SUM_COLUMNS
 from wheelgp.multifidelity.models import AR1, NARGP, LowFidelityGP, as_expr, augment
 from wheelgp.multifidelity.pairing import (
@@ -69,6 +70,7 @@ DEFAULT_CURVE_SETTINGS = {
     "nargp_samples": 16,
     "rho": "constant",
     "n_restarts": 0,
+    "noise": "white",
 }
 
 
@@ -116,16 +118,17 @@ def _low_features_of(high_table: pd.DataFrame, low: Fidelity, high: Fidelity, sp
 
 
 def _fit_model(name, kernel, s, config, random_state, gp_data, tree_data, validation, peers):
-    """Fit model ``name`` of one point: GPs on ``gp_data`` (subsampled rows), trees on
-    ``tree_data`` (every row of the runs) tuned on ``validation``; each is ``(X, y, m)``.
+    """Fit model ``name`` of one point: GPs on ``gp_data`` (subsampled rows, ``(X, y, m,
+    runs)``, runs the rows' :class:`~wheelgp.gp.runs.RowRuns` for ``noise: run``), trees
+    on ``tree_data`` (every row of the runs) tuned on ``validation``, each ``(X, y, m)``.
     ``peers``: the resolved evaluation settings the trees are tuned with."""
-    X, y, m = gp_data
+    X, y, m, runs = gp_data
     if name == "single_gp":
-        return fit_gp(as_expr(kernel), X, y, config, random_state)
+        return fit_gp(as_expr(kernel), X, y, config, random_state, runs=runs)
     if name == "ar1":
-        return AR1(kernel, s["rho"], config, random_state).fit(X, y, m)
+        return AR1(kernel, s["rho"], config, random_state).fit(X, y, m, runs)
     if name == "nargp":
-        return NARGP(kernel, s["nargp_samples"], config, random_state).fit(X, y, m)
+        return NARGP(kernel, s["nargp_samples"], config, random_state).fit(X, y, m, runs)
     (X_all, y_all, m_all), (X_val, y_val, m_val) = tree_data, validation
     if name == "hgb_with_low":
         X_all, X_val = augment(X_all, m_all), augment(X_val, m_val)
@@ -169,10 +172,10 @@ def multifidelity_curve(
     info = log or (lambda message: None)
     evaluation = resolve_settings(evaluation)
     check_paired_runs(low.name, high.name, low.run_ids, high.run_ids)
-    config = PROTOCOL if not s["n_restarts"] else PROTOCOL.__class__(n_restarts=s["n_restarts"])
+    config = replace(PROTOCOL, n_restarts=int(s["n_restarts"]), noise=s["noise"])
 
     low_fit = _fit_low_fidelity(low, high, s, config, random_state, info)
-    arrays = _high_fidelity_arrays(low, high, low_fit.gp)
+    arrays = _high_fidelity_arrays(low, high, low_fit.gp, config)
     sizes = resolve_sizes(s["high_runs"], len(set(arrays.train_runs)))
     scores, rho_rows, timing_rows = [], [], []
     for seed in range(int(s["seeds"])):
@@ -217,8 +220,10 @@ class _LowFit:
 @dataclass
 class _HighArrays:
     """The high-fidelity splits as arrays, each row with the low-fidelity GP's
-    prediction (``m_*``; ``v_te``: its variance on the test rows)."""
+    prediction (``m_*``; ``v_te``: its variance on the test rows; ``train_rows``: the
+    run and step of each training row, for ``noise: run``)."""
 
+    train_rows: RowRuns | None
     train_runs: np.ndarray
     X_tr: np.ndarray
     y_tr: np.ndarray
@@ -241,13 +246,26 @@ def _fit_low_fidelity(low, high, s, config, random_state, info) -> _LowFit:
     low_rows = low.train[low.train[RUN_ID].isin(low_runs)].reset_index(drop=True)
     X_low, y_low = design_matrix(low_rows, low.features, low.target, f"{low.name} train")
     picked = subsample_rows(len(y_low), s["train_subsample"], random_state)
+    runs = _row_runs(low_rows, config)
     start = time.perf_counter()
-    low_gp = LowFidelityGP.fit(low.kernel, X_low[picked], y_low[picked], config, random_state)
+    low_gp = LowFidelityGP.fit(
+        low.kernel,
+        X_low[picked],
+        y_low[picked],
+        config,
+        random_state,
+        runs.take(picked) if runs is not None else None,
+    )
     info(f"low fidelity {low.name}: {len(low_runs)} runs, GP on {len(picked)} rows")
     return _LowFit(low_gp, low_runs, test_runs, int(len(picked)), time.perf_counter() - start)
 
 
-def _high_fidelity_arrays(low, high, low_gp) -> _HighArrays:
+def _row_runs(table: pd.DataFrame, config) -> RowRuns | None:
+    """The run and step of every row of ``table`` when the fits model runs (``noise: run``)."""
+    return RowRuns.from_frame(table) if config.noise == "run" else None
+
+
+def _high_fidelity_arrays(low, high, low_gp, config) -> _HighArrays:
     """Every high-fidelity split with the low-fidelity GP's prediction on its rows."""
     splits = {}
     for split in ("train", "validation", "test"):
@@ -259,6 +277,7 @@ def _high_fidelity_arrays(low, high, low_gp) -> _HighArrays:
     _, X_val, y_val, m_val, _ = splits["validation"]
     test_ids, X_te, y_te, m_te, v_te = splits["test"]
     return _HighArrays(
+        _row_runs(high.train, config),
         train_runs,
         X_tr,
         y_tr,
@@ -279,7 +298,8 @@ def _score_point(kernel, s, config, random_state, evaluation, a: _HighArrays, ru
     scored on the test runs: ``(per-run frames, AR1 rho rows, timing rows)``."""
     rows = np.flatnonzero(np.isin(a.train_runs, runs))
     gp_rows = rows[subsample_rows(len(rows), s["train_subsample"], [random_state, seed])]
-    gp_data = (a.X_tr[gp_rows], a.y_tr[gp_rows], a.m_tr[gp_rows])
+    gp_runs = a.train_rows.take(gp_rows) if a.train_rows is not None else None
+    gp_data = (a.X_tr[gp_rows], a.y_tr[gp_rows], a.m_tr[gp_rows], gp_runs)
     tree_data = (a.X_tr[rows], a.y_tr[rows], a.m_tr[rows])
     scores, rho_rows, timing_rows = [], [], []
     for name in s["models"]:
