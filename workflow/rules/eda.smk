@@ -35,6 +35,8 @@ rule plot_eda:
         scree_svg=repeat_path("figures/scree.svg"),
     log:
         repeat_log("plot_eda"),
+    # as pca
+    priority: 1
     conda:
         "../envs/wheelgp.yaml"
     params:
@@ -66,6 +68,8 @@ rule plot_tsne:
         repeat_log("plot_tsne"),
     benchmark:
         repeat_benchmark("plot_tsne")
+    # ready right after the split and about as long as a search: started early (rule search)
+    priority: 1
     conda:
         "../envs/wheelgp.yaml"
     params:

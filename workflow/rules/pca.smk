@@ -16,6 +16,8 @@ rule pca:
         features=repeat_path("pca/features.json"),
     log:
         repeat_log("pca"),
+    # cheap, and the end of the study waits on it (tables, figures): started when ready
+    priority: 1
     conda:
         "../envs/wheelgp.yaml"
     params:
@@ -39,6 +41,8 @@ rule pca_scores:
         ),
     log:
         repeat_log("pca_scores"),
+    # as pca
+    priority: 1
     conda:
         "../envs/wheelgp.yaml"
     script:
