@@ -9,7 +9,16 @@ every training row started from the exact fit on ``--start`` rows, with
 ``run``). Each fit is scored on the validation and test runs with by-run
 95 % intervals; the fitted white-noise level and run term are printed beside.
 
+``--deploy`` also scores each exact fit as the studies deploy it: the sparse
+GP on every training row with the fit's hyperparameters (no iterations), its
+posterior ``white`` for a white-noise fit, and for a run-aware one both
+``block`` (the block-noise posterior) and ``equiv`` (a white posterior whose
+noise is the white noise plus the term's new-run variance, the rows of a run
+weighted as if independent). ``--drop`` leaves input columns out of the
+features (e.g. ``coordinate_x``, a clock within a run).
+
     python -m bench.run_term results/scm/repeat_0 --rows 600,1500,all --sparse-iter 0,10
+    python -m bench.run_term results/terra/repeat_0 --rows 600,2000 --deploy --drop coordinate_x
 """
 
 from __future__ import annotations
@@ -62,9 +71,16 @@ def run_term_curve(
     exact_limit=2000,
     seed=0,
     log=print,
+    deploy=False,
+    drop=(),
 ) -> pd.DataFrame:
-    """One row per (noise, rows, sparse iterations): fitted noise levels and scores."""
+    """One row per (noise, rows, sparse iterations or deployment): fitted noise levels
+    and scores (``deploy`` and ``drop`` as the command's ``--deploy`` and ``--drop``)."""
     features, target, frames = _splits(repeat_dir)
+    unknown = sorted(set(drop) - set(features))
+    if unknown:
+        raise SystemExit(f"bench.run_term: --drop {unknown}: not among the features {features}")
+    features = [f for f in features if f not in drop]
     X, y = design_matrix(frames["train"], features, target, "train")
     runs = RowRuns.from_frame(frames["train"])
     out = []
@@ -102,22 +118,53 @@ def run_term_curve(
                         run_term=begin.run_term_,
                     )
                     seconds = begin_seconds + time.perf_counter() - t0
-                row = {
-                    "noise": noise,
-                    "rows": size,
-                    "kind": model.kind,
-                    "sparse_iter": iterations,
-                    "status": model.status,
-                    "seconds": seconds,
-                }
-                if model.ok:
-                    row["white_noise"] = float(model.kernel_.k2.noise_level)
-                    term = model.run_term_
-                    row.update({f"run_{k}": v for k, v in (term.to_dict() if term else {}).items()})
-                    _scores(model, frames, features, target, row)
-                log(json.dumps(row))
-                out.append(row)
+                fits = [(model, iterations, None, seconds)]
+                if deploy and iterations is None and model.ok:
+                    fits += [
+                        (deployed, 0, mode, seconds + extra)
+                        for mode, (deployed, extra) in _deployed(model, X, y, runs, seed).items()
+                    ]
+                for fitted, its, mode, secs in fits:
+                    row = {
+                        "noise": noise,
+                        "rows": size,
+                        "kind": fitted.kind,
+                        "sparse_iter": its,
+                        "deploy": mode,
+                        "status": fitted.status,
+                        "seconds": secs,
+                    }
+                    if fitted.ok:
+                        row["white_noise"] = float(fitted.kernel_.k2.noise_level)
+                        term = fitted.run_term_
+                        terms = term.to_dict() if term else {}
+                        row.update({f"run_{k}": v for k, v in terms.items()})
+                        _scores(fitted, frames, features, target, row)
+                    log(json.dumps(row))
+                    out.append(row)
     return pd.DataFrame(out)
+
+
+def _deployed(exact, X, y, runs, seed) -> dict:
+    """``mode -> (sparse GP on every row with the exact fit's hyperparameters, seconds)``:
+    ``white`` for a white-noise fit; ``block`` and ``equiv`` for a run-aware one."""
+    settings = {**SPARSE, "max_iter": 0}
+    term = exact.run_term_
+    out = {}
+    for mode in ("white",) if term is None else ("block", "equiv"):
+        kernel, config, options = exact.kernel_, exact.config, {}
+        if mode == "block":
+            options = {"runs": runs, "run_term": term}
+        else:
+            config = FitConfig(input_scaling=config.input_scaling, normalize_y=config.normalize_y)
+            if mode == "equiv":
+                kernel = kernel.clone_with_theta(kernel.theta)
+                kernel.k2.noise_level = kernel.k2.noise_level + term.new_run_variance
+        t0 = time.perf_counter()
+        scaler = copy.deepcopy(exact.pipeline[0])
+        model = fit_sparse(kernel, X, y, config, settings, seed, scaler, **options)
+        out[mode] = (model, time.perf_counter() - t0)
+    return out
 
 
 def main(argv=None):
@@ -126,11 +173,23 @@ def main(argv=None):
     parser.add_argument("--rows", default="600,1500,all")
     parser.add_argument("--sparse-iter", default="0,10")
     parser.add_argument("--noise", default=",".join(NOISE_MODELS))
+    parser.add_argument(
+        "--deploy", action="store_true", help="also score each exact fit deployed as sparse"
+    )
+    parser.add_argument("--drop", default="", help="comma-separated input columns to leave out")
     parser.add_argument("--out", default=None, help="write the table as CSV here")
     args = parser.parse_args(argv)
     rows = [r if r == "all" else int(r) for r in args.rows.split(",")]
     iters = [int(v) for v in args.sparse_iter.split(",")]
-    table = run_term_curve(args.repeat_dir, rows, iters, args.noise.split(","))
+    drop = [c for c in args.drop.split(",") if c]
+    table = run_term_curve(
+        args.repeat_dir,
+        rows,
+        iters,
+        args.noise.split(","),
+        deploy=args.deploy,
+        drop=drop,
+    )
     if args.out:
         table.to_csv(args.out, index=False)
     print(table.to_string(index=False))
