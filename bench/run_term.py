@@ -27,6 +27,7 @@ import argparse
 import copy
 import json
 import time
+from dataclasses import replace
 
 import pandas as pd
 
@@ -156,7 +157,7 @@ def _deployed(exact, X, y, runs, seed) -> dict:
         if mode == "block":
             options = {"runs": runs, "run_term": term}
         else:
-            config = FitConfig(input_scaling=config.input_scaling, normalize_y=config.normalize_y)
+            config = replace(config, noise="white")
             if mode == "equiv":
                 kernel = kernel.clone_with_theta(kernel.theta)
                 kernel.k2.noise_level = kernel.k2.noise_level + term.new_run_variance

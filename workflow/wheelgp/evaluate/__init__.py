@@ -27,7 +27,7 @@ _LAZY = {
     "basic_kernel": "wheelgp.evaluate.models",
     "fit_gp": "wheelgp.gp.fit",
     "tune_final": "wheelgp.evaluate.models",
-    "PEER_MODELS": "wheelgp.evaluate.peers",
+    "PEER_MODELS": "wheelgp.evaluate.peer_kinds",
     "evaluate_peers": "wheelgp.evaluate.peers",
 }
 

@@ -58,13 +58,7 @@ from wheelgp.evaluate.evaluate import (
 )
 from wheelgp.evaluate.metrics import rmse
 from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_protocol
-from wheelgp.evaluate.peer_kinds import (  # noqa: F401  (re-exported: peers' names and kinds)
-    GP_PEERS,
-    PEER_INPUT_TRANSFORMS,
-    PEER_MODELS,
-    PEERS,
-    PeerKind,
-)
+from wheelgp.evaluate.peer_kinds import PEER_MODELS, PEERS
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import FittedGP, fit_gp, predict_gp, subsample_rows
 from wheelgp.gp.runs import RowRuns
