@@ -32,13 +32,15 @@ params, inputs = snakemake.params, snakemake.input
 methods = list(params.methods)
 jobs = list(zip(methods, inputs.kernels, inputs.fitted, snakemake.output.curves, strict=True))
 chosen = read_json(inputs.features)
+# learning_curve only reads the frames (design matrices, run ids): one read serves every method
+train, test = pd.read_parquet(inputs.train), pd.read_parquet(inputs.test)
 curves = []
 for method, kernel_file, fitted_file, curve_file in jobs:
     kernel, options, alpha = final_model_spec(read_json(kernel_file), read_json(fitted_file))
     curve = learning_curve(
         kernel,
-        pd.read_parquet(inputs.train),  # read for each method: nothing carries over
-        pd.read_parquet(inputs.test),
+        train,
+        test,
         chosen["features"],
         chosen["target"],
         params.settings,
