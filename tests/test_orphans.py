@@ -189,7 +189,7 @@ SEARCH = textwrap.dedent(
     rng = np.random.default_rng(0)
     X = rng.normal(size=(1500, 6))
     y = np.sin(X[:, 0]) * X[:, 1] + 0.1 * rng.normal(size=1500)
-    settings = {"n_jobs": 2, "subsample": 1200, "input_transform": "standard"}
+    settings = {"n_jobs": 2, "subsample": 400, "input_transform": "standard"}
     KernelSearchRegressor("greedy_bic", settings=settings).fit(X, y)
     """
 )

@@ -1,6 +1,7 @@
 """Structure recovery: on data drawn from known composite kernels the searches find them.
 
-Each test runs three seeds and asks for at least two recoveries ("most seeds");
+Each test asks for at least ``MOST`` recoveries in three seeds, and stops searching once
+the count is settled;
 ``python -m bench.search --recovery`` reports the rates over more seeds.
 """
 
@@ -14,13 +15,17 @@ from wheelgp.search import search
 pytestmark = pytest.mark.slow
 
 SEEDS = (0, 1, 2)
+MOST = 2
 # the truths are defined in the inputs' own units: no rank-Gauss transform
 STANDARD = {"n_jobs": 1, "input_transform": "standard"}
 
 
 def recovery_count(case, method, n, settings):
+    """Recoveries over ``SEEDS``, stopping once ``MOST`` is reached or out of reach."""
     hits = 0
-    for seed in SEEDS:
+    for done, seed in enumerate(SEEDS):
+        if hits >= MOST or hits + len(SEEDS) - done < MOST:
+            break
         X, y, X_val, y_val, truth = sample_case(case, n, seed)
         result = search(method, X, y, X_val, y_val, {**STANDARD, **settings}, random_state=seed)
         hits += recovered(result.kernel, truth)
@@ -31,7 +36,7 @@ def test_compositional_recovers_rbf_on_one_input_plus_linear_on_another():
     # from one-input atoms; with the Linear atom on all inputs, C·Linear + C·SE(d0) has
     # the same number of hyperparameters and fits two of these draws better (below)
     settings = {"max_depth": 2, "all_input_bases": []}
-    assert recovery_count("rbf_d0_plus_linear_d1", "compositional", 100, settings) >= 2
+    assert recovery_count("rbf_d0_plus_linear_d1", "compositional", 100, settings) >= MOST
 
 
 def test_compositional_with_linear_on_all_inputs_finds_the_truth_or_its_linear_superset():
@@ -50,12 +55,12 @@ def test_compositional_recovers_periodic_times_rbf_in_one_dimension():
     # two random restarts to leave its parent's basin; the default study's cheaper budget
     # (one restart, no fresh starts) recovers it less often
     settings = {"max_depth": 3, "restarts": 2, "data_fresh_start": True}
-    assert recovery_count("periodic_times_rbf_1d", "compositional", 120, settings) >= 2
+    assert recovery_count("periodic_times_rbf_1d", "compositional", 120, settings) >= MOST
 
 
 def test_greedy_bic_recovers_periodic_plus_linear():
     settings = {"base_kernels": ["RBF", "Matern32", "Periodic", "DotProduct", "Constant"]}
-    assert recovery_count("periodic_plus_linear_1d", "greedy_bic", 100, settings) >= 2
+    assert recovery_count("periodic_plus_linear_1d", "greedy_bic", 100, settings) >= MOST
 
 
 def test_recovered_ignores_hyperparameter_values_but_not_structure():

@@ -15,6 +15,9 @@ for name in SIMULATED:
             dataset_log("simulate", name),
         benchmark:
             dataset_benchmark("simulate", name)
+        # first: a two-core job starts only when both cores are free, and every other job
+        # of its dataset waits on it; run late, it leaves a core idle while the rest drains
+        priority: 2
         conda:
             "../envs/wheelgp.yaml"
         threads: 2
