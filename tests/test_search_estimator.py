@@ -157,12 +157,10 @@ def test_choose_path_keeps_the_simplest_path_kernel_the_lowest_does_not_beat():
     # significantly better than the plain GP, which has fewer hyperparameters
     assert path["validation_nlpd"].idxmin() == 0
     assert best["expression"] == "Constant × RBF(ard) + White"
-    # the other rules on a shorter search: what they choose does not depend on its length
-    short = {**settings, "max_candidates": 10}
-    lowest = KernelSearchRegressor("compositional", short).fit(X, y)  # the default
+    lowest = KernelSearchRegressor("compositional", settings).fit(X, y)  # the default
     path, best = _check_path_choice(lowest)
     assert best["candidate"] == path["candidate"].iloc[0]
-    plain = KernelSearchRegressor("compositional", short, choose_path=False).fit(X, y)
+    plain = KernelSearchRegressor("compositional", settings, choose_path=False).fit(X, y)
     assert plain.path_trace_ is None
     assert str(plain.expression_) == plain.search_info_["chosen_expression"]
     # a method without a path has nothing to choose among

@@ -287,7 +287,7 @@ def test_only_evaluation_rules_read_the_test_split(inputs, tmp_path):
         *(["multifidelity={pairs: []}"] if inputs == "pca" else []),
     )
     out = result.stdout
-    assert jobs_reading(out, r"/split/test\.parquet") <= TEST_READERS | {"pca"}
+    assert jobs_reading(out, r"/split/test\.parquet") <= TEST_READERS | {"pca_scores"}
     expected = TEST_READERS if inputs == "features" else TEST_READERS - {"multifidelity"}
     assert jobs_reading(out, r"/(split|pca)/test\.parquet") >= expected
     assert jobs_reading(out, r"/pca/test\.parquet") <= TEST_READERS

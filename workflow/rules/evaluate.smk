@@ -1,4 +1,4 @@
-# Evaluation on the test set of each repeat: the only rules that read it (with pca, which
+# Evaluation on the test set of each repeat: the only rules that read it (with pca_scores, which
 # only transforms).
 
 

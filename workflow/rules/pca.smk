@@ -1,10 +1,7 @@
 rule pca:
-    # Fitted on the training runs alone; every split's scores in the same job (each is only
-    # transformed: a job of its own would cost more start-up than work).
     input:
-        splits=expand(
-            repeat_path("split/{split}.parquet"), split=SPLITS, allow_missing=True
-        ),
+        # Fitted on the training runs alone; the other splits are only transformed (pca_scores).
+        train=repeat_path("split/train.parquet"),
         features=repeat_path("features/features.json"),
     output:
         model=repeat_path("pca/model.json"),
@@ -17,9 +14,6 @@ rule pca:
         ),
         loadings=repeat_path("pca/loadings.csv"),
         features=repeat_path("pca/features.json"),
-        scores=expand(
-            repeat_path("pca/{split}.parquet"), split=SPLITS, allow_missing=True
-        ),
     log:
         repeat_log("pca"),
     # cheap, and the end of the study waits on it (tables, figures): started when ready
@@ -27,7 +21,29 @@ rule pca:
     conda:
         "../envs/wheelgp.yaml"
     params:
-        splits=SPLITS,
         threshold=config["pca"]["variance_threshold"],
     script:
         "../scripts/pca.py"
+
+
+rule pca_scores:
+    # One job for the three splits (each only transformed): a job per split would cost more
+    # start-up than work.
+    input:
+        splits=expand(
+            repeat_path("split/{split}.parquet"), split=SPLITS, allow_missing=True
+        ),
+        model=repeat_path("pca/model.json"),
+        features=repeat_path("features/features.json"),
+    output:
+        scores=expand(
+            repeat_path("pca/{split}.parquet"), split=SPLITS, allow_missing=True
+        ),
+    log:
+        repeat_log("pca_scores"),
+    # as pca
+    priority: 1
+    conda:
+        "../envs/wheelgp.yaml"
+    script:
+        "../scripts/pca_scores.py"
