@@ -202,21 +202,35 @@ def test_studies_sit_side_by_side(smoke, tmp_path):
     assert "Nothing to be done" in snakemake(workdir, "-n", *SMOKE_STUDY).stdout
 
 
+#: the SCM-like dataset's tables, its tables of models and kernels, and the multi-fidelity stage's
+CLUSTER_TARGETS = (
+    "results/smoke/scm/",
+    "results/smoke/tables/repeat_0/scm/models_",
+    "results/smoke/tables/repeat_0/scm/kernels.",
+    "results/smoke/multifidelity/",
+    "results/smoke/tables/repeat_0/multifidelity.",
+)
+
+
 def test_a_second_run_as_separate_processes_gives_the_same_contents(smoke, tmp_path):
     """The same config and seed give the same results, whoever runs the jobs.
 
     A second run of the smoke study in a fresh copy, with the cluster-generic executor and
     a submit script that starts each job as a process of its own (every job starts a
-    Snakemake of its own, as on a cluster node). Its targets are every Parquet table of
-    the local run (the figures only draw them): each must hold the same contents.
+    Snakemake of its own, as on a cluster node). Its targets are the local run's Parquet
+    tables of the SCM-like dataset and of the multi-fidelity stage, which takes the
+    TerRA-like dataset's front half with it: every rule that writes a table of one dataset
+    runs (the figures only draw them; the TerRA-like models run the same rules again), and
+    every table the second run writes must hold the local run's contents.
     """
     local, _ = smoke
     a = parquet_contents(local)
+    targets = [name for name in a if name.startswith(CLUSTER_TARGETS)]
     workdir = copy_repo(tmp_path / "cluster")
     submit = f"bash {REPO / 'tests' / 'local_submit.sh'}"
     snakemake(
         workdir,
-        *a,  # targets before --configfile, which takes every value after it
+        *targets,  # before --configfile, which takes every value after it
         "--executor",
         "cluster-generic",
         "--cluster-generic-submit-cmd",
@@ -228,8 +242,10 @@ def test_a_second_run_as_separate_processes_gives_the_same_contents(smoke, tmp_p
         *SMOKE_STUDY,
     )
     b = parquet_contents(workdir)
-    assert a.keys() == b.keys() and len(a) > 20
-    for name in a:
+    assert set(targets) <= b.keys() <= a.keys() and len(b) > 20
+    stages = ("/terra/split/", "/pca/", "/evaluate/", "/peers/", "/learning_curve/", "/models_")
+    assert all(any(stage in name for name in b) for stage in stages)
+    for name in b:
         pd.testing.assert_frame_equal(a[name], b[name], check_exact=False, rtol=1e-9, obj=name)
 
 
