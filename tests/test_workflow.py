@@ -243,7 +243,14 @@ def test_a_second_run_as_separate_processes_gives_the_same_contents(smoke, tmp_p
     )
     b = parquet_contents(workdir)
     assert set(targets) <= b.keys() <= a.keys() and len(b) > 20
-    stages = ("/terra/split/", "/pca/", "/evaluate/", "/peers/", "/learning_curve/", "/models_")
+    stages = (
+        "/terra/repeat_0/split/",
+        "/pca/",
+        "/evaluate/",
+        "/peers/",
+        "/learning_curve/",
+        "/models_",
+    )
     assert all(any(stage in name for name in b) for stage in stages)
     for name in b:
         pd.testing.assert_frame_equal(a[name], b[name], check_exact=False, rtol=1e-9, obj=name)
