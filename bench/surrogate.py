@@ -2,7 +2,8 @@
 
     python -m bench.surrogate results/scm/surrogate [--rows 200000] [--steps 2000]
 
-Prints: load time, file size, batch throughput (steps/s) of ``predict`` on raw
+Prints: which exponential function the kernel uses (``torch.exp`` where PyTorch
+is installed, else numpy's), load time, file size, batch throughput (steps/s) of ``predict`` on raw
 rows with and without the standard deviation (whole chain: derive, features,
 PCA, transform, GP), the same for the GP alone on model inputs, the online
 step latency (median, p99), the arithmetic bound of the standard deviation on
@@ -56,7 +57,7 @@ def variance_bound(post, rows: int = 2048):
     """``(flops, seconds, exp_seconds)`` per row of the two costs every row with the
     std pays: the variance factor's triangular product (m^2 flops) and one
     exponential per stored input; None without a factor."""
-    from wheelgp.surrogate.fast import factor_variance
+    from wheelgp.surrogate.fast import exp_in_place, factor_variance
 
     if post.factor is None:
         return None
@@ -66,12 +67,13 @@ def variance_bound(post, rows: int = 2048):
     work = np.empty_like(K)
     product = timed(lambda: factor_variance(np.copyto(work, K) or work, *post.factor), 5)
     negative = -K
-    exponential = timed(lambda: np.exp(negative, out=work), 5)
+    exponential = timed(lambda: exp_in_place(np.copyto(work, negative) or work), 5)
     return m * m, product / rows, exponential / rows
 
 
 def main(argv=None) -> None:
     from wheelgp.surrogate import Surrogate
+    from wheelgp.surrogate.fast import _torch
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("surrogate", help="surrogate folder")
@@ -79,6 +81,10 @@ def main(argv=None) -> None:
     parser.add_argument("--steps", type=int, default=3000, help="online steps timed")
     args = parser.parse_args(argv)
     folder = Path(args.surrogate)
+    torch = _torch()
+    if torch is not None:  # its own thread pool, beside the BLAS and OpenMP ones
+        torch.set_num_threads(1)
+    exponentials = f"torch {torch.__version__}" if torch is not None else "numpy"
     with threadpool_limits(1):
         start = time.perf_counter()
         surrogate = Surrogate.load(folder)
@@ -105,6 +111,7 @@ def main(argv=None) -> None:
     print(f"surrogate {folder}: {surrogate.describe()}")
     rows = "inducing inputs" if post.kind == "sparse" else "training rows"
     print(f"  model: {post.kind} GP, {post.inputs.shape[0]} {rows}, {post.n_features} inputs")
+    print(f"  exponentials        {exponentials} (wheelgp.surrogate.fast.exp_in_place)")
     print(f"  load time           {1000 * load:8.1f} ms")
     print(f"  file size           {size / 1e6:8.2f} MB")
     print(

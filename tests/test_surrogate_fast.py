@@ -227,3 +227,22 @@ def test_rank_score_of_one_value_is_numpys_on_knots_and_between():
     got = np.array([_rank_u(v, q.tolist(), ref.tolist()) for v in x])
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
     assert not np.array_equal(np.interp(x, q, ref), want)  # the ties matter
+
+
+@pytest.mark.parametrize("vector", [False, True])
+def test_the_kernel_exponentials_equal_numpy_s_with_or_without_torch(monkeypatch, vector):
+    """exp_in_place: numpy's exp below VECTOR_EXP_MIN elements or without PyTorch,
+    torch's (to 1 ulp) on large blocks where it is installed; in place either way."""
+    from wheelgp.surrogate import fast
+
+    if vector:
+        pytest.importorskip("torch")
+    else:
+        monkeypatch.setattr(fast, "_torch", lambda: None)
+    rng = np.random.default_rng(0)
+    for shape in [(1, 64), (64, fast.VECTOR_EXP_MIN // 64), (300, 256)]:
+        a = -30 * rng.random(shape)
+        expected = np.exp(a)
+        out = fast.exp_in_place(a)
+        assert out is a
+        np.testing.assert_allclose(a, expected, rtol=4e-16, atol=0)

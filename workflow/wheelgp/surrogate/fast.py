@@ -28,10 +28,19 @@ formulas into products that BLAS runs near its peak:
 Both give the posterior's numbers to rounding (the surrogate's tests hold them
 to the pipeline's own predictions at 1e-8 and the online step to the batch at
 1e-10).
+
+The kernel's exponentials are the other half of a row's cost: numpy's float64
+``exp`` is vectorised only with AVX-512 (elsewhere about 7-10 ns an element,
+as much as the whole variance product). Where PyTorch is installed (it is no
+dependency of the project), :func:`exp_in_place` hands blocks of at least
+:data:`VECTOR_EXP_MIN` elements to ``torch.exp`` (SLEEF's vectorised exp, to 1
+ulp, about a third of numpy's time on AVX2), in place and without a copy; a
+single row (the online step) stays with numpy, whose call costs less.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from bisect import bisect_left, bisect_right
 
@@ -42,6 +51,8 @@ __all__ = [
     "FACTOR_RTOL",
     "RowPredictor",
     "StationaryCovariance",
+    "VECTOR_EXP_MIN",
+    "exp_in_place",
     "stationary_parts",
     "variance_factor",
     "factor_variance",
@@ -63,6 +74,30 @@ _DISTANCE_SCALE = {
     "Matern52": float(np.sqrt(5.0)),
     "RBF": float(np.sqrt(0.5)),
 }
+
+
+#: Elements from which a block's exponentials go to ``torch.exp`` where PyTorch is
+#: installed: a 64-row block of 64 inducing inputs; below it numpy's ``exp`` call costs less.
+VECTOR_EXP_MIN = 4096
+
+
+@functools.cache
+def _torch():
+    """The ``torch`` module, or None where it is not installed."""
+    try:
+        import torch
+    except ImportError:
+        return None
+    return torch
+
+
+def exp_in_place(a: np.ndarray) -> np.ndarray:
+    """``np.exp(a, out=a)`` of a float64 array; see the module for the vectorised path."""
+    if a.size >= VECTOR_EXP_MIN and a.flags.c_contiguous and (torch := _torch()) is not None:
+        tensor = torch.from_numpy(a)  # the same memory
+        torch.exp(tensor, out=tensor)
+        return a
+    return np.exp(a, out=a)
 
 
 # --------------------------------------------------------------------------- variance factor
@@ -193,7 +228,7 @@ class StationaryCovariance:
         name = self.name
         if name == "RBF":
             np.minimum(S, 0.0, out=S)
-            return np.exp(S, out=S)
+            return exp_in_place(S)
         np.maximum(S, 0.0, out=S)
         if work is None or work.shape != S.shape:
             work = np.empty_like(S)
@@ -206,7 +241,7 @@ class StationaryCovariance:
             S += 1.0
             S += work
         np.negative(work, out=work)
-        np.exp(work, out=work)
+        exp_in_place(work)
         S *= work
         return S
 
