@@ -83,10 +83,10 @@ VECTOR_EXP_MIN = 4096
 
 @functools.cache
 def _torch():
-    """The ``torch`` module, or None where it is not installed."""
+    """The ``torch`` module, or None where it is not installed (or does not load)."""
     try:
         import torch
-    except ImportError:
+    except (ImportError, OSError):
         return None
     return torch
 
