@@ -54,7 +54,7 @@ from wheelgp.gp.fit import (
     predict_gp,
     subsample_rows,
 )
-from wheelgp.gp.runs import RowRuns
+from wheelgp.gp.runs import RowRuns, take_rows
 from wheelgp.kernels.expr import KernelExpr
 
 #: The three GP models of every method, in table order.
@@ -420,7 +420,7 @@ def fit_method_models(
     X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
     groups_val = validation[RUN_ID].to_numpy() if RUN_ID in validation else None
     runs_all = RowRuns.from_frame(train)
-    runs = runs_all.take(rows) if runs_all is not None else None
+    runs = take_rows(runs_all, rows)
     deploy = Deployment(X_all, y_all, settings, random_state, runs_all)
     path = search_path(kernel_expr) if isinstance(kernel_expr, Mapping) else ()
     exact, trace = fit_models(

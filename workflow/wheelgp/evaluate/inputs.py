@@ -43,7 +43,7 @@ from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_prot
 from wheelgp.evaluate.peers import fit_peer, fit_se_ard_peer, predict_peer
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import FitConfig, fit_gp, predict_gp, subsample_rows
-from wheelgp.gp.runs import RowRuns
+from wheelgp.gp.runs import RowRuns, take_rows
 
 #: The models of the comparison, in table order.
 COMPARED_MODELS = ("basic", "best_search", "se_ard", "hgb")
@@ -119,7 +119,7 @@ def compare_inputs(
         X_all, y_all = design_matrix(train, columns, target, "train")
         rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
         runs = RowRuns.from_frame(train)
-        gp_runs = None if runs is None else runs.take(rows)
+        gp_runs = take_rows(runs, rows)
         X_val, y_val = design_matrix(validation, columns, target, "validation")
         X_test, y_test = design_matrix(test, columns, target, "test")
         gps = {"basic": (basic_kernel(len(columns)), evaluation_protocol(settings))}

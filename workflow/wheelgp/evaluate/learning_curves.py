@@ -44,7 +44,7 @@ from wheelgp.gp.fit import (
     with_length_scale_floor,
     with_noise_floor,
 )
-from wheelgp.gp.runs import RowRuns
+from wheelgp.gp.runs import RowRuns, take_rows
 
 #: Columns of the tidy learning-curve table.
 CURVE_COLUMNS = (
@@ -151,7 +151,7 @@ def learning_curve(
             points += [(size, "sparse") for size in sparse_sizes]
         for size, kind in points:
             subset = np.sort(order[:size]) if kind == "sparse" else order[:size]
-            subset_runs = None if runs is None else runs.take(subset)
+            subset_runs = take_rows(runs, subset)
             if kind == "sparse":
                 model = fit_sparse(
                     kernel,

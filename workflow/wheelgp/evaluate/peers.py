@@ -61,7 +61,7 @@ from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_prot
 from wheelgp.evaluate.peer_kinds import PEER_MODELS, PEERS
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import FittedGP, fit_gp, predict_gp, subsample_rows
-from wheelgp.gp.runs import RowRuns
+from wheelgp.gp.runs import RowRuns, take_rows
 
 
 @dataclass
@@ -266,7 +266,7 @@ def fit_se_ard_peer(
         y_validation,
         settings,
         random_state,
-        runs=None if runs is None else runs.take(gp_rows),
+        runs=take_rows(runs, gp_rows),
     )
     if not beyond_exact_limit(len(y_train), settings):
         return {"se_ard": exact}

@@ -64,7 +64,7 @@ from wheelgp.gp.likelihood import (
     _Weight,
     supports_fast_path,
 )
-from wheelgp.gp.runs import RunBlocks, RunTerm
+from wheelgp.gp.runs import RunBlocks, RunTerm, add_run_term
 
 __all__ = ["UniversalKrigingGPR", "restricted_log_likelihood"]
 
@@ -101,10 +101,8 @@ def restricted_log_likelihood(
     else:
         K = kernel(X)
     K[np.diag_indices(n)] += alpha
-    with_runs = run_blocks is not None and run_term is not None
-    if with_runs:
-        run_blocks.add_to(K, run_term)
-    n_grad = kernel.n_dims + (3 if with_runs else 0)
+    n_term = add_run_term(K, run_blocks, run_term)
+    n_grad = kernel.n_dims + n_term
     fail = (-np.inf, np.zeros(n_grad)) if eval_gradient else -np.inf
     try:
         factor = cho_factor(K, lower=True, check_finite=False)
@@ -131,7 +129,7 @@ def restricted_log_likelihood(
         grad = 0.5 * np.asarray(node.grad(_Weight(W)), dtype=float)
     else:
         grad = 0.5 * np.einsum("ij,ijk->k", W, dK)
-    if with_runs:
+    if n_term:
         grad = np.concatenate([grad, 0.5 * run_blocks.gradient(W, run_term)])
     return lml, grad
 
@@ -227,9 +225,7 @@ class UniversalKrigingGPR(FastGaussianProcessRegressor):
             runs,
             term,
         )
-        if eval_gradient and runs is not None and not extended:
-            return out[0], out[1][: kernel.n_dims]
-        return out
+        return self._kernel_gradient(out, eval_gradient, runs, extended, kernel.n_dims)
 
     def fit(self, X, y, runs=None, steps=None):
         """Fit on (X, y); ``runs``/``steps`` (one per row) are needed with a ``run_term``."""

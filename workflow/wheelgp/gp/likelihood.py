@@ -48,7 +48,7 @@ from scipy.spatial.distance import pdist, squareform
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process import kernels as sk
 
-from wheelgp.gp.runs import RunBlocks, RunTerm
+from wheelgp.gp.runs import RunBlocks, RunTerm, add_run_term
 from wheelgp.kernels.on_dimension import OnDimension
 from wheelgp.kernels.registry import (
     periodic_value,
@@ -548,10 +548,8 @@ def fast_log_marginal_likelihood(
     node = _build(kernel, dist, None, n)
     K = node.cov.dense(n, reuse=True)
     K[np.diag_indices(n)] += alpha
-    with_runs = run_blocks is not None and run_term is not None
-    if with_runs:
-        run_blocks.add_to(K, run_term)
-    n_grad = kernel.n_dims + (3 if with_runs else 0)
+    n_term = add_run_term(K, run_blocks, run_term)
+    n_grad = kernel.n_dims + n_term
     # K is symmetric, so its C-contiguous buffer is also the Fortran-ordered K:
     # LAPACK factors it in place without a copy.
     # clean=0: zeroing the other triangle inside the wrapper costs a third of
@@ -573,7 +571,7 @@ def fast_log_marginal_likelihood(
     np.multiply(inv, _triangle_weights(n), out=inv)
     G = blas.dger(1.0, a, a, a=inv, overwrite_a=1)
     grad = 0.5 * np.asarray(node.grad(_Weight(G.T)), dtype=float)
-    if with_runs:
+    if n_term:
         grad = np.concatenate([grad, 0.5 * run_blocks.gradient(G.T, run_term)])
     return lml, grad
 
@@ -587,8 +585,7 @@ def _dense_log_marginal_likelihood(kernel, X, y, alpha, eval_gradient, run_block
         K = kernel(X)
     K = np.array(K, dtype=float)
     K[np.diag_indices_from(K)] += alpha
-    run_blocks.add_to(K, run_term)
-    n_grad = kernel.n_dims + 3
+    n_grad = kernel.n_dims + add_run_term(K, run_blocks, run_term)
     try:
         L = np.linalg.cholesky(K)
     except np.linalg.LinAlgError:
@@ -743,8 +740,13 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
             out = _dense_log_marginal_likelihood(
                 kernel, dist.X, y, self.alpha, eval_gradient, runs, term
             )
+        return self._kernel_gradient(out, eval_gradient, runs, extended, kernel.n_dims)
+
+    def _kernel_gradient(self, out, eval_gradient: bool, runs, extended: bool, n_dims: int):
+        """A likelihood call's ``out`` as the caller's ``theta`` asks: with a run term in the
+        fit and the kernel's θ alone (not ``extended``), the gradient of the kernel's part."""
         if eval_gradient and runs is not None and not extended:
-            return out[0], out[1][: kernel.n_dims]
+            return out[0], out[1][:n_dims]
         return out
 
     def _split_theta(self, theta):

@@ -30,7 +30,15 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-__all__ = ["NOISE_MODELS", "RowRuns", "RunBlocks", "RunTerm", "run_term_for"]
+__all__ = [
+    "NOISE_MODELS",
+    "RowRuns",
+    "RunBlocks",
+    "RunTerm",
+    "add_run_term",
+    "run_term_for",
+    "take_rows",
+]
 
 #: The residual models of a GP fit: ``run`` (white noise + run term) and
 #: ``white`` (white noise only, the thesis's models).
@@ -197,3 +205,17 @@ class RowRuns:
     def fit_params(self, step_name: str = "gp") -> dict:
         """Keyword arguments that route them to the GP step of a pipeline's ``fit``."""
         return {f"{step_name}__runs": self.run, f"{step_name}__steps": self.step}
+
+
+def add_run_term(K: np.ndarray, run_blocks: RunBlocks | None, term: RunTerm | None) -> int:
+    """``K += k_run`` in place where both the rows' blocks and a term are given; returns the
+    number of gradient entries the term adds to a likelihood's (3, or 0 without one)."""
+    if run_blocks is None or term is None:
+        return 0
+    run_blocks.add_to(K, term)
+    return 3
+
+
+def take_rows(runs: RowRuns | None, rows) -> RowRuns | None:
+    """``runs.take(rows)``, None for None (a fit without the run term)."""
+    return None if runs is None else runs.take(rows)

@@ -43,7 +43,7 @@ from wheelgp.evaluate.models import design_matrix
 from wheelgp.evaluate.peers import fit_peer, predict_peer
 from wheelgp.evaluate.settings import resolve_settings
 from wheelgp.gp.fit import PROTOCOL, fit_gp, predict_gp, subsample_rows
-from wheelgp.gp.runs import RowRuns
+from wheelgp.gp.runs import RowRuns, take_rows
 from wheelgp.multifidelity.intervals import PER_RUN_COLUMNS, SUM_COLUMNS
 from wheelgp.multifidelity.models import AR1, NARGP, LowFidelityGP, as_expr, augment
 from wheelgp.multifidelity.pairing import (
@@ -253,7 +253,7 @@ def _fit_low_fidelity(low, high, s, config, random_state, info) -> _LowFit:
         y_low[picked],
         config,
         random_state,
-        runs.take(picked) if runs is not None else None,
+        take_rows(runs, picked),
     )
     info(f"low fidelity {low.name}: {len(low_runs)} runs, GP on {len(picked)} rows")
     return _LowFit(low_gp, low_runs, test_runs, int(len(picked)), time.perf_counter() - start)
@@ -297,7 +297,7 @@ def _score_point(kernel, s, config, random_state, evaluation, a: _HighArrays, ru
     scored on the test runs: ``(per-run frames, AR1 rho rows, timing rows)``."""
     rows = np.flatnonzero(np.isin(a.train_runs, runs))
     gp_rows = rows[subsample_rows(len(rows), s["train_subsample"], [random_state, seed])]
-    gp_runs = a.train_rows.take(gp_rows) if a.train_rows is not None else None
+    gp_runs = take_rows(a.train_rows, gp_rows)
     gp_data = (a.X_tr[gp_rows], a.y_tr[gp_rows], a.m_tr[gp_rows], gp_runs)
     tree_data = (a.X_tr[rows], a.y_tr[rows], a.m_tr[rows])
     scores, rho_rows, timing_rows = [], [], []
