@@ -6,16 +6,12 @@
 # results/repeated/tables/overall.md.
 #
 # Methods: the thesis's three (halving, pc_compare, greedy_bic: Algorithms 1-3), greedy_aic
-# (the best final GP of the first single split) and compositional (the project's own search,
-# with the default study's budget). Left out to save time: subset_bic and forward_bic, whose
-# search + evaluate cost 77 and 27 s per repeat (both datasets).
+# and compositional (the project's own search, with the default study's budget). Left out
+# to save time: subset_bic and forward_bic, the two slowest of the others to search.
 #
-# Cost (2 cores): with the four other methods alone, 14 min 20 s wall for repeats 1-4 and the
-# tables, repeat 0 already built (about 3.5 min per repeat, measured with
-# a low-priority test run beside it). With compositional added (about 60 s more per repeat):
-# 24 min 24 s for repeats 1-4 and the tables after a default-study run, measured with the full
-# test suite running beside it for its first 17 minutes; expect about 19-20 min quiet.
-# The seeds of search and evaluation stay fixed; only the split changes between repeats.
+# Its data are simulated afresh under data/simulated/repeated/. Cost: README's table of
+# studies; every job's wall time and memory are in results/repeated/benchmarks/. The seeds of search and evaluation stay fixed; only the
+# split changes between repeats.
 
 study: repeated
 

@@ -1,8 +1,10 @@
 """The bad-input matrix through the DAG: every expected failure is one line, no traceback.
 
 Each data case is one dataset of a single `snakemake -k` run (so the matrix costs one
-Snakemake start-up plus one short job per case); each config case is one `snakemake -n`
-(it must fail before any job runs). A case passes when the terminal output holds its
+Snakemake start-up plus one short job per case). Each config case must fail before any
+job runs: it goes through the workflow's front in this process (``study_config`` and
+``check_before_jobs``, the two calls the Snakefile makes), and one case of each check
+also through `snakemake -n` itself. A case passes when the terminal output holds its
 one-line message (naming the file, row, column or config key) outside any Python
 traceback.
 """
@@ -10,6 +12,7 @@ traceback.
 from __future__ import annotations
 
 import io
+import os
 import re
 import subprocess
 from concurrent.futures import ThreadPoolExecutor
@@ -26,6 +29,8 @@ from conftest import run_frame, write_run
 from workflow_run import SNAKEMAKE, copy_repo
 
 from wheelgp.contract import HEIGHT_MAP_COLUMNS, HEIGHT_MAP_LIST_COLUMN
+from wheelgp.errors import WheelgpError
+from wheelgp.study import DEFAULT_CONFIG, check_before_jobs, study_config
 
 ROWS = 5  # rows per run: small files keep the matrix quick
 BAD = "run_0000"  # the bad file of a case (three good runs beside it)
@@ -650,6 +655,11 @@ CONFIG_CASES = [
         r"config: ingest.bounds.force: ",
         lambda folder: smoke_study(ingest={"bounds": {"force": -1}}),
     ),
+    Case(
+        "config_unknown_surrogate_model",
+        r"config: surrogate.model: 'best' is not auto, se_ard or a search method \(",
+        lambda folder: smoke_study(surrogate={"model": "best"}),
+    ),
 ]
 
 
@@ -851,47 +861,89 @@ SOURCE_CASES = [
 ]
 
 
+#: Study files that Snakemake itself rejects before the workflow reads them.
+SNAKEMAKE_ONLY = ("config_empty_file", "config_list_file")
+#: The cases that also run through `snakemake -n`: those two, and one of each check of the
+#: front, to show that the Snakefile turns each into its one line, before any job.
+THROUGH_SNAKEMAKE = (
+    *SNAKEMAKE_ONLY,
+    "config_split_given_twice",  # the overlay's strict reading (wheelgp.study)
+    "config_dataset_given_twice",  # the same, inside a mapping
+    "config_unknown_key",  # the schema
+    "config_unknown_base_kernel",  # a method's settings
+    "config_unknown_surrogate_model",  # the last check of validate_config
+    "config_two_run_files",  # the folders and run counts (check_data_sources)
+    "source_runs_semicolons",  # a look at the files (check_sources)
+    "source_table_nothing_left",  # the same, for a table
+)
+
+
+def front_message(workdir: Path, study_file: str) -> str | None:
+    """The error of the workflow's front for ``study_file``, run in ``workdir`` (None: none)."""
+    cwd = os.getcwd()
+    os.chdir(workdir)
+    try:
+        check_before_jobs(study_config(DEFAULT_CONFIG, [study_file]), [study_file])
+    except WheelgpError as error:
+        return str(error)
+    finally:
+        os.chdir(cwd)
+    return None
+
+
 @pytest.fixture(scope="module")
 def config_matrix(tmp_path_factory):
     workdir = copy_repo(tmp_path_factory.mktemp("bad_config"))
-
-    def run(case):
+    files = {}
+    for case in [*CONFIG_CASES, *SOURCE_CASES]:
         study = case.build(workdir / "data" / "raw" / case.name)
         text = study if isinstance(study, str) else yaml.safe_dump(study)
         text = text.replace(str(workdir) + "/", "")
-        (workdir / "config" / f"{case.name}.yaml").write_text(text)
-        result = subprocess.run(
-            [*SNAKEMAKE, "-n", "--configfile", f"config/{case.name}.yaml"],
-            cwd=workdir,
-            capture_output=True,
-            text=True,
-        )
-        return case.name, result
+        files[case.name] = f"config/{case.name}.yaml"
+        (workdir / files[case.name]).write_text(text)
+
+    def run(name):
+        command = [*SNAKEMAKE, "-n", "--configfile", files[name]]
+        return name, subprocess.run(command, cwd=workdir, capture_output=True, text=True)
 
     with ThreadPoolExecutor(2) as pool:
-        results = dict(pool.map(run, [*CONFIG_CASES, *SOURCE_CASES]))
-    return workdir, results
+        through_snakemake = dict(pool.map(run, THROUGH_SNAKEMAKE))
+    in_process = {
+        name: front_message(workdir, path)
+        for name, path in files.items()
+        if name not in SNAKEMAKE_ONLY
+    }
+    return workdir, through_snakemake, in_process
 
 
 @pytest.mark.slow
 def test_every_bad_config_fails_before_any_job_with_one_line(config_matrix):
-    workdir, results = config_matrix
+    workdir, through_snakemake, in_process = config_matrix
     verdict = {}
     for case in [*CONFIG_CASES, *SOURCE_CASES]:
-        result = results[case.name]
-        output = result.stdout + result.stderr
-        verdict[case.name] = (
-            result.returncode != 0
-            and one_line_cases(output, [case])[case.name]
-            and "Traceback" not in output
-        )
+        checks = []
+        if case.name in through_snakemake:
+            result = through_snakemake[case.name]
+            output = result.stdout + result.stderr
+            checks.append(result.returncode != 0 and "Traceback" not in output)
+            checks.append(one_line_cases(output, [case])[case.name])
+        if case.name in in_process:
+            message = in_process[case.name]
+            checks.append(message is not None and "\n" not in message)
+            checks.append(message is not None and one_line_cases(message, [case])[case.name])
+        verdict[case.name] = all(checks)
     print(
         f"config cases with a one-line message and no traceback: {sum(verdict.values())}"
-        f" of {len(verdict)}"
+        f" of {len(verdict)} ({len(through_snakemake)} also through snakemake -n)"
     )
     print("failing:", [name for name, ok in verdict.items() if not ok])
     assert [name for name, ok in verdict.items() if not ok] == []
     assert not (workdir / "results").exists()
+
+
+def test_the_cases_through_snakemake_exist():
+    names = {case.name for case in [*CONFIG_CASES, *SOURCE_CASES]}
+    assert set(THROUGH_SNAKEMAKE) <= names
 
 
 # --- legal but suspect: a warning line each, and the study goes on -----------------------------

@@ -4,21 +4,13 @@
 import re
 import sys
 
-from wheelgp.config import (
-    DATASET_SOURCES,
-    check_config_files,
-    check_data_sources,
-    dataset_derived_settings,
-    method_settings,
-    validate_config,
-)
+from wheelgp.config import DATASET_SOURCES, dataset_derived_settings, method_settings
 from wheelgp.errors import WheelgpError
 from wheelgp.features.derived import alternative_columns
 from wheelgp.ingest import discover_runs
-from wheelgp.ingest.sources import check_sources
 from wheelgp.simulate import run_file_name
 from wheelgp.split import SPLITS, repeat_seed
-from wheelgp.study import check_study
+from wheelgp.study import check_before_jobs
 from wheelgp.threads import one_thread_per_job
 
 # Jobs inherit this environment: one BLAS/OpenMP thread each (wheelgp/threads.py says why).
@@ -26,11 +18,7 @@ one_thread_per_job()
 
 # Everything the config (and a look at the raw folders) decides fails here, before any job.
 try:
-    check_config_files(workflow.configfiles)
-    check_study(config)
-    validate_config(config)
-    SOURCE_WARNINGS, SKIPPED_ENTRIES = check_sources(config)
-    check_data_sources(config)
+    SOURCE_WARNINGS, SKIPPED_ENTRIES = check_before_jobs(config, workflow.configfiles)
 except WheelgpError as error:
     raise WorkflowError(str(error)) from None
 for line in SOURCE_WARNINGS:
@@ -53,11 +41,6 @@ SIMULATED = [d for d in DATASETS if "simulate" in config["datasets"][d]]
 #: Datasets of runs (simulated or the user's), which have height maps, and table datasets.
 TABLE_DATASETS = [d for d in DATASETS if "table" in config["datasets"][d]]
 HEIGHT_MAP_DATASETS = [d for d in DATASETS if d not in TABLE_DATASETS]
-if config["surrogate"]["model"] not in ("auto", *METHODS, "se_ard"):
-    raise WorkflowError(
-        f"config: surrogate.model: {config['surrogate']['model']!r} is not auto, se_ard"
-        f" or a search method ({', '.join(METHODS)})"
-    )
 
 
 wildcard_constraints:

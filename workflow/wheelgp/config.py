@@ -136,6 +136,7 @@ def validate_config(config: dict, schema_path: str | Path = SCHEMA_PATH) -> dict
     _check_features(config)
     _check_method_settings(config)
     _check_multifidelity(config)
+    _check_surrogate(config)
     return config
 
 
@@ -227,6 +228,15 @@ def _check_multifidelity(config: dict) -> None:
     unknown = sorted(set(block["cost_per_run"]) - set(datasets))
     if unknown:
         raise ConfigError(f"config: multifidelity.cost_per_run.{unknown[0]}: no such dataset")
+
+
+def _check_surrogate(config: dict) -> None:
+    model, methods = config["surrogate"]["model"], sorted(config["search"]["methods"])
+    if model not in ("auto", "se_ard", *methods):
+        raise ConfigError(
+            f"config: surrogate.model: {model!r} is not auto, se_ard"
+            f" or a search method ({', '.join(methods)})"
+        )
 
 
 def _check_split(split: dict) -> None:

@@ -122,3 +122,24 @@ def check_study(config: Mapping) -> None:
                 f"config: datasets.{dataset}: the name is taken by results/{name}/{dataset}/"
                 f" (reserved: {', '.join(RESERVED_NAMES)})"
             )
+
+
+def check_before_jobs(config: dict, config_files: Iterable) -> tuple[list[str], dict]:
+    """Everything the study (and a look at its raw folders) decides, before any job.
+
+    The workflow's front (``workflow/rules/common.smk``) calls this on the merged study
+    and the study files Snakemake read (``workflow.configfiles``). It validates ``config``
+    in place and fills in defaults; the first problem raises a :class:`WheelgpError`
+    whose message is one line naming the file, key, row or column. Returns the warning
+    lines of legal but suspect inputs and, per run dataset, the entries the ingest job
+    skips (:func:`wheelgp.ingest.sources.check_sources`).
+    """
+    from wheelgp.config import check_config_files, check_data_sources, validate_config
+    from wheelgp.ingest.sources import check_sources
+
+    check_config_files(config_files)
+    check_study(config)
+    validate_config(config)
+    warnings, skipped = check_sources(config)
+    check_data_sources(config)
+    return warnings, skipped
