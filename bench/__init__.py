@@ -21,5 +21,9 @@ packages of these commands only are pinned in ``bench/requirements.txt``.
 * ``python -m bench.run_term``: the SE-ARD GP with white noise and with
   the run term on growing numbers of rows for the hyperparameters;
 * ``python -m bench.multifidelity``: the multi-fidelity stage's AR1
-  beside emukit's linear multi-fidelity model on the same split.
+  beside emukit's linear multi-fidelity model on the same split;
+* ``python -m bench.autoemulate`` and ``python -m bench.svgp``: AutoEmulate's
+  default flow and GPyTorch's SVGP on a finished result folder, against its
+  final models and peers with the pipeline's by-run intervals
+  (``bench.compare``).
 """
