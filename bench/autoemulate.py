@@ -2,9 +2,9 @@
 
 ::
 
-    python -m bench.autoemulate results/<dataset>/repeat_<r> [...] [--cap 2000] [--out rows.csv]
+    python -m bench.autoemulate results/<study>/<dataset>/repeat_<r> [...] [--cap 2000] [--out rows.csv]
 
-For each finished pipeline result ``results/<dataset>/repeat_<r>`` the command fits
+For each finished pipeline result ``results/<study>/<dataset>/repeat_<r>`` the command fits
 AutoEmulate (``autoemulate.AutoEmulate`` with its defaults: every emulator it ships,
 hyperparameters tuned and compared by its cross-validation) on the inputs and the
 training rows the pipeline's GPs use (``features/features.json``'s inputs, the

@@ -29,7 +29,7 @@ REPORT_METRICS = ("rmse", "r2", "nlpd", "coverage95")
 
 
 def repeat_inputs(repeat_dir) -> dict:
-    """What the pipeline's GPs saw in one result folder ``results/<dataset>/repeat_<r>``.
+    """What the pipeline's GPs saw in one result folder ``results/<study>/<dataset>/repeat_<r>``.
 
     Returns a dict: ``features``, ``target``, the ``train``/``test`` split tables,
     ``X_train, y_train, X_test, y_test`` (the features' columns, in order),

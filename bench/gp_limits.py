@@ -1,7 +1,7 @@
 """What limits the plain SE-ARD GP on a study's splits: rows, inducing points, noise, slip history.
 
 ``python -m bench.gp_limits --results results --dataset terra`` reads
-one split repeat of a finished study (``results/<dataset>/repeat_<r>/split/``
+one split repeat of a finished study (``results/<study>/<dataset>/repeat_<r>/split/``
 and the feature filter's ``features/features.json``) and fits the evaluation
 stage's SE-ARD peer, ``C * RBF(ARD) + White``, the way the stage fits it: by
 ML-II on ``train_subsample`` seeded training rows (``peers.se_ard_restarts``

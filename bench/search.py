@@ -20,10 +20,10 @@ per-method table of draws recovered as identifiability allows
 
 Comparisons with the plain SE-ARD GP (not part of the default run):
 ``--ard-comparison SPLIT_DIR FEATURES_JSON`` runs a search and compares exact
-600-row fits; ``--pipeline-comparison results/<dataset>/repeat_<r> ...`` refits a
+600-row fits; ``--pipeline-comparison results/<study>/<dataset>/repeat_<r> ...`` refits a
 finished pipeline's final model of ``--method`` and its SE-ARD peer as the
 evaluation stage does and scores both on the validation and test splits;
-``--structure-panel results/<dataset>/repeat_<r> ...`` fits hand-written structures
+``--structure-panel results/<study>/<dataset>/repeat_<r> ...`` fits hand-written structures
 (:data:`PANEL_STRUCTURES`) as that peer is fitted and compares each with it.
 
 Timings are the minimum over ``--repeats`` runs; the load average is printed
@@ -555,7 +555,7 @@ def _paired_splits(models, X, y, frames, about, seed, chunk=2000):
 
 
 def _repeat_splits(repeat_dir):
-    """``features, target, frames, X, y`` of a finished study's ``results/<dataset>/repeat_<r>``:
+    """``features, target, frames, X, y`` of a finished study's ``results/<study>/<dataset>/repeat_<r>``:
     its chosen inputs, and its train, validation and test splits as tables and arrays."""
     from wheelgp.evaluate.models import design_matrix
     from wheelgp.io import read_json
@@ -574,7 +574,7 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     """A method's final model against the SE-ARD peer, as the pipeline fits them, on the
     validation and the test split.
 
-    ``repeat_dir`` is a pipeline result, ``results/<dataset>/repeat_<r>``: its split,
+    ``repeat_dir`` is a pipeline result, ``results/<study>/<dataset>/repeat_<r>``: its split,
     its ``features/features.json`` and the search's ``search/<method>/kernel.json``.
     Both models are refitted exactly as the evaluation stage fits them
     (:func:`wheelgp.evaluate.evaluate.fit_method_models`, and the peer's
@@ -644,7 +644,7 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     rows, standard scaling) and deployed the same way
     (:class:`~wheelgp.evaluate.evaluate.Deployment`: its sparse refit on every
     training row past the exact-row limit). Each is scored on the validation and
-    test splits of ``repeat_dir`` (``results/<dataset>/repeat_<r>``) against the
+    test splits of ``repeat_dir`` (``results/<study>/<dataset>/repeat_<r>``) against the
     peer (:func:`_paired_splits`: ``model_*`` − ``se_ard_*`` with its by-run
     interval). Returns one row per structure and split.
     """
@@ -724,7 +724,7 @@ def main(argv=None):
         nargs="+",
         metavar="REPEAT_DIR",
         help="a method's final model vs the SE-ARD peer as the pipeline fits them, on the "
-        "validation and test splits of results/<dataset>/repeat_<r> (one or more)",
+        "validation and test splits of results/<study>/<dataset>/repeat_<r> (one or more)",
     )
     parser.add_argument(
         "--structure-panel",
@@ -732,7 +732,7 @@ def main(argv=None):
         metavar="REPEAT_DIR",
         help="hand-written structures (PANEL_STRUCTURES) fitted and deployed as the SE-ARD "
         "peer is, each against the peer, on the validation and test splits of "
-        "results/<dataset>/repeat_<r> (one or more)",
+        "results/<study>/<dataset>/repeat_<r> (one or more)",
     )
     parser.add_argument("--method", default="compositional")
     args = parser.parse_args(argv)

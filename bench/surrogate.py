@@ -1,6 +1,6 @@
 """Benchmark of a surrogate folder on one core: batch and online speed, load time, size.
 
-    python -m bench.surrogate results/scm/surrogate [--rows 200000] [--steps 2000]
+    python -m bench.surrogate results/default/scm/surrogate [--rows 200000] [--steps 2000]
 
 Prints: which exponential function the kernel uses (``torch.exp`` where PyTorch
 is installed, else numpy's), load time, file size, batch throughput (steps/s) of ``predict`` on raw
@@ -10,7 +10,7 @@ step latency (median, p99), the arithmetic bound of the standard deviation on
 this core (the variance's m^2-flop triangular product and the kernel's m
 exponentials a row) and the simulator's own CPU seconds per run from the
 study's cost records (copied into the surrogate's provenance from
-``results/<dataset>/simulate/cost.json``) with the per-step speed-up. The rows
+``results/<study>/<dataset>/simulate/cost.json``) with the per-step speed-up. The rows
 are synthetic runs drawn inside the training domain (uniform between the
 training quantiles of each raw input), so no study data are needed.
 """
