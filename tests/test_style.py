@@ -1,5 +1,6 @@
 """The project's own checks: ruff, snakefmt and snakemake --lint stay clean."""
 
+import re
 import subprocess
 import sys
 
@@ -63,3 +64,21 @@ def test_what_the_studies_and_their_reports_write_is_ignored_by_git(path):
         pytest.skip("not a git checkout")
     done = subprocess.run(["git", "check-ignore", "-q", path], cwd=REPO)
     assert done.returncode == 0, f"{path} is not ignored by .gitignore"
+
+
+def test_result_paths_in_the_docs_name_their_study_folder():
+    """Every study writes under results/<study>/: a documented path without it leads nowhere.
+
+    A study is the default, a shipped study file, one the documents introduce by its file
+    (``config/mine.yaml``), or a placeholder (``<study>``, ``{study}``)."""
+    documents = [REPO / "README.md", *(REPO / "docs").glob("*.md"), *(REPO / "bench").glob("*.py")]
+    texts = {document: document.read_text() for document in documents}
+    studies = {p.stem for p in (REPO / "config").glob("*.yaml")} | {"default", "<study>", "{study}"}
+    studies |= {name for text in texts.values() for name in re.findall(r"config/(\w+)\.yaml", text)}
+    stray = []
+    for document in documents:
+        for number, line in enumerate(texts[document].splitlines(), 1):
+            for folder in re.findall(r"(?<![\w./-])results/([^/`'\"\s)]+)/", line):
+                if folder not in studies:
+                    stray.append(f"{document.relative_to(REPO)}:{number}: results/{folder}/")
+    assert stray == []
