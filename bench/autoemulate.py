@@ -2,7 +2,8 @@
 
 ::
 
-    python -m bench.autoemulate results/<study>/<dataset>/repeat_<r> [...] [--cap 2000] [--out rows.csv]
+    python -m bench.autoemulate results/<study>/<dataset>/repeat_<r> [...] [--cap 2000]
+        [--out rows.csv]
 
 For each finished pipeline result ``results/<study>/<dataset>/repeat_<r>`` the command fits
 AutoEmulate (``autoemulate.AutoEmulate`` with its defaults: every emulator it ships,

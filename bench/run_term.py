@@ -18,7 +18,8 @@ weighted as if independent). ``--drop`` leaves input columns out of the
 features (e.g. ``coordinate_x``, a clock within a run).
 
     python -m bench.run_term results/default/scm/repeat_0 --rows 600,1500,all --sparse-iter 0,10
-    python -m bench.run_term results/default/terra/repeat_0 --rows 600,2000 --deploy --drop coordinate_x
+    python -m bench.run_term results/default/terra/repeat_0 --rows 600,2000 --deploy \
+        --drop coordinate_x
 """
 
 from __future__ import annotations

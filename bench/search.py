@@ -555,8 +555,9 @@ def _paired_splits(models, X, y, frames, about, seed, chunk=2000):
 
 
 def _repeat_splits(repeat_dir):
-    """``features, target, frames, X, y`` of a finished study's ``results/<study>/<dataset>/repeat_<r>``:
-    its chosen inputs, and its train, validation and test splits as tables and arrays."""
+    """``features, target, frames, X, y`` of a finished study's result folder
+    ``results/<study>/<dataset>/repeat_<r>``: its chosen inputs, and its train, validation
+    and test splits as tables and arrays."""
     from wheelgp.evaluate.models import design_matrix
     from wheelgp.io import read_json
 
