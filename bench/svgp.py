@@ -2,8 +2,8 @@
 
 ::
 
-    python -m bench.svgp results/<study>/<dataset>/repeat_<r> [...] [--inducing 1024]
-        [--steps 2000] [--batch 1024] [--lr 0.01] [--rows N] [--out rows.csv]
+    python -m bench.svgp results/<study>/<dataset>/repeat_<r> [...] [--inducing 512]
+        [--steps 3000] [--batch 1024] [--lr 0.01] [--rows N] [--out rows.csv]
 
 The scalable-GP peer of the thesis-scale comparison. For each finished result folder
 it fits an SVGP (Hensman, Fusi and Lawrence 2013; GPyTorch's ``ApproximateGP`` with a
@@ -57,7 +57,7 @@ def _standardise(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return centre, np.where(scale > 0, scale, 1.0)
 
 
-def fit_svgp(X, y, inducing=1024, steps=2000, batch=1024, lr=0.01, seed=0, log=print):
+def fit_svgp(X, y, inducing=512, steps=3000, batch=1024, lr=0.01, seed=0, log=print):
     """An SVGP on ``(X, y)`` (see the module): returns ``(predict, info)``.
 
     ``predict(X_new) -> (mean, std)`` in the target's units, the std with the
@@ -148,7 +148,7 @@ def run(repeat_dir, rows=None, log=print, fit=fit_svgp, **options) -> pd.DataFra
         data["X_train"][chosen], data["y_train"][chosen], seed=data["seed"], log=log, **options
     )
     mean, std = predict(data["X_test"])
-    label = f"{ENTRY}_{options.get('inducing', 1024)}"
+    label = f"{ENTRY}_{options.get('inducing', 512)}"
     ours = predictions_frame(label, data["test"], data["target"], mean, std)
     columns = ["model", "run_id", "step", "y", "mean", "std"]
     methods = data["methods"]
@@ -168,8 +168,8 @@ def run(repeat_dir, rows=None, log=print, fit=fit_svgp, **options) -> pd.DataFra
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m bench.svgp", description=__doc__)
     parser.add_argument("repeat_dirs", nargs="+", metavar="REPEAT_DIR")
-    parser.add_argument("--inducing", type=int, default=1024, help="inducing inputs")
-    parser.add_argument("--steps", type=int, default=2000, help="Adam steps")
+    parser.add_argument("--inducing", type=int, default=512, help="inducing inputs")
+    parser.add_argument("--steps", type=int, default=3000, help="Adam steps")
     parser.add_argument("--batch", type=int, default=1024, help="rows per Adam step")
     parser.add_argument("--lr", type=float, default=0.01, help="Adam's step size")
     parser.add_argument("--rows", type=int, help="seeded training rows (default: every row)")
