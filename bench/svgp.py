@@ -136,19 +136,24 @@ def fit_svgp(X, y, inducing=512, steps=3000, batch=1024, lr=0.01, seed=0, log=pr
     return predict, info
 
 
-def run(repeat_dir, rows=None, log=print, fit=fit_svgp, **options) -> pd.DataFrame:
+def run(repeat_dir, rows=None, log=print, fit=fit_svgp, inducing=512, **options) -> pd.DataFrame:
     """The comparison of :func:`bench.compare.comparison` for one result folder.
 
-    ``rows``: the seeded training rows of the fit (None: every row); ``options`` go to
-    ``fit`` (``inducing``, ``steps``, ``batch``, ``lr``).
+    ``rows``: the seeded training rows of the fit (None: every row); ``inducing`` and
+    ``options`` go to ``fit`` (``steps``, ``batch``, ``lr``).
     """
     data = repeat_inputs(repeat_dir)
     chosen = training_rows(len(data["y_train"]), rows, data["seed"])
     predict, info = fit(
-        data["X_train"][chosen], data["y_train"][chosen], seed=data["seed"], log=log, **options
+        data["X_train"][chosen],
+        data["y_train"][chosen],
+        inducing=inducing,
+        seed=data["seed"],
+        log=log,
+        **options,
     )
     mean, std = predict(data["X_test"])
-    label = f"{ENTRY}_{options.get('inducing', 512)}"
+    label = f"{ENTRY}_{inducing}"
     ours = predictions_frame(label, data["test"], data["target"], mean, std)
     columns = ["model", "run_id", "step", "y", "mean", "std"]
     methods = data["methods"]
