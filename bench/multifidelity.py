@@ -62,6 +62,45 @@ def _scores(y, mean, std):
     return rmse(y, mean), nlpd(y, mean, np.maximum(std, 1e-12))
 
 
+def _emukit_linear_mf(low_rows, high_rows, test, shared, target):
+    """emukit's linear multi-fidelity model (two SE-ARD kernels, inputs ``shared`` scaled
+    and the target standardised on both fidelities' rows): test mean, std and rho."""
+    import GPy
+    from emukit.model_wrappers.gpy_model_wrappers import GPyMultiOutputWrapper
+    from emukit.multi_fidelity.convert_lists_to_array import (
+        convert_x_list_to_array,
+        convert_xy_lists_to_arrays,
+    )
+    from emukit.multi_fidelity.kernels import LinearMultiFidelityKernel
+    from emukit.multi_fidelity.models import GPyLinearMultiFidelityModel
+    from sklearn.preprocessing import StandardScaler
+
+    scaler = StandardScaler().fit(np.vstack([low_rows[shared], high_rows[shared]]))
+    y_all = np.concatenate([low_rows[target], high_rows[target]])
+    y_mean, y_std = float(y_all.mean()), float(y_all.std())
+    X_list = [
+        scaler.transform(low_rows[shared].to_numpy(float)),
+        scaler.transform(high_rows[shared].to_numpy(float)),
+    ]
+    Y_list = [
+        ((r[target].to_numpy(float) - y_mean) / y_std)[:, None] for r in (low_rows, high_rows)
+    ]
+    X_train, Y_train = convert_xy_lists_to_arrays(X_list, Y_list)
+    d = len(shared)
+    kernel = LinearMultiFidelityKernel([GPy.kern.RBF(d, ARD=True), GPy.kern.RBF(d, ARD=True)])
+    gpy_model = GPyLinearMultiFidelityModel(X_train, Y_train, kernel, n_fidelities=2)
+    model = GPyMultiOutputWrapper(
+        gpy_model, 2, n_optimization_restarts=1, verbose_optimization=False
+    )
+    model.optimize()
+    X_test = scaler.transform(test[shared].to_numpy(float))
+    X_test = convert_x_list_to_array([X_test, X_test])[len(X_test) :]
+    mean, var = model.predict(X_test)
+    mean = mean[:, 0] * y_std + y_mean
+    std = np.sqrt(np.maximum(var[:, 0], 0)) * y_std
+    return mean, std, float(np.ravel(gpy_model.kern.scale.values)[0])
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench.multifidelity", description=__doc__)
     parser.add_argument("--results", type=Path, default=Path("results/default"))
@@ -75,21 +114,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     warnings.filterwarnings("ignore")
     try:
-        import GPy
-        from emukit.model_wrappers.gpy_model_wrappers import GPyMultiOutputWrapper
-        from emukit.multi_fidelity.convert_lists_to_array import (
-            convert_x_list_to_array,
-            convert_xy_lists_to_arrays,
-        )
-        from emukit.multi_fidelity.kernels import LinearMultiFidelityKernel
-        from emukit.multi_fidelity.models import GPyLinearMultiFidelityModel
+        import emukit.multi_fidelity  # noqa: F401
+        import GPy  # noqa: F401
     except ImportError as error:
         raise SystemExit(
             f"bench: emukit and GPy are needed ({error}); "
             "pip install -r bench/requirements.txt in a separate environment"
         ) from None
-    from sklearn.preprocessing import StandardScaler
-
     from wheelgp.gp.fit import fit_gp, predict_gp, subsample_rows
     from wheelgp.multifidelity.models import AR1, LowFidelityGP
     from wheelgp.multifidelity.pairing import low_fidelity_runs, nested_run_subsets
@@ -146,33 +177,10 @@ def main(argv: list[str] | None = None) -> int:
     )
 
     shared = [c for c in high_features if c in low_features]
-    scaler = StandardScaler().fit(np.vstack([low_rows[shared], high_rows[shared]]))
-    y_all = np.concatenate([low_rows[target], high_rows[target]])
-    y_mean, y_std = float(y_all.mean()), float(y_all.std())
-    X_list = [
-        scaler.transform(low_rows[shared].to_numpy(float)),
-        scaler.transform(high_rows[shared].to_numpy(float)),
-    ]
-    Y_list = [
-        ((r[target].to_numpy(float) - y_mean) / y_std)[:, None] for r in (low_rows, high_rows)
-    ]
     start = time.perf_counter()
-    X_train, Y_train = convert_xy_lists_to_arrays(X_list, Y_list)
-    d = len(shared)
-    kernel = LinearMultiFidelityKernel([GPy.kern.RBF(d, ARD=True), GPy.kern.RBF(d, ARD=True)])
-    gpy_model = GPyLinearMultiFidelityModel(X_train, Y_train, kernel, n_fidelities=2)
-    model = GPyMultiOutputWrapper(
-        gpy_model, 2, n_optimization_restarts=1, verbose_optimization=False
-    )
-    model.optimize()
+    mean, std, emukit_rho = _emukit_linear_mf(low_rows, high_rows, test, shared, target)
     seconds = time.perf_counter() - start
-    X_test = scaler.transform(test[shared].to_numpy(float))
-    X_test = convert_x_list_to_array([X_test, X_test])[len(X_test) :]
-    mean, var = model.predict(X_test)
-    mean = mean[:, 0] * y_std + y_mean
-    std = np.sqrt(np.maximum(var[:, 0], 0)) * y_std
     rows.append(("emukit linear MF", *_scores(y_test, mean, std), seconds))
-    emukit_rho = float(np.ravel(gpy_model.kern.scale.values)[0])
 
     print("| model | test RMSE | test NLPD | fit seconds |\n| --- | --- | --- | --- |")
     for name, r, n, s in rows:

@@ -678,7 +678,7 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     return pd.concat(out, ignore_index=True)
 
 
-def main(argv=None):
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m bench.search", description=__doc__)
     parser.add_argument("--likelihood", action="store_true")
     parser.add_argument("--parallel", action="store_true")
@@ -736,7 +736,11 @@ def main(argv=None):
         "results/<study>/<dataset>/repeat_<r> (one or more)",
     )
     parser.add_argument("--method", default="compositional")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
     if args.table:
         df = pd.concat([pd.read_csv(p) for p in args.table], ignore_index=True)
         print(recovery_summary(df).to_string(index=False, float_format=lambda v: f"{v:.3f}"))

@@ -189,8 +189,10 @@ SEARCH = textwrap.dedent(
     rng = np.random.default_rng(0)
     X = rng.normal(size=(1500, 6))
     y = np.sin(X[:, 0]) * X[:, 1] + 0.1 * rng.normal(size=1500)
+    # the default search fits its candidates in the two workers from its first seconds on,
+    # for about half a minute on a fast machine: they are seen well into their fits
     settings = {"n_jobs": 2, "subsample": 400, "input_transform": "standard"}
-    KernelSearchRegressor("greedy_bic", settings=settings).fit(X, y)
+    KernelSearchRegressor(settings=settings).fit(X, y)
     """
 )
 
