@@ -1,5 +1,4 @@
-"""Shared fixtures: run files in the data contract, written by the tests themselves; the
-order in which pytest-xdist hands out the test files."""
+"""Shared fixtures: run files in the data contract, written by the tests themselves."""
 
 from __future__ import annotations
 
@@ -31,24 +30,6 @@ if Path(wheelgp.__file__).resolve().parent != LIBRARY / "wheelgp":
 os.environ["PYTHONPATH"] = os.pathsep.join(
     [str(LIBRARY), *[p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]]
 )
-
-#: The files whose tests take minutes of one worker (end-to-end Snakemake runs, recovery
-#: searches), longest first. pytest-xdist hands out whole files (``--dist loadfile``) in
-#: collection order (``--no-loadscope-reorder``, pyproject.toml), so these start first
-#: and none is left running alone while the other workers sit idle at the end.
-LONGEST_FIRST = (
-    "test_workflow.py",
-    "test_workflow_changes.py",
-    "test_bad_input.py",
-    "test_bench_recovery.py",
-    "test_orphans.py",
-    "test_search_estimator.py",
-)
-
-
-def pytest_collection_modifyitems(config, items):
-    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
 
 
 def run_frame(rows: int = 151, seed: int = 0) -> tuple[pd.DataFrame, np.ndarray]:
