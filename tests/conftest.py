@@ -1,8 +1,19 @@
 """Shared fixtures: run files in the data contract, written by the tests themselves."""
 
+# ruff: noqa: E402 (the thread settings come before numpy is imported)
+
 from __future__ import annotations
 
 import os
+
+from wheelgp.threads import one_thread_per_job
+
+# One numerical thread per test process, set before numpy loads its BLAS: pytest runs three
+# worker processes on two cores, beside the Snakemake jobs of the end-to-end tests, and BLAS or
+# OpenMP threads that wait for a core spin. The workflow does the same for its jobs; a value
+# exported in the environment wins.
+one_thread_per_job()
+
 from pathlib import Path
 
 import numpy as np
