@@ -1,12 +1,13 @@
 """The bad-input matrix through the DAG: every expected failure is one line, no traceback.
 
-Each data case is one dataset of a single `snakemake -k` run (so the matrix costs one
-Snakemake start-up plus one short job per case). Each config case must fail before any
-job runs: it goes through the workflow's front in this process (``study_config`` and
-``check_before_jobs``, the two calls the Snakefile makes), and one case of each check
-also through `snakemake -n` itself. A case passes when the terminal output holds its
-one-line message (naming the file, row, column or config key) outside any Python
-traceback.
+Each data case is one dataset of a study: its ingest job runs in this process (the library
+call the job's script makes, with the rule's parameters), and the cases that fail later, with
+one ingest failure of each kind of source, also run through one `snakemake -k` of their
+datasets. Each config case must fail before any job runs: it goes through the workflow's
+front in this process (``study_config`` and ``check_before_jobs``, the two calls the
+Snakefile makes), and one case of each check also through `snakemake -n` itself. A case
+passes when the terminal output holds its one-line message (naming the file, row, column or
+config key) outside any Python traceback.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import os
 import re
 import subprocess
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,6 +32,8 @@ from workflow_run import SNAKEMAKE, copy_repo
 
 from wheelgp.contract import HEIGHT_MAP_COLUMNS, HEIGHT_MAP_LIST_COLUMN
 from wheelgp.errors import WheelgpError
+from wheelgp.ingest import discover_runs, ingest_dataset
+from wheelgp.logs import one_line
 from wheelgp.study import DEFAULT_CONFIG, check_before_jobs, study_config
 
 ROWS = 5  # rows per run: small files keep the matrix quick
@@ -518,6 +522,55 @@ def test_a_message_counts_only_outside_a_traceback():
     assert one_line_cases("a.csv row 3 column x: bad" + ";x" * 300, [case]) == {"c": False}
 
 
+#: The data cases that fail after ingest, in the split and feature jobs.
+DATA_AFTER_INGEST = ("split_two_groups", "features_all_constant")
+#: The data cases that also run through one `snakemake -k` of their datasets: those two, and
+#: an ingest failure of each kind of source, to show that a job turns its error into its one
+#: line while the other jobs go on.
+DATA_THROUGH_SNAKEMAKE = (
+    *DATA_AFTER_INGEST,
+    "csv_non_numeric",  # a CSV run file
+    "pq_bool_column",  # a Parquet run file
+    "table_ragged_row",  # a table
+    "runs_constant_target",  # the target's check, after the runs are read
+)
+
+
+@contextmanager
+def inside(workdir: Path):
+    """Run the block with ``workdir`` as the current folder, as a Snakemake run there would."""
+    cwd = os.getcwd()
+    os.chdir(workdir)
+    try:
+        yield
+    finally:
+        os.chdir(cwd)
+
+
+def ingest_message(config: dict, skipped: dict, name: str, height_maps: Path) -> str | None:
+    """The one line that dataset ``name``'s ingest job ends with, run in this process with
+    the rule's parameters (None: the job succeeds)."""
+    entry = config["datasets"][name]
+    runs = None
+    if "runs" in entry:
+        runs = discover_runs(entry["runs"]["folder"], entry["runs"]["glob"])
+    try:
+        ingest_dataset(
+            name,
+            entry,
+            runs,
+            height_maps,
+            target=entry["table"]["target"] if "table" in entry else config["target"],
+            rows_per_run=entry["runs"]["rows_per_run"] if runs else None,
+            on_error=config["ingest"]["on_error"],
+            bounds=config["ingest"]["bounds"],
+            skipped=skipped.get(name, []),
+        )
+    except WheelgpError as error:
+        return one_line(error)
+    return None
+
+
 @pytest.fixture(scope="module")
 def data_matrix(tmp_path_factory):
     workdir = copy_repo(tmp_path_factory.mktemp("bad_input"))
@@ -526,25 +579,43 @@ def data_matrix(tmp_path_factory):
         "features": {"leak_columns": []},
     }
     (workdir / "config" / "matrix.yaml").write_text(yaml.safe_dump(study))
-    targets = [f"results/matrix/{c.name}/repeat_0/features/features.json" for c in DATA_CASES]
+    files = ["config/matrix.yaml"]
+    with inside(workdir):
+        config = study_config(DEFAULT_CONFIG, files)
+        _, skipped = check_before_jobs(config, files)
+        in_process = {
+            c.name: ingest_message(config, skipped, c.name, workdir / "maps" / f"{c.name}.parquet")
+            for c in DATA_CASES
+        }
+    targets = [
+        f"results/matrix/{name}/repeat_0/features/features.json" for name in DATA_THROUGH_SNAKEMAKE
+    ]
     result = subprocess.run(
-        [*SNAKEMAKE, *targets, "--cores", "2", "-k", "--configfile", "config/matrix.yaml"],
+        [*SNAKEMAKE, *targets, "--cores", "2", "-k", "--configfile", files[0]],
         cwd=workdir,
         capture_output=True,
         text=True,
     )
     (workdir / "matrix.out").write_text(result.stdout + result.stderr)
-    return workdir, result
+    return workdir, result, in_process
 
 
 @pytest.mark.slow
 def test_every_bad_data_case_fails_with_its_one_line_message(data_matrix):
-    workdir, result = data_matrix
+    _, result, in_process = data_matrix
     output = result.stdout + result.stderr
-    verdict = one_line_cases(output, DATA_CASES)
+    through = [case for case in DATA_CASES if case.name in DATA_THROUGH_SNAKEMAKE]
+    verdict = one_line_cases(output, through)
+    for case in DATA_CASES:
+        message = in_process[case.name]
+        if case.name in DATA_AFTER_INGEST:
+            ok = message is None  # its ingest job succeeds; the later job fails (above)
+        else:
+            ok = message is not None and one_line_cases(message, [case])[case.name]
+        verdict[case.name] = verdict.get(case.name, True) and ok
     print(
         f"data cases with a one-line message and no traceback: {sum(verdict.values())}"
-        f" of {len(verdict)}"
+        f" of {len(verdict)} ({len(through)} also through snakemake -k)"
     )
     assert result.returncode != 0
     print("failing:", [name for name, ok in verdict.items() if not ok])
@@ -552,13 +623,22 @@ def test_every_bad_data_case_fails_with_its_one_line_message(data_matrix):
     assert "Traceback" not in output
 
 
+def test_the_data_cases_through_snakemake_exist():
+    assert set(DATA_THROUGH_SNAKEMAKE) <= {case.name for case in DATA_CASES}
+
+
 @pytest.mark.slow
 def test_bad_data_writes_no_results_for_the_bad_dataset(data_matrix):
-    workdir, _ = data_matrix
+    """Neither a failed job nor a failed ingest in this process leaves a file behind."""
+    workdir, _, in_process = data_matrix
     target = Path("repeat_0") / "features" / "features.json"
     results = workdir / "results" / "matrix"
     finished = [c.name for c in DATA_CASES if (results / c.name / target).exists()]
     assert finished == []
+    failed = [name for name, message in in_process.items() if message is not None]
+    assert len(failed) == len(DATA_CASES) - len(DATA_AFTER_INGEST)
+    assert [name for name in failed if (workdir / "maps" / f"{name}.parquet").exists()] == []
+    assert all((workdir / "maps" / f"{name}.parquet").is_file() for name in DATA_AFTER_INGEST)
 
 
 # --- config cases: each must fail before any job runs ----------------------------------------
@@ -880,14 +960,11 @@ THROUGH_SNAKEMAKE = (
 
 def front_message(workdir: Path, study_file: str) -> str | None:
     """The error of the workflow's front for ``study_file``, run in ``workdir`` (None: none)."""
-    cwd = os.getcwd()
-    os.chdir(workdir)
-    try:
-        check_before_jobs(study_config(DEFAULT_CONFIG, [study_file]), [study_file])
-    except WheelgpError as error:
-        return str(error)
-    finally:
-        os.chdir(cwd)
+    with inside(workdir):
+        try:
+            check_before_jobs(study_config(DEFAULT_CONFIG, [study_file]), [study_file])
+        except WheelgpError as error:
+            return str(error)
     return None
 
 

@@ -1,5 +1,6 @@
 """Stage 2, ingest: validated raw runs or tables -> tidy Parquet + an ingest report."""
 
+from wheelgp.ingest.dataset import ingest_dataset
 from wheelgp.ingest.report import ingest_report, quarantine_summary
 from wheelgp.ingest.runs import (
     MAX_MAGNITUDE,
@@ -17,6 +18,7 @@ __all__ = [
     "IngestError",
     "IngestResult",
     "discover_runs",
+    "ingest_dataset",
     "ingest_report",
     "ingest_runs",
     "ingest_table",
