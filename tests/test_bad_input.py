@@ -30,6 +30,7 @@ import yaml
 from conftest import run_frame, write_run
 from workflow_run import SNAKEMAKE, copy_repo
 
+from wheelgp.config import dataset_rows_per_run, dataset_target
 from wheelgp.contract import HEIGHT_MAP_COLUMNS, HEIGHT_MAP_LIST_COLUMN
 from wheelgp.errors import WheelgpError
 from wheelgp.ingest import discover_runs, ingest_dataset
@@ -560,8 +561,8 @@ def ingest_message(config: dict, skipped: dict, name: str, height_maps: Path) ->
             entry,
             runs,
             height_maps,
-            target=entry["table"]["target"] if "table" in entry else config["target"],
-            rows_per_run=entry["runs"]["rows_per_run"] if runs else None,
+            target=dataset_target(config, name),
+            rows_per_run=dataset_rows_per_run(config, name),
             on_error=config["ingest"]["on_error"],
             bounds=config["ingest"]["bounds"],
             skipped=skipped.get(name, []),

@@ -4,7 +4,13 @@
 import re
 import sys
 
-from wheelgp.config import DATASET_SOURCES, dataset_derived_settings, method_settings
+from wheelgp.config import (
+    DATASET_SOURCES,
+    dataset_derived_settings,
+    dataset_rows_per_run,
+    method_settings,
+)
+from wheelgp.config import dataset_target as config_dataset_target
 from wheelgp.errors import WheelgpError
 from wheelgp.features.derived import alternative_columns
 from wheelgp.ingest import discover_runs
@@ -69,8 +75,7 @@ def dataset_label(wildcards):
 
 
 def dataset_target(name):
-    entry = config["datasets"][name]
-    return entry["table"]["target"] if "table" in entry else config["target"]
+    return config_dataset_target(config, name)
 
 
 def has_height_maps(name):
@@ -123,12 +128,7 @@ def resampled_unit(name):
 
 
 def rows_per_run(name):
-    entry = config["datasets"][name]
-    if "simulate" in entry:
-        return entry["simulate"]["steps"]
-    if "runs" in entry:
-        return entry["runs"]["rows_per_run"]
-    return None
+    return dataset_rows_per_run(config, name)
 
 
 def derived_settings(name):

@@ -298,6 +298,22 @@ def check_data_sources(config: dict) -> None:
             )
 
 
+def dataset_target(config: dict, name: str) -> str:
+    """The target of dataset ``name``: a table's own, else the study's ``target``."""
+    entry = config["datasets"][name]
+    return entry["table"]["target"] if "table" in entry else config["target"]
+
+
+def dataset_rows_per_run(config: dict, name: str) -> int | None:
+    """The rows every run of dataset ``name`` must have (None: a table, whose runs vary)."""
+    entry = config["datasets"][name]
+    if "simulate" in entry:
+        return entry["simulate"]["steps"]
+    if "runs" in entry:
+        return entry["runs"]["rows_per_run"]
+    return None
+
+
 def dataset_derived_settings(config: dict, name: str) -> dict:
     """The derived-input settings of dataset ``name``: defaults < features.derived < its own."""
     from wheelgp.features.derived import DerivedError, resolve_derived_settings

@@ -30,7 +30,8 @@ import re
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
-from wheelgp.config import ConfigError
+from wheelgp.config import ConfigError, check_config_files, check_data_sources, validate_config
+from wheelgp.ingest.sources import check_sources
 
 #: The default study's file and name.
 DEFAULT_CONFIG = "config/config.yaml"
@@ -134,9 +135,6 @@ def check_before_jobs(config: dict, config_files: Iterable) -> tuple[list[str], 
     lines of legal but suspect inputs and, per run dataset, the entries the ingest job
     skips (:func:`wheelgp.ingest.sources.check_sources`).
     """
-    from wheelgp.config import check_config_files, check_data_sources, validate_config
-    from wheelgp.ingest.sources import check_sources
-
     check_config_files(config_files)
     check_study(config)
     validate_config(config)
