@@ -14,7 +14,7 @@ from wheelgp.config import dataset_target as config_dataset_target
 from wheelgp.errors import WheelgpError
 from wheelgp.features.derived import alternative_columns
 from wheelgp.ingest import discover_runs
-from wheelgp.simulate import run_file_name
+from wheelgp.simulate import batch_count, run_file_name
 from wheelgp.split import SPLITS, repeat_seed
 from wheelgp.study import check_before_jobs
 from wheelgp.threads import one_thread_per_job
@@ -101,6 +101,13 @@ def simulate_params(name):
         "fmt": entry["format"],
         "n_steps": entry["steps"],
     }
+
+
+def simulate_threads(name, cores=2):
+    """Worker processes of a simulate job: its batches, at most ``cores`` (one batch runs
+    on one, and a job holding a second core it cannot use keeps the other jobs off it)."""
+    entry = config["datasets"][name]["simulate"]
+    return min(cores, batch_count(entry["fidelity"], entry["runs"]))
 
 
 def raw_input(wildcards):

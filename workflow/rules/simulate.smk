@@ -20,7 +20,7 @@ for name in SIMULATED:
         priority: 2
         conda:
             "../envs/wheelgp.yaml"
-        threads: 2
+        threads: simulate_threads(name)
         params:
             **simulate_params(name),
         script:

@@ -97,20 +97,37 @@ class PCAModel:
 
 
 def fit_pca(train: pd.DataFrame, features: list[str], threshold: float) -> PCAModel:
-    """Standardise and fit a full PCA on the training rows."""
-    from sklearn.decomposition import PCA
-    from sklearn.preprocessing import StandardScaler
+    """Standardise and fit a full PCA on the training rows.
+
+    The arithmetic of scikit-learn's ``StandardScaler`` and ``PCA(svd_solver="full")``
+    (LAPACK's SVD of the centred rows, the sign of each axis set by its largest
+    entry as ``svd_flip`` sets it), in numpy and scipy alone: the job then does
+    not pay scikit-learn's import, most of its cost.
+    """
+    from scipy import linalg
 
     X = train[features].to_numpy(dtype=np.float64)
-    scaler = StandardScaler().fit(X)
-    # svd_solver="full" is deterministic; the sign convention is sklearn's svd_flip.
-    pca = PCA(svd_solver="full").fit(scaler.transform(X))
+    n = len(X)
+    mean = X.sum(axis=0) / n
+    deviation = X - mean
+    variance = ((deviation**2).sum(axis=0) - deviation.sum(axis=0) ** 2 / n) / n
+    eps = np.finfo(np.float64).eps
+    constant = variance <= n * eps * variance + (n * mean * eps) ** 2
+    scale = np.sqrt(variance)
+    scale[constant | (scale < 10 * eps)] = 1.0
+    Z = deviation / scale
+    centre = Z.mean(axis=0)
+    _, S, Vt = linalg.svd(Z - centre, full_matrices=False)
+    signs = np.sign(Vt[np.arange(len(Vt)), np.argmax(np.abs(Vt), axis=1)])
+    components = Vt * signs[:, None]
+    explained_variance = S**2 / (n - 1)
+    ratio = explained_variance / explained_variance.sum()
     return PCAModel(
         features=list(features),
-        mean=scaler.mean_,
-        scale=scaler.scale_,
-        centre=pca.mean_,
-        components=pca.components_,
-        explained_variance_=pca.explained_variance_,
-        n_components=components_for_threshold(pca.explained_variance_ratio_, threshold),
+        mean=mean,
+        scale=scale,
+        centre=centre,
+        components=components,
+        explained_variance_=explained_variance,
+        n_components=components_for_threshold(ratio, threshold),
     )

@@ -139,6 +139,12 @@ def simulate_batch(
     )
 
 
+def batch_count(fidelity: str, n_runs: int) -> int:
+    """Batches :func:`write_dataset` splits ``n_runs`` runs of ``fidelity`` into: more
+    worker processes than this would have nothing to do."""
+    return len(_batches(range(int(n_runs)), BATCH_SIZE[fidelity]))
+
+
 def _batches(run_ids: Sequence[int], size: int) -> list[list[int]]:
     ids = [int(i) for i in run_ids]
     return [ids[k : k + size] for k in range(0, len(ids), size)]
