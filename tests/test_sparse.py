@@ -6,7 +6,13 @@ import pytest
 from wheelgp.gp import FastGaussianProcessRegressor, fast_log_marginal_likelihood
 from wheelgp.gp import cross_covariance as registry_cross
 from wheelgp.kernels import parse_kernel
-from wheelgp.sparse import INDUCING_INITS, SparseGPRegressor, initial_inducing, sgpr_bound
+from wheelgp.sparse import (
+    INDUCING_INITS,
+    SparseGPRegressor,
+    initial_inducing,
+    nystrom_residual,
+    sgpr_bound,
+)
 from wheelgp.sparse.covariance import cross_covariance
 
 # every base kernel of the project, on all inputs, one input, ARD, in sums and products
@@ -136,6 +142,27 @@ def test_fitting_raises_the_bound_from_its_start():
     moved.fit(X, y)
     assert moved.log_marginal_likelihood_value_ > fitted.log_marginal_likelihood_value_
     assert not np.allclose(moved.inducing_points_, fitted.inducing_points_)
+
+
+def test_a_start_with_noise_below_the_nystrom_residual_does_not_leave_for_all_noise():
+    # hyperparameters fitted exactly on a few rows, then every row and few inducing inputs:
+    # the trace term dominates at the start's tiny noise; from there the optimiser's first
+    # step used to end in the corner where every length scale and the noise sit at their
+    # upper bounds (all noise, R^2 = 0), a plateau it did not leave
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-3, 3, size=(3000, 3))
+    y = np.sin(3 * X[:, 0]) * np.cos(2 * X[:, 1]) + 0.3 * X[:, 2] + 0.05 * rng.normal(size=3000)
+    kernel = parse_kernel("Constant * RBF(ard) + White").to_sklearn(3)
+    kernel = kernel.clone_with_theta(np.log([1.0, 0.4, 0.5, 3.0, 1e-4]))
+    start = SparseGPRegressor(kernel, n_inducing=24, max_iter=0).fit(X, y)
+    residual = nystrom_residual(kernel, X, start.inducing_points_)
+    assert residual > 100 * 1e-4  # the situation: 24 points leave most of the signal out
+    fitted = SparseGPRegressor(kernel, n_inducing=24, max_iter=50).fit(X, y)
+    all_noise = -0.5 * len(y) * np.log(2 * np.pi * np.e)  # the corner's bound
+    assert fitted.log_marginal_likelihood_value_ > all_noise + 0.1 * len(y)
+    assert fitted.kernel_.k2.noise_level < 0.8  # the corner: 1, the variance of y
+    explained = 1 - np.mean((fitted.predict(X) - y) ** 2) / np.var(y)
+    assert explained > 0.3
 
 
 def test_a_kernel_without_white_noise_is_a_clear_error():

@@ -94,14 +94,17 @@ from collections.abc import Mapping
 #:     variance, a pivoted Cholesky); ``optimize_inducing``: also optimise them
 #:     (m x d more parameters);
 #:     ``max_iter``: L-BFGS-B iterations of the bound from that start (each
-#:     costs about 1.2 bound evaluations of O(n m^2)). The default 0 keeps the
-#:     exact fit's hyperparameters (and input scaling) and adds every row to
-#:     the posterior: rows of one run are strongly correlated, and on the
-#:     default study's TerRA-/SCM-like splits 10 iterations of ML-II on all
-#:     rows raised the bound but worsened test RMSE in 4 of 4 cases (e.g.
-#:     TerRA-like, C*RBF(ard)+DotProduct+White, m=256: RMSE 4.46 with 0
-#:     iterations, 6.34 with 10; exact on 600 rows 4.61) at 16 more bound
-#:     evaluations. ``jitter``: relative jitter on K_mm.
+#:     costs about 1.2 bound evaluations of O(n m^2); where the start's white
+#:     noise lies below the Nystrom residual of the inducing inputs, the
+#:     optimiser starts from that residual, :class:`wheelgp.sparse.SparseGPRegressor`
+#:     says why). The default 0 keeps the exact fit's hyperparameters (and
+#:     input scaling) and adds every row to the posterior: chosen on the
+#:     validation runs, where the bound's own optimum on every row with 256
+#:     fixed inducing inputs (a larger noise, longer length scales) scores
+#:     worse than the exact fit's hyperparameters (``python -m bench.run_term
+#:     results/<study>/<dataset>/repeat_0 --rows 600,all --sparse-iter 0,100``)
+#:     at about a hundred more bound evaluations. ``jitter``: relative jitter
+#:     on K_mm.
 #: ``peers``
 #:     the non-GP regressors and the plain GP of the comparison table, each
 #:     chosen on the validation split the way the final GP is:

@@ -53,7 +53,7 @@ from wheelgp.sparse.blocknoise import BlockState, sgpr_bound_runs
 from wheelgp.sparse.covariance import cholesky_lower, cross_covariance, jittered_kmm
 from wheelgp.sparse.inducing import initial_inducing
 
-__all__ = ["SparseGPRegressor", "sgpr_bound"]
+__all__ = ["SparseGPRegressor", "nystrom_residual", "sgpr_bound"]
 
 
 class _State:
@@ -93,6 +93,34 @@ class _State:
             + 0.5 * float(c1 @ c1) / s2**2
             - 0.5 * (trK - trA) / s2
         )
+
+
+def nystrom_residual(kernel, X, Z, jitter=1e-6) -> float:
+    r""":math:`\operatorname{tr}(K_{nn} - Q_{nn}) / n`: the prior variance a row keeps that
+    the inducing inputs ``Z`` do not explain (the noise excluded), the mean of
+    what the bound's trace term charges at :math:`1/2\sigma^2` a row."""
+    X = np.asarray(X, dtype=float)
+    nm = cross_covariance(kernel, X, np.asarray(Z, dtype=float))
+    L = cholesky_lower(jittered_kmm(cross_covariance(kernel, Z, Z), jitter), "K_mm")
+    Ah = solve_triangular(L, nm.K.T, lower=True, check_finite=False)
+    trK = float(np.sum(nm.D)) if np.ndim(nm.D) else X.shape[0] * float(nm.D)
+    return max(trK - float(np.einsum("ij,ij->", Ah, Ah)), 0.0) / X.shape[0]
+
+
+def _white_noise_index(kernel) -> int | None:
+    """Position in ``kernel.theta`` of its one free ``WhiteKernel`` noise level, or None."""
+    from sklearn.gaussian_process.kernels import WhiteKernel
+
+    params = kernel.get_params()
+    found, position = [], 0
+    for h in kernel.hyperparameters:
+        if h.fixed:
+            continue
+        owner = params.get(h.name.removesuffix("__noise_level"), kernel)
+        if h.name.endswith("noise_level") and isinstance(owner, WhiteKernel):
+            found.append(position)
+        position += h.n_elements
+    return found[0] if len(found) == 1 else None
 
 
 def sgpr_bound(kernel, X, y, Z, jitter=1e-6, eval_gradient=False, inducing_gradient=False):
@@ -276,6 +304,8 @@ class SparseGPRegressor(RegressorMixin, BaseEstimator):
 
         theta0 = kernel.theta if not n_run else np.concatenate([kernel.theta, term0.theta])
         x0 = np.clip(theta0, bounds[:, 0], bounds[:, 1])
+        if self.max_iter > 0:
+            x0 = self._noise_start(kernel, x0, bounds, X, Z)
         box = [tuple(b) for b in bounds]
         if self.optimize_inducing:
             x0 = np.concatenate([x0, Z.ravel()])
@@ -303,6 +333,30 @@ class SparseGPRegressor(RegressorMixin, BaseEstimator):
         else:
             self._precompute(X, yn)
         return self
+
+    def _noise_start(self, kernel, x0, bounds, X, Z):
+        r"""``x0`` with the white noise raised to the Nyström residual where it is lower.
+
+        A start whose noise is far below what the inducing inputs leave
+        unexplained (hyperparameters fitted exactly on a few hundred rows, then
+        given every row) makes the trace term :math:`-\operatorname{tr}(K_{nn} -
+        Q)/2\sigma^2` dominate the bound and its gradient, and the optimiser's
+        first step leaves for the corner where everything is noise (every length
+        scale and the noise at their upper bounds), a flat plateau it does not
+        leave. From the residual the trace term costs about half a nat a row and
+        the optimiser finds the bound's own balance of noise and signal.
+        """
+        i = _white_noise_index(kernel)
+        if i is None:
+            return x0
+        floor = nystrom_residual(
+            kernel.clone_with_theta(x0[: len(kernel.theta)]), X, Z, self.jitter
+        )
+        if floor <= 0.0 or math.log(floor) <= x0[i]:
+            return x0
+        x0 = x0.copy()
+        x0[i] = min(math.log(floor), bounds[i, 1])
+        return x0
 
     @property
     def new_run_variance(self) -> float:
