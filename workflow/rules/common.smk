@@ -105,7 +105,8 @@ def simulate_params(name):
 
 def simulate_threads(name, cores=2):
     """Worker processes of a simulate job: its batches, at most ``cores`` (one batch runs
-    on one, and a job holding a second core it cannot use keeps the other jobs off it)."""
+    on one, and a job holding a second core it cannot use keeps the other jobs off it).
+    """
     entry = config["datasets"][name]["simulate"]
     return min(cores, batch_count(entry["fidelity"], entry["runs"]))
 
