@@ -15,11 +15,16 @@ posterior ``white`` for a white-noise fit, and for a run-aware one both
 ``block`` (the block-noise posterior) and ``equiv`` (a white posterior whose
 noise is the white noise plus the term's new-run variance, the rows of a run
 weighted as if independent). ``--drop`` leaves input columns out of the
-features (e.g. ``coordinate_x``, a clock within a run).
+features (e.g. ``coordinate_x``, a clock within a run). ``--inducing`` gives the
+sparse GPs' numbers of inducing inputs (each sparse point is fitted with every
+one; the studies use 256) and ``--optimize-inducing`` optimises the inducing
+inputs with the hyperparameters when there are iterations.
 
     python -m bench.run_term results/default/scm/repeat_0 --rows 600,1500,all --sparse-iter 0,10
     python -m bench.run_term results/default/terra/repeat_0 --rows 600,2000 --deploy \
         --drop coordinate_x
+    python -m bench.run_term results/thesis/scm/repeat_0 --rows all --sparse-iter 0 \
+        --noise white --inducing 256,512,1024
 """
 
 from __future__ import annotations
@@ -75,9 +80,11 @@ def run_term_curve(
     log=print,
     deploy=False,
     drop=(),
+    inducing=(SPARSE["inducing"],),
+    optimize_inducing=False,
 ) -> pd.DataFrame:
-    """One row per (noise, rows, sparse iterations or deployment): fitted noise levels
-    and scores (``deploy`` and ``drop`` as the command's ``--deploy`` and ``--drop``)."""
+    """One row per (noise, rows, sparse iterations and inducing inputs, or deployment):
+    fitted noise levels and scores (the other arguments as the command's options)."""
     features, target, frames = _splits(repeat_dir)
     unknown = sorted(set(drop) - set(features))
     if unknown:
@@ -101,37 +108,49 @@ def run_term_curve(
 
         for n in rows:
             n = len(y) if n in (None, "all") else min(int(n), len(y))
-            points = [(n, None)] if n <= exact_limit else [(n, it) for it in sparse_iter]
-            for size, iterations in points:
+            points = (
+                [(n, None, None)]
+                if n <= exact_limit
+                else [(n, it, m) for it in sparse_iter for m in inducing]
+            )
+            for size, iterations, m in points:
                 if iterations is None:
                     model, seconds = exact(size)
                 else:
                     begin, begin_seconds = exact(start)
                     t0 = time.perf_counter()
+                    settings = {
+                        **SPARSE,
+                        "inducing": int(m),
+                        "optimize_inducing": bool(optimize_inducing and iterations),
+                        "max_iter": iterations,
+                    }
                     model = fit_sparse(
                         begin.kernel_,
                         X,
                         y,
                         config,
-                        {**SPARSE, "max_iter": iterations},
+                        settings,
                         seed,
                         copy.deepcopy(begin.pipeline[0]),
                         runs=runs,
                         run_term=begin.run_term_,
                     )
                     seconds = begin_seconds + time.perf_counter() - t0
-                fits = [(model, iterations, None, seconds)]
+                fits = [(model, iterations, m, None, seconds)]
                 if deploy and iterations is None and model.ok:
+                    deployed_fits = _deployed(model, X, y, runs, seed, inducing[0])
                     fits += [
-                        (deployed, 0, mode, seconds + extra)
-                        for mode, (deployed, extra) in _deployed(model, X, y, runs, seed).items()
+                        (deployed, 0, inducing[0], mode, seconds + extra)
+                        for mode, (deployed, extra) in deployed_fits.items()
                     ]
-                for fitted, its, mode, secs in fits:
+                for fitted, its, m_used, mode, secs in fits:
                     row = {
                         "noise": noise,
                         "rows": size,
                         "kind": fitted.kind,
                         "sparse_iter": its,
+                        "inducing": m_used,
                         "deploy": mode,
                         "status": fitted.status,
                         "seconds": secs,
@@ -147,10 +166,10 @@ def run_term_curve(
     return pd.DataFrame(out)
 
 
-def _deployed(exact, X, y, runs, seed) -> dict:
+def _deployed(exact, X, y, runs, seed, inducing=SPARSE["inducing"]) -> dict:
     """``mode -> (sparse GP on every row with the exact fit's hyperparameters, seconds)``:
     ``white`` for a white-noise fit; ``block`` and ``equiv`` for a run-aware one."""
-    settings = {**SPARSE, "max_iter": 0}
+    settings = {**SPARSE, "inducing": int(inducing), "max_iter": 0}
     term = exact.run_term_
     out = {}
     for mode in ("white",) if term is None else ("block", "equiv"):
@@ -179,6 +198,14 @@ def main(argv=None):
         "--deploy", action="store_true", help="also score each exact fit deployed as sparse"
     )
     parser.add_argument("--drop", default="", help="comma-separated input columns to leave out")
+    parser.add_argument(
+        "--inducing",
+        default=str(SPARSE["inducing"]),
+        help="comma-separated numbers of inducing inputs",
+    )
+    parser.add_argument(
+        "--optimize-inducing", action="store_true", help="optimise the inducing inputs too"
+    )
     parser.add_argument("--out", default=None, help="write the table as CSV here")
     args = parser.parse_args(argv)
     rows = [r if r == "all" else int(r) for r in args.rows.split(",")]
@@ -191,6 +218,8 @@ def main(argv=None):
         args.noise.split(","),
         deploy=args.deploy,
         drop=drop,
+        inducing=[int(m) for m in args.inducing.split(",")],
+        optimize_inducing=args.optimize_inducing,
     )
     if args.out:
         table.to_csv(args.out, index=False)

@@ -65,3 +65,23 @@ def test_deployed_fits_are_scored_beside_the_exact_ones(repeat_dir):
 def test_an_unknown_dropped_column_is_named(repeat_dir):
     with pytest.raises(SystemExit, match="speed"):
         run_term_curve(repeat_dir, rows=(30,), drop=["speed"], log=lambda m: None)
+
+
+def test_every_sparse_point_is_fitted_with_each_number_of_inducing_inputs(repeat_dir):
+    table = run_term_curve(
+        repeat_dir,
+        rows=("all",),
+        sparse_iter=(0, 3),
+        noises=("white",),
+        start=40,
+        exact_limit=50,
+        inducing=(8, 16),
+        optimize_inducing=True,
+        log=lambda m: None,
+    )
+    assert table[["sparse_iter", "inducing"]].values.tolist() == [[0, 8], [0, 16], [3, 8], [3, 16]]
+    assert (table["kind"] == "sparse").all() and (table["status"] == "ok").all()
+    assert np.isfinite(table["validation_rmse"]).all()
+    # no iterations: the exact start's hyperparameters, whatever the inducing inputs
+    unfitted = table[table["sparse_iter"] == 0]["white_noise"]
+    assert unfitted.iloc[0] == pytest.approx(unfitted.iloc[1], rel=1e-12)
