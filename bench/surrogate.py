@@ -65,10 +65,12 @@ def variance_bound(post, rows: int = 2048):
     rng = np.random.default_rng(0)
     K = rng.random((rows, m))
     work = np.empty_like(K)
+    # both overwrite their block: each timing refills it, and the refill is taken off
+    copy = timed(lambda: np.copyto(work, K), 5)
     product = timed(lambda: factor_variance(np.copyto(work, K) or work, *post.factor), 5)
     negative = -K
     exponential = timed(lambda: exp_in_place(np.copyto(work, negative) or work), 5)
-    return m * m, product / rows, exponential / rows
+    return m * m, max(product - copy, 0.0) / rows, max(exponential - copy, 0.0) / rows
 
 
 def main(argv=None) -> None:
