@@ -114,7 +114,7 @@ def fit_pca(train: pd.DataFrame, features: list[str], threshold: float) -> PCAMo
     eps = np.finfo(np.float64).eps
     constant = variance <= n * eps * variance + (n * mean * eps) ** 2
     scale = np.sqrt(variance)
-    scale[constant | (scale < 10 * eps)] = 1.0
+    scale[constant] = 1.0
     Z = deviation / scale
     centre = Z.mean(axis=0)
     _, S, Vt = linalg.svd(Z - centre, full_matrices=False)
