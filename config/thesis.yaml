@@ -21,3 +21,8 @@ eda:
 
 multifidelity:
   pairs: []                  # the default study's curve is not part of the thesis's scale
+
+evaluate:
+  settings:
+    sparse:                  # with ~52,800 rows a denser sparse posterior helps some data and not
+      inducing_choices: [512, 1024]   # others: the validation runs choose m per model

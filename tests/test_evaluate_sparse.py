@@ -77,6 +77,32 @@ def test_above_the_row_limit_the_se_ard_peer_is_sparse_on_the_same_rows_as_the_g
     assert np.isfinite(by_model.loc[["se_ard", "se_ard_exact"], "nlpd"]).all()
 
 
+def test_the_final_model_and_the_se_ard_peer_take_the_inducing_count_validation_prefers(
+    evaluated,
+):
+    assert evaluated[2]["inducing_choice"] == []  # one size: no choice
+    train, validation, test = splits()
+    sparse = {**SPARSE, "max_iter": 0, "inducing": 2, "inducing_choices": [2, 40]}
+    settings = {**FAST_SETTINGS, "sparse": sparse}
+    criterion = resolve_settings(settings)["criterion"]
+    results, timings, fitted = evaluate_method(
+        found_kernel(), train, validation, test, FEATURES, TARGET, settings
+    )
+    trace = fitted["inducing_choice"]
+    assert [row["inducing"] for row in trace] == [2, 40]  # `inducing` first, once
+    assert [row["chosen"] for row in trace] == [False, True]  # 2 points explain little
+    assert trace[1][criterion] < trace[0][criterion]
+    by_model = results.set_index("model")
+    assert by_model.loc["final", "inducing"] == 40
+    assert by_model.loc["found", "inducing"] == by_model.loc["basic", "inducing"] == 2
+    t = timings.set_index("model")  # the final model's cost includes the refit it did not keep
+    assert t.loc["final", "train_seconds"] > t.loc["final", "fit_seconds"] + trace[0]["seconds"]
+    peers, _, peer_fitted = evaluate_peers(train, validation, test, FEATURES, TARGET, settings)
+    peer_trace = peer_fitted["models"]["se_ard"]["chosen"]["inducing_choice"]
+    chosen = [row["inducing"] for row in peer_trace if row["chosen"]]
+    assert peers.set_index("model").loc["se_ard", "inducing"] == chosen[0]
+
+
 def test_sparse_results_are_deterministic(evaluated):
     train, validation, test = splits()
     again, _, _ = evaluate_method(

@@ -397,6 +397,11 @@ definitions:
               train_subsample rows (kept as *_exact rows of the results), and every tuning
               candidate is scored as that sparse model; null: never
           inducing: {$ref: "#/definitions/positive_int", default: 256, description: "m, the inducing points of a sparse GP (chosen by greedy variance: a pivoted Cholesky)"}
+          inducing_choices:
+            type: array
+            items: {type: integer, minimum: 1}
+            default: []
+            description: "other numbers of inducing points for the final model's and the SE-ARD peer's sparse GP, chosen with inducing on the validation runs (lowest criterion; ties: inducing)"
           optimize_inducing: {type: boolean, default: false, description: also optimise the inducing points}
           max_iter: {type: integer, minimum: 0, default: 0, description: "L-BFGS-B iterations of the sparse bound from the exact start (0: keep the exact fit's hyperparameters and input scaling)"}
           jitter: {type: number, minimum: 0, default: 1.0e-6, description: "jitter on K_mm, relative to the kernel variance"}

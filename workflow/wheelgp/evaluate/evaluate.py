@@ -35,7 +35,7 @@ import numpy as np
 import pandas as pd
 
 from wheelgp.contract import RUN_ID
-from wheelgp.evaluate.compare import choose_on_validation
+from wheelgp.evaluate.compare import choose_on_validation, lowest
 from wheelgp.evaluate.metrics import METRIC_COLUMNS, regression_metrics
 from wheelgp.evaluate.models import (
     basic_kernel,
@@ -43,6 +43,7 @@ from wheelgp.evaluate.models import (
     evaluation_protocol,
     tune_final,
     validation_prediction,
+    validation_scores,
 )
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import (
@@ -333,6 +334,60 @@ def refit_sparse(
     )
 
 
+def inducing_sizes(settings: Mapping) -> list[int]:
+    """The numbers of inducing inputs a deployed sparse model is chosen among:
+    ``sparse.inducing`` first, then those of ``sparse.inducing_choices``."""
+    first = int(settings["sparse"]["inducing"])
+    more = settings["sparse"].get("inducing_choices") or ()
+    return [first, *dict.fromkeys(int(m) for m in more if int(m) != first)]
+
+
+def choose_inducing(
+    start: FittedGP,
+    deployed: FittedGP,
+    X_all: np.ndarray,
+    y_all: np.ndarray,
+    X_validation: np.ndarray,
+    y_validation: np.ndarray,
+    settings: Mapping,
+    random_state=0,
+    runs: RowRuns | None = None,
+) -> tuple[FittedGP, list[dict]]:
+    """``(model, trace)``: the sparse refit of ``start`` on every row with the number of
+    inducing inputs (:func:`inducing_sizes`) whose validation ``criterion`` is lowest.
+
+    ``deployed`` is its refit with ``sparse.inducing``, which wins ties. A larger
+    m moves the sparse posterior towards the exact one on every row; whether that
+    helps new runs is the validation runs' call, as for every other option of
+    the final model. ``trace`` has one row per size (``inducing``, the
+    validation scores, ``seconds``, ``chosen``); it is empty (and ``deployed``
+    the model) with one size, or for a model that is not a fitted sparse GP.
+    """
+    sizes = inducing_sizes(settings)
+    if len(sizes) == 1 or not deployed.ok or deployed.kind != "sparse":
+        return deployed, []
+    models = [deployed]
+    for m in sizes[1:]:
+        sized = {**settings, "sparse": {**settings["sparse"], "inducing": m}}
+        models.append(refit_sparse(start, X_all, y_all, sized, random_state, runs))
+    trace = [
+        {
+            "inducing": model.inducing,
+            **validation_scores(model, X_validation, y_validation, settings),
+            "seconds": model.fit_seconds,
+        }
+        for model in models
+    ]
+    best = lowest([row[settings["criterion"]] for row in trace])
+    for i, row in enumerate(trace):
+        row["chosen"] = i == best
+    info = {**deployed.info, **models[best].info}
+    # the choice costs every refit: the others' time goes with the start's
+    others = sum(model.fit_seconds for i, model in enumerate(models) if i != best)
+    info["start_seconds"] = info.get("start_seconds", 0.0) + others
+    return replace(models[best], info=info), trace
+
+
 def on_all_rows(models: Mapping[str, FittedGP], deploy: Deployment) -> dict[str, FittedGP]:
     """The one place that chooses the model kind: exact on the subsample, or sparse on all rows.
 
@@ -439,6 +494,17 @@ def fit_method_models(
         runs,
     )
     models = on_all_rows(exact, deploy)
+    models["final"], inducing_trace = choose_inducing(
+        exact["final"],
+        models["final"],
+        X_all,
+        y_all,
+        X_val,
+        y_val,
+        settings,
+        random_state,
+        runs_all,
+    )
     if isinstance(kernel_expr, Mapping):
         kernels = [kernel_expr, *(k for k, _ in path)]
         chosen = kernels[exact["final"].info["kernel_index"]]
@@ -451,6 +517,7 @@ def fit_method_models(
         "train_subsample": int(len(y_train)),
         "validation_rows": int(len(y_val)),
         "final_kernel": final_kernel,
+        "inducing_choice": inducing_trace,
         "structures": {
             "basic": str(basic),
             "found": structure(kernel_expr),

@@ -91,8 +91,15 @@ from collections.abc import Mapping
 #:     GPs, started from the exact fits on ``train_subsample`` rows (which
 #:     stay in the results as ``basic_exact`` ...); ``null`` never does.
 #:     ``inducing``: m, the number of inducing inputs (chosen by greedy
-#:     variance, a pivoted Cholesky); ``optimize_inducing``: also optimise them
-#:     (m x d more parameters);
+#:     variance, a pivoted Cholesky); ``inducing_choices``: other values of m
+#:     for the final model's and the SE-ARD peer's sparse GP, each refitted
+#:     with the exact fit's hyperparameters and the one with the lowest
+#:     validation ``criterion`` kept (ties: ``inducing``; the basic and found
+#:     models and the tuning keep ``inducing``): a larger m brings the sparse
+#:     posterior towards the exact one on every row, which helps some data and
+#:     not others (``python -m bench.run_term ... --inducing``), and costs
+#:     O(n m^2) to fit and O(m^2) a predicted row; ``optimize_inducing``: also
+#:     optimise them (m x d more parameters);
 #:     ``max_iter``: L-BFGS-B iterations of the bound from that start (each
 #:     costs about 1.2 bound evaluations of O(n m^2); where the start's white
 #:     noise lies below the Nystrom residual of the inducing inputs, the
@@ -139,6 +146,7 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
     "sparse": {
         "exact_row_limit": 2000,
         "inducing": 256,
+        "inducing_choices": [],
         "optimize_inducing": False,
         "max_iter": 0,
         "jitter": 1e-6,
