@@ -223,28 +223,26 @@ def se_ard_on_all_rows(
     X_all: np.ndarray,
     y_all: np.ndarray,
     settings: Mapping,
+    validation: tuple[np.ndarray, np.ndarray],
     random_state=0,
     runs: RowRuns | None = None,
-    validation: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> FittedPeer:
     """The SE-ARD peer refitted as a sparse GP on every training row, as the GP models are.
 
     The same rule as :func:`wheelgp.evaluate.evaluate.on_all_rows`: started
     from the exact fit on the GP rows (its hyperparameters and input scaler),
-    so that "beats se_ard" compares models that saw the same rows; with the
-    ``validation`` rows ``(X, y)``, its number of inducing inputs chosen on them
-    as the final model's is (:func:`~wheelgp.evaluate.evaluate.choose_inducing`).
+    so that "beats se_ard" compares models that saw the same rows; its number of
+    inducing inputs is chosen on the ``validation`` rows ``(X, y)`` as the final
+    model's is (:func:`~wheelgp.evaluate.evaluate.choose_inducing`).
     """
     start = peer.estimator
     if not peer.ok:
         return replace(peer, n_train=len(y_all))
     model = refit_sparse(start, X_all, y_all, settings, random_state, runs)
     model.info["start_seconds"] = start.fit_seconds
-    trace = []
-    if validation is not None:
-        model, trace = choose_inducing(
-            start, model, X_all, y_all, *validation, settings, random_state, runs
-        )
+    model, trace = choose_inducing(
+        start, model, X_all, y_all, *validation, settings, random_state, runs
+    )
     choice = {**peer.choice, **model.summary()}
     if trace:
         choice["inducing_choice"] = trace
@@ -282,7 +280,7 @@ def fit_se_ard_peer(
     if not beyond_exact_limit(len(y_train), settings):
         return {"se_ard": exact}
     sparse = se_ard_on_all_rows(
-        exact, X_train, y_train, settings, random_state, runs, (X_validation, y_validation)
+        exact, X_train, y_train, settings, (X_validation, y_validation), random_state, runs
     )
     return {"se_ard": sparse, "se_ard_exact": exact}
 

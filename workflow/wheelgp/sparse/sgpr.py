@@ -70,12 +70,10 @@ class _State:
         self.s2 = s2 = float(nm.N)
         if not s2 > 0:
             raise ValueError("sparse GP: the kernel needs a WhiteKernel noise term (sigma^2 > 0)")
-        Knm = nm.K
-        self.L = L = cholesky_lower(jittered_kmm(mm, jitter), "K_mm")
-        # Ah = L^-1 K_mn (m×n) and A = Ah Ah^T = L^-1 Psi L^-T from one syrk; forming
-        # Psi = K_mn K_nm first would save the triangular solve but loses digits
-        # in proportion to cond(K_mm), which the optimiser's line search notices
-        self.Ah = Ah = solve_triangular(L, Knm.T, lower=True, check_finite=False)
+        self.L, self.Ah = L, Ah = _whitened(nm, mm, jitter)
+        # A = Ah Ah^T = L^-1 Psi L^-T from one syrk; forming Psi = K_mn K_nm first
+        # would save the triangular solve but loses digits in proportion to
+        # cond(K_mm), which the optimiser's line search notices
         A = blas.dsyrk(1.0, Ah, lower=1)
         self.A = A = A + np.tril(A, -1).T
         B = A / s2
@@ -84,7 +82,7 @@ class _State:
         self.Lb = Lb = Ah @ y  # L^-1 K_mn y
         self.c1 = c1 = solve_triangular(LB, Lb, lower=True)
         self.yy = yy = float(y @ y)
-        self.trK = trK = float(np.sum(nm.D)) if np.ndim(nm.D) else n * float(nm.D)
+        self.trK = trK = _prior_trace(nm, n)
         self.trA = trA = float(np.trace(A))
         self.bound = (
             -0.5 * n * math.log(2.0 * math.pi * s2)
@@ -95,16 +93,27 @@ class _State:
         )
 
 
+def _whitened(nm, mm, jitter):
+    """``(L, Ah)``: the Cholesky factor of the jittered K_mm (``mm``) and
+    Ah = L^-1 K_mn (m×n) for the rows' cross-covariance ``nm``."""
+    L = cholesky_lower(jittered_kmm(mm, jitter), "K_mm")
+    return L, solve_triangular(L, nm.K.T, lower=True, check_finite=False)
+
+
+def _prior_trace(nm, n: int) -> float:
+    """tr K_nn of the n rows of the cross-covariance ``nm`` (the noise excluded)."""
+    return float(np.sum(nm.D)) if np.ndim(nm.D) else n * float(nm.D)
+
+
 def nystrom_residual(kernel, X, Z, jitter=1e-6) -> float:
     r""":math:`\operatorname{tr}(K_{nn} - Q_{nn}) / n`: the prior variance a row keeps that
     the inducing inputs ``Z`` do not explain (the noise excluded), the mean of
     what the bound's trace term charges at :math:`1/2\sigma^2` a row."""
-    X = np.asarray(X, dtype=float)
-    nm = cross_covariance(kernel, X, np.asarray(Z, dtype=float))
-    L = cholesky_lower(jittered_kmm(cross_covariance(kernel, Z, Z), jitter), "K_mm")
-    Ah = solve_triangular(L, nm.K.T, lower=True, check_finite=False)
-    trK = float(np.sum(nm.D)) if np.ndim(nm.D) else X.shape[0] * float(nm.D)
-    return max(trK - float(np.einsum("ij,ij->", Ah, Ah)), 0.0) / X.shape[0]
+    X, Z = np.asarray(X, dtype=float), np.asarray(Z, dtype=float)
+    nm = cross_covariance(kernel, X, Z)
+    _, Ah = _whitened(nm, cross_covariance(kernel, Z, Z), jitter)
+    trA = float(np.einsum("ij,ij->", Ah, Ah))
+    return max(_prior_trace(nm, X.shape[0]) - trA, 0.0) / X.shape[0]
 
 
 def _white_noise_index(kernel) -> int | None:
