@@ -225,7 +225,7 @@ class UniversalKrigingGPR(FastGaussianProcessRegressor):
             runs,
             term,
         )
-        return self._kernel_gradient(out, eval_gradient, runs, extended, kernel.n_dims)
+        return self._kernel_gradient(out, eval_gradient, runs, extended, len(theta))
 
     def fit(self, X, y, runs=None, steps=None):
         """Fit on (X, y); ``runs``/``steps`` (one per row) are needed with a ``run_term``."""

@@ -549,14 +549,13 @@ def fast_log_marginal_likelihood(
     K = node.cov.dense(n, reuse=True)
     K[np.diag_indices(n)] += alpha
     n_term = add_run_term(K, run_blocks, run_term)
-    n_grad = kernel.n_dims + n_term
     # K is symmetric, so its C-contiguous buffer is also the Fortran-ordered K:
     # LAPACK factors it in place without a copy.
     # clean=0: zeroing the other triangle inside the wrapper costs a third of
     # the factorisation; the triangle mask below does it in one pass.
     c, info = lapack.dpotrf(K.T, lower=1, clean=0, overwrite_a=1)
     if info != 0:
-        return (-np.inf, np.zeros(n_grad)) if eval_gradient else -np.inf
+        return (-np.inf, np.zeros(kernel.n_dims + n_term)) if eval_gradient else -np.inf
     a, info = lapack.dpotrs(c, y, lower=1)
     diag_L = np.diagonal(c)
     lml = -0.5 * float(y @ a) - float(np.log(diag_L).sum()) - 0.5 * n * math.log(2.0 * math.pi)
@@ -564,7 +563,7 @@ def fast_log_marginal_likelihood(
         return lml
     inv, info = lapack.dpotri(c, lower=1, overwrite_c=1)
     if info != 0:
-        return -np.inf, np.zeros(n_grad)
+        return -np.inf, np.zeros(kernel.n_dims + n_term)
     # inv holds the lower (Fortran) triangle of K^-1 (the other triangle is
     # left over from K); W_hat = alpha alpha^T - (2 tril(K^-1) - diag(K^-1))
     # has the same inner product as W with every symmetric matrix.
@@ -726,13 +725,14 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
         y = self.y_train_
         if y.ndim == 2 and y.shape[1] == 1:
             y = y[:, 0]
-        if runs is None and (y.ndim != 1 or not supports_fast_path(self.kernel_)):
+        fast = self._fast_path()
+        if runs is None and (y.ndim != 1 or not fast):
             return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
         if runs is not None and y.ndim != 1:
             raise ValueError("FastGaussianProcessRegressor: a run term needs a 1-D target")
         kernel, dist = self._kernel_and_distances(theta, clone_kernel)
         y = np.ascontiguousarray(y, dtype=float)
-        if supports_fast_path(kernel):
+        if fast:
             out = fast_log_marginal_likelihood(
                 kernel, dist.X, y, self.alpha, eval_gradient, dist, runs, term
             )
@@ -740,7 +740,16 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
             out = _dense_log_marginal_likelihood(
                 kernel, dist.X, y, self.alpha, eval_gradient, runs, term
             )
-        return self._kernel_gradient(out, eval_gradient, runs, extended, kernel.n_dims)
+        return self._kernel_gradient(out, eval_gradient, runs, extended, len(theta))
+
+    def _fast_path(self) -> bool:
+        """Whether the fast path covers ``kernel_`` (asked once per fitted kernel: θ changes
+        its values, never its structure, and a clone at θ has the same structure)."""
+        cached = getattr(self, "_wheelgp_fast", None)
+        if cached is None or cached[0] is not self.kernel_:
+            cached = (self.kernel_, supports_fast_path(self.kernel_))
+            self._wheelgp_fast = cached
+        return cached[1]
 
     def _kernel_gradient(self, out, eval_gradient: bool, runs, extended: bool, n_dims: int):
         """A likelihood call's ``out`` as the caller's ``theta`` asks: with a run term in the
@@ -757,7 +766,7 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
         if runs is None:
             return theta, None, None, False
         theta = np.asarray(theta, dtype=float)
-        k = self.kernel_.n_dims
+        k = sum(size for _, _, size, _ in self._theta_plan(self.kernel_))
         if len(theta) == k + 3:
             return theta[:k], runs, self.run_term.with_theta(theta[k:]), True
         return theta, runs, self.run_term_, False
@@ -777,11 +786,7 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
 
     def _set_theta(self, kernel, theta):
         """``kernel.theta = theta`` without sklearn's per-call ``dir()`` walks."""
-        cached = getattr(self, "_wheelgp_theta_plan", None)
-        if cached is None or cached[0] is not kernel:
-            cached = (kernel, _theta_plan(kernel))
-            self._wheelgp_theta_plan = cached
-        plan = cached[1]
+        plan = self._theta_plan(kernel)
         theta = np.asarray(theta, dtype=float)
         if sum(size for _, _, size, _ in plan) != len(theta):
             kernel.theta = theta  # let sklearn raise its own error
@@ -792,11 +797,20 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
             setattr(obj, name, value if is_array else float(value[0]))
             i += size
 
+    def _theta_plan(self, kernel):
+        """:func:`_theta_plan` of ``kernel``, kept for the last kernel asked."""
+        cached = getattr(self, "_wheelgp_theta_plan", None)
+        if cached is None or cached[0] is not kernel:
+            cached = (kernel, _theta_plan(kernel))
+            self._wheelgp_theta_plan = cached
+        return cached[1]
+
     def __getstate__(self):
         state = dict(super().__getstate__())
         # caches: the distances are n×n, the plan refers to kernel_ by identity
         state.pop("_wheelgp_distances", None)
         state.pop("_wheelgp_theta_plan", None)
+        state.pop("_wheelgp_fast", None)
         state.pop("_wheelgp_runs", None)
         return state
 
