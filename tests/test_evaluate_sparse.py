@@ -1,12 +1,16 @@
 """Sparse GPs in the evaluation stage: the model-kind switch, results and learning curves."""
 
+from dataclasses import replace
+
 import numpy as np
 import pandas as pd
 import pytest
 from evaluate_splits import FAST_SETTINGS, FEATURES, TARGET, one_blas_thread, splits  # noqa: F401
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, DotProduct, WhiteKernel
 
+import wheelgp.evaluate.evaluate as evaluate_module
 from wheelgp.evaluate import evaluate_method, evaluate_peers, learning_curve, resolve_settings
+from wheelgp.gp.fit import FitConfig, FittedGP
 
 # every test fits sparse and exact GPs through the evaluation stage
 pytestmark = pytest.mark.slow
@@ -84,14 +88,13 @@ def test_the_final_model_and_the_se_ard_peer_take_the_inducing_count_validation_
     train, validation, test = splits()
     sparse = {**SPARSE, "max_iter": 0, "inducing": 2, "inducing_choices": [2, 40]}
     settings = {**FAST_SETTINGS, "sparse": sparse}
-    criterion = resolve_settings(settings)["criterion"]
     results, timings, fitted = evaluate_method(
         found_kernel(), train, validation, test, FEATURES, TARGET, settings
     )
     trace = fitted["inducing_choice"]
     assert [row["inducing"] for row in trace] == [2, 40]  # `inducing` first, once
     assert [row["chosen"] for row in trace] == [False, True]  # 2 points explain little
-    assert trace[1][criterion] < trace[0][criterion]
+    assert trace[1]["validation_nlpd"] < trace[0]["validation_nlpd"]
     by_model = results.set_index("model")
     assert by_model.loc["final", "inducing"] == 40
     assert by_model.loc["found", "inducing"] == by_model.loc["basic", "inducing"] == 2
@@ -101,6 +104,30 @@ def test_the_final_model_and_the_se_ard_peer_take_the_inducing_count_validation_
     peer_trace = peer_fitted["models"]["se_ard"]["chosen"]["inducing_choice"]
     chosen = [row["inducing"] for row in peer_trace if row["chosen"]]
     assert peers.set_index("model").loc["se_ard", "inducing"] == chosen[0]
+
+
+def test_the_inducing_count_is_chosen_on_the_log_score_not_on_the_criterion(monkeypatch):
+    # m = 40 has the worse validation RMSE (the default criterion) but the better NLPD
+    scores = {2: (1.0, 3.0), 40: (1.1, 2.0)}
+
+    def refit(start, X, y, settings, random_state, runs):
+        m = settings["sparse"]["inducing"]
+        return replace(start, kind="sparse", inducing=m, fit_seconds=float(m))
+
+    def score(model, X, y, settings):
+        rmse, nlpd = scores[model.inducing]
+        return {"validation_rmse": rmse, "validation_nlpd": nlpd}
+
+    monkeypatch.setattr(evaluate_module, "refit_sparse", refit)
+    monkeypatch.setattr(evaluate_module, "validation_scores", score)
+    start = FittedGP(pipeline=None, config=FitConfig(), n_train=10, fit_seconds=1.0)
+    settings = resolve_settings({"sparse": {"inducing": 2, "inducing_choices": [40]}})
+    assert settings["criterion"] == "validation_rmse"
+    model, trace = evaluate_module.choose_inducing(
+        start, refit(start, None, None, settings, 0, None), None, None, None, None, settings
+    )
+    assert model.inducing == 40 and [row["chosen"] for row in trace] == [False, True]
+    assert model.info["start_seconds"] == 2.0  # the refit not kept counts
 
 
 def test_sparse_results_are_deterministic(evaluated):

@@ -401,7 +401,7 @@ definitions:
             type: array
             items: {type: integer, minimum: 1}
             default: []
-            description: "other numbers of inducing points for the final model's and the SE-ARD peer's sparse GP, chosen with inducing on the validation runs (lowest criterion; ties: inducing)"
+            description: "other numbers of inducing points for the final model's and the SE-ARD peer's sparse GP, chosen with inducing on the validation runs (lowest validation NLPD; ties: inducing)"
           optimize_inducing: {type: boolean, default: false, description: also optimise the inducing points}
           max_iter: {type: integer, minimum: 0, default: 0, description: "L-BFGS-B iterations of the sparse bound from the exact start (0: keep the exact fit's hyperparameters and input scaling)"}
           jitter: {type: number, minimum: 0, default: 1.0e-6, description: "jitter on K_mm, relative to the kernel variance"}

@@ -342,6 +342,10 @@ def inducing_sizes(settings: Mapping) -> list[int]:
     return [first, *dict.fromkeys(int(m) for m in more if int(m) != first)]
 
 
+#: The validation score that chooses the number of inducing inputs (:func:`choose_inducing`).
+INDUCING_SCORE = "validation_nlpd"
+
+
 def choose_inducing(
     start: FittedGP,
     deployed: FittedGP,
@@ -354,12 +358,16 @@ def choose_inducing(
     runs: RowRuns | None = None,
 ) -> tuple[FittedGP, list[dict]]:
     """``(model, trace)``: the sparse refit of ``start`` on every row with the number of
-    inducing inputs (:func:`inducing_sizes`) whose validation ``criterion`` is lowest.
+    inducing inputs (:func:`inducing_sizes`) whose validation NLPD is lowest.
 
     ``deployed`` is its refit with ``sparse.inducing``, which wins ties. A larger
     m moves the sparse posterior towards the exact one on every row; whether that
     helps new runs is the validation runs' call, as for every other option of
-    the final model. ``trace`` has one row per size (``inducing``, the
+    the final model. The score is the log score of the whole predictive
+    distribution, whatever ``criterion`` says: m is a knob of the approximation,
+    and it moves the predictive variance (the Nystrom residual in it) as much as
+    the mean, so a score of the mean alone can keep an m whose intervals are
+    wrong. ``trace`` has one row per size (``inducing``, the
     validation scores, ``seconds``, ``chosen``); it is empty (and ``deployed``
     the model) with one size, or for a model that is not a fitted sparse GP.
     """
@@ -378,7 +386,7 @@ def choose_inducing(
         }
         for model in models
     ]
-    best = lowest([row[settings["criterion"]] for row in trace])
+    best = lowest([row[INDUCING_SCORE] for row in trace])
     for i, row in enumerate(trace):
         row["chosen"] = i == best
     info = {**deployed.info, **models[best].info}

@@ -19,8 +19,9 @@ on the test runs:
 Every GP is the model the evaluation reports: with more training rows than
 ``sparse.exact_row_limit``, the exact fit on the GP subsample refitted as a
 sparse GP on every training row (:func:`wheelgp.evaluate.evaluate.refit_sparse`),
-on both input sets, so this table and the overall table agree on the models
-they share.
+on both input sets (``best_search`` with the number of inducing inputs the
+evaluation chose for that final model), so this table and the overall table
+agree on the models they share.
 
 For every model present on both sides, the paired by-run bootstrap interval
 of (derived - thesis) RMSE and NLPD says whether the difference is real: the
@@ -72,6 +73,13 @@ def best_method(fitted: Mapping[str, Mapping]) -> str | None:
     return min(sorted(scores), key=scores.get) if scores else None
 
 
+def chosen_inducing(fitted: Mapping) -> int | None:
+    """The number of inducing inputs chosen for a method's final model (its ``fitted.json``'s
+    ``inducing_choice``), or None where there was no choice."""
+    chosen = [row["inducing"] for row in fitted.get("inducing_choice") or () if row["chosen"]]
+    return int(chosen[0]) if chosen else None
+
+
 def _same(row: Mapping, config: Mapping) -> bool:
     return all(row.get(k) == v for k, v in config.items())
 
@@ -88,6 +96,7 @@ def compare_inputs(
     best_config: Mapping | None = None,
     random_state=0,
     peer_predictions: pd.DataFrame | None = None,
+    best_inducing: int | None = None,
 ) -> pd.DataFrame:
     """Test predictions of every compared model on both input sets.
 
@@ -107,6 +116,10 @@ def compare_inputs(
         inputs (``wheelgp.evaluate.peers.evaluate_peers``, same settings and
         seed): their ``se_ard`` and ``hgb`` are the derived side's, not
         refitted (they are the same models).
+    best_inducing : int, optional
+        the number of inducing inputs the evaluation chose for that final model
+        (:func:`chosen_inducing`); ``best_search``'s sparse refit uses it, so it is
+        the model the overall table reports (default: ``sparse.inducing``).
 
     Returns
     -------
@@ -123,14 +136,20 @@ def compare_inputs(
         X_val, y_val = design_matrix(validation, columns, target, "validation")
         X_test, y_test = design_matrix(test, columns, target, "test")
         gps = {"basic": (basic_kernel(len(columns)), evaluation_protocol(settings))}
+        deployed = {"basic": settings}
         if inputs == "derived" and best_kernel is not None:
             gps["best_search"] = (best_kernel, FitConfig(**(best_config or {})))
+            if best_inducing is not None:
+                sparse = {**settings["sparse"], "inducing": int(best_inducing)}
+                deployed["best_search"] = {**settings, "sparse": sparse}
+            else:
+                deployed["best_search"] = settings
         sparse = beyond_exact_limit(len(y_all), settings)
         predictions = {}
         for name, (kernel, config) in gps.items():
             model = fit_gp(kernel, X_all[rows], y_all[rows], config, random_state, runs=gp_runs)
             if model.ok and sparse:
-                model = refit_sparse(model, X_all, y_all, settings, random_state, runs)
+                model = refit_sparse(model, X_all, y_all, deployed[name], random_state, runs)
             if model.ok:
                 predictions[name] = predict_gp(model, X_test, settings["predict_chunk"])
         if inputs == "derived" and peer_predictions is not None:

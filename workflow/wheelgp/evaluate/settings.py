@@ -94,10 +94,11 @@ from collections.abc import Mapping
 #:     variance, a pivoted Cholesky); ``inducing_choices``: other values of m
 #:     for the final model's and the SE-ARD peer's sparse GP, each refitted
 #:     with the exact fit's hyperparameters and the one with the lowest
-#:     validation ``criterion`` kept (ties: ``inducing``; the basic and found
-#:     models and the tuning keep ``inducing``): a larger m brings the sparse
-#:     posterior towards the exact one on every row, which helps some data and
-#:     not others (``python -m bench.run_term ... --inducing``), and costs
+#:     validation NLPD kept, whatever ``criterion`` says (m moves the
+#:     predictive variance as much as the mean; ties: ``inducing``; the basic
+#:     and found models and the tuning keep ``inducing``): a larger m brings the
+#:     sparse posterior towards the exact one on every row, which helps some
+#:     data and not others (``python -m bench.run_term ... --inducing``), and costs
 #:     O(n m^2) to fit and O(m^2) a predicted row; ``optimize_inducing``: also
 #:     optimise them (m x d more parameters);
 #:     ``max_iter``: L-BFGS-B iterations of the bound from that start (each
