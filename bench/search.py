@@ -3,7 +3,8 @@
 Parts (all by default, or pick with flags):
 
 ``--likelihood``  one log-likelihood + gradient evaluation, ours vs sklearn vs one
-                  Cholesky of the same matrix, n = 500, 1000, 2000 (``--sizes``);
+                  Cholesky of the same matrix and vs the floor of any exact gradient
+                  (the factorisation and the inverse), n = 500, 1000, 2000 (``--sizes``);
 ``--parallel``    a batch of candidate fits: two workers × one BLAS thread vs one
                   process × two BLAS threads;
 ``--methods``     wall time of every method with its default settings on the default
@@ -40,7 +41,7 @@ import time
 
 import numpy as np
 import pandas as pd
-from scipy.linalg import cholesky
+from scipy.linalg import cholesky, lapack
 from sklearn.gaussian_process import GaussianProcessRegressor
 from threadpoolctl import threadpool_info, threadpool_limits
 
@@ -52,6 +53,11 @@ BENCH_KERNELS = [
     "Constant * RBF(ard) + White",
     "Constant * Matern52(ard) + White",
     "Constant * RBF(d0) * Periodic(d1) + Constant * DotProduct(d2) + White",
+    # what the compositional search emits at depths 2 to 4 on the default study's inputs
+    "Constant * Matern52(ard) * RBF(ard) + White",
+    "Constant * Matern52(ard) * Periodic(d0) + Constant * RationalQuadratic(d1) + White",
+    "Constant * Matern52(ard) * RBF(d0) + Constant * Periodic(d1) * DotProduct(d2) + White",
+    "Constant * RBF(ard) + Constant * Matern52(ard) + Constant * RBF(ard) * Periodic(d0) + White",
     "Constant * RBF + Constant * Matern12 + Constant * Matern32 + Constant * Matern52"
     " + Constant * RationalQuadratic + Constant * Periodic(d0) + Constant * DotProduct"
     " + Constant + White",
@@ -75,7 +81,12 @@ def _load():
 
 
 def likelihood_timings(sizes=(500, 1000, 2000), kernels=BENCH_KERNELS, repeats=3, d=7, seed=0):
-    """DataFrame: n, kernel, k, seconds for ours / sklearn / one Cholesky, and ratios."""
+    """DataFrame: n, kernel, k, seconds for ours / sklearn / one Cholesky, and ratios.
+
+    ``floor_ms`` is what every exact gradient pays before any kernel arithmetic: the
+    Cholesky factorisation and the inverse from it (LAPACK ``potrf`` + ``potri``, about
+    three factorisations' flops), so ``ours/chol`` cannot go below ``floor/chol``.
+    """
     rng = np.random.default_rng(seed)
     rows = []
     for n in sizes:
@@ -89,6 +100,7 @@ def likelihood_timings(sizes=(500, 1000, 2000), kernels=BENCH_KERNELS, repeats=3
             K = kernel(X)
             K[np.diag_indices(n)] += 1e-10
             t_chol = _best_of(lambda K=K: cholesky(K, lower=True, check_finite=False), repeats)
+            t_floor = _best_of(lambda K=K: _factor_and_invert(K), repeats)
             fast.log_marginal_likelihood(theta, True, clone_kernel=False)  # distances cached
             t_fast = _best_of(
                 lambda f=fast, t=theta: f.log_marginal_likelihood(t, True, clone_kernel=False),
@@ -103,8 +115,10 @@ def likelihood_timings(sizes=(500, 1000, 2000), kernels=BENCH_KERNELS, repeats=3
                     "kernel": text if len(text) < 60 else text[:57] + "...",
                     "k": len(theta),
                     "cholesky_ms": 1e3 * t_chol,
+                    "floor_ms": 1e3 * t_floor,
                     "ours_ms": 1e3 * t_fast,
                     "sklearn_ms": 1e3 * t_ref,
+                    "floor/chol": t_floor / t_chol,
                     "ours/chol": t_fast / t_chol,
                     "sklearn/chol": t_ref / t_chol,
                     "sklearn/ours": t_ref / t_fast,
@@ -118,9 +132,15 @@ def likelihood_timings(sizes=(500, 1000, 2000), kernels=BENCH_KERNELS, repeats=3
     return pd.DataFrame(rows)
 
 
+def _factor_and_invert(K):
+    c, _ = lapack.dpotrf(K, lower=1, clean=0, overwrite_a=0)
+    return lapack.dpotri(c, lower=1, overwrite_c=1)
+
+
 def _fmt_row(r):
     return (
-        f"n={r['n']:5d} k={r['k']:2d} chol {r['cholesky_ms']:7.1f} ms | ours {r['ours_ms']:7.1f} ms"
+        f"n={r['n']:5d} k={r['k']:2d} chol {r['cholesky_ms']:7.1f} ms"
+        f" (floor {r['floor/chol']:3.1f}x) | ours {r['ours_ms']:7.1f} ms"
         f" ({r['ours/chol']:4.1f}x chol) | sklearn {r['sklearn_ms']:8.1f} ms"
         f" ({r['sklearn/chol']:5.1f}x chol, {r['sklearn/ours']:4.1f}x ours)"
         f" | rel diff {r['max_rel_diff']:.0e} | {r['kernel']}"

@@ -9,6 +9,7 @@ def test_likelihood_timings_report_ratios_and_agreement_with_sklearn():
     assert row["n"] == 60 and row["k"] == 9
     assert row["max_rel_diff"] < 1e-8
     assert row["ours/chol"] > 0 and row["sklearn/ours"] > 0
+    assert row["floor_ms"] > 0 and row["floor/chol"] > 0
 
 
 def test_a_section_flag_runs_that_section_only(capsys):
