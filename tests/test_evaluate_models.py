@@ -175,3 +175,16 @@ def test_rank_gauss_inputs_are_standard_normal_on_the_training_rows_and_keep_ord
     assert np.all(np.abs(Z) < 6)  # the Cauchy column's tails are pulled in
     order = np.argsort(X[:, 0])
     assert np.all(np.diff(Z[order, 0]) >= 0)
+
+
+def test_white_noise_is_the_fitted_noise_over_the_targets_variance():
+    X = np.linspace(-2, 2, 40)[:, None]
+    y = 5.0 * (np.sin(X[:, 0]) + 0.3 * np.random.default_rng(0).normal(size=40))
+    kernel = ConstantKernel() * RBF() + WhiteKernel()
+    normalised = fit_gp(kernel, X, y)
+    assert normalised.white_noise == normalised.kernel_.k2.noise_level  # already a fraction
+    raw = fit_gp(kernel, X, y, FitConfig(normalize_y=False))
+    assert raw.white_noise == pytest.approx(raw.kernel_.k2.noise_level / np.var(y))
+    assert 0.01 < raw.white_noise < 0.2 and 0.01 < normalised.white_noise < 0.2
+    assert fit_gp(ConstantKernel() * RBF(), X, y).white_noise is None  # no white noise
+    assert fit_gp(_rank_one_kernel(), X, y, jitter=[1e-10]).white_noise is None  # failed

@@ -312,6 +312,23 @@ def test_repeats_summary_counts_the_repeats_a_comparison_held_in():
     assert summary.loc["basic", "beats_basic_repeats"] == 0
 
 
+def test_the_fitted_white_noise_goes_from_the_results_to_the_tables_and_over_the_repeats():
+    gp = pd.DataFrame(gp_rows("scm", "good", (2.0, 2.0, 0.95), (1.0, 1.0, 0.95)))
+    gp["white_noise"] = [0.1, 0.05, 1e-5]  # basic, found, final
+    peers = pd.DataFrame(peer_rows("scm", (1.5, 1.8, 0.94), (3.0, 2.5, 0.95)))
+    preds = [prediction(m, 1.0, dataset="scm", method="good") for m in ("basic", "final")]
+    table, _ = overall_table(
+        gp, peers, pd.concat(preds), pd.concat([prediction("hgb", 1.5, dataset="scm")]),
+        {"resamples": 50},
+    )  # fmt: skip
+    noise = table.set_index("entry")["white_noise"]
+    assert noise["basic"] == 0.1 and noise["good"] == 1e-5 and np.isnan(noise["hgb"])
+    summary = repeats_summary({0: table, 1: table.assign(white_noise=table["white_noise"] * 3)})
+    final = summary.set_index("entry").loc["good"]
+    assert final["white_noise_mean"] == pytest.approx(2e-5)
+    assert "white_noise_mean" not in repeats_summary({0: table.drop(columns="white_noise")})
+
+
 def test_each_repeat_gets_its_own_verdict_per_dataset(overall):
     table = overall[0].reset_index()
     verdicts = repeats_verdicts({0: table, 1: table[table["entry"] != "good"]})

@@ -62,12 +62,15 @@ from wheelgp.kernels.expr import KernelExpr
 GP_MODELS = ("basic", "found", "final")
 #: Columns of the result table of :func:`evaluate_method` / ``evaluate_peers``
 #: (``model_kind``: ``exact``/``sparse`` for a GP, ``peer`` otherwise; ``inducing``: m of a
-#: sparse GP; ``noise``: a GP's residual model, ``run`` or ``white``, empty for the other peers).
+#: sparse GP; ``noise``: a GP's residual model, ``run`` or ``white``, empty for the other peers;
+#: ``white_noise``: a GP's fitted white-noise variance over the target's,
+#: :attr:`wheelgp.gp.fit.FittedGP.white_noise`).
 RESULT_COLUMNS = (
     "model",
     "model_kind",
     "inducing",
     "noise",
+    "white_noise",
     "status",
     "n_train",
     "n_test",
@@ -439,6 +442,7 @@ def score_models(
         row = {"model": name, "model_kind": getattr(model, "kind", "peer")}
         row["inducing"] = getattr(model, "inducing", None)
         row["noise"] = getattr(model, "noise", None)
+        row["white_noise"] = getattr(model, "white_noise", None)
         row.update(status=model.status, n_train=model.n_train)
         row["n_test"] = len(y_test)
         if model.ok:
@@ -454,6 +458,7 @@ def score_models(
         rows.append(row)
     frame = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
     frame["inducing"] = frame["inducing"].astype("Int64")
+    frame["white_noise"] = frame["white_noise"].astype(float)
     return frame, pd.Series(seconds), predictions
 
 

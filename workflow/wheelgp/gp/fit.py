@@ -264,6 +264,27 @@ class FittedGP:
         return self.config.noise
 
     @property
+    def white_noise(self) -> float | None:
+        """The fitted white-noise variance as a fraction of the training target's variance
+        (the ``WhiteKernel`` noise levels summed); None for a failed fit, a kernel without
+        white noise, or an unnormalised fit that keeps no training target.
+
+        Where this falls to ~1e-5 the GP interpolates its training rows (the noise collapse
+        of rows that come in runs); the tables report it per split."""
+        if not self.ok:
+            return None
+        levels = [p.noise_level for p in _kernel_parts(self.kernel_) if isinstance(p, WhiteKernel)]
+        if not levels:
+            return None
+        gp = self.pipeline[-1]
+        value = float(sum(levels))
+        if getattr(gp, "normalize_y", False):
+            return value
+        y = getattr(gp, "y_train_", None)
+        variance = float(np.var(y)) if y is not None else 0.0
+        return value / variance if variance > 0 else None
+
+    @property
     def run_term_(self) -> RunTerm | None:
         """The fitted run term (:mod:`wheelgp.gp.runs`), None for white noise only."""
         return None if self.pipeline is None else getattr(self.pipeline[-1], "run_term_", None)

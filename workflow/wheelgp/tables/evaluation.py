@@ -39,6 +39,9 @@ GOAL_METRICS = ("rmse", "nlpd")
 REFERENCES = ("basic", "se_ard", "best_peer")
 #: Test metrics of the overall table that the summary over split repeats aggregates.
 SUMMARY_METRICS = OVERALL_METRICS
+#: Columns the summary also aggregates where every per-repeat table has them (a GP entry's
+#: fitted white noise: where it collapses, over the splits).
+OPTIONAL_SUMMARY = ("white_noise",)
 #: Per-repeat flags the summary counts (how many repeats each holds in).
 COUNTED_FLAGS = ("beats_basic", "beats_se_ard", "beats_best_peer", "coverage_ok")
 
@@ -289,7 +292,9 @@ def overall_table(
     -------
     table : DataFrame, one row per (dataset, entry): ``dataset, entry, kind``
         (``basic``, ``final``, ``peer``), ``status``, ``noise`` (a GP entry's residual
-        model, ``run`` or ``white``, where the results say), ``inputs`` (the dataset's
+        model, ``run`` or ``white``, where the results say), ``white_noise`` (a GP
+        entry's fitted white-noise variance over the target's, where the results
+        say; NaN for the trees), ``inputs`` (the dataset's
         input set), ``input_transform`` (the entry's fitted input transform),
         ``search_transform`` (a final model's search's; the three empty where
         not given), ``n_train, n_test_runs, best_peer``; per metric of
@@ -333,6 +338,9 @@ def overall_table(
         if "noise" in results:  # a GP entry's residual model (run/white); empty for trees
             noise = results["noise"].fillna("").to_dict()
             block.insert(4, "noise", [noise.get(e, "") for e in block["entry"]])
+        if "white_noise" in results:  # a GP entry's fitted white noise; NaN for trees
+            white = results["white_noise"].astype(float).to_dict()
+            block.insert(5, "white_noise", [white.get(e, np.nan) for e in block["entry"]])
         known = (transforms or {}).get(dataset, {})
         block.insert(4, "inputs", (inputs or {}).get(dataset, ""))
         for at, key in enumerate(("input_transform", "search_transform"), start=5):
@@ -350,7 +358,7 @@ def comparison_results(gp_results: pd.DataFrame, peer_results: pd.DataFrame, dat
     final = gp[gp["model"] == "final"].assign(entry=lambda f: f["method"])
     peers = peer_results[peer_results["dataset"] == dataset].assign(entry=lambda f: f["model"])
     frame = pd.concat([basic, final, peers], ignore_index=True).set_index("entry")
-    return frame[[c for c in ("status", "n_train", "noise") if c in frame.columns]]
+    return frame[[c for c in ("status", "n_train", "noise", "white_noise") if c in frame.columns]]
 
 
 def calibration_table(dataset: str, boot: RunBootstrap, kinds: Mapping[str, str]) -> pd.DataFrame:
@@ -498,7 +506,9 @@ def overall_markdown(
         "when the interval of the difference lies below zero. The best peer is the peer with "
         f"the lowest test RMSE (the strongest opponent). Meets goal: beats basic, {SE_ARD_PEER} "
         "and the best peer on RMSE and NLPD, and the 95 % coverage interval overlaps "
-        f"[{COVERAGE_TARGET[0]}, {COVERAGE_TARGET[1]}].",
+        f"[{COVERAGE_TARGET[0]}, {COVERAGE_TARGET[1]}]. white_noise: a GP's fitted "
+        "white-noise variance over the target's (near 1e-5 the GP threads its training "
+        "rows, the noise collapse of rows that come in runs).",
         "",
     ]
     for dataset, block in table.groupby("dataset", sort=True):
@@ -514,6 +524,9 @@ def overall_markdown(
                 for t, s in zip(block["input_transform"], block["search_transform"], strict=True)
             ]
             metrics.insert(3, "input_transform", transform)
+        if "white_noise" in block and block["white_noise"].notna().any():
+            white = [f"{v:.2g}" if np.isfinite(v) else "" for v in block["white_noise"]]
+            metrics.insert(3, "white_noise", white)
         if "noise" in block and block["noise"].astype(bool).any():
             metrics.insert(3, "noise", block["noise"].to_numpy())
         lines += [markdown_table(metrics)]
@@ -540,7 +553,8 @@ def repeats_summary(
     DataFrame, one row per (dataset, entry) in the order of their first appearance
     (repeats in ascending order): ``dataset, entry, kind, repeats`` (how many repeats
     have the row), then ``<metric>_mean`` and ``<metric>_std`` per metric (the sample
-    standard deviation over repeats, ddof=1: NaN with a single repeat), and
+    standard deviation over repeats, ddof=1: NaN with a single repeat; also for the
+    columns of :data:`OPTIONAL_SUMMARY` every table has), and
     ``meets_goal_repeats``, in how many repeats the row met the goal (and, where the
     tables have them, ``beats_basic_repeats``, ``beats_se_ard_repeats``,
     ``beats_best_peer_repeats`` and ``coverage_ok_repeats``: in how many repeats the
@@ -561,7 +575,8 @@ def repeats_summary(
     keys = ["dataset", "entry", "kind"]
     grouped = every.groupby(keys, sort=False)
     summary = grouped["repeat"].nunique().rename("repeats").reset_index()
-    for metric in metrics:
+    optional = [c for c in OPTIONAL_SUMMARY if all(c in f for f in frames) and c not in metrics]
+    for metric in (*metrics, *optional):
         values = grouped[metric]
         summary[f"{metric}_mean"] = values.mean().to_numpy(dtype=float)
         summary[f"{metric}_std"] = values.std(ddof=1).to_numpy(dtype=float)
