@@ -1,6 +1,8 @@
 """The SLURM profile's numbers come from measured benchmarks, by a command, not by hand."""
 
 import pandas as pd
+import pytest
+import yaml
 from conftest import REPO
 
 from wheelgp.cluster import main, rule_resources
@@ -33,9 +35,19 @@ def test_simulate_is_one_rule_per_dataset():
     assert table["rule"].tolist() == ["simulate_scm", "simulate_terra"]
 
 
+@pytest.mark.parametrize("profile", ["slurm", "slurm-thesis"])
 def test_the_shipped_profile_is_what_the_command_makes_of_the_shipped_benchmarks(
-    capsys, monkeypatch
+    profile, capsys, monkeypatch
 ):
     monkeypatch.chdir(REPO)
-    assert main(["workflow/profiles/slurm/benchmarks"]) == 0
-    assert capsys.readouterr().out == (PROFILE / "config.yaml").read_text()
+    assert main([f"workflow/profiles/{profile}/benchmarks"]) == 0
+    assert capsys.readouterr().out == (PROFILE.parent / profile / "config.yaml").read_text()
+
+
+def test_the_thesis_profile_gives_the_evaluation_what_the_thesis_scale_needs():
+    default, thesis = (
+        yaml.safe_load((PROFILE.parent / p / "config.yaml").read_text())["set-resources"]
+        for p in ("slurm", "slurm-thesis")
+    )
+    assert thesis["evaluate"]["mem_mb"] > 2 * default["evaluate"]["mem_mb"]
+    assert thesis["evaluate"]["runtime"] > default["evaluate"]["runtime"]
