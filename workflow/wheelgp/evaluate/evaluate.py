@@ -345,6 +345,11 @@ def inducing_sizes(settings: Mapping) -> list[int]:
     return [first, *dict.fromkeys(int(m) for m in more if int(m) != first)]
 
 
+def with_inducing(settings: Mapping, m: int) -> dict:
+    """``settings`` with ``sparse.inducing`` set to ``m``."""
+    return {**settings, "sparse": {**settings["sparse"], "inducing": int(m)}}
+
+
 #: The validation score that chooses the number of inducing inputs (:func:`choose_inducing`).
 INDUCING_SCORE = "validation_nlpd"
 
@@ -379,7 +384,7 @@ def choose_inducing(
         return deployed, []
     models = [deployed]
     for m in sizes[1:]:
-        sized = {**settings, "sparse": {**settings["sparse"], "inducing": m}}
+        sized = with_inducing(settings, m)
         models.append(refit_sparse(start, X_all, y_all, sized, random_state, runs))
     trace = [
         {

@@ -38,7 +38,7 @@ import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
 from wheelgp.evaluate.compare import N_RESAMPLES
-from wheelgp.evaluate.evaluate import refit_sparse
+from wheelgp.evaluate.evaluate import refit_sparse, with_inducing
 from wheelgp.evaluate.intervals import bootstrap_from_predictions, interval_cells
 from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_protocol
 from wheelgp.evaluate.peers import fit_peer, fit_se_ard_peer, predict_peer
@@ -139,11 +139,8 @@ def compare_inputs(
         deployed = {"basic": settings}
         if inputs == "derived" and best_kernel is not None:
             gps["best_search"] = (best_kernel, FitConfig(**(best_config or {})))
-            if best_inducing is not None:
-                sparse = {**settings["sparse"], "inducing": int(best_inducing)}
-                deployed["best_search"] = {**settings, "sparse": sparse}
-            else:
-                deployed["best_search"] = settings
+            m = settings["sparse"]["inducing"] if best_inducing is None else best_inducing
+            deployed["best_search"] = with_inducing(settings, m)
         sparse = beyond_exact_limit(len(y_all), settings)
         predictions = {}
         for name, (kernel, config) in gps.items():
