@@ -82,6 +82,8 @@ def test_se_ard_gp_has_one_length_scale_per_input_and_its_own_std(evaluated):
     assert se_ard["kernel"].count("length_scale=[") == 1
     assert len(se_ard["theta"]) == 1 + len(FEATURES) + 1  # constant, ARD scales, noise
     assert fitted["models"]["se_ard"]["residual_std"] is None
+    white = evaluated[0].set_index("model")["white_noise"]  # the GP's own; none for the trees
+    assert 0 < white["se_ard"] < 1 and white[["hgb", "linear"]].isna().all()
 
 
 def test_linear_peer_recovers_a_linear_target():

@@ -100,6 +100,11 @@ class FittedPeer:
         """A GP peer's residual model (``run``/``white``); None for the other peers."""
         return self.estimator.noise if isinstance(self.estimator, FittedGP) else None
 
+    @property
+    def white_noise(self) -> float | None:
+        """A GP peer's fitted white noise over the target's variance; None for the others."""
+        return self.estimator.white_noise if isinstance(self.estimator, FittedGP) else None
+
 
 def hgb_candidates(peers: Mapping) -> list[dict]:
     """Every combination of the ``peers.hgb_grid`` lists, in grid order."""
