@@ -725,7 +725,7 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
         y = self.y_train_
         if y.ndim == 2 and y.shape[1] == 1:
             y = y[:, 0]
-        fast = self._fast_path()
+        fast = self._kernel_facts()[2]
         if runs is None and (y.ndim != 1 or not fast):
             return super().log_marginal_likelihood(theta, eval_gradient, clone_kernel)
         if runs is not None and y.ndim != 1:
@@ -742,14 +742,17 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
             )
         return self._kernel_gradient(out, eval_gradient, runs, extended, len(theta))
 
-    def _fast_path(self) -> bool:
-        """Whether the fast path covers ``kernel_`` (asked once per fitted kernel: θ changes
-        its values, never its structure, and a clone at θ has the same structure)."""
-        cached = getattr(self, "_wheelgp_fast", None)
+    def _kernel_facts(self) -> tuple[list, int, bool]:
+        """``(theta plan, length of θ, fast path covers it)`` of ``kernel_``, worked out once
+        per fitted kernel: θ changes its values, never its structure (nor a clone's at θ),
+        and sklearn's own answers walk ``dir()`` on every call."""
+        cached = getattr(self, "_wheelgp_kernel_facts", None)
         if cached is None or cached[0] is not self.kernel_:
-            cached = (self.kernel_, supports_fast_path(self.kernel_))
-            self._wheelgp_fast = cached
-        return cached[1]
+            plan = _theta_plan(self.kernel_)
+            size = sum(n for _, _, n, _ in plan)
+            cached = (self.kernel_, plan, size, supports_fast_path(self.kernel_))
+            self._wheelgp_kernel_facts = cached
+        return cached[1:]
 
     def _kernel_gradient(self, out, eval_gradient: bool, runs, extended: bool, n_dims: int):
         """A likelihood call's ``out`` as the caller's ``theta`` asks: with a run term in the
@@ -766,7 +769,7 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
         if runs is None:
             return theta, None, None, False
         theta = np.asarray(theta, dtype=float)
-        k = sum(size for _, _, size, _ in self._theta_plan(self.kernel_))
+        k = self._kernel_facts()[1]
         if len(theta) == k + 3:
             return theta[:k], runs, self.run_term.with_theta(theta[k:]), True
         return theta, runs, self.run_term_, False
@@ -777,19 +780,19 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
         if clone_kernel:
             kernel = kernel.clone_with_theta(theta)
         else:
-            self._set_theta(kernel, theta)
+            self._set_theta(theta)
         dist = getattr(self, "_wheelgp_distances", None)
         if dist is None or dist.X is not self.X_train_:
             dist = _Distances(np.asarray(self.X_train_, dtype=float))
             self._wheelgp_distances = dist
         return kernel, dist
 
-    def _set_theta(self, kernel, theta):
-        """``kernel.theta = theta`` without sklearn's per-call ``dir()`` walks."""
-        plan = self._theta_plan(kernel)
+    def _set_theta(self, theta):
+        """``kernel_.theta = theta`` without sklearn's per-call ``dir()`` walks."""
+        plan, size, _ = self._kernel_facts()
         theta = np.asarray(theta, dtype=float)
-        if sum(size for _, _, size, _ in plan) != len(theta):
-            kernel.theta = theta  # let sklearn raise its own error
+        if size != len(theta):
+            self.kernel_.theta = theta  # let sklearn raise its own error
             return
         i = 0
         for obj, name, size, is_array in plan:
@@ -797,20 +800,11 @@ class FastGaussianProcessRegressor(GaussianProcessRegressor):
             setattr(obj, name, value if is_array else float(value[0]))
             i += size
 
-    def _theta_plan(self, kernel):
-        """:func:`_theta_plan` of ``kernel``, kept for the last kernel asked."""
-        cached = getattr(self, "_wheelgp_theta_plan", None)
-        if cached is None or cached[0] is not kernel:
-            cached = (kernel, _theta_plan(kernel))
-            self._wheelgp_theta_plan = cached
-        return cached[1]
-
     def __getstate__(self):
         state = dict(super().__getstate__())
-        # caches: the distances are n×n, the plan refers to kernel_ by identity
+        # caches: the distances are n×n, the kernel's facts refer to kernel_ by identity
         state.pop("_wheelgp_distances", None)
-        state.pop("_wheelgp_theta_plan", None)
-        state.pop("_wheelgp_fast", None)
+        state.pop("_wheelgp_kernel_facts", None)
         state.pop("_wheelgp_runs", None)
         return state
 
