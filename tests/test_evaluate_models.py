@@ -177,6 +177,38 @@ def test_rank_gauss_inputs_are_standard_normal_on_the_training_rows_and_keep_ord
     assert np.all(np.diff(Z[order, 0]) >= 0)
 
 
+def test_rank_gauss_is_the_quantile_map_inside_the_training_range_and_linear_beyond():
+    from sklearn.preprocessing import QuantileTransformer
+
+    rng = np.random.default_rng(1)
+    X = np.column_stack([rng.uniform(size=300), rng.exponential(size=300)])
+    scaler = make_scaler("rank_gauss").fit(X)
+    inside = np.vstack([X, X.min(axis=0), X.max(axis=0), X.mean(axis=0)])
+    sklearn_map = QuantileTransformer(output_distribution="normal", n_quantiles=300).fit(X)
+    np.testing.assert_array_equal(scaler.transform(inside), sklearn_map.transform(inside))
+    np.testing.assert_allclose(scaler.tail_scale_, X.std(axis=0))
+    edge = scaler.transform(X.max(axis=0)[None])[0]
+    steps = X.max(axis=0) + np.outer([0.5, 1.0, 2.0], X.std(axis=0))
+    # one training standard deviation past the largest value is one unit past its image
+    np.testing.assert_allclose(scaler.transform(steps) - edge, [[0.5] * 2, [1.0] * 2, [2.0] * 2])
+    low = scaler.transform((X.min(axis=0) - 3 * X.std(axis=0))[None])[0]
+    np.testing.assert_allclose(low, scaler.transform(X.min(axis=0)[None])[0] - 3.0)
+
+
+def test_a_rank_gauss_gp_goes_back_to_its_prior_far_beyond_its_training_range():
+    """Past the training range the GP sees rows as far out as standardisation would put
+    them: its std grows to the prior's there instead of staying at the edge's."""
+    X = np.linspace(0, 10, 60)[:, None]
+    y = np.sin(X[:, 0]) + 0.05 * np.random.default_rng(0).normal(size=60)
+    kernel = ConstantKernel() * RBF() + WhiteKernel(1e-2)
+    model = fit_gp(kernel, X, y, FitConfig(input_scaling="rank_gauss"))
+    _, edge_std = predict_gp(model, X[-1:])
+    _, far_std = predict_gp(model, np.array([[10.5], [15.0], [40.0]]))
+    prior = np.std(y) * np.sqrt(model.kernel_.k1.k1.constant_value + model.white_noise)
+    assert far_std[0] > edge_std[0]
+    np.testing.assert_allclose(far_std[1:], prior, rtol=0.02)
+
+
 def test_white_noise_is_the_fitted_noise_over_the_targets_variance():
     X = np.linspace(-2, 2, 40)[:, None]
     y = 5.0 * (np.sin(X[:, 0]) + 0.3 * np.random.default_rng(0).normal(size=40))

@@ -342,6 +342,21 @@ def test_rank_gauss_equals_the_quantile_transformer_it_replaces():
     np.testing.assert_array_equal(rank_gauss(new[:1], qt.quantiles_, qt.references_), expected[:1])
 
 
+def test_rank_gauss_with_tails_equals_the_pipeline_s_transform():
+    """With the tails the surrogate's map is :class:`wheelgp.gp.fit.RankGauss`'s, bit for
+    bit, inside the training range and beyond it on both sides."""
+    from wheelgp.gp.fit import make_scaler
+    from wheelgp.surrogate.posterior import rank_gauss
+
+    rng = np.random.default_rng(5)
+    X = np.column_stack([rng.normal(size=300), rng.integers(0, 5, 300), rng.exponential(size=300)])
+    scaler = make_scaler("rank_gauss").fit(X)
+    new = np.vstack([X, rng.normal(scale=5, size=(50, 3)), [[-1e6, -3, -1], [1e6, 9, 50]]])
+    got = rank_gauss(new, scaler.quantiles_, scaler.references_, None, scaler.tail_scale_)
+    np.testing.assert_array_equal(got, scaler.transform(new))
+    assert got.max() > 1e5 and got.min() < -1e5  # no clip: a far row is far
+
+
 def test_the_card_names_a_table_dataset_s_groups_not_runs(deployed):
     import copy
 

@@ -405,17 +405,15 @@ def make_scaler(input_scaling: str):
     """The input transformer of a fit, fitted on the training rows it is given.
 
     ``standard`` (mean/std), ``robust`` (median/IQR), ``rank_gauss`` (each
-    column through its empirical CDF to a standard normal: sklearn's
-    ``QuantileTransformer(output_distribution="normal")`` with at most one
-    quantile per training row, so new rows map through the training
-    quantiles) or ``none``.
+    column through its empirical CDF to a standard normal, linear beyond the
+    training range: :class:`RankGauss`) or ``none``.
     """
     if input_scaling == "standard":
         return StandardScaler()
     if input_scaling == "robust":
         return RobustScaler()
     if input_scaling == "rank_gauss":
-        return _RankGauss()
+        return RankGauss()
     if input_scaling == "none":
         return FunctionTransformer(None)
     raise ValueError(
@@ -423,15 +421,42 @@ def make_scaler(input_scaling: str):
     )
 
 
-class _RankGauss(QuantileTransformer):
-    """Rank-Gauss with as many quantiles as the training rows allow (at most 1000)."""
+class RankGauss(QuantileTransformer):
+    """Rank-Gauss inputs that keep their distances beyond the training range.
+
+    Inside the range of the training rows: sklearn's
+    ``QuantileTransformer(output_distribution="normal")`` with one quantile per
+    training row (at most 1000), so new rows map through the training quantiles.
+    That map is flat outside the range: every row past the largest training
+    value goes to the same point (about 5.2), so a GP on such inputs predicts a
+    run that leaves the training domain, or a series extrapolated past its last
+    time, as if it sat at the edge, with the edge's small variance. Here the map
+    continues linearly from each end, with the slope of standardisation
+    (``tail_scale_``, the training standard deviation of each input): a row
+    ``k`` standard deviations past the range is ``k`` further out in the
+    transformed space too, as far as the ``standard`` transform would put it, and
+    the GP's prediction there goes back to its prior as a distant row should.
+    """
 
     def __init__(self):
         super().__init__(output_distribution="normal", n_quantiles=1000, subsample=None)
 
     def fit(self, X, y=None):
         self.n_quantiles = int(min(1000, max(len(X), 2)))
-        return super().fit(X, y)
+        super().fit(X, y)
+        scale = np.std(np.asarray(X, dtype=float), axis=0)
+        self.tail_scale_ = np.where(scale > 0, scale, 1.0)
+        return self
+
+    def transform(self, X):
+        X = np.asarray(X, dtype=float)
+        Z = super().transform(X)
+        # the flat map's end values are where the tails start (sklearn's clip values)
+        low, high = self.quantiles_[0], self.quantiles_[-1]
+        beyond_high, beyond_low = X > high, X < low
+        Z[beyond_high] += ((X - high) / self.tail_scale_)[beyond_high]
+        Z[beyond_low] -= ((low - X) / self.tail_scale_)[beyond_low]
+        return Z
 
 
 def fit_gp(

@@ -290,6 +290,8 @@ class RowPredictor:
             q = post._quantile.quantiles_
             ref = post._quantile.references_
             self._tables = [(q[:, j].tolist(), ref.tolist()) for j in range(q.shape[1])]
+            tails = post.arrays.get("transform_tail_scale")
+            self._tails = None if tails is None else tails.tolist()
         self._u = np.empty(d)
         self._weights = post.weights
         self._y_mean = float(post.target_scaling["mean"])
@@ -330,7 +332,14 @@ class RowPredictor:
         buffer[:] = u
         self._ndtri(buffer, out=buffer)  # 0 and 1 give -inf and inf, without a warning
         low, high = self._clip
-        return [low if z < low else (high if z > high else z) for z in buffer.tolist()]
+        z = [low if z < low else (high if z > high else z) for z in buffer.tolist()]
+        if self._tails is not None:  # the linear tails past the training range
+            for j, (xj, (q, _), s) in enumerate(zip(x, self._tables, self._tails, strict=True)):
+                if xj > q[-1]:
+                    z[j] += (xj - q[-1]) / s
+                elif xj < q[0]:
+                    z[j] -= (q[0] - xj) / s
+        return z
 
     def __call__(self, x: list) -> tuple[float, float]:
         """``(mean, std)`` of one model-input row ``x`` (d floats)."""

@@ -88,7 +88,11 @@ def _transform_parts(scaler) -> tuple[dict, dict]:
         return {"kind": "robust"}, {"center": scaler.center_, "scale": scaler.scale_}
     if isinstance(scaler, QuantileTransformer):
         meta = {"kind": "rank_gauss", "output_distribution": scaler.output_distribution}
-        return meta, {"quantiles": scaler.quantiles_, "references": scaler.references_}
+        arrays = {"quantiles": scaler.quantiles_, "references": scaler.references_}
+        if getattr(scaler, "tail_scale_", None) is not None:  # wheelgp.gp.fit.RankGauss
+            meta["tails"] = "linear"
+            arrays["tail_scale"] = scaler.tail_scale_
+        return meta, arrays
     if isinstance(scaler, FunctionTransformer) and scaler.func is None:
         return {"kind": "none"}, {}
     raise PosteriorError(f"posterior: unsupported input transform {type(scaler).__name__}")
@@ -168,7 +172,8 @@ def scale_inputs(
         out /= arrays["transform_scale"]
         return out
     if kind == "rank_gauss":
-        return rank_gauss(X, quantile.quantiles_, quantile.references_, mirrored)
+        tails = arrays.get("transform_tail_scale")
+        return rank_gauss(X, quantile.quantiles_, quantile.references_, mirrored, tails)
     if kind == "none":
         return np.asarray(X, dtype=float)
     raise PosteriorError(f"posterior: unknown input transform {kind!r}")
@@ -183,16 +188,24 @@ _RANK_CLIP = (
 
 
 def rank_gauss(
-    X: np.ndarray, quantiles: np.ndarray, references: np.ndarray, mirrored=None
+    X: np.ndarray,
+    quantiles: np.ndarray,
+    references: np.ndarray,
+    mirrored=None,
+    tail_scale: np.ndarray | None = None,
 ) -> np.ndarray:
-    """``QuantileTransformer(output_distribution="normal").transform`` of rows ``X`` (n, d),
-    the same operations without its per-call validation (an online step is one row).
+    """:class:`wheelgp.gp.fit.RankGauss`'s transform of rows ``X`` (n, d), the same
+    operations without sklearn's per-call validation (an online step is one row).
 
     Per input: the mean of the ascending and the descending interpolation of the
     training ``quantiles`` (n_quantiles, d) onto their ``references`` (ties), the
     rows within 1e-7 of either end mapped to the end, then the standard normal
-    quantile function, clipped where it would be infinite. ``mirrored``
-    (:func:`mirrored_quantiles`) saves rebuilding the descending tables per call.
+    quantile function, clipped where it would be infinite (sklearn's
+    ``QuantileTransformer(output_distribution="normal")`` up to here); past either
+    end of the quantiles, the clip value plus the distance beyond that end over
+    ``tail_scale`` (the linear tails; None: clipped, as a posterior exported
+    before the tails has it). ``mirrored`` (:func:`mirrored_quantiles`) saves
+    rebuilding the descending tables per call.
     """
     X = np.array(X, dtype=float, ndmin=2)
     columns = np.ascontiguousarray(X.T)
@@ -210,6 +223,13 @@ def rank_gauss(
     with np.errstate(invalid="ignore", divide="ignore"):
         special.ndtri(out, out=out)
     np.clip(out, *_RANK_CLIP, out=out)
+    if tail_scale is not None:
+        for j, col in enumerate(columns):
+            low, high = quantiles[0, j], quantiles[-1, j]
+            beyond = col > high
+            out[j, beyond] += (col[beyond] - high) / tail_scale[j]
+            beyond = col < low
+            out[j, beyond] -= (low - col[beyond]) / tail_scale[j]
     return out.T
 
 
