@@ -289,9 +289,11 @@ class RowPredictor:
         elif transform == "rank_gauss":
             q = post._quantile.quantiles_
             ref = post._quantile.references_
-            self._tables = [(q[:, j].tolist(), ref.tolist()) for j in range(q.shape[1])]
+            # per input: its quantiles, the references and the scale of its linear tails
+            # past the training range (None for a posterior without them: clipped)
             tails = post.arrays.get("transform_tail_scale")
-            self._tails = None if tails is None else tails.tolist()
+            scales = [None] * q.shape[1] if tails is None else tails.tolist()
+            self._tables = [(q[:, j].tolist(), ref.tolist(), scales[j]) for j in range(q.shape[1])]
         self._u = np.empty(d)
         self._weights = post.weights
         self._y_mean = float(post.target_scaling["mean"])
@@ -320,11 +322,15 @@ class RowPredictor:
         if kind == "none":
             return list(x)
         bound = self._bound
-        u = []
-        for xj, (q, ref) in zip(x, self._tables, strict=True):
+        u, far = [], []  # far: (input, its tail's offset) for the rows past the range
+        for xj, (q, ref, s) in zip(x, self._tables, strict=True):
             if xj - bound < q[0]:
+                if s is not None and xj < q[0]:
+                    far.append((len(u), -((q[0] - xj) / s)))
                 u.append(0.0)
             elif xj + bound > q[-1]:
+                if s is not None and xj > q[-1]:
+                    far.append((len(u), (xj - q[-1]) / s))
                 u.append(1.0)
             else:  # NaN too: NaN in, NaN out
                 u.append(_rank_u(xj, q, ref) if xj == xj else xj)
@@ -333,12 +339,8 @@ class RowPredictor:
         self._ndtri(buffer, out=buffer)  # 0 and 1 give -inf and inf, without a warning
         low, high = self._clip
         z = [low if z < low else (high if z > high else z) for z in buffer.tolist()]
-        if self._tails is not None:  # the linear tails past the training range
-            for j, (xj, (q, _), s) in enumerate(zip(x, self._tables, self._tails, strict=True)):
-                if xj > q[-1]:
-                    z[j] += (xj - q[-1]) / s
-                elif xj < q[0]:
-                    z[j] -= (q[0] - xj) / s
+        for j, offset in far:
+            z[j] += offset
         return z
 
     def __call__(self, x: list) -> tuple[float, float]:
