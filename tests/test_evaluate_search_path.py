@@ -253,7 +253,8 @@ def _estimator_choice(monkeypatch, predictions, y, runs, prefer_simpler):
     )
     model = KernelSearchRegressor(prefer_simpler=prefer_simpler)
     X = np.zeros((len(y), 2))
-    path = model._path_scores([7, 3, 5], SimpleNamespace(trace=trace), X, y, X, y, runs)
+    parts = [(X, y, X, np.arange(len(y)))]  # one held-out share
+    path = model._path_scores([7, 3, 5], SimpleNamespace(trace=trace), parts, y, runs)
     assert path["hyperparameters"].tolist() == [3, 6, 4]
     assert path["candidate"].tolist() == [7, 3, 5] and path["chosen"].sum() == 1
     return int(np.flatnonzero(path["chosen"])[0])

@@ -153,7 +153,7 @@ def test_choose_path_keeps_the_simplest_path_kernel_the_lowest_does_not_beat():
     settings = {"n_jobs": 1, "max_candidates": 40}
     model = KernelSearchRegressor("compositional", settings, prefer_simpler=True).fit(X, y)
     path, best = _check_path_choice(model)
-    # the searched additive kernel predicts the 24 validation rows best, but not
+    # the searched additive kernel predicts the 120 rows best out of fold, but not
     # significantly better than the plain GP, which has fewer hyperparameters
     assert path["validation_nlpd"].idxmin() == 0
     assert best["expression"] == "Constant × RBF(ard) + White"
@@ -183,3 +183,74 @@ def test_a_path_kernel_that_beats_the_se_ard_atom_is_chosen():
     assert path.set_index("expression").loc["Constant × RBF(ard) + White", "beaten_by_lowest"]
     default = KernelSearchRegressor("compositional", settings).fit(X, y)
     assert "Periodic(d0)" in _check_path_choice(default)[1]["expression"]
+
+
+def test_folds_partition_the_rows_or_whole_groups():
+    model = KernelSearchRegressor(cv_folds=4, random_state=3)
+    folds = model._folds(30, None)
+    assert len(folds) == 4
+    scored = np.concatenate([test for _, test in folds])
+    assert sorted(scored.tolist()) == list(range(30))  # every row scored once
+    for train, test in folds:
+        assert sorted(np.concatenate([train, test]).tolist()) == list(range(30))
+    runs = np.repeat(np.arange(3), 10)  # fewer groups than folds: one fold per group
+    folds = model._folds(30, runs)
+    assert sorted(int(r) for _, test in folds for r in set(runs[test])) == [0, 1, 2]
+    for train, test in folds:
+        assert not set(runs[train]) & set(runs[test])  # whole groups
+    with pytest.raises(ValueError, match="cv_folds"):
+        KernelSearchRegressor(cv_folds=1)._folds(30, None)
+
+
+def _out_of_fold_scores(model, X, y, folds, candidate):
+    """A path kernel's pooled out-of-fold RMSE and NLPD, refitted fold by fold from the
+    search's values."""
+    import json
+
+    from wheelgp.evaluate.metrics import nlpd, rmse
+    from wheelgp.kernels import KernelExpr
+    from wheelgp.search.api import transform_inputs
+
+    row = model.trace_.loc[candidate]
+    expression = KernelExpr.from_json(json.loads(row["kernel_json"]))
+    mean, std = np.empty(len(y)), np.empty(len(y))
+    for train, test in folds:
+        gpr = model._gp(expression, float(row["alpha"]), refit=True)
+        model._fit_quietly(gpr, transform_inputs(X[train], model.search_result_), y[train])
+        prediction = gpr.predict(transform_inputs(X[test], model.search_result_), return_std=True)
+        mean[test], std[test] = prediction
+    return rmse(y, mean), nlpd(y, mean, np.maximum(std, 1e-12))
+
+
+@pytest.mark.slow
+def test_the_choices_are_made_on_out_of_fold_predictions_of_every_row():
+    X, y = data(n=70, seed=2)
+    settings = {**SETTINGS, "max_candidates": 12}
+    model = KernelSearchRegressor("compositional", settings, cv_folds=3).fit(X, y)
+    folds = model._folds(len(y), None)
+    # the input transform: the lower pooled NLPD of the SE-ARD probe, handed to the search
+    transforms = model.transform_trace_
+    assert sorted(transforms["transform"]) == ["rank_gauss", "standard"]
+    chosen = transforms.loc[transforms["chosen"]].iloc[0]
+    assert chosen["validation_nlpd"] == transforms["validation_nlpd"].min()
+    assert model.search_info_["input_transform"] == chosen["transform"]
+    assert model.search_info_["input_transform_probe"] is None
+    # each path kernel scored on every row, out of fold, from its own refits
+    path = model.path_trace_
+    assert len(path) > 1
+    for _, row in path.iterrows():
+        scores = _out_of_fold_scores(model, X, y, folds, int(row["candidate"]))
+        expected = row[["validation_rmse", "validation_nlpd"]].to_numpy(float)
+        np.testing.assert_allclose(scores, expected)
+    assert path.loc[path["chosen"], "validation_nlpd"].iloc[0] == path["validation_nlpd"].min()
+
+
+def test_without_folds_the_held_out_share_chooses():
+    X, y = data()
+    model = KernelSearchRegressor("forward_bic", SETTINGS, cv_folds=None).fit(X, y)
+    assert model.transform_trace_ is None
+    probe = model.search_info_["input_transform_probe"]
+    assert set(probe) == {"standard", "rank_gauss"}
+    # an explicit validation set makes the same choices on it
+    given = KernelSearchRegressor("forward_bic", SETTINGS).fit(X[:60], y[:60], X[60:], y[60:])
+    assert given.transform_trace_ is None and given.search_info_["input_transform_probe"]

@@ -111,6 +111,14 @@ class SearchResult:
     transformer: object | None = None
 
 
+def method_settings(method: str, settings: dict | None = None) -> dict:
+    """``method``'s defaults overridden by ``settings``, checked (an unknown method or
+    setting is an error naming it)."""
+    if method not in _METHODS:
+        raise ValueError(f"unknown search method {method!r}; known: {', '.join(METHODS)}")
+    return resolve_settings(method, _METHODS[method].defaults, settings)
+
+
 def search(
     method: str,
     X_train,
@@ -161,10 +169,8 @@ def search(
     ``normalize_y=True`` (likelihoods and BIC/AIC are for the normalised
     target; validation RMSE is in the target's units).
     """
-    if method not in _METHODS:
-        raise ValueError(f"unknown search method {method!r}; known: {', '.join(METHODS)}")
     spec = _METHODS[method]
-    cfg = resolve_settings(method, spec.defaults, settings)
+    cfg = method_settings(method, settings)
     t0 = time.perf_counter()
     data, probe = _search_data(
         method, X_train, y_train, X_val, y_val, cfg, random_state, log, groups_val

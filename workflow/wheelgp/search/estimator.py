@@ -30,16 +30,24 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     (training and validation rows, up to ``max_rows``): the search's subsample
     only limits the candidate fits. For a method that records a *path*
     (compositional: its ARD atoms, among them the plain SE-ARD kernel, and the
-    incumbent of each depth), ``choose_path`` first refits each path kernel on
-    every training row and chooses among them on the validation rows by the
-    pipeline's rule (:func:`wheelgp.evaluate.compare.choose_on_validation`): the
-    lowest validation NLPD (:data:`PATH_CRITERION`) or, with ``prefer_simpler``,
-    the kernel with the fewest hyperparameters that the lowest does not beat by
-    the by-run 95 % bootstrap interval (rows, or with ``groups`` whole groups, as
-    the runs). The search chose by BIC on its subsample, where a term can help
-    that the rows it left out do not confirm. Inputs go through the search's
-    fitted input transform (``settings["input_transform"]``); the target is
+    incumbent of each depth), ``choose_path`` first scores each path kernel on
+    held-out predictions and chooses among them by the pipeline's rule
+    (:func:`wheelgp.evaluate.compare.choose_on_validation`): the lowest NLPD
+    (:data:`PATH_CRITERION`) or, with ``prefer_simpler``, the kernel with the
+    fewest hyperparameters that the lowest does not beat by the by-run 95 %
+    bootstrap interval (rows, or with ``groups`` whole groups, as the runs).
+    The search chose by BIC on its subsample, where a term can help that the
+    rows it left out do not confirm. Inputs go through the search's fitted
+    input transform (``settings["input_transform"]``); the target is
     normalised (``normalize_y=True``).
+
+    Without ``X_val``, the held-out predictions of the estimator's two choices
+    (the input transform of ``input_transform: "auto"``, the default, and the
+    path kernel) are ``cv_folds``-fold cross-validated over every row: each
+    option, refitted on the other folds, predicts each fold, and the pooled
+    predictions of all rows are scored. The search itself still runs on its
+    held-out share (its BIC, starts and validation veto). With ``X_val``, both
+    choices are made on it: the path kernels refitted on every training row.
 
     Parameters
     ----------
@@ -75,6 +83,15 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         measure interpolation only, not a structure that matters beyond the
         training rows (a cycle to extrapolate). On with ``groups`` that are real
         units (runs, subjects, sites) of enough of them.
+    cv_folds : int or None, default=5
+        Folds of the choices above (seeded; of rows, or of whole ``groups``). One
+        held-out share of a few dozen random rows cannot tell near-ties apart: on
+        scikit-learn's diabetes table (``bench.real``) it chose among the path's
+        atoms and the input transforms by differences its noise makes, and the
+        search ended behind the plain SE-ARD GP it contains. The folds cost
+        ``cv_folds`` fits per option instead of one. None: both choices on the
+        held-out share (for rows so many that ``cv_folds`` exact fits per option
+        cost too much).
     random_state : int, default=0
 
     Attributes
@@ -83,10 +100,17 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         The chosen kernel with fitted hyperparameters.
     expression_ : KernelExpr
         The final model's kernel structure and the values its fit started from.
+    transform_trace_ : pandas.DataFrame or None
+        The cross-validated choice of ``input_transform: "auto"``: each
+        ``transform``, its pooled ``validation_nlpd`` and ``validation_rmse``, and
+        which was ``chosen``; None where the folds made no such choice (an
+        explicit transform, ``X_val`` or ``cv_folds=None``: the search's probe,
+        ``search_info_["input_transform_probe"]``, chose).
     path_trace_ : pandas.DataFrame or None
         ``choose_path``'s options (``candidate``: the search trace's row, the
         searched kernel first; ``expression``; ``hyperparameters``), their
-        ``validation_rmse`` and ``validation_nlpd`` (NaN where a refit failed),
+        ``validation_rmse`` and ``validation_nlpd`` (pooled over the folds; NaN
+        where a refit failed),
         with ``prefer_simpler`` whether the lowest beats each (``beaten_by_lowest``),
         and which was ``chosen``; None where the method records no path or
         ``choose_path`` is off.
@@ -109,6 +133,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         max_rows=3000,
         choose_path=True,
         prefer_simpler=False,
+        cv_folds=5,
         random_state=0,
     ):
         self.method = method
@@ -118,23 +143,25 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.max_rows = max_rows
         self.choose_path = choose_path
         self.prefer_simpler = prefer_simpler
+        self.cv_folds = cv_folds
         self.random_state = random_state
 
     def fit(self, X, y, X_val=None, y_val=None, groups=None, groups_val=None):
         """Search a kernel and fit the final GP.
 
         ``groups`` (a label per row of ``X``, e.g. its simulation run): without
-        ``X_val``, the held-out rows are whole groups, and the search's validation
-        veto treats the rows of one group as correlated. ``groups_val``: the labels
-        of ``X_val``'s rows, for the same purpose.
+        ``X_val``, the held-out rows and the folds of ``cv_folds`` are whole groups,
+        and the search's validation veto treats the rows of one group as correlated.
+        ``groups_val``: the labels of ``X_val``'s rows, for the same purpose.
         """
-        from wheelgp.search.api import search, transform_inputs
+        from wheelgp.search.api import method_settings, search, transform_inputs
 
         X, y = validate_data(self, X, y, y_numeric=True)
         if groups is not None:
             groups = np.asarray(groups).ravel()
             if len(groups) != len(X):
                 raise ValueError(f"groups has {len(groups)} labels for {len(X)} rows")
+        folds = None
         if X_val is None:
             if groups_val is not None:
                 raise ValueError(
@@ -146,6 +173,8 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             X_tr, y_tr, X_val, y_val = X[train], y[train], X[val], y[val]
             groups_val = None if groups is None else groups[val]
             X_all, y_all = X, y
+            if self.cv_folds is not None:
+                folds = self._folds(len(X), groups)
         else:
             X_val = validate_data(self, X_val, reset=False)
             y_val = np.asarray(y_val, dtype=float).ravel()
@@ -157,13 +186,19 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
                     )
             X_tr, y_tr = X, y
             X_all, y_all = np.vstack([X, X_val]), np.concatenate([y, y_val])
+        settings, cfg = dict(self.settings or {}), method_settings(self.method, self.settings)
+        self.transform_trace_ = None
+        if folds is not None and cfg["input_transform"] == "auto":
+            self.transform_trace_ = self._cv_transforms(X, y, folds, groups, cfg)
+            chosen = self.transform_trace_.loc[self.transform_trace_["chosen"], "transform"]
+            settings["input_transform"] = str(chosen.iloc[0])
         result = search(
             self.method,
             X_tr,
             y_tr,
             X_val,
             y_val,
-            self.settings,
+            settings,
             self.random_state,
             groups_val=groups_val,
         )
@@ -178,10 +213,14 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.path_trace_ = None
         path = self._path(result)
         if len(path) > 1:
-            rows = subsample_rows(len(X_tr), int(self.max_rows), self.random_state)
-            self.path_trace_ = self._path_scores(
-                path, result, X_tr[rows], y_tr[rows], X_val, y_val, groups_val
-            )
+            if folds is None:
+                rows = subsample_rows(len(X_tr), int(self.max_rows), self.random_state)
+                parts = [(X_tr[rows], y_tr[rows], X_val, np.arange(len(y_val)))]
+                scored, scored_groups = y_val, groups_val
+            else:
+                parts = [self._fold(X, y, train, test) for train, test in folds]
+                scored, scored_groups = y, groups
+            self.path_trace_ = self._path_scores(path, result, parts, scored, scored_groups)
             best = self.path_trace_.loc[self.path_trace_["chosen"]].iloc[0]
             chosen = result.trace.loc[int(best["candidate"])]
             self.expression_ = KernelExpr.from_json(json.loads(chosen["kernel_json"]))
@@ -193,6 +232,45 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.kernel_ = self.gpr_.kernel_
         return self
 
+    def _fold(self, X, y, train, test):
+        """One fold as ``_path_scores`` takes it: its (capped) fitting rows and its rows."""
+        train = train[subsample_rows(len(train), int(self.max_rows), self.random_state)]
+        return X[train], y[train], X[test], test
+
+    def _cv_transforms(self, X, y, folds, groups, cfg) -> pd.DataFrame:
+        """``input_transform: auto`` on ``folds``: each transform's SE-ARD probe
+        (:func:`wheelgp.search.api.choose_transform`) fitted on the other folds
+        predicts each fold; the lowest pooled NLPD wins (ties and failures:
+        ``standard``, the first of ``INPUT_TRANSFORMS``)."""
+        from wheelgp.search.api import choose_transform
+
+        totals: dict[str, list[float]] = {}
+        for train, test in folds:
+            _, probe = choose_transform(
+                X[train],
+                y[train],
+                X[test],
+                y[test],
+                cfg,
+                self.random_state,
+                groups_val=None if groups is None else groups[test],
+            )
+            for transform, row in probe.items():
+                total = totals.setdefault(transform, [0.0, 0.0])
+                total[0] += len(test) * row["val_nlpd"]
+                total[1] += len(test) * row["val_rmse"] ** 2
+        frame = pd.DataFrame(
+            {
+                "transform": list(totals),
+                "validation_nlpd": [t[0] / len(y) for t in totals.values()],
+                "validation_rmse": [np.sqrt(t[1] / len(y)) for t in totals.values()],
+            }
+        )
+        scores = frame["validation_nlpd"].where(np.isfinite(frame["validation_nlpd"]))
+        frame["chosen"] = False
+        frame.loc[0 if scores.isna().all() else scores.idxmin(), "chosen"] = True
+        return frame
+
     def _path(self, result) -> list[int]:
         """Trace rows of ``choose_path``'s options: the searched kernel, then its path."""
         chosen = int(result.info["chosen_candidate"])
@@ -201,21 +279,29 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             return [chosen]
         return [chosen, *(int(c) for c in path if int(c) != chosen)]
 
-    def _path_scores(self, path, result, X_tr, y_tr, X_val, y_val, groups_val) -> pd.DataFrame:
-        """Each path kernel refitted by ML-II on ``X_tr`` and predicting the validation
-        rows; the choice is :func:`wheelgp.evaluate.compare.choose_on_validation`'s,
-        the pipeline's rule, on :data:`PATH_CRITERION` and ``prefer_simpler``."""
+    def _path_scores(self, path, result, parts, y, groups) -> pd.DataFrame:
+        """Each path kernel refitted by ML-II on each part's fitting rows, predicting
+        that part's rows of ``y`` (``parts``: ``[(X_fit, y_fit, X_pred, rows)]``, the
+        held-out share or the folds); the choice on the pooled predictions is
+        :func:`wheelgp.evaluate.compare.choose_on_validation`'s, the pipeline's rule,
+        on :data:`PATH_CRITERION` and ``prefer_simpler`` (``groups``: ``y``'s)."""
         from wheelgp.evaluate.compare import choose_on_validation
         from wheelgp.search.api import transform_inputs
 
-        Xt, Xv = transform_inputs(X_tr, result), transform_inputs(X_val, result)
+        parts = [
+            (transform_inputs(X_fit, result), y_fit, transform_inputs(X_pred, result), rows)
+            for X_fit, y_fit, X_pred, rows in parts
+        ]
         rows, predictions = [], []
         for candidate in path:
             expr = KernelExpr.from_json(json.loads(result.trace.loc[candidate, "kernel_json"]))
-            gpr = self._gp(expr, float(result.trace.loc[candidate, "alpha"]), refit=True)
+            alpha = float(result.trace.loc[candidate, "alpha"])
+            mean, std = np.full(len(y), np.nan), np.full(len(y), np.nan)
             try:
-                self._fit_quietly(gpr, Xt, y_tr)
-                mean, std = gpr.predict(Xv, return_std=True)
+                for X_fit, y_fit, X_pred, scored in parts:
+                    gpr = self._gp(expr, alpha, refit=True)
+                    self._fit_quietly(gpr, X_fit, y_fit)
+                    mean[scored], std[scored] = gpr.predict(X_pred, return_std=True)
                 predictions.append((mean, np.maximum(std, 1e-12)))
             except (np.linalg.LinAlgError, ValueError):  # a path kernel that fails is skipped
                 predictions.append(None)
@@ -223,12 +309,12 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
                 {
                     "candidate": int(candidate),
                     "expression": str(expr),
-                    "hyperparameters": int(gpr.kernel.n_dims),
+                    "hyperparameters": int(expr.to_sklearn().n_dims),
                 }
             )
         sizes = [row["hyperparameters"] for row in rows]
         index, scores = choose_on_validation(
-            predictions, sizes, y_val, groups_val, PATH_CRITERION, bool(self.prefer_simpler)
+            predictions, sizes, y, groups, PATH_CRITERION, bool(self.prefer_simpler)
         )
         frame = pd.DataFrame([{**row, **score} for row, score in zip(rows, scores, strict=True)])
         frame["chosen"] = np.arange(len(frame)) == index
@@ -260,6 +346,20 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             raise ValueError(f"{what}={len(labels)}: validation_fraction leaves no training rows")
         held = labels[order[:n_val]]
         return np.sort(held) if groups is None else np.flatnonzero(np.isin(groups, held))
+
+    def _folds(self, n: int, groups) -> list[tuple[np.ndarray, np.ndarray]]:
+        """``cv_folds`` seeded folds ``[(fitting rows, scored rows)]``: of rows, or of
+        whole groups (as many folds as groups where there are fewer)."""
+        if int(self.cv_folds) < 2:
+            raise ValueError(f"cv_folds must be at least 2 or None, not {self.cv_folds!r}")
+        labels = np.arange(n) if groups is None else np.unique(groups)
+        order = np.random.default_rng(self.random_state).permutation(len(labels))
+        parts = np.array_split(labels[order], min(int(self.cv_folds), len(labels)))
+        out = []
+        for part in parts:
+            scored = np.sort(part) if groups is None else np.flatnonzero(np.isin(groups, part))
+            out.append((np.setdiff1d(np.arange(n), scored), scored))
+        return out
 
     def predict(self, X, return_std=False, return_cov=False):
         from wheelgp.search.api import transform_inputs
