@@ -226,7 +226,7 @@ definitions:
       subsample: {$ref: "#/definitions/setting/subsample", default: 250}
       restarts: {$ref: "#/definitions/setting/restarts", default: 1}
       base_kernels: {$ref: "#/definitions/setting/base_kernels", default: [RBF, Periodic, DotProduct, RationalQuadratic]}
-      ard_bases: {$ref: "#/definitions/setting/ard_bases", default: [RBF, Matern52, Matern32]}
+      ard_bases: {$ref: "#/definitions/setting/ard_bases", default: [RBF, Matern52]}
       all_input_bases: {$ref: "#/definitions/setting/all_input_bases", default: [DotProduct]}
       beam: {$ref: "#/definitions/setting/beam", default: 3}
       max_depth: {$ref: "#/definitions/setting/max_depth", default: 8}

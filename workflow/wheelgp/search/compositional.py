@@ -109,8 +109,7 @@ DEFAULTS = {
     # beam (the polish); the other expansions start once, from inherited + data-driven values
     "restarts": 1,
     "base_kernels": ["RBF", "Periodic", "DotProduct", "RationalQuadratic"],
-    # one length scale per input, smooth to rough: SE, Matern-5/2, Matern-3/2
-    "ard_bases": ["RBF", "Matern52", "Matern32"],
+    "ard_bases": ["RBF", "Matern52"],
     # isotropic atoms on every input; DotProduct: a linear function of all inputs (on
     # standardised inputs, Bayesian ridge regression)
     "all_input_bases": ["DotProduct"],
