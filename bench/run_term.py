@@ -14,11 +14,15 @@ GP on every training row with the fit's hyperparameters (no iterations), its
 posterior ``white`` for a white-noise fit, and for a run-aware one both
 ``block`` (the block-noise posterior) and ``equiv`` (a white posterior whose
 noise is the white noise plus the term's new-run variance, the rows of a run
-weighted as if independent). ``--drop`` leaves input columns out of the
-features (e.g. ``coordinate_x``, a clock within a run). ``--inducing`` gives the
-sparse GPs' numbers of inducing inputs (each sparse point is fitted with every
-one; the studies use 256) and ``--optimize-inducing`` optimises the inducing
-inputs with the hyperparameters when there are iterations.
+weighted as if independent). Every row after the first of its noise model
+also gets its paired difference to that first row (``d_<split>_<metric>``,
+RMSE and NLPD, by-run 95 % interval): whether more rows for the
+hyperparameters make the fit better or worse. ``--drop`` leaves input columns
+out of the features (e.g. ``coordinate_x``, a clock within a run).
+``--inducing`` gives the sparse GPs' numbers of inducing inputs (each sparse
+point is fitted with every one; the studies use 256) and
+``--optimize-inducing`` optimises the inducing inputs with the hyperparameters
+when there are iterations.
 
     python -m bench.run_term results/default/scm/repeat_0 --rows 600,1500,all --sparse-iter 0,10
     python -m bench.run_term results/default/terra/repeat_0 --rows 600,2000 --deploy \
@@ -55,18 +59,37 @@ def _splits(repeat_dir):
     return chosen["features"], chosen["target"], frames
 
 
-def _scores(model, frames, features, target, out):
+def _scores(model, name, boots, frames, features, target, out):
+    """Score ``model`` on the validation and test runs into ``out``, and add its
+    predictions to ``boots`` (one :class:`RunBootstrap` per split) as ``name``."""
     for split in ("validation", "test"):
-        X, y = design_matrix(frames[split], features, target, split)
+        X, _ = design_matrix(frames[split], features, target, split)
         mean, std = predict_gp(model, X)
-        boot = RunBootstrap(y, frames[split]["run_id"].to_numpy()).add("m", mean, std)
-        table = boot.intervals("m").set_index("metric")
+        table = boots[split].add(name, mean, std).intervals(name).set_index("metric")
         for metric in ("rmse", "nlpd", "coverage95", "r2"):
             if metric in table.index:
                 out[f"{split}_{metric}"] = float(table.loc[metric, "value"])
                 out[f"{split}_{metric}_low"] = float(table.loc[metric, "low"])
                 out[f"{split}_{metric}_high"] = float(table.loc[metric, "high"])
     return out
+
+
+def _against_first(table: pd.DataFrame, boots) -> pd.DataFrame:
+    """Each row's paired difference (row − the first scored row of its noise model, the
+    fewest rows) in RMSE and NLPD on both splits, with the by-run 95 % interval:
+    ``d_<split>_<metric>`` and its ``_low``/``_high``; NaN for the first row itself."""
+    scored = table[table["status"] == "ok"]
+    for _, group in scored.groupby("noise", sort=False):
+        first = str(group.index[0])
+        for index in group.index[1:]:
+            for split in ("validation", "test"):
+                diff = boots[split].difference(str(index), first).set_index("metric")
+                for metric in ("rmse", "nlpd"):
+                    column = f"d_{split}_{metric}"
+                    table.loc[index, column] = float(diff.loc[metric, "value"])
+                    table.loc[index, f"{column}_low"] = float(diff.loc[metric, "low"])
+                    table.loc[index, f"{column}_high"] = float(diff.loc[metric, "high"])
+    return table
 
 
 def run_term_curve(
@@ -92,6 +115,13 @@ def run_term_curve(
     features = [f for f in features if f not in drop]
     X, y = design_matrix(frames["train"], features, target, "train")
     runs = RowRuns.from_frame(frames["train"])
+    boots = {
+        split: RunBootstrap(
+            design_matrix(frames[split], features, target, split)[1],
+            frames[split]["run_id"].to_numpy(),
+        )
+        for split in ("validation", "test")
+    }
     out = []
     for noise in noises:
         config = FitConfig(noise=noise)
@@ -160,10 +190,10 @@ def run_term_curve(
                         term = fitted.run_term_
                         terms = term.to_dict() if term else {}
                         row.update({f"run_{k}": v for k, v in terms.items()})
-                        _scores(fitted, frames, features, target, row)
+                        _scores(fitted, str(len(out)), boots, frames, features, target, row)
                     log(json.dumps(row))
                     out.append(row)
-    return pd.DataFrame(out)
+    return _against_first(pd.DataFrame(out), boots)
 
 
 def _deployed(exact, X, y, runs, seed, inducing=SPARSE["inducing"]) -> dict:

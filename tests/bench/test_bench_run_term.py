@@ -85,3 +85,18 @@ def test_every_sparse_point_is_fitted_with_each_number_of_inducing_inputs(repeat
     # no iterations: the exact start's hyperparameters, whatever the inducing inputs
     unfitted = table[table["sparse_iter"] == 0]["white_noise"]
     assert unfitted.iloc[0] == pytest.approx(unfitted.iloc[1], rel=1e-12)
+
+
+def test_each_point_is_compared_with_the_fewest_rows_of_its_noise_model(repeat_dir):
+    table = run_term_curve(repeat_dir, rows=(30, 60, "all"), noises=("white",), log=lambda m: None)
+    assert table["rows"].tolist() == [30, 60, 120] and (table["status"] == "ok").all()
+    first = table.iloc[0]
+    assert np.isnan(first["d_validation_rmse"])  # the reference itself
+    for _, row in table.iloc[1:].iterrows():
+        for split in ("validation", "test"):
+            for metric in ("rmse", "nlpd"):
+                d = f"d_{split}_{metric}"
+                # the paired difference's point value is the difference of the two scores
+                expected = row[f"{split}_{metric}"] - first[f"{split}_{metric}"]
+                assert row[d] == pytest.approx(expected, abs=1e-9)
+                assert row[f"{d}_low"] <= row[d] <= row[f"{d}_high"]
