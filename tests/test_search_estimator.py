@@ -254,3 +254,11 @@ def test_without_folds_the_held_out_share_chooses():
     # an explicit validation set makes the same choices on it
     given = KernelSearchRegressor("forward_bic", SETTINGS).fit(X[:60], y[:60], X[60:], y[60:])
     assert given.transform_trace_ is None and given.search_info_["input_transform_probe"]
+
+
+def test_an_unknown_method_or_setting_is_named():
+    X, y = data(n=30)
+    with pytest.raises(ValueError, match="unknown search method 'bayes'"):
+        KernelSearchRegressor("bayes").fit(X, y)
+    with pytest.raises(ValueError, match="unknown setting 'beam_width'"):
+        KernelSearchRegressor("compositional", {"beam_width": 2}).fit(X, y)

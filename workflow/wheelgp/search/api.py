@@ -169,8 +169,8 @@ def search(
     ``normalize_y=True`` (likelihoods and BIC/AIC are for the normalised
     target; validation RMSE is in the target's units).
     """
-    spec = _METHODS[method]
     cfg = method_settings(method, settings)
+    spec = _METHODS[method]
     t0 = time.perf_counter()
     data, probe = _search_data(
         method, X_train, y_train, X_val, y_val, cfg, random_state, log, groups_val
