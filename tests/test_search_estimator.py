@@ -121,6 +121,11 @@ def test_refit_re_optimises_the_found_hyperparameters_on_all_rows():
     assert kept.kernel_.theta.tolist() == kept.expression_.to_sklearn().theta.tolist()
     assert refit.kernel_.theta.tolist() != kept.kernel_.theta.tolist()
     assert refit.gpr_.log_marginal_likelihood_value_ >= kept.gpr_.log_marginal_likelihood_value_
+    # random starts beside the searched values: the highest likelihood of them all is kept
+    one = KernelSearchRegressor("forward_bic", settings, n_restarts=0).fit(X, y)
+    assert one.expression_ == refit.expression_
+    assert refit.gpr_.log_marginal_likelihood_value_ >= one.gpr_.log_marginal_likelihood_value_
+    assert refit.gpr_.n_restarts_optimizer == 2 and one.gpr_.n_restarts_optimizer == 0
 
 
 def _check_path_choice(model):

@@ -106,13 +106,13 @@ from collections.abc import Mapping
 #:     noise lies below the Nystrom residual of the inducing inputs, the
 #:     optimiser starts from that residual, :class:`wheelgp.sparse.SparseGPRegressor`
 #:     says why). The default 0 keeps the exact fit's hyperparameters (and
-#:     input scaling) and adds every row to the posterior: chosen on the
-#:     validation runs, where the bound's own optimum on every row with 256
-#:     fixed inducing inputs (a larger noise, longer length scales) scores
-#:     worse than the exact fit's hyperparameters (``python -m bench.run_term
-#:     results/<study>/<dataset>/repeat_0 --rows 600,all --sparse-iter 0,100``)
-#:     at about a hundred more bound evaluations. ``jitter``: relative jitter
-#:     on K_mm.
+#:     input scaling) and adds every row to the posterior. The bound's own
+#:     optimum on every row with 256 fixed inducing inputs (a larger noise,
+#:     longer length scales) predicts the validation runs better on some splits
+#:     of the simulated runs and worse on others, at ten to a hundred more bound
+#:     evaluations (``python -m bench.run_term results/<study>/<dataset>/repeat_<r>
+#:     --rows all --sparse-iter 0,10,100 --noise white`` prints the paired
+#:     differences). ``jitter``: relative jitter on K_mm.
 #: ``peers``
 #:     the non-GP regressors and the plain GP of the comparison table, each
 #:     chosen on the validation split the way the final GP is:

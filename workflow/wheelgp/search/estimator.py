@@ -64,8 +64,15 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         ``X_val`` is given (they rejoin the rows of the final model).
     refit : bool, default=True
         True: re-optimise the hyperparameters by ML-II on the final model's rows,
-        starting from the values the search found. False: keep the search's values
-        (the posterior still conditions on every row).
+        starting from the values the search found and from ``n_restarts`` random
+        values, the highest marginal likelihood kept. False: keep the search's
+        values (the posterior still conditions on every row).
+    n_restarts : int, default=2
+        Random starts of the final refit beside the search's values (the plain
+        GP's protocol in ``bench.real``): on several inputs the likelihood has
+        local optima, and one start from values fitted on fewer rows can stay in
+        one. Each costs one more fit on the final rows; the choices before it
+        refit from the search's values only.
     max_rows : int, default=3000
         The final model's rows: all of them up to ``max_rows`` (exact GP regression
         is cubic in their number), else a seeded subsample of ``max_rows``. The same
@@ -134,6 +141,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         choose_path=True,
         prefer_simpler=False,
         cv_folds=5,
+        n_restarts=2,
         random_state=0,
     ):
         self.method = method
@@ -144,6 +152,7 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         self.choose_path = choose_path
         self.prefer_simpler = prefer_simpler
         self.cv_folds = cv_folds
+        self.n_restarts = n_restarts
         self.random_state = random_state
 
     def fit(self, X, y, X_val=None, y_val=None, groups=None, groups_val=None):
@@ -228,6 +237,10 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
         rows = subsample_rows(len(X_all), int(self.max_rows), self.random_state)
         self.n_rows_final_ = len(rows)
         self.gpr_ = self._gp(self.expression_, alpha, self.refit)
+        if self.refit:
+            self.gpr_.set_params(
+                n_restarts_optimizer=int(self.n_restarts), random_state=self.random_state
+            )
         self._fit_quietly(self.gpr_, transform_inputs(X_all[rows], result), y_all[rows])
         self.kernel_ = self.gpr_.kernel_
         return self
