@@ -59,11 +59,11 @@ def _splits(repeat_dir):
     return chosen["features"], chosen["target"], frames
 
 
-def _scores(model, name, boots, frames, features, target, out):
-    """Score ``model`` on the validation and test runs into ``out``, and add its
-    predictions to ``boots`` (one :class:`RunBootstrap` per split) as ``name``."""
-    for split in ("validation", "test"):
-        X, _ = design_matrix(frames[split], features, target, split)
+def _scores(model, name, inputs, boots, out):
+    """Score ``model`` on the validation and test runs (``inputs``: their design
+    matrices) into ``out``, and add its predictions to ``boots`` (one
+    :class:`RunBootstrap` per split) as ``name``."""
+    for split, X in inputs.items():
         mean, std = predict_gp(model, X)
         table = boots[split].add(name, mean, std).intervals(name).set_index("metric")
         for metric in ("rmse", "nlpd", "coverage95", "r2"):
@@ -115,12 +115,11 @@ def run_term_curve(
     features = [f for f in features if f not in drop]
     X, y = design_matrix(frames["train"], features, target, "train")
     runs = RowRuns.from_frame(frames["train"])
+    scored = {s: design_matrix(frames[s], features, target, s) for s in ("validation", "test")}
+    inputs = {split: X_split for split, (X_split, _) in scored.items()}
     boots = {
-        split: RunBootstrap(
-            design_matrix(frames[split], features, target, split)[1],
-            frames[split]["run_id"].to_numpy(),
-        )
-        for split in ("validation", "test")
+        split: RunBootstrap(y_split, frames[split]["run_id"].to_numpy())
+        for split, (_, y_split) in scored.items()
     }
     out = []
     for noise in noises:
@@ -190,7 +189,7 @@ def run_term_curve(
                         term = fitted.run_term_
                         terms = term.to_dict() if term else {}
                         row.update({f"run_{k}": v for k, v in terms.items()})
-                        _scores(fitted, str(len(out)), boots, frames, features, target, row)
+                        _scores(fitted, str(len(out)), inputs, boots, row)
                     log(json.dumps(row))
                     out.append(row)
     return _against_first(pd.DataFrame(out), boots)

@@ -319,10 +319,17 @@ def choose_transform(
             f"[{method}] input transform probe {transform}: val_nlpd={row['val_nlpd']:.4g} "
             f"val_rmse={row['val_rmse']:.4g} ({row['fit_seconds']:.1f} s) {row['status']}"
         )
-    scores = {t: p["val_nlpd"] for t, p in probe.items() if np.isfinite(p["val_nlpd"])}
-    chosen = min(scores, key=lambda t: (scores[t], INPUT_TRANSFORMS.index(t)), default="standard")
+    chosen = lowest_transform({t: p["val_nlpd"] for t, p in probe.items()})
     log(f"[{method}] input transform: {chosen} (auto, lowest validation NLPD of the probe)")
     return prepared[chosen], probe
+
+
+def lowest_transform(scores: dict[str, float]) -> str:
+    """The transform with the lowest finite score (validation NLPD); ties go to the
+    earlier of :data:`~wheelgp.search.data.INPUT_TRANSFORMS`, and ``standard`` wins
+    when none scored."""
+    finite = {t: v for t, v in scores.items() if np.isfinite(v)}
+    return min(finite, key=lambda t: (finite[t], INPUT_TRANSFORMS.index(t)), default="standard")
 
 
 def transform_inputs(X, result: SearchResult) -> np.ndarray:

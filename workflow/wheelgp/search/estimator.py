@@ -253,9 +253,9 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
     def _cv_transforms(self, X, y, folds, groups, cfg) -> pd.DataFrame:
         """``input_transform: auto`` on ``folds``: each transform's SE-ARD probe
         (:func:`wheelgp.search.api.choose_transform`) fitted on the other folds
-        predicts each fold; the lowest pooled NLPD wins (ties and failures:
-        ``standard``, the first of ``INPUT_TRANSFORMS``)."""
-        from wheelgp.search.api import choose_transform
+        predicts each fold; the lowest pooled NLPD wins by the probe's own rule
+        (:func:`wheelgp.search.api.lowest_transform`)."""
+        from wheelgp.search.api import choose_transform, lowest_transform
 
         totals: dict[str, list[float]] = {}
         for train, test in folds:
@@ -272,17 +272,16 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
                 total = totals.setdefault(transform, [0.0, 0.0])
                 total[0] += len(test) * row["val_nlpd"]
                 total[1] += len(test) * row["val_rmse"] ** 2
-        frame = pd.DataFrame(
+        nlpd = {transform: total[0] / len(y) for transform, total in totals.items()}
+        chosen = lowest_transform(nlpd)
+        return pd.DataFrame(
             {
                 "transform": list(totals),
-                "validation_nlpd": [t[0] / len(y) for t in totals.values()],
-                "validation_rmse": [np.sqrt(t[1] / len(y)) for t in totals.values()],
+                "validation_nlpd": list(nlpd.values()),
+                "validation_rmse": [np.sqrt(total[1] / len(y)) for total in totals.values()],
+                "chosen": [transform == chosen for transform in totals],
             }
         )
-        scores = frame["validation_nlpd"].where(np.isfinite(frame["validation_nlpd"]))
-        frame["chosen"] = False
-        frame.loc[0 if scores.isna().all() else scores.idxmin(), "chosen"] = True
-        return frame
 
     def _path(self, result) -> list[int]:
         """Trace rows of ``choose_path``'s options: the searched kernel, then its path."""
@@ -348,29 +347,35 @@ class KernelSearchRegressor(RegressorMixin, BaseEstimator):
             warnings.simplefilter("ignore", ConvergenceWarning)
             gpr.fit(X, y)
 
+    def _shuffled_labels(self, n: int, groups) -> np.ndarray:
+        """The units the held-out share and the folds are drawn from, in seeded order:
+        the rows, or the groups."""
+        labels = np.arange(n) if groups is None else np.unique(groups)
+        return labels[np.random.default_rng(self.random_state).permutation(len(labels))]
+
+    @staticmethod
+    def _rows_of(units: np.ndarray, groups) -> np.ndarray:
+        """Sorted rows of some of :meth:`_shuffled_labels`'s units."""
+        return np.sort(units) if groups is None else np.flatnonzero(np.isin(groups, units))
+
     def _held_out(self, n: int, groups) -> np.ndarray:
         """Sorted rows of the seeded validation share: rows, or whole groups."""
-        rng = np.random.default_rng(self.random_state)
-        labels = np.arange(n) if groups is None else np.unique(groups)
-        order = rng.permutation(len(labels))
+        labels = self._shuffled_labels(n, groups)
         n_val = max(1, int(round(self.validation_fraction * len(labels))))
         if n_val >= len(labels):
             what = "n_samples" if groups is None else "groups"
             raise ValueError(f"{what}={len(labels)}: validation_fraction leaves no training rows")
-        held = labels[order[:n_val]]
-        return np.sort(held) if groups is None else np.flatnonzero(np.isin(groups, held))
+        return self._rows_of(labels[:n_val], groups)
 
     def _folds(self, n: int, groups) -> list[tuple[np.ndarray, np.ndarray]]:
         """``cv_folds`` seeded folds ``[(fitting rows, scored rows)]``: of rows, or of
         whole groups (as many folds as groups where there are fewer)."""
         if int(self.cv_folds) < 2:
             raise ValueError(f"cv_folds must be at least 2 or None, not {self.cv_folds!r}")
-        labels = np.arange(n) if groups is None else np.unique(groups)
-        order = np.random.default_rng(self.random_state).permutation(len(labels))
-        parts = np.array_split(labels[order], min(int(self.cv_folds), len(labels)))
+        labels = self._shuffled_labels(n, groups)
         out = []
-        for part in parts:
-            scored = np.sort(part) if groups is None else np.flatnonzero(np.isin(groups, part))
+        for part in np.array_split(labels, min(int(self.cv_folds), len(labels))):
+            scored = self._rows_of(part, groups)
             out.append((np.setdiff1d(np.arange(n), scored), scored))
         return out
 
