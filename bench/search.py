@@ -45,6 +45,7 @@ from scipy.linalg import cholesky, lapack
 from sklearn.gaussian_process import GaussianProcessRegressor
 from threadpoolctl import threadpool_info, threadpool_limits
 
+from wheelgp.contract import RUN_ID
 from wheelgp.gp import FastGaussianProcessRegressor
 from wheelgp.kernels import KernelExpr, parse_kernel
 
@@ -631,7 +632,15 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
     runs = RowRuns.from_frame(frames["train"])
     peer = fit_se_ard_peer(
-        X["train"], y["train"], X["validation"], y["validation"], rows, settings, seed, runs
+        X["train"],
+        y["train"],
+        X["validation"],
+        y["validation"],
+        rows,
+        settings,
+        seed,
+        runs,
+        validation_runs=frames["validation"][RUN_ID].to_numpy(),
     )["se_ard"]
     about = {
         "method": method,
@@ -680,7 +689,15 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
     runs = RowRuns.from_frame(frames["train"])
     peer = fit_se_ard_peer(
-        X["train"], y["train"], X["validation"], y["validation"], rows, settings, seed, runs
+        X["train"],
+        y["train"],
+        X["validation"],
+        y["validation"],
+        rows,
+        settings,
+        seed,
+        runs,
+        validation_runs=frames["validation"][RUN_ID].to_numpy(),
     )["se_ard"].estimator
     deploy = Deployment(X["train"], y["train"], settings, seed, runs)
     out = []

@@ -15,7 +15,7 @@ from wheelgp.gp.fit import FitConfig, FittedGP
 # every test fits sparse and exact GPs through the evaluation stage
 pytestmark = pytest.mark.slow
 
-SPARSE = {"exact_row_limit": 100, "inducing": 16, "max_iter": 5}
+SPARSE = {"exact_row_limit": 100, "inducing": 16, "max_iter": 5, "max_iter_choices": []}
 SETTINGS = {**FAST_SETTINGS, "sparse": SPARSE}
 
 
@@ -84,15 +84,16 @@ def test_above_the_row_limit_the_se_ard_peer_is_sparse_on_the_same_rows_as_the_g
 def test_the_final_model_and_the_se_ard_peer_take_the_inducing_count_validation_prefers(
     evaluated,
 ):
-    assert evaluated[2]["inducing_choice"] == []  # one size: no choice
+    assert evaluated[2]["sparse_choice"] == []  # one option: no choice
     train, validation, test = splits()
     sparse = {**SPARSE, "max_iter": 0, "inducing": 2, "inducing_choices": [2, 40]}
     settings = {**FAST_SETTINGS, "sparse": sparse}
     results, timings, fitted = evaluate_method(
         found_kernel(), train, validation, test, FEATURES, TARGET, settings
     )
-    trace = fitted["inducing_choice"]
+    trace = fitted["sparse_choice"]
     assert [row["inducing"] for row in trace] == [2, 40]  # `inducing` first, once
+    assert [row["max_iter"] for row in trace] == [0, 0]
     assert [row["chosen"] for row in trace] == [False, True]  # 2 points explain little
     assert trace[1]["validation_nlpd"] < trace[0]["validation_nlpd"]
     by_model = results.set_index("model")
@@ -101,33 +102,120 @@ def test_the_final_model_and_the_se_ard_peer_take_the_inducing_count_validation_
     t = timings.set_index("model")  # the final model's cost includes the refit it did not keep
     assert t.loc["final", "train_seconds"] > t.loc["final", "fit_seconds"] + trace[0]["seconds"]
     peers, _, peer_fitted = evaluate_peers(train, validation, test, FEATURES, TARGET, settings)
-    peer_trace = peer_fitted["models"]["se_ard"]["chosen"]["inducing_choice"]
+    peer_trace = peer_fitted["models"]["se_ard"]["chosen"]["sparse_choice"]
     chosen = [row["inducing"] for row in peer_trace if row["chosen"]]
     assert peers.set_index("model").loc["se_ard", "inducing"] == chosen[0]
 
 
-def test_the_inducing_count_is_chosen_on_the_log_score_not_on_the_criterion(monkeypatch):
-    # m = 40 has the worse validation RMSE (the default criterion) but the better NLPD
-    scores = {2: (1.0, 3.0), 40: (1.1, 2.0)}
+def _choose(monkeypatch, settings, predictions, status=None):
+    """``choose_sparse`` on 20 validation rows of 10 runs (y = 0), each option refitted
+    as a stand-in whose validation prediction is ``predictions[(m, max_iter)]``."""
+    status = status or {}
 
     def refit(start, X, y, settings, random_state, runs):
-        m = settings["sparse"]["inducing"]
-        return replace(start, kind="sparse", inducing=m, fit_seconds=float(m))
+        option = (settings["sparse"]["inducing"], settings["sparse"]["max_iter"])
+        return replace(
+            start,
+            kind="sparse",
+            inducing=option[0],
+            status=status.get(option, "ok"),
+            fit_seconds=float(option[0]),
+            info={"option": option},
+        )
 
-    def score(model, X, y, settings):
-        rmse, nlpd = scores[model.inducing]
-        return {"validation_rmse": rmse, "validation_nlpd": nlpd}
+    def predict(model, X, settings):
+        return predictions[model.info["option"]] if model.ok else None
 
     monkeypatch.setattr(evaluate_module, "refit_sparse", refit)
-    monkeypatch.setattr(evaluate_module, "validation_scores", score)
+    monkeypatch.setattr(evaluate_module, "validation_prediction", predict)
     start = FittedGP(pipeline=None, config=FitConfig(), n_train=10, fit_seconds=1.0)
-    settings = resolve_settings({"sparse": {"inducing": 2, "inducing_choices": [40]}})
-    assert settings["criterion"] == "validation_rmse"
-    model, trace = evaluate_module.choose_inducing(
-        start, refit(start, None, None, settings, 0, None), None, None, None, None, settings
+    y, runs = np.zeros(20), np.repeat(np.arange(10), 2)
+    deployed = refit(start, None, None, settings, 0, None)
+    return evaluate_module.choose_sparse(
+        start, deployed, None, None, None, y, settings, validation_runs=runs
     )
+
+
+def _constant(mean, std, n=20):
+    return np.full(n, mean), np.full(n, std)
+
+
+def test_the_inducing_count_is_chosen_on_the_log_score_not_on_the_criterion(monkeypatch):
+    # m = 40 has the worse validation RMSE (the default criterion) but the better NLPD,
+    # on every validation run: the interval of the difference excludes zero
+    sparse = {"inducing": 2, "inducing_choices": [40], "max_iter_choices": []}
+    settings = resolve_settings({"sparse": sparse})
+    assert settings["criterion"] == "validation_rmse"
+    predictions = {(2, 0): _constant(0.1, 0.01), (40, 0): _constant(0.2, 0.2)}
+    model, trace = _choose(monkeypatch, settings, predictions)
     assert model.inducing == 40 and [row["chosen"] for row in trace] == [False, True]
+    assert trace[0]["validation_rmse"] < trace[1]["validation_rmse"]
+    assert trace[0]["beaten_by_lowest"] and not trace[1]["beaten_by_lowest"]
     assert model.info["start_seconds"] == 2.0  # the refit not kept counts
+
+
+def test_the_first_option_stays_unless_the_validation_runs_prefer_another(monkeypatch):
+    # ten iterations: sharper on five validation runs, wider on the other five; their
+    # mean NLPD is the lower, by less than the runs disagree (the interval spans zero)
+    std = np.repeat([0.5, 1.9], 10)
+    predictions = {(256, 0): _constant(0.0, 1.0), (256, 10): (np.zeros(20), std)}
+    choices = {"sparse": {"max_iter_choices": [10]}}
+    model, trace = _choose(monkeypatch, resolve_settings(choices), predictions)
+    assert trace[1]["validation_nlpd"] < trace[0]["validation_nlpd"]
+    assert [row["chosen"] for row in trace] == [True, False]
+    assert model.info["option"] == (256, 0)
+    # without the claim rule the lowest wins, whatever the margin
+    lowest = resolve_settings({**choices, "tuning": {"prefer_simpler": False}})
+    model, trace = _choose(monkeypatch, lowest, predictions)
+    assert [row["chosen"] for row in trace] == [False, True]
+    assert model.info["option"] == (256, 10)
+
+
+def test_the_sparse_options_vary_one_setting_at_a_time_from_the_first():
+    sparse = {"inducing": 256, "max_iter": 0, "inducing_choices": [256, 512]}
+    settings = resolve_settings({"sparse": {**sparse, "max_iter_choices": [0, 10]}})
+    assert evaluate_module.sparse_options(settings) == [
+        {"inducing": 256, "max_iter": 0},
+        {"inducing": 512, "max_iter": 0},
+        {"inducing": 256, "max_iter": 10},
+    ]
+    # the library default: the exact fit's hyperparameters, or ten iterations of the bound
+    assert evaluate_module.sparse_options(resolve_settings({})) == [
+        {"inducing": 256, "max_iter": 0},
+        {"inducing": 256, "max_iter": 10},
+    ]
+
+
+def test_iterations_of_the_bound_are_an_option_the_validation_runs_take_or_leave():
+    train, validation, test = splits()
+    sparse = {**SPARSE, "max_iter": 0, "max_iter_choices": [10]}
+    settings = {**FAST_SETTINGS, "sparse": sparse}
+    results, _, fitted = evaluate_method(
+        found_kernel(), train, validation, test, FEATURES, TARGET, settings
+    )
+    trace = fitted["sparse_choice"]
+    assert [(row["inducing"], row["max_iter"]) for row in trace] == [(16, 0), (16, 10)]
+    # the iterations move the hyperparameters: other scores
+    assert trace[0]["validation_nlpd"] != pytest.approx(trace[1]["validation_nlpd"])
+    best = min(range(2), key=lambda i: trace[i]["validation_nlpd"])
+    assert [row["chosen"] for row in trace] == [i == best for i in range(2)]
+    final = results.set_index("model").loc["final"]
+    assert final["white_noise"] == pytest.approx(trace[best]["white_noise"])
+    exact = results.set_index("model").loc["final_exact"]
+    if best == 0:  # without iterations the sparse model keeps the exact fit's noise
+        assert final["white_noise"] == pytest.approx(exact["white_noise"])
+
+
+def test_an_option_whose_fit_fails_is_never_chosen(monkeypatch):
+    settings = resolve_settings({"sparse": {"max_iter_choices": [10, 30]}})
+    failed = "failed: LinAlgError: not positive definite"
+    predictions = {(256, 0): _constant(0.5, 1.0)}  # worse than any fit would be
+    status = {(256, 10): failed, (256, 30): failed}
+    model, trace = _choose(monkeypatch, settings, predictions, status)
+    assert model.ok and model.info["option"] == (256, 0)
+    assert [row["chosen"] for row in trace] == [True, False, False]
+    assert [row["status"] for row in trace] == ["ok", failed, failed]
+    assert np.isnan(trace[1]["validation_nlpd"])
 
 
 def test_sparse_results_are_deterministic(evaluated):

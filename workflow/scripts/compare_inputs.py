@@ -18,7 +18,7 @@ import pandas as pd
 
 from wheelgp.evaluate.inputs import (
     best_method,
-    chosen_inducing,
+    chosen_sparse,
     compare_inputs,
     inputs_table,
     thesis_columns,
@@ -54,7 +54,7 @@ predictions = compare_inputs(
     best_config=fitted[best]["chosen"] if best else None,
     random_state=snakemake.params.seed,
     peer_predictions=pd.read_parquet(snakemake.input.peers),
-    best_inducing=chosen_inducing(fitted[best]) if best else None,
+    best_sparse=chosen_sparse(fitted[best]) if best else None,
 )
 table = inputs_table(predictions, seed=snakemake.params.seed)
 table.insert(0, "dataset", snakemake.wildcards.dataset)

@@ -35,7 +35,7 @@ import numpy as np
 import pandas as pd
 
 from wheelgp.contract import RUN_ID
-from wheelgp.evaluate.compare import choose_on_validation, lowest
+from wheelgp.evaluate.compare import choose_on_validation
 from wheelgp.evaluate.metrics import METRIC_COLUMNS, regression_metrics
 from wheelgp.evaluate.models import (
     basic_kernel,
@@ -43,7 +43,6 @@ from wheelgp.evaluate.models import (
     evaluation_protocol,
     tune_final,
     validation_prediction,
-    validation_scores,
 )
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import (
@@ -337,24 +336,35 @@ def refit_sparse(
     )
 
 
-def inducing_sizes(settings: Mapping) -> list[int]:
-    """The numbers of inducing inputs a deployed sparse model is chosen among:
-    ``sparse.inducing`` first, then those of ``sparse.inducing_choices``."""
-    first = int(settings["sparse"]["inducing"])
-    more = settings["sparse"].get("inducing_choices") or ()
-    return [first, *dict.fromkeys(int(m) for m in more if int(m) != first)]
+def sparse_options(settings: Mapping) -> list[dict]:
+    """The sparse deployments a final model and the SE-ARD peer are chosen among.
+
+    Each is ``{"inducing": m, "max_iter": k}``: ``sparse.inducing`` and
+    ``sparse.max_iter`` first, then one option varied at a time from them (as
+    the tuning varies its options): each other m of ``sparse.inducing_choices``,
+    each other k of ``sparse.max_iter_choices``.
+    """
+    sparse = settings["sparse"]
+    first = {"inducing": int(sparse["inducing"]), "max_iter": int(sparse["max_iter"])}
+    options = [first]
+    for key in ("inducing", "max_iter"):
+        for value in sparse.get(f"{key}_choices") or ():
+            option = {**first, key: int(value)}
+            if option not in options:
+                options.append(option)
+    return options
 
 
-def with_inducing(settings: Mapping, m: int) -> dict:
-    """``settings`` with ``sparse.inducing`` set to ``m``."""
-    return {**settings, "sparse": {**settings["sparse"], "inducing": int(m)}}
+def with_sparse(settings: Mapping, option: Mapping) -> dict:
+    """``settings`` with the sparse ``option`` (``inducing``, ``max_iter``) set."""
+    return {**settings, "sparse": {**settings["sparse"], **option}}
 
 
-#: The validation score that chooses the number of inducing inputs (:func:`choose_inducing`).
-INDUCING_SCORE = "validation_nlpd"
+#: The validation score that chooses the sparse deployment (:func:`choose_sparse`).
+SPARSE_SCORE = "validation_nlpd"
 
 
-def choose_inducing(
+def choose_sparse(
     start: FittedGP,
     deployed: FittedGP,
     X_all: np.ndarray,
@@ -364,39 +374,60 @@ def choose_inducing(
     settings: Mapping,
     random_state=0,
     runs: RowRuns | None = None,
+    validation_runs=None,
 ) -> tuple[FittedGP, list[dict]]:
-    """``(model, trace)``: the sparse refit of ``start`` on every row with the number of
-    inducing inputs (:func:`inducing_sizes`) whose validation NLPD is lowest.
+    """``(model, trace)``: the sparse refit of ``start`` on every row with the deployment
+    (:func:`sparse_options`: number of inducing inputs, iterations of the bound)
+    that the validation runs choose.
 
-    ``deployed`` is its refit with ``sparse.inducing``, which wins ties. A larger
-    m moves the sparse posterior towards the exact one on every row; whether that
-    helps new runs is the validation runs' call, as for every other option of
-    the final model. The score is the log score of the whole predictive
-    distribution, whatever ``criterion`` says: m is a knob of the approximation,
-    and it moves the predictive variance (the Nystrom residual in it) as much as
-    the mean, so a score of the mean alone can keep an m whose intervals are
-    wrong. ``trace`` has one row per size (``inducing``, the
-    validation scores, ``seconds``, ``chosen``); it is empty (and ``deployed``
-    the model) with one size, or for a model that is not a fitted sparse GP.
+    ``deployed`` is its refit with the first option. A larger m moves the
+    sparse posterior towards the exact one on every row; iterations of the
+    bound move the hyperparameters from the subsample's fit towards what every
+    row supports (a white noise that covers the residual across runs instead
+    of threading each training run). Whether either helps new runs is the
+    validation runs' call, by the rule of the final model's kernel choice
+    (:func:`~wheelgp.evaluate.compare.choose_on_validation`): the lowest
+    validation NLPD, and with ``tuning.prefer_simpler`` the earliest option
+    that the lowest does not beat by the by-run 95 % interval
+    (``validation_runs``: the run of each validation row), so the first option
+    stays unless another is better on the validation runs, not on a few of
+    their rows. The score is the log score of the whole predictive
+    distribution, whatever ``criterion`` says: both knobs move the predictive
+    variance as much as the mean, so a score of the mean alone can keep an
+    option whose intervals are wrong. ``trace`` has one row per option
+    (``inducing``, ``max_iter``, ``status``, ``white_noise``, the validation
+    scores, ``beaten_by_lowest`` where the rule decided, ``seconds``,
+    ``chosen``); it is empty (and ``deployed`` the model) with one option, or
+    for a model that is not a fitted sparse GP. An option whose fit fails is
+    never chosen.
     """
-    sizes = inducing_sizes(settings)
-    if len(sizes) == 1 or not deployed.ok or deployed.kind != "sparse":
+    options = sparse_options(settings)
+    if len(options) == 1 or not deployed.ok or deployed.kind != "sparse":
         return deployed, []
     models = [deployed]
-    for m in sizes[1:]:
-        sized = with_inducing(settings, m)
-        models.append(refit_sparse(start, X_all, y_all, sized, random_state, runs))
+    for option in options[1:]:
+        varied = with_sparse(settings, option)
+        models.append(refit_sparse(start, X_all, y_all, varied, random_state, runs))
+    predictions = [validation_prediction(model, X_validation, settings) for model in models]
+    best, scores = choose_on_validation(
+        predictions,
+        list(range(len(options))),  # the earlier option is the simpler
+        y_validation,
+        validation_runs,
+        SPARSE_SCORE,
+        settings["tuning"]["prefer_simpler"],
+    )
     trace = [
         {
-            "inducing": model.inducing,
-            **validation_scores(model, X_validation, y_validation, settings),
+            **option,
+            "status": model.status,
+            "white_noise": model.white_noise,
+            **score,
             "seconds": model.fit_seconds,
+            "chosen": i == best,
         }
-        for model in models
+        for i, (option, model, score) in enumerate(zip(options, models, scores, strict=True))
     ]
-    best = lowest([row[INDUCING_SCORE] for row in trace])
-    for i, row in enumerate(trace):
-        row["chosen"] = i == best
     info = {**deployed.info, **models[best].info}
     # the choice costs every refit: the others' time goes with the start's
     others = sum(model.fit_seconds for i, model in enumerate(models) if i != best)
@@ -512,7 +543,7 @@ def fit_method_models(
         runs,
     )
     models = on_all_rows(exact, deploy)
-    models["final"], inducing_trace = choose_inducing(
+    models["final"], sparse_trace = choose_sparse(
         exact["final"],
         models["final"],
         X_all,
@@ -522,6 +553,7 @@ def fit_method_models(
         settings,
         random_state,
         runs_all,
+        groups_val,
     )
     if isinstance(kernel_expr, Mapping):
         kernels = [kernel_expr, *(k for k, _ in path)]
@@ -535,7 +567,7 @@ def fit_method_models(
         "train_subsample": int(len(y_train)),
         "validation_rows": int(len(y_val)),
         "final_kernel": final_kernel,
-        "inducing_choice": inducing_trace,
+        "sparse_choice": sparse_trace,
         "structures": {
             "basic": str(basic),
             "found": structure(kernel_expr),

@@ -19,7 +19,7 @@ on the test runs:
 Every GP is the model the evaluation reports: with more training rows than
 ``sparse.exact_row_limit``, the exact fit on the GP subsample refitted as a
 sparse GP on every training row (:func:`wheelgp.evaluate.evaluate.refit_sparse`),
-on both input sets (``best_search`` with the number of inducing inputs the
+on both input sets (``best_search`` with the sparse deployment the
 evaluation chose for that final model), so this table and the overall table
 agree on the models they share.
 
@@ -38,7 +38,7 @@ import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
 from wheelgp.evaluate.compare import N_RESAMPLES
-from wheelgp.evaluate.evaluate import refit_sparse, with_inducing
+from wheelgp.evaluate.evaluate import refit_sparse, with_sparse
 from wheelgp.evaluate.intervals import bootstrap_from_predictions, interval_cells
 from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_protocol
 from wheelgp.evaluate.peers import fit_peer, fit_se_ard_peer, predict_peer
@@ -73,11 +73,12 @@ def best_method(fitted: Mapping[str, Mapping]) -> str | None:
     return min(sorted(scores), key=scores.get) if scores else None
 
 
-def chosen_inducing(fitted: Mapping) -> int | None:
-    """The number of inducing inputs chosen for a method's final model (its ``fitted.json``'s
-    ``inducing_choice``), or None where there was no choice."""
-    chosen = [row["inducing"] for row in fitted.get("inducing_choice") or () if row["chosen"]]
-    return int(chosen[0]) if chosen else None
+def chosen_sparse(fitted: Mapping) -> dict | None:
+    """The sparse deployment chosen for a method's final model, ``{"inducing": m,
+    "max_iter": k}`` (its ``fitted.json``'s ``sparse_choice``), or None where there
+    was no choice."""
+    chosen = [row for row in fitted.get("sparse_choice") or () if row["chosen"]]
+    return {k: int(chosen[0][k]) for k in ("inducing", "max_iter")} if chosen else None
 
 
 def _same(row: Mapping, config: Mapping) -> bool:
@@ -96,7 +97,7 @@ def compare_inputs(
     best_config: Mapping | None = None,
     random_state=0,
     peer_predictions: pd.DataFrame | None = None,
-    best_inducing: int | None = None,
+    best_sparse: Mapping | None = None,
 ) -> pd.DataFrame:
     """Test predictions of every compared model on both input sets.
 
@@ -116,10 +117,11 @@ def compare_inputs(
         inputs (``wheelgp.evaluate.peers.evaluate_peers``, same settings and
         seed): their ``se_ard`` and ``hgb`` are the derived side's, not
         refitted (they are the same models).
-    best_inducing : int, optional
-        the number of inducing inputs the evaluation chose for that final model
-        (:func:`chosen_inducing`); ``best_search``'s sparse refit uses it, so it is
-        the model the overall table reports (default: ``sparse.inducing``).
+    best_sparse : mapping, optional
+        the sparse deployment the evaluation chose for that final model
+        (:func:`chosen_sparse`); ``best_search``'s sparse refit uses it, so it is
+        the model the overall table reports (default: ``sparse.inducing`` and
+        ``sparse.max_iter``).
 
     Returns
     -------
@@ -134,13 +136,13 @@ def compare_inputs(
         runs = RowRuns.from_frame(train)
         gp_runs = take_rows(runs, rows)
         X_val, y_val = design_matrix(validation, columns, target, "validation")
+        val_runs = validation[RUN_ID].to_numpy() if RUN_ID in validation else None
         X_test, y_test = design_matrix(test, columns, target, "test")
         gps = {"basic": (basic_kernel(len(columns)), evaluation_protocol(settings))}
         deployed = {"basic": settings}
         if inputs == "derived" and best_kernel is not None:
             gps["best_search"] = (best_kernel, FitConfig(**(best_config or {})))
-            m = settings["sparse"]["inducing"] if best_inducing is None else best_inducing
-            deployed["best_search"] = with_inducing(settings, m)
+            deployed["best_search"] = with_sparse(settings, best_sparse or {})
         sparse = beyond_exact_limit(len(y_all), settings)
         predictions = {}
         for name, (kernel, config) in gps.items():
@@ -152,7 +154,9 @@ def compare_inputs(
         if inputs == "derived" and peer_predictions is not None:
             predictions.update(_peers_on(test, peer_predictions))
         else:  # SE-ARD and HGB exactly as the evaluation's peers of the same names
-            se_ard = fit_se_ard_peer(X_all, y_all, X_val, y_val, rows, settings, random_state, runs)
+            se_ard = fit_se_ard_peer(
+                X_all, y_all, X_val, y_val, rows, settings, random_state, runs, val_runs
+            )
             peers = {
                 "se_ard": se_ard["se_ard"],
                 "hgb": fit_peer("hgb", X_all, y_all, X_val, y_val, settings, random_state),

@@ -50,9 +50,10 @@ from sklearn.linear_model import Ridge
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 
+from wheelgp.contract import RUN_ID
 from wheelgp.evaluate.evaluate import (
     TIMING_COLUMNS,
-    choose_inducing,
+    choose_sparse,
     json_ready,
     refit_sparse,
     score_models,
@@ -231,26 +232,28 @@ def se_ard_on_all_rows(
     validation: tuple[np.ndarray, np.ndarray],
     random_state=0,
     runs: RowRuns | None = None,
+    validation_runs=None,
 ) -> FittedPeer:
     """The SE-ARD peer refitted as a sparse GP on every training row, as the GP models are.
 
     The same rule as :func:`wheelgp.evaluate.evaluate.on_all_rows`: started
     from the exact fit on the GP rows (its hyperparameters and input scaler),
-    so that "beats se_ard" compares models that saw the same rows; its number of
-    inducing inputs is chosen on the ``validation`` rows ``(X, y)`` as the final
-    model's is (:func:`~wheelgp.evaluate.evaluate.choose_inducing`).
+    so that "beats se_ard" compares models that saw the same rows; its sparse
+    deployment (inducing inputs, iterations of the bound) is chosen on the
+    ``validation`` rows ``(X, y)``, whose runs are ``validation_runs``, as the
+    final model's is (:func:`~wheelgp.evaluate.evaluate.choose_sparse`).
     """
     start = peer.estimator
     if not peer.ok:
         return replace(peer, n_train=len(y_all))
     model = refit_sparse(start, X_all, y_all, settings, random_state, runs)
     model.info["start_seconds"] = start.fit_seconds
-    model, trace = choose_inducing(
-        start, model, X_all, y_all, *validation, settings, random_state, runs
+    model, trace = choose_sparse(
+        start, model, X_all, y_all, *validation, settings, random_state, runs, validation_runs
     )
     choice = {**peer.choice, **model.summary()}
     if trace:
-        choice["inducing_choice"] = trace
+        choice["sparse_choice"] = trace
     seconds = model.info["start_seconds"] + model.fit_seconds  # a choice's refits included
     return FittedPeer(model, float("nan"), len(y_all), seconds, model.status, choice=choice)
 
@@ -264,6 +267,7 @@ def fit_se_ard_peer(
     settings: Mapping,
     random_state=0,
     runs: RowRuns | None = None,
+    validation_runs=None,
 ) -> dict[str, FittedPeer]:
     """The SE-ARD peer as the evaluation reports it, by the GP models' rule.
 
@@ -284,8 +288,9 @@ def fit_se_ard_peer(
     )
     if not beyond_exact_limit(len(y_train), settings):
         return {"se_ard": exact}
+    validation = (X_validation, y_validation)
     sparse = se_ard_on_all_rows(
-        exact, X_train, y_train, settings, (X_validation, y_validation), random_state, runs
+        exact, X_train, y_train, settings, validation, random_state, runs, validation_runs
     )
     return {"se_ard": sparse, "se_ard_exact": exact}
 
@@ -307,9 +312,11 @@ def fit_peers(
     settings: Mapping,
     random_state=0,
     runs: RowRuns | None = None,
+    validation_runs=None,
 ) -> dict[str, FittedPeer]:
     """Fit every peer (no test set involved); ``gp_rows`` is the GP models' subsample,
-    ``runs`` the training rows' runs and steps (the SE-ARD peer's run term)."""
+    ``runs`` the training rows' runs and steps (the SE-ARD peer's run term),
+    ``validation_runs`` the validation rows' runs (its sparse deployment's choice)."""
     on_subsample = settings["peers"]["on_subsample"]
     names = [n for n, kind in PEERS.items() if on_subsample or not kind.on_gp_rows]
     models = {}
@@ -325,6 +332,7 @@ def fit_peers(
                     settings,
                     random_state,
                     runs,
+                    validation_runs,
                 )
             )
             continue
@@ -358,7 +366,8 @@ def evaluate_peers(
     X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
     rows = subsample_rows(len(y_train), settings["train_subsample"], random_state)
     runs = RowRuns.from_frame(train)
-    models = fit_peers(X_train, y_train, X_val, y_val, rows, settings, random_state, runs)
+    val_runs = validation[RUN_ID].to_numpy() if RUN_ID in validation else None
+    models = fit_peers(X_train, y_train, X_val, y_val, rows, settings, random_state, runs, val_runs)
     names = list(models)
 
     # the test split is read here and nowhere else, after every fit is done

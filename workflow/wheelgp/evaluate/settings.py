@@ -91,28 +91,33 @@ from collections.abc import Mapping
 #:     GPs, started from the exact fits on ``train_subsample`` rows (which
 #:     stay in the results as ``basic_exact`` ...); ``null`` never does.
 #:     ``inducing``: m, the number of inducing inputs (chosen by greedy
-#:     variance, a pivoted Cholesky); ``inducing_choices``: other values of m
-#:     for the final model's and the SE-ARD peer's sparse GP, each refitted
-#:     with the exact fit's hyperparameters and the one with the lowest
-#:     validation NLPD kept, whatever ``criterion`` says (m moves the
-#:     predictive variance as much as the mean; ties: ``inducing``; the basic
-#:     and found models and the tuning keep ``inducing``): a larger m brings the
-#:     sparse posterior towards the exact one on every row, which helps some
-#:     data and not others (``python -m bench.run_term ... --inducing``), and costs
-#:     O(n m^2) to fit and O(m^2) a predicted row; ``optimize_inducing``: also
-#:     optimise them (m x d more parameters);
-#:     ``max_iter``: L-BFGS-B iterations of the bound from that start (each
-#:     costs about 1.2 bound evaluations of O(n m^2); where the start's white
-#:     noise lies below the Nystrom residual of the inducing inputs, the
-#:     optimiser starts from that residual, :class:`wheelgp.sparse.SparseGPRegressor`
-#:     says why). The default 0 keeps the exact fit's hyperparameters (and
-#:     input scaling) and adds every row to the posterior. The bound's own
-#:     optimum on every row with 256 fixed inducing inputs (a larger noise,
-#:     longer length scales) predicts the validation runs better on some splits
-#:     of the simulated runs and worse on others, at ten to a hundred more bound
-#:     evaluations (``python -m bench.run_term results/<study>/<dataset>/repeat_<r>
-#:     --rows all --sparse-iter 0,10,100 --noise white`` prints the paired
-#:     differences). ``jitter``: relative jitter on K_mm.
+#:     variance, a pivoted Cholesky); ``optimize_inducing``: also optimise
+#:     them (m x d more parameters); ``max_iter``: L-BFGS-B iterations of the
+#:     bound on every row from the exact start (each costs about 1.2 bound
+#:     evaluations of O(n m^2); where the start's white noise lies below the
+#:     Nystrom residual of the inducing inputs, the optimiser starts from that
+#:     residual, :class:`wheelgp.sparse.SparseGPRegressor` says why); 0 keeps
+#:     the exact fit's hyperparameters (and input scaling) and adds every row
+#:     to the posterior. ``jitter``: relative jitter on K_mm.
+#:     ``inducing_choices`` and ``max_iter_choices``: other values of m and of
+#:     the iterations for the final model's and the SE-ARD peer's sparse GP,
+#:     varied one at a time from ``inducing`` and ``max_iter``; each option is
+#:     a refit on every row, scored by its validation NLPD whatever
+#:     ``criterion`` says (both move the predictive variance as much as the
+#:     mean), and with ``tuning.prefer_simpler`` the first option stays unless
+#:     another beats it by the by-run 95 % interval (else: the lowest). The
+#:     basic and found models and the tuning keep ``inducing`` and
+#:     ``max_iter``. A larger m brings the sparse
+#:     posterior towards the exact one on every row, which helps some data and
+#:     not others (``python -m bench.run_term ... --inducing``), and costs
+#:     O(n m^2) to fit and O(m^2) a predicted row. Iterations move the
+#:     hyperparameters from the subsample's ML-II fit, whose white noise
+#:     collapses where rows come in runs, to what the bound on every row
+#:     supports: a larger white noise and longer length scales. The default
+#:     ``[10]`` adds ten iterations as the option, chosen per model and split
+#:     (``python -m bench.run_term results/<study>/<dataset>/repeat_<r> --rows
+#:     all --sparse-iter 0,10,30 --noise white`` prints the paired differences;
+#:     ``[]``: the exact fit's hyperparameters always).
 #: ``peers``
 #:     the non-GP regressors and the plain GP of the comparison table, each
 #:     chosen on the validation split the way the final GP is:
@@ -150,6 +155,7 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
         "inducing_choices": [],
         "optimize_inducing": False,
         "max_iter": 0,
+        "max_iter_choices": [10],
         "jitter": 1e-6,
     },
     "peers": {

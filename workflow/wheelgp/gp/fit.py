@@ -266,12 +266,12 @@ class FittedGP:
     @property
     def white_noise(self) -> float | None:
         """The fitted white-noise variance as a fraction of the training target's variance
-        (the ``WhiteKernel`` noise levels summed); None for a failed fit, a kernel without
-        white noise, or an unnormalised fit that keeps no training target.
+        (the ``WhiteKernel`` noise levels summed); None for a failed or unfitted model, a
+        kernel without white noise, or an unnormalised fit that keeps no training target.
 
         Where this falls to ~1e-5 the GP interpolates its training rows (the noise collapse
         of rows that come in runs); the tables report it per split."""
-        if not self.ok:
+        if not self.ok or self.kernel_ is None:
             return None
         levels = [p.noise_level for p in _kernel_parts(self.kernel_) if isinstance(p, WhiteKernel)]
         if not levels:
