@@ -13,7 +13,14 @@ from sklearn.gaussian_process.kernels import (
     WhiteKernel,
 )
 
-from wheelgp.evaluate.models import basic_kernel, design_matrix, tune_final, tuning_candidates
+from wheelgp.evaluate.models import (
+    basic_kernel,
+    design_matrix,
+    fit_validation_variance,
+    tune_final,
+    tuning_candidates,
+    with_validation_variance,
+)
 from wheelgp.evaluate.settings import resolve_settings
 from wheelgp.gp.fit import (
     PROTOCOL,
@@ -220,3 +227,36 @@ def test_white_noise_is_the_fitted_noise_over_the_targets_variance():
     assert 0.01 < raw.white_noise < 0.2 and 0.01 < normalised.white_noise < 0.2
     assert fit_gp(ConstantKernel() * RBF(), X, y).white_noise is None  # no white noise
     assert fit_gp(_rank_one_kernel(), X, y, jitter=[1e-10]).white_noise is None  # failed
+
+
+def test_the_validation_variance_is_what_held_out_residuals_add_to_the_predicted():
+    rng = np.random.default_rng(0)
+    n, s = 40_000, np.full(40_000, 0.5)
+    mean = rng.normal(size=n)
+    y = mean + rng.normal(size=n) * np.sqrt(0.25 + 0.6)  # 0.6 more than predicted
+    assert fit_validation_variance(y, mean, s) == pytest.approx(0.6, rel=0.03)
+    # residuals the intervals already cover add nothing
+    covered = mean + rng.normal(size=n) * 0.4
+    assert fit_validation_variance(covered, mean, s) == 0.0
+    assert fit_validation_variance(mean, mean, s) == 0.0  # a perfect mean
+
+
+def test_with_validation_variance_widens_the_intervals_and_keeps_the_mean():
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(60, 2))
+    y = np.sin(X[:, 0]) + 0.05 * rng.normal(size=60)
+    model = fit_gp(basic_kernel(2, ard=True), X, y, FitConfig())
+    X_val = rng.normal(size=(40, 2))
+    y_val = np.sin(X_val[:, 0]) + 0.8 * rng.normal(size=40)  # noisier than training
+    settings = resolve_settings({})
+    assert settings["validation_variance"] is True  # the studies' default
+    widened = with_validation_variance(model, X_val, y_val, settings)
+    mean, std = predict_gp(model, X_val)
+    assert widened.validation_variance == pytest.approx(fit_validation_variance(y_val, mean, std))
+    assert widened.validation_variance > 0.3
+    wide_mean, wide_std = predict_gp(widened, X_val)
+    np.testing.assert_array_equal(wide_mean, mean)
+    np.testing.assert_allclose(wide_std**2, std**2 + widened.validation_variance)
+    assert widened.summary()["validation_variance"] == widened.validation_variance
+    off = resolve_settings({"validation_variance": False})
+    assert with_validation_variance(model, X_val, y_val, off) is model

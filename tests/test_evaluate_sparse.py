@@ -218,6 +218,36 @@ def test_an_option_whose_fit_fails_is_never_chosen(monkeypatch):
     assert np.isnan(trace[1]["validation_nlpd"])
 
 
+def test_the_deployed_final_model_and_se_ard_carry_the_validation_variance():
+    train, validation, test = splits()
+    # validation runs that miss by more than the training runs do: a variance to add
+    noise = np.random.default_rng(3).normal(0.0, validation[TARGET].std(), len(validation))
+    validation = validation.assign(**{TARGET: validation[TARGET] + noise})
+    settings = {**SETTINGS, "validation_variance": False}
+    *_, own = evaluate_method(
+        found_kernel(), train, validation, test, FEATURES, TARGET, settings,
+        return_predictions=True,
+    )  # fmt: skip
+    *_, fitted, widened = evaluate_method(
+        found_kernel(), train, validation, test, FEATURES, TARGET, SETTINGS,
+        return_predictions=True,
+    )  # fmt: skip
+    v = fitted["models"]["final"]["validation_variance"]
+    assert v > 0
+    for name in ("final", "final_exact", "basic"):
+        np.testing.assert_allclose(widened[name][0], own[name][0])  # the means
+    np.testing.assert_allclose(widened["final"][1] ** 2, own["final"][1] ** 2 + v)
+    for name in ("final_exact", "basic", "found"):  # the fits as they are
+        np.testing.assert_allclose(widened[name][1], own[name][1])
+        assert "validation_variance" not in fitted["models"][name]
+    peers, _, peer_fitted = evaluate_peers(train, validation, test, FEATURES, TARGET, SETTINGS)
+    chosen = peer_fitted["models"]["se_ard"]["chosen"]
+    assert chosen["validation_variance"] > 0
+    off, _, _ = evaluate_peers(train, validation, test, FEATURES, TARGET, settings)
+    nlpd = {"on": peers.set_index("model")["nlpd"], "off": off.set_index("model")["nlpd"]}
+    assert nlpd["on"]["se_ard_exact"] == pytest.approx(nlpd["off"]["se_ard_exact"])
+
+
 def test_sparse_results_are_deterministic(evaluated):
     train, validation, test = splits()
     again, _, _ = evaluate_method(

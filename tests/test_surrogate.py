@@ -324,6 +324,35 @@ def test_a_run_aware_fit_exports_its_new_run_variance(kind):
     np.testing.assert_allclose(std, want_std, rtol=1e-6)
 
 
+@pytest.mark.parametrize("kind", ["exact", "sparse"])
+def test_the_validation_variance_travels_with_the_posterior(kind):
+    """A final model's validation variance (target units) reaches a new run's predictive
+    variance through the posterior's noise section; the mean is the fit's."""
+    from dataclasses import replace
+
+    from wheelgp.gp.fit import FitConfig, fit_gp, fit_sparse, predict_gp
+
+    rng = np.random.default_rng(2)
+    X = rng.normal(size=(80, 2))
+    y = 3.0 * np.sin(2 * X[:, 0]) + 0.1 * rng.normal(size=80)
+    model = fit_gp(basic_kernel(2, ard=True), X, y, FitConfig())
+    if kind == "sparse":
+        sparse = {"inducing": 20, "optimize_inducing": False, "max_iter": 0, "jitter": 1e-6}
+        model = fit_sparse(model.kernel_, X, y, FitConfig(), sparse)
+    own = export_posterior(model)[0]["noise"]["new_run_variance"]
+    widened = replace(model, validation_variance=0.7)
+    meta, arrays = export_posterior(widened)
+    y_std = meta["target_scaling"]["std"]
+    assert meta["noise"]["new_run_variance"] == pytest.approx(own + 0.7 / y_std**2)
+    Xt = rng.normal(size=(15, 2))
+    mean, std = Posterior(meta, arrays).predict(Xt)
+    want_mean, want_std = predict_gp(widened, Xt)
+    _, own_std = predict_gp(model, Xt)
+    np.testing.assert_allclose(want_std**2, own_std**2 + 0.7, rtol=1e-10)
+    np.testing.assert_allclose(mean, want_mean, rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(std, want_std, rtol=1e-6)
+
+
 def test_rank_gauss_equals_the_quantile_transformer_it_replaces():
     """The surrogate's own rank-Gauss map gives the fitted transformer's numbers exactly:
     ties, rows beyond the training range on both sides, and the training rows themselves."""

@@ -319,6 +319,14 @@ definitions:
           models); run = white noise plus a term correlated within a run and independent across
           runs, a per-run offset and a within-run Ornstein-Uhlenbeck drift in the time step
           (wheelgp.gp.runs, docs/run_term.md); a test run's predictions add its prior variance
+      validation_variance:
+        type: boolean
+        default: true
+        description: >
+          the final models and the SE-ARD peer add to every predictive variance the variance a
+          new run adds beyond the fit's own, fitted on the validation runs (0 where their
+          intervals already cover them; docs/run_term.md); false: the fit's own predictive
+          variance
       tuning:
         type: object
         additionalProperties: false

@@ -43,6 +43,7 @@ from wheelgp.evaluate.models import (
     evaluation_protocol,
     tune_final,
     validation_prediction,
+    with_validation_variance,
 )
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import (
@@ -555,6 +556,7 @@ def fit_method_models(
         runs_all,
         groups_val,
     )
+    models["final"] = with_validation_variance(models["final"], X_val, y_val, settings)
     if isinstance(kernel_expr, Mapping):
         kernels = [kernel_expr, *(k for k, _ in path)]
         chosen = kernels[exact["final"].info["kernel_index"]]

@@ -40,7 +40,12 @@ from wheelgp.contract import RUN_ID, STEP
 from wheelgp.evaluate.compare import N_RESAMPLES
 from wheelgp.evaluate.evaluate import refit_sparse, with_sparse
 from wheelgp.evaluate.intervals import bootstrap_from_predictions, interval_cells
-from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_protocol
+from wheelgp.evaluate.models import (
+    basic_kernel,
+    design_matrix,
+    evaluation_protocol,
+    with_validation_variance,
+)
 from wheelgp.evaluate.peers import fit_peer, fit_se_ard_peer, predict_peer
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import FitConfig, fit_gp, predict_gp, subsample_rows
@@ -149,6 +154,8 @@ def compare_inputs(
             model = fit_gp(kernel, X_all[rows], y_all[rows], config, random_state, runs=gp_runs)
             if model.ok and sparse:
                 model = refit_sparse(model, X_all, y_all, deployed[name], random_state, runs)
+            if name == "best_search":  # deployed as the final model is
+                model = with_validation_variance(model, X_val, y_val, settings)
             if model.ok:
                 predictions[name] = predict_gp(model, X_test, settings["predict_chunk"])
         if inputs == "derived" and peer_predictions is not None:

@@ -152,6 +152,49 @@ def validation_prediction(model: FittedGP, X_validation, settings: Mapping):
     return predict_gp(model, X_validation, settings["predict_chunk"]) if model.ok else None
 
 
+def fit_validation_variance(y, mean, std) -> float:
+    """The variance v >= 0 that, added to every predictive variance, maximises the log
+    likelihood of held-out rows ``y`` under ``(mean, std)``.
+
+    Rows of one run share what the inputs do not explain; a GP fitted to the
+    training runs' rows learns their residual within those runs, and a new
+    run's rows then miss by more than its predictive variance says. ``v`` is
+    that extra variance, estimated on runs the fit never saw: 0 where the
+    predictive variances already cover the residuals. One-dimensional, on
+    ``log v`` (bounded by ten times the mean squared residual), and kept only
+    where it scores better than ``v = 0``.
+    """
+    from scipy.optimize import minimize_scalar
+
+    y, mean, std = (np.asarray(a, dtype=float) for a in (y, mean, std))
+    r2, s2 = (y - mean) ** 2, std**2
+
+    def loss(v):
+        total = s2 + v
+        return float(np.mean(np.log(total) + r2 / total))
+
+    top = float(np.log(10.0 * r2.mean())) if r2.mean() > 0 else 0.0
+    if not np.isfinite(top) or not np.all(np.isfinite(r2)):
+        return 0.0
+    found = minimize_scalar(lambda t: loss(np.exp(t)), bounds=(top - 40.0, top), method="bounded")
+    v = float(np.exp(found.x))
+    return v if loss(v) < loss(0.0) else 0.0
+
+
+def with_validation_variance(
+    model: FittedGP, X_validation, y_validation, settings: Mapping
+) -> FittedGP:
+    """``model`` with its :func:`fit_validation_variance` on the validation rows added to
+    every predictive variance (``FittedGP.validation_variance``; the mean is
+    unchanged), where ``settings["validation_variance"]`` asks for it; a failed fit
+    as it is."""
+    if not settings["validation_variance"] or not model.ok:
+        return model
+    own = replace(model, validation_variance=0.0)
+    mean, std = predict_gp(own, X_validation, settings["predict_chunk"])
+    return replace(model, validation_variance=fit_validation_variance(y_validation, mean, std))
+
+
 def same_units(a: FitConfig, b: FitConfig) -> bool:
     """Two fit options whose hyperparameters mean the same: same input scaling and
     target normalisation."""

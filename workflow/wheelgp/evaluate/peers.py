@@ -59,7 +59,12 @@ from wheelgp.evaluate.evaluate import (
     score_models,
 )
 from wheelgp.evaluate.metrics import rmse
-from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_protocol
+from wheelgp.evaluate.models import (
+    basic_kernel,
+    design_matrix,
+    evaluation_protocol,
+    with_validation_variance,
+)
 from wheelgp.evaluate.peer_kinds import PEER_MODELS, PEERS
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
 from wheelgp.gp.fit import FittedGP, fit_gp, predict_gp, subsample_rows
@@ -275,7 +280,10 @@ def fit_se_ard_peer(
     (:func:`fit_se_ard`): ``{"se_ard": exact}``. With more training rows than
     ``sparse.exact_row_limit``, refitted as a sparse GP on every training row
     (:func:`se_ard_on_all_rows`) and the exact fit kept beside it:
-    ``{"se_ard": sparse, "se_ard_exact": exact}``.
+    ``{"se_ard": sparse, "se_ard_exact": exact}``. The deployed ``se_ard`` gets the
+    final models' validation variance
+    (:func:`~wheelgp.evaluate.models.with_validation_variance`); ``se_ard_exact``
+    stays the fit as it is.
     """
     exact = fit_se_ard(
         X_train[gp_rows],
@@ -286,13 +294,25 @@ def fit_se_ard_peer(
         random_state,
         runs=take_rows(runs, gp_rows),
     )
-    if not beyond_exact_limit(len(y_train), settings):
-        return {"se_ard": exact}
     validation = (X_validation, y_validation)
+    if not beyond_exact_limit(len(y_train), settings):
+        return {"se_ard": _with_validation_variance(exact, validation, settings)}
     sparse = se_ard_on_all_rows(
         exact, X_train, y_train, settings, validation, random_state, runs, validation_runs
     )
-    return {"se_ard": sparse, "se_ard_exact": exact}
+    return {
+        "se_ard": _with_validation_variance(sparse, validation, settings),
+        "se_ard_exact": exact,
+    }
+
+
+def _with_validation_variance(peer: FittedPeer, validation, settings: Mapping) -> FittedPeer:
+    """A GP peer with :func:`~wheelgp.evaluate.models.with_validation_variance`."""
+    model = with_validation_variance(peer.estimator, *validation, settings)
+    if model is peer.estimator:
+        return peer
+    choice = {**peer.choice, "validation_variance": model.validation_variance}
+    return replace(peer, estimator=model, choice=choice)
 
 
 def predict_peer(model: FittedPeer, X: np.ndarray, chunk: int = 2000):

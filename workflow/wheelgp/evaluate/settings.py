@@ -34,6 +34,18 @@ from collections.abc import Mapping
 #:     on the default study's split the run term drives the fitted white noise
 #:     to its lower bound and the sparse GP on every training row that the
 #:     study deploys is worse with it on both datasets (docs/run_term.md).
+#: ``validation_variance``
+#:     ``True`` (default): the deployed final model of every method and the
+#:     SE-ARD peer add to every predictive variance the variance v >= 0 that
+#:     maximises their validation runs' log likelihood
+#:     (:func:`wheelgp.evaluate.models.fit_validation_variance`): what a new
+#:     run adds beyond the fit's own variance, which the training runs' rows
+#:     cannot show (a GP fitted to them learns their residual within those
+#:     runs). v is 0 where the intervals already cover the validation runs;
+#:     the mean never changes; the posterior a surrogate exports carries v in
+#:     its new-run variance. The basic and found models and the ``*_exact``
+#:     fits keep their own variance. ``False``: every model's own (what the
+#:     fit alone says about its uncertainty, e.g. to study the fit itself).
 #: ``predict_chunk``
 #:     test/validation rows predicted per call (bounds the n_chunk x n_train
 #:     cross-covariance in memory).
@@ -136,6 +148,7 @@ DEFAULT_EVALUATION_SETTINGS: dict = {
     "predict_chunk": 2000,
     "criterion": "validation_rmse",
     "noise": "white",
+    "validation_variance": True,
     "tuning": {
         "n_restarts": [0, 1],
         "noise_floor": [None, 1e-3],

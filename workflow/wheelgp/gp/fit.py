@@ -249,6 +249,10 @@ class FittedGP:
     kind: str = "exact"
     #: m, the number of inducing inputs of a sparse fit (None for an exact one)
     inducing: int | None = None
+    #: variance (target units) added to every predictive variance: what a new run adds
+    #: beyond the fit's own, fitted on validation runs
+    #: (:func:`wheelgp.evaluate.models.with_validation_variance`)
+    validation_variance: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -319,6 +323,8 @@ class FittedGP:
             if self.run_term_ is not None:
                 out["run_term"] = self.run_term_.to_dict()
                 out["new_run_variance"] = self.new_run_variance
+            if self.validation_variance:
+                out["validation_variance"] = self.validation_variance
         return out
 
 
@@ -602,7 +608,8 @@ def _run_options(config: FitConfig, runs: RowRuns | None, n_rows: int) -> tuple[
 
 
 def predict_gp(model: FittedGP, X: np.ndarray, chunk: int = 2000) -> tuple[np.ndarray, np.ndarray]:
-    """Predictive mean and std (observation noise included), ``chunk`` rows at a time."""
+    """Predictive mean and std (observation noise and ``validation_variance`` included),
+    ``chunk`` rows at a time."""
     if not model.ok:
         raise ValueError(f"cannot predict with a failed fit ({model.status})")
     means, stds = [], []
@@ -611,5 +618,7 @@ def predict_gp(model: FittedGP, X: np.ndarray, chunk: int = 2000) -> tuple[np.nd
         means.append(mean)
         stds.append(std)
     mean, std = np.concatenate(means), np.concatenate(stds)
+    if model.validation_variance:
+        std = np.sqrt(std**2 + model.validation_variance)
     # sklearn clips the predictive variance at 0; a zero std has no density
     return mean, np.maximum(std, 1e-12)

@@ -17,7 +17,8 @@ estimator. Prediction is split into small functions, each one formula:
   variance plus ``new_run_variance``, the prior variance of any noise term that is
   correlated within a run and independent across runs (it has no covariance with
   the training rows, so a new run sees only its prior variance; the posterior
-  weights of such a model already include it);
+  weights of such a model already include it), and the variance a new run adds
+  that the validation runs measured (``FittedGP.validation_variance``);
 * :func:`predictive_std`: :math:`s_y \sqrt{\max(v_f + v_n, 0)}`, floored at 1e-12
   as the evaluation's :func:`~wheelgp.gp.fit.predict_gp` floors it.
 
@@ -136,6 +137,8 @@ def export_posterior(model) -> tuple[dict, dict[str, np.ndarray]]:
     # (standardised units); the posterior weights above already include it
     term = getattr(gp, "run_term_", None)
     new_run = 0.0 if term is None else float(term.new_run_variance)
+    # and the variance a new run adds that the validation runs measured (target units)
+    new_run += float(getattr(model, "validation_variance", 0.0)) / y_std**2
     expr = KernelExpr.from_sklearn(kernel)
     meta = {
         "format": POSTERIOR_FORMAT,
