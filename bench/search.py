@@ -592,6 +592,28 @@ def _repeat_splits(repeat_dir):
     return features, target, frames, X, y
 
 
+def _se_ard_peer(frames, X, y, settings, seed):
+    """The evaluation's deployed SE-ARD peer on one repeat's splits
+    (:func:`~wheelgp.evaluate.peers.fit_se_ard_peer`, its GP rows and runs as there)."""
+    from wheelgp.evaluate.peers import fit_se_ard_peer
+    from wheelgp.gp.fit import subsample_rows
+    from wheelgp.gp.runs import RowRuns
+
+    rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
+    peer = fit_se_ard_peer(
+        X["train"],
+        y["train"],
+        X["validation"],
+        y["validation"],
+        rows,
+        settings,
+        seed,
+        RowRuns.from_frame(frames["train"]),
+        validation_runs=frames["validation"][RUN_ID].to_numpy(),
+    )
+    return peer["se_ard"]
+
+
 def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, seed=0):
     """A method's final model against the SE-ARD peer, as the pipeline fits them, on the
     validation and the test split.
@@ -607,10 +629,7 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
     the validation half of "final − SE-ARD" (difference and by-run interval).
     """
     from wheelgp.evaluate.evaluate import fit_method_models
-    from wheelgp.evaluate.peers import fit_se_ard_peer
     from wheelgp.evaluate.settings import resolve_settings
-    from wheelgp.gp.fit import subsample_rows
-    from wheelgp.gp.runs import RowRuns
     from wheelgp.io import read_json
 
     settings = resolve_settings(evaluation)
@@ -629,19 +648,7 @@ def pipeline_comparison(repeat_dir, method="compositional", evaluation=None, see
         kernel.get("input_transform", "standard"),
     )
     final_seconds = time.perf_counter() - t0
-    rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
-    runs = RowRuns.from_frame(frames["train"])
-    peer = fit_se_ard_peer(
-        X["train"],
-        y["train"],
-        X["validation"],
-        y["validation"],
-        rows,
-        settings,
-        seed,
-        runs,
-        validation_runs=frames["validation"][RUN_ID].to_numpy(),
-    )["se_ard"]
+    peer = _se_ard_peer(frames, X, y, settings, seed)
     about = {
         "method": method,
         "kernel": kernel["expression"],
@@ -673,13 +680,17 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     ``peers.se_ard_restarts`` restarts on the seeded ``train_subsample`` training
     rows, standard scaling) and deployed the same way
     (:class:`~wheelgp.evaluate.evaluate.Deployment`: its sparse refit on every
-    training row past the exact-row limit). Each is scored on the validation and
-    test splits of ``repeat_dir`` (``results/<study>/<dataset>/repeat_<r>``) against the
-    peer (:func:`_paired_splits`: ``model_*`` − ``se_ard_*`` with its by-run
-    interval). Returns one row per structure and split.
+    training row past the exact-row limit, with the sparse option and the
+    validation variance chosen on the validation runs as the peer's are,
+    :func:`~wheelgp.evaluate.evaluate.choose_sparse` and
+    :func:`~wheelgp.evaluate.models.with_validation_variance`). Each is scored on
+    the validation and test splits of ``repeat_dir``
+    (``results/<study>/<dataset>/repeat_<r>``) against the peer
+    (:func:`_paired_splits`: ``model_*`` − ``se_ard_*`` with its by-run interval).
+    Returns one row per structure and split.
     """
-    from wheelgp.evaluate.evaluate import Deployment
-    from wheelgp.evaluate.peers import fit_se_ard_peer
+    from wheelgp.evaluate.evaluate import Deployment, choose_sparse
+    from wheelgp.evaluate.models import with_validation_variance
     from wheelgp.evaluate.settings import resolve_settings
     from wheelgp.gp.fit import fit_gp, subsample_rows
     from wheelgp.gp.runs import RowRuns
@@ -688,18 +699,9 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     features, _, frames, X, y = _repeat_splits(repeat_dir)
     rows = subsample_rows(len(y["train"]), settings["train_subsample"], seed)
     runs = RowRuns.from_frame(frames["train"])
-    peer = fit_se_ard_peer(
-        X["train"],
-        y["train"],
-        X["validation"],
-        y["validation"],
-        rows,
-        settings,
-        seed,
-        runs,
-        validation_runs=frames["validation"][RUN_ID].to_numpy(),
-    )["se_ard"].estimator
+    peer = _se_ard_peer(frames, X, y, settings, seed).estimator
     deploy = Deployment(X["train"], y["train"], settings, seed, runs)
+    validation_runs = frames["validation"][RUN_ID].to_numpy()
     out = []
     for text in structures:
         t0 = time.perf_counter()
@@ -707,7 +709,19 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
         # the peer's fit options: the protocol and its restarts
         gp_runs = None if runs is None else runs.take(rows)
         fit = fit_gp(kernel, X["train"][rows], y["train"][rows], peer.config, seed, runs=gp_runs)
-        model = deploy(fit)
+        model, _ = choose_sparse(
+            fit,
+            deploy(fit),
+            X["train"],
+            y["train"],
+            X["validation"],
+            y["validation"],
+            settings,
+            seed,
+            runs,
+            validation_runs,
+        )
+        model = with_validation_variance(model, X["validation"], y["validation"], settings)
         about = {"structure": text, "kind": model.kind, "status": model.status}
         about["fit_seconds"] = time.perf_counter() - t0
         fits = {"model": model, "se_ard": peer}
