@@ -173,9 +173,9 @@ def fit_validation_variance(y, mean, std) -> float:
         total = s2 + v
         return float(np.mean(np.log(total) + r2 / total))
 
-    top = float(np.log(10.0 * r2.mean())) if r2.mean() > 0 else 0.0
-    if not np.isfinite(top) or not np.all(np.isfinite(r2)):
+    if not np.all(np.isfinite(r2)) or not r2.mean() > 0:
         return 0.0
+    top = float(np.log(10.0 * r2.mean()))
     found = minimize_scalar(lambda t: loss(np.exp(t)), bounds=(top - 40.0, top), method="bounded")
     v = float(np.exp(found.x))
     return v if loss(v) < loss(0.0) else 0.0
