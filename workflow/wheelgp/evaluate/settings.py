@@ -119,10 +119,10 @@ from collections.abc import Mapping
 #:     mean), and with ``tuning.prefer_simpler`` the first option stays unless
 #:     another beats it by the by-run 95 % interval (else: the lowest). The
 #:     basic and found models and the tuning keep ``inducing`` and
-#:     ``max_iter``. A larger m brings the sparse
-#:     posterior towards the exact one on every row, which helps some data and
-#:     not others (``python -m bench.run_term ... --inducing``), and costs
-#:     O(n m^2) to fit and O(m^2) a predicted row. Iterations move the
+#:     ``max_iter``. A larger m brings the sparse posterior towards the exact
+#:     one on every row, which helps some data and not others (``python -m
+#:     bench.run_term ... --inducing``), and costs O(n m^2) to fit and O(m^2)
+#:     a predicted row. Iterations move the
 #:     hyperparameters from the subsample's ML-II fit, whose white noise
 #:     collapses where rows come in runs, to what the bound on every row
 #:     supports: a larger white noise and longer length scales. The default
