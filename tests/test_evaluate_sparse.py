@@ -154,7 +154,7 @@ def test_the_inducing_count_is_chosen_on_the_log_score_not_on_the_criterion(monk
     assert model.info["start_seconds"] == 2.0  # the refit not kept counts
 
 
-def test_the_first_option_stays_unless_the_validation_runs_prefer_another(monkeypatch):
+def test_iterations_are_taken_only_where_the_validation_runs_prefer_them(monkeypatch):
     # ten iterations: sharper on five validation runs, wider on the other five; their
     # mean NLPD is the lower, by less than the runs disagree (the interval spans zero)
     std = np.repeat([0.5, 1.9], 10)
@@ -169,6 +169,12 @@ def test_the_first_option_stays_unless_the_validation_runs_prefer_another(monkey
     model, trace = _choose(monkeypatch, lowest, predictions)
     assert [row["chosen"] for row in trace] == [False, True]
     assert model.info["option"] == (256, 10)
+    # a larger m fits nothing more: it needs no more than the lower NLPD
+    sizes = {"sparse": {"inducing_choices": [512], "max_iter_choices": []}}
+    predictions[(512, 0)] = predictions.pop((256, 10))
+    model, trace = _choose(monkeypatch, resolve_settings(sizes), predictions)
+    assert [row["chosen"] for row in trace] == [False, True]
+    assert model.info["option"] == (512, 0)
 
 
 def test_the_sparse_options_vary_one_setting_at_a_time_from_the_first():

@@ -409,14 +409,14 @@ definitions:
             type: array
             items: {type: integer, minimum: 1}
             default: []
-            description: "other numbers of inducing points for the final model's and the SE-ARD peer's sparse GP, chosen with inducing on the validation runs (validation NLPD; with tuning.prefer_simpler inducing stays unless another beats it by the by-run interval)"
+            description: "other numbers of inducing points for the final model's and the SE-ARD peer's sparse GP, chosen with inducing on the validation runs (the lowest validation NLPD; ties: inducing)"
           optimize_inducing: {type: boolean, default: false, description: also optimise the inducing points}
           max_iter: {type: integer, minimum: 0, default: 0, description: "L-BFGS-B iterations of the sparse bound from the exact start (0: keep the exact fit's hyperparameters and input scaling)"}
           max_iter_choices:
             type: array
             items: {type: integer, minimum: 0}
             default: [10]
-            description: "other iteration counts of the bound for the final model's and the SE-ARD peer's sparse GP, chosen with max_iter on the validation runs (validation NLPD; with tuning.prefer_simpler max_iter stays unless another beats it by the by-run interval)"
+            description: "other iteration counts of the bound for the final model's and the SE-ARD peer's sparse GP, chosen with max_iter on the validation runs (validation NLPD; with tuning.prefer_simpler more iterations only where they beat fewer by the by-run interval)"
           jitter: {type: number, minimum: 0, default: 1.0e-6, description: "jitter on K_mm, relative to the kernel variance"}
       peers:
         type: object

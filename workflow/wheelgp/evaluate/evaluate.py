@@ -388,14 +388,17 @@ def choose_sparse(
     of threading each training run). Whether either helps new runs is the
     validation runs' call, by the rule of the final model's kernel choice
     (:func:`~wheelgp.evaluate.compare.choose_on_validation`): the lowest
-    validation NLPD, and with ``tuning.prefer_simpler`` the earliest option
-    that the lowest does not beat by the by-run 95 % interval
-    (``validation_runs``: the run of each validation row), so the first option
-    stays unless another is better on the validation runs, not on a few of
-    their rows. The score is the log score of the whole predictive
-    distribution, whatever ``criterion`` says: both knobs move the predictive
-    variance as much as the mean, so a score of the mean alone can keep an
-    option whose intervals are wrong. ``trace`` has one row per option
+    validation NLPD, and with ``tuning.prefer_simpler`` the option with the
+    fewest iterations that the lowest does not beat by the by-run 95 %
+    interval (``validation_runs``: the run of each validation row), the lower
+    NLPD among those. So the numbers of inducing inputs compete on their NLPD
+    (a larger m approximates the same model more closely and fits nothing
+    more), and iterations, which refit the hyperparameters, are taken only
+    where the validation runs, not a few of their rows, show them better. The
+    score is the log score of the whole predictive distribution, whatever
+    ``criterion`` says: both knobs move the predictive variance as much as
+    the mean, so a score of the mean alone can keep an option whose intervals
+    are wrong. ``trace`` has one row per option
     (``inducing``, ``max_iter``, ``status``, ``white_noise``, the validation
     scores, ``beaten_by_lowest`` where the rule decided, ``seconds``,
     ``chosen``); it is empty (and ``deployed`` the model) with one option, or
@@ -412,7 +415,7 @@ def choose_sparse(
     predictions = [validation_prediction(model, X_validation, settings) for model in models]
     best, scores = choose_on_validation(
         predictions,
-        list(range(len(options))),  # the earlier option is the simpler
+        [option["max_iter"] for option in options],  # fewer iterations: the simpler
         y_validation,
         validation_runs,
         SPARSE_SCORE,

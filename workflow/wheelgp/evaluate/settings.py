@@ -116,8 +116,9 @@ from collections.abc import Mapping
 #:     varied one at a time from ``inducing`` and ``max_iter``; each option is
 #:     a refit on every row, scored by its validation NLPD whatever
 #:     ``criterion`` says (both move the predictive variance as much as the
-#:     mean), and with ``tuning.prefer_simpler`` the first option stays unless
-#:     another beats it by the by-run 95 % interval (else: the lowest). The
+#:     mean): with ``tuning.prefer_simpler`` the fewest iterations that the
+#:     lowest does not beat by the by-run 95 % interval, then the lowest NLPD
+#:     (so m competes on NLPD, iterations must beat; else: the lowest). The
 #:     basic and found models and the tuning keep ``inducing`` and
 #:     ``max_iter``. A larger m brings the sparse posterior towards the exact
 #:     one on every row, which helps some data and not others (``python -m
