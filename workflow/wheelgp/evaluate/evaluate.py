@@ -34,13 +34,13 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 
-from wheelgp.contract import RUN_ID
 from wheelgp.evaluate.compare import choose_on_validation
 from wheelgp.evaluate.metrics import METRIC_COLUMNS, regression_metrics
 from wheelgp.evaluate.models import (
     basic_kernel,
     design_matrix,
     evaluation_protocol,
+    run_ids,
     tune_final,
     validation_prediction,
     with_validation_variance,
@@ -526,7 +526,7 @@ def fit_method_models(
     rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
     X_train, y_train = X_all[rows], y_all[rows]
     X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
-    groups_val = validation[RUN_ID].to_numpy() if RUN_ID in validation else None
+    groups_val = run_ids(validation)
     runs_all = RowRuns.from_frame(train)
     runs = take_rows(runs_all, rows)
     deploy = Deployment(X_all, y_all, settings, random_state, runs_all)

@@ -44,6 +44,7 @@ from wheelgp.evaluate.models import (
     basic_kernel,
     design_matrix,
     evaluation_protocol,
+    run_ids,
     with_validation_variance,
 )
 from wheelgp.evaluate.peers import fit_peer, fit_se_ard_peer, predict_peer
@@ -134,6 +135,7 @@ def compare_inputs(
     row and model (status failures leave the model out).
     """
     settings = resolve_settings(settings)
+    val_runs = run_ids(validation)
     parts = []
     for inputs, columns in (("derived", derived_features), ("thesis", thesis_features)):
         X_all, y_all = design_matrix(train, columns, target, "train")
@@ -141,7 +143,6 @@ def compare_inputs(
         runs = RowRuns.from_frame(train)
         gp_runs = take_rows(runs, rows)
         X_val, y_val = design_matrix(validation, columns, target, "validation")
-        val_runs = validation[RUN_ID].to_numpy() if RUN_ID in validation else None
         X_test, y_test = design_matrix(test, columns, target, "test")
         gps = {"basic": (basic_kernel(len(columns)), evaluation_protocol(settings))}
         deployed = {"basic": settings}

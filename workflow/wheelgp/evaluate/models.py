@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Kernel, WhiteKernel
 
+from wheelgp.contract import RUN_ID
 from wheelgp.evaluate.compare import lowest
 from wheelgp.evaluate.metrics import nlpd, rmse
 
@@ -73,6 +74,12 @@ def basic_kernel(n_features: int | None = None, ard: bool = False) -> Kernel:
     else:
         length_scale = 1.0
     return ConstantKernel() * RBF(length_scale=length_scale) + WhiteKernel()
+
+
+def run_ids(frame: pd.DataFrame) -> np.ndarray | None:
+    """The run of each row of a split's table (its ``run_id``), None where it has none:
+    the groups of every by-run interval and choice."""
+    return frame[RUN_ID].to_numpy() if RUN_ID in frame else None
 
 
 def design_matrix(

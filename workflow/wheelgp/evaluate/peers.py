@@ -50,7 +50,6 @@ from sklearn.linear_model import Ridge
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 
-from wheelgp.contract import RUN_ID
 from wheelgp.evaluate.evaluate import (
     TIMING_COLUMNS,
     choose_sparse,
@@ -63,6 +62,7 @@ from wheelgp.evaluate.models import (
     basic_kernel,
     design_matrix,
     evaluation_protocol,
+    run_ids,
     with_validation_variance,
 )
 from wheelgp.evaluate.peer_kinds import PEER_MODELS, PEERS
@@ -386,7 +386,7 @@ def evaluate_peers(
     X_val, y_val = design_matrix(validation, feature_columns, target, "validation")
     rows = subsample_rows(len(y_train), settings["train_subsample"], random_state)
     runs = RowRuns.from_frame(train)
-    val_runs = validation[RUN_ID].to_numpy() if RUN_ID in validation else None
+    val_runs = run_ids(validation)
     models = fit_peers(X_train, y_train, X_val, y_val, rows, settings, random_state, runs, val_runs)
     names = list(models)
 

@@ -138,7 +138,7 @@ def export_posterior(model) -> tuple[dict, dict[str, np.ndarray]]:
     term = getattr(gp, "run_term_", None)
     new_run = 0.0 if term is None else float(term.new_run_variance)
     # and the variance a new run adds that the validation runs measured (target units)
-    new_run += float(getattr(model, "validation_variance", 0.0)) / y_std**2
+    new_run += float(model.validation_variance) / y_std**2
     expr = KernelExpr.from_sklearn(kernel)
     meta = {
         "format": POSTERIOR_FORMAT,
