@@ -29,6 +29,8 @@ KERNELS = [
     "Constant * RBF + Constant * Matern52 + Constant * RationalQuadratic"
     " + Constant * Periodic(d1) + Constant * DotProduct + Constant + White",
     "White * RBF + Constant * White + RBF(d1)",
+    "Constant * Periodic(d1) * RationalQuadratic(d0) * Matern52(ard) + White",
+    "(Constant + White) * (Constant + White) + RBF",  # a product with no full part
 ]
 
 
@@ -51,6 +53,26 @@ def test_value_and_gradient_equal_sklearn(data, text):
     fast.fit(X, y)
     value_ref, grad_ref = ref.log_marginal_likelihood(theta, eval_gradient=True)
     value, grad = fast.log_marginal_likelihood(theta, eval_gradient=True)
+    assert value == pytest.approx(value_ref, rel=1e-10)
+    np.testing.assert_allclose(grad, grad_ref, rtol=1e-8, atol=1e-8 * np.abs(grad_ref).max())
+
+
+def test_periodic_on_several_columns_equals_sklearn():
+    """ExpSineSquared on the distance over two columns (their own code path); the second
+    column is a multiple of the first, so that distance is one-dimensional and K valid."""
+    from wheelgp.kernels import OnColumns
+
+    rng = np.random.default_rng(2)
+    x = rng.normal(size=80)
+    X = np.column_stack([x, 0.5 * x, rng.normal(size=80)])
+    y = np.sin(3 * x) + 0.1 * rng.normal(size=80)
+    periodic = OnColumns(sk.ExpSineSquared(0.8, 1.7), (0, 1))
+    kernel = sk.ConstantKernel() * periodic + sk.WhiteKernel(0.1)
+    assert supports_fast_path(kernel)
+    ref = GaussianProcessRegressor(kernel, optimizer=None, alpha=1e-6).fit(X, y)
+    fast = FastGaussianProcessRegressor(kernel, optimizer=None, alpha=1e-6).fit(X, y)
+    value_ref, grad_ref = ref.log_marginal_likelihood(kernel.theta, eval_gradient=True)
+    value, grad = fast.log_marginal_likelihood(kernel.theta, eval_gradient=True)
     assert value == pytest.approx(value_ref, rel=1e-10)
     np.testing.assert_allclose(grad, grad_ref, rtol=1e-8, atol=1e-8 * np.abs(grad_ref).max())
 

@@ -126,7 +126,7 @@ def restricted_log_likelihood(
     W = np.outer(Py, Py) - P
     W = 0.5 * (W + W.T)
     if fast:
-        grad = 0.5 * np.asarray(node.grad(_Weight(W)), dtype=float)
+        grad = 0.5 * np.asarray(node.grad(_Weight.of_symmetric(W)), dtype=float)
     else:
         grad = 0.5 * np.einsum("ij,ijk->k", W, dK)
     if n_term:

@@ -22,13 +22,17 @@ tensor. For an ARD length scale :math:`\ell_k` of a stationary kernel
 
 .. math::
     \sum_{ij} W_{ij} \frac{\partial K_{ij}}{\partial \log \ell_k}
-    = \sum_i z_{ik}^2 (M\mathbf 1)_i + \sum_j z_{jk}^2 (M^\top \mathbf 1)_j
-      - 2\, z_k^\top M z_k, \qquad M = W \circ (-2 k'(s)),\ z = x/\ell,
+    = 2 \sum_i z_{ik}^2 (M\mathbf 1)_i - 2\, z_k^\top M z_k,
+    \qquad M = W \circ (-2 k'(s)),\ z = x/\ell,
 
 one matrix product for all k. Products of kernels pass :math:`W \circ K_\text{other}`
-to each factor; sums pass :math:`W` unchanged. Only one triangle of
-:math:`K^{-1}` is needed: for symmetric S, :math:`\sum W \circ S = \sum \hat W \circ S`
-with :math:`\hat W = \alpha\alpha^\top - (2\,\mathrm{triu}(K^{-1}) - \mathrm{diag}(K^{-1}))`.
+to each factor; sums pass :math:`W` unchanged.
+
+Every matrix of the kernel arithmetic (K and its factors, W, the derivative weights) is
+symmetric, so it is kept as its strict upper triangle, condensed as scipy's ``pdist``
+returns it, and its diagonal: every elementwise pass (the exponentials above all) and every
+weighted sum runs on half the entries, and only the final K is expanded for ``potrf``. The
+weight needs only one triangle of :math:`K^{-1}`, the one ``potri`` writes.
 
 Supported kernels: sums and products of ``RBF``, ``Matern`` (ν = 1/2, 3/2,
 5/2, ∞; isotropic or ARD), ``RationalQuadratic``, ``ExpSineSquared``,
@@ -92,17 +96,28 @@ def information_criteria(
 
 
 # --------------------------------------------------------------------------- covariances
+# A symmetric n×n matrix is kept as its strict upper triangle, condensed (row by row, as
+# scipy's ``pdist``: n(n-1)/2 entries), and its diagonal: every elementwise operation of
+# the kernel arithmetic runs on half the entries, and only the final K is expanded.
+def _condensed(A):
+    """The strict upper triangle of the square C-ordered array ``A``, condensed."""
+    return squareform(A, checks=False)
+
+
 class _Cov:
     """A covariance matrix stored as ``scale * full + const + diag * I``.
 
-    Constant and white kernels never need an n×n array, and an amplitude
-    ``ConstantKernel() * k`` is a scale, not an elementwise pass.
+    ``full`` is the condensed strict upper triangle of a symmetric matrix and
+    ``full_diag`` its diagonal (an array, or one number for all rows). Constant and white
+    kernels never need an n×n array, and an amplitude ``ConstantKernel() * k`` is a scale,
+    not an elementwise pass.
     """
 
-    __slots__ = ("full", "scale", "const", "diag", "owned")
+    __slots__ = ("full", "full_diag", "scale", "const", "diag", "owned")
 
-    def __init__(self, full=None, scale=1.0, const=0.0, diag=0.0, owned=False):
+    def __init__(self, full=None, scale=1.0, const=0.0, diag=0.0, owned=False, full_diag=1.0):
         self.full, self.scale, self.const, self.diag = full, scale, const, diag
+        self.full_diag = full_diag
         # owned: ``full`` is a temporary no node keeps, so dense() may reuse it
         self.owned = owned
 
@@ -110,31 +125,37 @@ class _Cov:
     def is_const(self):
         return self.full is None and self.diag == 0.0
 
+    def offdiag(self):
+        """The entries off the diagonal, condensed (a number when they are all equal)."""
+        if self.full is None:
+            return self.const
+        out = self.full * self.scale if self.scale != 1.0 else self.full
+        return out + self.const if self.const else out
+
     def dense(self, n, reuse=False):
-        """The matrix as a new array (or ``full`` itself, updated, if ``reuse`` and owned)."""
+        """The matrix as a new n×n array (``reuse``: ``full`` may be overwritten if owned)."""
         if self.full is None:
             out = np.full((n, n), self.const)
         else:
-            if reuse and self.owned:
-                out = self.full
-                if self.scale != 1.0:
-                    out *= self.scale
-            else:
-                out = self.full * self.scale if self.scale != 1.0 else self.full.copy()
+            upper = self.full
+            if not (reuse and self.owned) and (self.scale != 1.0 or self.const):
+                upper = upper.copy()
+            if self.scale != 1.0:
+                upper *= self.scale
             if self.const:
-                out += self.const
-        if self.diag:
-            out[np.diag_indices(n)] += self.diag
+                upper += self.const
+            out = squareform(upper, checks=False)
+        out[np.diag_indices(n)] = self.diagonal(n)
         return out
 
     def diagonal(self, n):
         d = np.full(n, self.const + self.diag)
         if self.full is not None:
-            d += self.scale * np.diagonal(self.full)
+            d += self.scale * self.full_diag
         return d
 
     def scaled(self, c):
-        return _Cov(self.full, self.scale * c, self.const * c, self.diag * c)
+        return _Cov(self.full, self.scale * c, self.const * c, self.diag * c, False, self.full_diag)
 
 
 def _add_covs(covs, n):
@@ -144,33 +165,43 @@ def _add_covs(covs, n):
     if not fulls:
         return _Cov(None, 1.0, const, diag)
     if len(fulls) == 1:
-        return _Cov(fulls[0].full, fulls[0].scale, const, diag)
+        f = fulls[0]
+        return _Cov(f.full, f.scale, const, diag, False, f.full_diag)
     out = fulls[0].full * fulls[0].scale
+    out_diag = fulls[0].full_diag * fulls[0].scale
     for c in fulls[1:]:
         if c.scale == 1.0:
             out += c.full
         else:
             out += c.scale * c.full
-    return _Cov(out, 1.0, const, diag, owned=True)
+        out_diag = out_diag + c.scale * c.full_diag
+    return _Cov(out, 1.0, const, diag, True, out_diag)
 
 
 class _Weight:
     r"""The gradient weight :math:`s \cdot G \circ \mathrm{value}(m)` seen by one node.
 
-    Products hand each factor the weight times the other factor's covariance;
-    keeping that lazy lets a ``ConstantKernel`` factor cost one scalar.
+    G is the symmetric weight of the gradient sum, kept as ``upper``: twice its strict
+    upper triangle, condensed (so that a condensed inner product counts both triangles),
+    and ``diag``. Products hand each factor the weight times the other factor's
+    covariance; keeping that lazy lets a ``ConstantKernel`` factor cost one scalar.
     """
 
-    __slots__ = ("G", "s", "mult", "_matrix", "_gsum")
+    __slots__ = ("upper", "diag", "s", "mult", "_matrix", "_gsum")
 
-    def __init__(self, G, s=1.0, mult=None):
-        self.G, self.s, self.mult = G, s, mult
+    def __init__(self, upper, diag, s=1.0, mult=None):
+        self.upper, self.diag, self.s, self.mult = upper, diag, s, mult
         self._matrix = None
         self._gsum = None
 
+    @classmethod
+    def of_symmetric(cls, W):
+        """The weight of a symmetric n×n array."""
+        return cls(2.0 * _condensed(W), np.diagonal(W).copy())
+
     def _gsum_value(self):
         if self._gsum is None:
-            self._gsum = float(self.G.sum())
+            self._gsum = float(self.upper.sum()) + float(self.diag.sum())
         return self._gsum
 
     def total(self):
@@ -180,47 +211,49 @@ class _Weight:
         return self.s * self._inner(self.mult)
 
     def trace(self):
-        d = np.diagonal(self.G)
         if self.mult is None:
-            return self.s * float(d.sum())
-        return self.s * float(d @ self.mult.diagonal(len(d)))
+            return self.s * float(self.diag.sum())
+        return self.s * float(self.diag @ self.mult.diagonal(len(self.diag)))
 
     def _inner(self, cov):
         out = 0.0
         if cov.full is not None:
-            out += cov.scale * float(np.vdot(self.G, cov.full))
+            d = cov.full_diag
+            on_diag = float(self.diag @ d) if np.ndim(d) else d * float(self.diag.sum())
+            out += cov.scale * (float(self.upper @ cov.full) + on_diag)
         if cov.const:
             out += cov.const * self._gsum_value()
         if cov.diag:
-            out += cov.diag * float(np.diagonal(self.G).sum())
+            out += cov.diag * float(self.diag.sum())
         return out
 
     def matrix(self):
-        """The effective weight as an n×n array (materialised once)."""
+        """The effective weight's strict upper triangle (times two), condensed, once."""
         if self._matrix is None:
             if self.mult is None:
-                m = self.G * self.s if self.s != 1.0 else self.G
+                m = self.upper * self.s if self.s != 1.0 else self.upper
             else:
-                m = self.mult.dense(self.G.shape[0])
-                m *= self.G
+                m = self.mult.offdiag() * self.upper
                 if self.s != 1.0:
                     m *= self.s
             self._matrix = m
         return self._matrix
 
     def dot(self, F):
-        """:math:`\\sum_{ij} w_{ij} F_{ij}` for a symmetric array F."""
+        """:math:`\\sum_{ij} w_{ij} F_{ij}` for a symmetric F with a zero diagonal,
+        given condensed."""
         if self.mult is None:
-            return self.s * float(np.vdot(self.G, F))
-        return float(np.vdot(self.matrix(), F))
+            return self.s * float(self.upper @ F)
+        return float(self.matrix() @ F)
 
     def times(self, cov):
         """The weight a factor sees when the other factors multiply to ``cov``."""
         if cov.is_const:
-            return _Weight(self.G, self.s * cov.const, self.mult)
+            return _Weight(self.upper, self.diag, self.s * cov.const, self.mult)
         if self.mult is None:
-            return _Weight(self.G, self.s, cov)
-        return _Weight(self.matrix(), 1.0, cov)
+            return _Weight(self.upper, self.diag, self.s, cov)
+        diag = self.s * self.diag * self.mult.diagonal(len(self.diag))
+        return _Weight(self.matrix(), diag, 1.0, cov)
 
 
 # --------------------------------------------------------------------------- nodes
@@ -239,10 +272,10 @@ def _free(kernel, name):
 
 
 class _Distances:
-    """Pairwise distances of the training inputs, computed once per fit.
+    """Pairwise distances of the training inputs, condensed, computed once per fit.
 
     The optimiser evaluates the likelihood at many θ for the same X; isotropic
-    kernels only rescale these matrices.
+    kernels only rescale these.
     """
 
     def __init__(self, X):
@@ -255,7 +288,7 @@ class _Distances:
             if metric == "euclidean":
                 self._cache[key] = np.sqrt(self.get(dim, "sqeuclidean"))
             else:
-                self._cache[key] = squareform(pdist(self.inputs(dim), metric="sqeuclidean"))
+                self._cache[key] = pdist(self.inputs(dim), metric="sqeuclidean")
         return self._cache[key]
 
     def inputs(self, dim):
@@ -297,7 +330,7 @@ class _DotProductNode(_Node):
         X = dist.inputs(dim)
         self.s0sq = float(kernel.sigma_0) ** 2
         self.free = _free(kernel, "sigma_0")
-        self.cov = _Cov(X @ X.T, 1.0, self.s0sq, 0.0)
+        self.cov = _Cov(_condensed(X @ X.T), 1.0, self.s0sq, 0.0, full_diag=(X * X).sum(axis=1))
 
     def grad(self, w):
         return [2.0 * self.s0sq * w.total()] if self.free else []
@@ -310,7 +343,7 @@ class _StationaryNode(_Node):
     entry's ``value``), the gradient weight of a length scale is
     φ = -2 k'(s) (``weight``) times the squared scaled coordinate difference;
     for one isotropic scale that is φ s (``weight_times_s``), computed only
-    when asked.
+    when asked. Both vanish on the diagonal (s = 0).
     """
 
     def __init__(self, kernel, dist, dim, spec):
@@ -320,7 +353,7 @@ class _StationaryNode(_Node):
         self.ard = ls.size > 1
         if self.ard:
             self.Z = dist.inputs(dim) / ls
-            self.s = squareform(pdist(self.Z, metric="sqeuclidean"))
+            self.s = pdist(self.Z, metric="sqeuclidean")
             r = np.sqrt(self.s) if spec.name != "RBF" else None
         else:
             self.s = dist.get(dim, "sqeuclidean") / ls[0] ** 2
@@ -335,10 +368,10 @@ class _StationaryNode(_Node):
         K = self.cov.full
         if not self.ard:
             return [w.dot(self.spec.weight_times_s(K, self.s, self.r, self.aux))]
-        M = w.matrix() * self.spec.weight(K, self.s, self.r, self.aux)
-        Z2 = self.Z * self.Z
+        # sum_{i<j} m_ij (z_ik - z_jk)^2 with M symmetric and zero on the diagonal
+        M = squareform(w.matrix() * self.spec.weight(K, self.s, self.r, self.aux), checks=False)
         quad = np.einsum("ik,ik->k", self.Z, M @ self.Z)
-        return list(Z2.T @ M.sum(axis=1) + Z2.T @ M.sum(axis=0) - 2.0 * quad)
+        return list((self.Z * self.Z).T @ M.sum(axis=1) - quad)
 
 
 class _RationalQuadraticNode(_Node):
@@ -352,7 +385,7 @@ class _RationalQuadraticNode(_Node):
         self.cov = _Cov(K)
 
     def grad(self, w):
-        # rational_quadratic_gradient, summed term by term (one n×n pass fewer)
+        # rational_quadratic_gradient, summed term by term (one pass fewer)
         K = self.cov.full
         out = []
         g_l = w.dot(K * self.s_over_base) if (self.free_l or self.free_a) else 0.0
@@ -364,9 +397,11 @@ class _RationalQuadraticNode(_Node):
 
 
 class _ExpSineSquaredNode(_Node):
-    """ExpSineSquared. On one input column the sines and cosines of all pairwise
-    differences come from n sines and cosines by the angle-difference formulas
-    (numpy's float64 sin/cos cost ~40 times an exp per element)."""
+    r"""ExpSineSquared. On one input column, with :math:`b = 2\pi x/p`, every pairwise
+    term comes from n sines and cosines (numpy's float64 sin/cos cost ~40 times an exp
+    per element) as a symmetric matrix of rank 2 or 4, one matrix product:
+    :math:`\sin^2(\pi d/p) = (1 - \cos(b_i - b_j))/2` and
+    :math:`(\pi d/p) \sin \cos = (b_i - b_j)\sin(b_i - b_j)/4`."""
 
     def __init__(self, kernel, dist, dim):
         ls = float(kernel.length_scale)
@@ -374,24 +409,28 @@ class _ExpSineSquaredNode(_Node):
         self.free_l = _free(kernel, "length_scale")
         self.free_p = _free(kernel, "periodicity")
         X = dist.inputs(dim)
+        self.arg_sincos = None
         if X.shape[1] == 1:
-            a = (np.pi / p) * X[:, 0]
-            sa, ca = np.sin(a), np.cos(a)
-            sin = np.multiply.outer(sa, ca)
-            sin -= sin.T  # sin(a_i - a_j)
+            b = (2.0 * np.pi / p) * X[:, 0]
+            F = np.column_stack([np.cos(b), np.sin(b)])
+            self.sin2 = _condensed(F @ F.T)  # cos(b_i - b_j)
+            np.subtract(1.0, self.sin2, out=self.sin2)
+            self.sin2 *= 0.5
             if self.free_p:
-                cos = np.multiply.outer(ca, ca)
-                cos += np.multiply.outer(sa, sa)  # cos(a_i - a_j)
-                arg = np.subtract.outer(a, a)
+                # (b_i - b_j)(s_i c_j - c_i s_j) as F4_i^T B F4_j, F4 = [c, s, b s, b c]
+                F4 = np.column_stack([F, b * F[:, 1], b * F[:, 0]])
+                FB = np.column_stack([F4[:, 2], -F4[:, 3], F4[:, 0], -F4[:, 1]])
+                self.arg_sincos = _condensed(FB @ F4.T)
+                self.arg_sincos *= 0.25
         else:
             arg = (np.pi / p) * dist.get(dim, "euclidean")
             sin = np.sin(arg)
-            cos = np.cos(arg) if self.free_p else None
-        self.sin2 = sin * sin
+            self.sin2 = sin * sin
+            if self.free_p:
+                # arg * sin * cos is even in the difference, so unsigned distances do
+                self.arg_sincos = (arg * np.cos(arg)) * sin
         K = periodic_value(self.sin2, ls)
         self.c = 4.0 / ls**2
-        # arg * sin * cos is even in the difference, so signed differences do
-        self.arg_sincos = (arg * cos) * sin if self.free_p else None
         self.cov = _Cov(K)
 
     def grad(self, w):
@@ -425,9 +464,10 @@ class _ProductNode(_Node):
         elif b.is_const:
             self.cov = a.scaled(b.const)
         else:
-            A = a.dense(n)
-            A *= b.dense(n)
-            self.cov = _Cov(A, owned=True)
+            upper = a.offdiag() * b.offdiag()
+            if np.ndim(upper) == 0:  # two constants with white noise: no full part
+                upper = np.full(n * (n - 1) // 2, float(upper))
+            self.cov = _Cov(upper, owned=True, full_diag=a.diagonal(n) * b.diagonal(n))
 
     def grad(self, w):
         return self.k1.grad(w.times(self.k2.cov)) + self.k2.grad(w.times(self.k1.cov))
@@ -568,10 +608,14 @@ def fast_log_marginal_likelihood(
     # left over from K); W_hat = alpha alpha^T - (2 tril(K^-1) - diag(K^-1))
     # has the same inner product as W with every symmetric matrix.
     np.multiply(inv, _triangle_weights(n), out=inv)
-    G = blas.dger(1.0, a, a, a=inv, overwrite_a=1)
-    grad = 0.5 * np.asarray(node.grad(_Weight(G.T)), dtype=float)
-    if n_term:
-        grad = np.concatenate([grad, 0.5 * run_blocks.gradient(G.T, run_term)])
+    G = blas.dger(2.0, a, a, a=inv, overwrite_a=1)
+    # W = alpha alpha^T - K^-1: G.T's strict upper triangle holds 2 W, its diagonal W + a^2
+    w_diag = np.diagonal(G) - a * a
+    grad = 0.5 * np.asarray(node.grad(_Weight(_condensed(G.T), w_diag)), dtype=float)
+    if n_term:  # the run term reads blocks of a full weight in one-triangle form
+        upper = np.triu(G.T, 1)
+        upper[np.diag_indices(n)] = w_diag
+        grad = np.concatenate([grad, 0.5 * run_blocks.gradient(upper, run_term)])
     return lml, grad
 
 
