@@ -7,7 +7,6 @@ from threadpoolctl import threadpool_limits
 
 from wheelgp.evaluate.inputs import (
     best_method,
-    chosen_sparse,
     compare_inputs,
     inputs_markdown_frame,
     inputs_table,
@@ -200,36 +199,29 @@ def test_above_the_exact_row_limit_both_sides_are_the_sparse_models_the_evaluati
     assert not np.allclose(thesis["mean"], peers["se_ard_exact"][0])
 
 
-def test_the_best_search_model_is_refitted_with_the_sparse_deployment_the_evaluation_chose():
-    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
-
-    train, validation, test = splits()  # 100 training rows
-    kernel = ConstantKernel() * RBF([1.0, 1.0]) + WhiteKernel()
-    runs = {}
-    cases = {
-        "chosen": (20, {"inducing": 40, "max_iter": 3}),
-        "default": (20, None),
-        "as": (40, None),
-    }
-    for label, (inducing, chosen) in cases.items():
-        sparse = {
-            "exact_row_limit": 60,
-            "inducing": inducing,
-            "max_iter": 3 if chosen is None else 0,
-        }
-        settings = {**SMALL, "sparse": sparse}
-        with threadpool_limits(1):
-            out = compare_inputs(
-                train, validation, test, ["a", "slip"], ["a"], "force_x", settings,
-                best_kernel=kernel, best_sparse=chosen,
-            )  # fmt: skip
-        runs[label] = out[out["model"] == "best_search"]["mean"].to_numpy()
-    # the same model as with m = 40 and 3 iterations as the study's own settings
-    np.testing.assert_allclose(runs["chosen"], runs["as"])
-    assert not np.allclose(runs["chosen"], runs["default"])
-    assert chosen_sparse({"sparse_choice": []}) is None
-    trace = [
-        {"inducing": 20, "max_iter": 0, "chosen": False},
-        {"inducing": 20, "max_iter": 10, "chosen": True},
-    ]
-    assert chosen_sparse({"sparse_choice": trace}) == {"inducing": 20, "max_iter": 10}
+def test_best_search_is_the_evaluations_final_model_not_a_refit():
+    train, validation, test = splits()
+    final = pd.concat(
+        [
+            test[["run_id", "step"]].assign(model=m, mean=float(i), std=1.0 + i)
+            for i, m in enumerate(("basic", "found", "final"))
+        ]
+    ).sample(frac=1.0, random_state=0)  # another row order than the test split's
+    with threadpool_limits(1):
+        out = compare_inputs(
+            train, validation, test, ["a", "slip"], ["a"], "force_x", SMALL,
+            best_predictions=final,
+        )  # fmt: skip
+    best = out[out["model"] == "best_search"]
+    assert set(best["inputs"]) == {"derived"}  # the thesis inputs' searches are not run
+    assert best["mean"].tolist() == [2.0] * len(test)
+    assert best["std"].tolist() == [3.0] * len(test)
+    assert best["run_id"].tolist() == test["run_id"].tolist()
+    assert best["step"].tolist() == test["step"].tolist()
+    partial = final.reset_index(drop=True)
+    partial = partial.drop(partial.index[partial["model"] == "final"][0])
+    with pytest.raises(ValueError, match=r"predictions of 'final' miss test row"):
+        compare_inputs(
+            train, validation, test, ["a", "slip"], ["a"], "force_x", SMALL,
+            best_predictions=partial,
+        )  # fmt: skip

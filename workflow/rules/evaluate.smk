@@ -90,12 +90,12 @@ rule learning_curve:
 
 
 rule compare_inputs:
-    # Derived vs thesis inputs: a few models refitted on both input sets (repeat 0 by default).
+    # Derived vs thesis inputs: a few models on both input sets (repeat 0 by default).
     input:
         **model_inputs("train", "validation", "test"),
         derived=dataset_path("derive/columns.csv"),
-        kernels=per_method(repeat_path("search/{method}/kernel.json")),
         fitted=per_method(repeat_path("evaluate/{method}/fitted.json")),
+        final=per_method(repeat_path("evaluate/{method}/predictions.parquet")),
         peers=repeat_path("peers/predictions.parquet"),
     output:
         predictions=repeat_path("inputs/predictions.parquet"),

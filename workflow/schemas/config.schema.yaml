@@ -639,8 +639,9 @@ properties:
         type: boolean
         default: true
         description: >
-          also refit basic, SE-ARD, the best searched GP (by validation RMSE) and HGB on the
-          thesis's inputs beside the derived ones (repeat 0): results/tables/repeat_0/inputs.md,
+          also fit basic, SE-ARD and HGB on the thesis's inputs beside the derived ones, and show
+          the best searched GP (by validation RMSE, derived inputs only; repeat 0):
+          results/tables/repeat_0/inputs.md,
           with every metric's by-run interval and the paired (derived - thesis) differences, and
           results/<name>/repeat_0/figures/force_over_time.png
   multifidelity:

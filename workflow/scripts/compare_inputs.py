@@ -4,7 +4,7 @@ Expects (rule with wildcards ``dataset``, ``repeat``):
     input.train, input.validation, input.test   split Parquet files (every column)
     input.features   JSON {"features": [...], "target": ...} (with the derived inputs)
     input.derived    the derive stage's columns.csv (which columns are derived)
-    input.kernels, input.fitted   every method's kernel.json and evaluate fitted.json
+    input.fitted, input.final   every method's evaluate fitted.json and predictions
     input.peers      the peers' test predictions (their SE-ARD and HGB on the derived inputs)
     params.methods, params.settings, params.seed
     output.predictions   Parquet: inputs, model, run_id, step, y, mean, std
@@ -18,7 +18,6 @@ import pandas as pd
 
 from wheelgp.evaluate.inputs import (
     best_method,
-    chosen_sparse,
     compare_inputs,
     inputs_table,
     thesis_columns,
@@ -37,7 +36,7 @@ thesis = thesis_columns(chosen["features"], derived)
 fitted = {
     m: read_json(p) for m, p in zip(snakemake.params.methods, snakemake.input.fitted, strict=True)
 }
-kernels = dict(zip(snakemake.params.methods, snakemake.input.kernels, strict=True))
+final = dict(zip(snakemake.params.methods, snakemake.input.final, strict=True))
 best = best_method(fitted)
 train, validation, test = (
     pd.read_parquet(getattr(snakemake.input, s)) for s in ("train", "validation", "test")
@@ -50,11 +49,9 @@ predictions = compare_inputs(
     thesis,
     chosen["target"],
     snakemake.params.settings,
-    best_kernel=(fitted[best].get("final_kernel") or read_json(kernels[best])) if best else None,
-    best_config=fitted[best]["chosen"] if best else None,
     random_state=snakemake.params.seed,
     peer_predictions=pd.read_parquet(snakemake.input.peers),
-    best_sparse=chosen_sparse(fitted[best]) if best else None,
+    best_predictions=pd.read_parquet(final[best]) if best else None,
 )
 table = inputs_table(predictions, seed=snakemake.params.seed)
 table.insert(0, "dataset", snakemake.wildcards.dataset)

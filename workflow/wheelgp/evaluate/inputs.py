@@ -12,16 +12,16 @@ on the test runs:
   early-stopped on the peers' validation rows), so both tables mean the same
   models by those names (on the derived inputs the pipeline passes the peers'
   own predictions instead of refitting them);
-* ``best_search``: on the derived inputs only, the searched kernel whose final
-  model had the lowest *validation* RMSE, refitted with its chosen options
-  (the thesis inputs' searches are not run: that would double the study).
+* ``best_search``: on the derived inputs only, the final model of the search method
+  whose final model had the lowest *validation* RMSE: the evaluation's own test
+  predictions of it, not refitted (the thesis inputs' searches are not run: that would
+  double the study).
 
 Every GP is the model the evaluation reports: with more training rows than
 ``sparse.exact_row_limit``, the exact fit on the GP subsample refitted as a
 sparse GP on every training row (:func:`wheelgp.evaluate.evaluate.refit_sparse`),
-on both input sets (``best_search`` with the sparse deployment the
-evaluation chose for that final model), so this table and the overall table
-agree on the models they share.
+on both input sets, so this table and the overall table agree on the models they
+share.
 
 For every model present on both sides, the paired by-run bootstrap interval
 of (derived - thesis) RMSE and NLPD says whether the difference is real: the
@@ -38,18 +38,12 @@ import pandas as pd
 
 from wheelgp.contract import RUN_ID, STEP
 from wheelgp.evaluate.compare import N_RESAMPLES
-from wheelgp.evaluate.evaluate import refit_sparse, with_sparse
+from wheelgp.evaluate.evaluate import refit_sparse
 from wheelgp.evaluate.intervals import bootstrap_from_predictions, interval_cells
-from wheelgp.evaluate.models import (
-    basic_kernel,
-    design_matrix,
-    evaluation_protocol,
-    run_ids,
-    with_validation_variance,
-)
+from wheelgp.evaluate.models import basic_kernel, design_matrix, evaluation_protocol, run_ids
 from wheelgp.evaluate.peers import fit_peer, fit_se_ard_peer, predict_peer
 from wheelgp.evaluate.settings import beyond_exact_limit, resolve_settings
-from wheelgp.gp.fit import FitConfig, fit_gp, predict_gp, subsample_rows
+from wheelgp.gp.fit import fit_gp, predict_gp, subsample_rows
 from wheelgp.gp.runs import RowRuns, take_rows
 
 #: The models of the comparison, in table order.
@@ -79,14 +73,6 @@ def best_method(fitted: Mapping[str, Mapping]) -> str | None:
     return min(sorted(scores), key=scores.get) if scores else None
 
 
-def chosen_sparse(fitted: Mapping) -> dict | None:
-    """The sparse deployment chosen for a method's final model, ``{"inducing": m,
-    "max_iter": k}`` (its ``fitted.json``'s ``sparse_choice``), or None where there
-    was no choice."""
-    chosen = [row for row in fitted.get("sparse_choice") or () if row["chosen"]]
-    return {k: int(chosen[0][k]) for k in ("inducing", "max_iter")} if chosen else None
-
-
 def _same(row: Mapping, config: Mapping) -> bool:
     return all(row.get(k) == v for k, v in config.items())
 
@@ -99,11 +85,9 @@ def compare_inputs(
     thesis_features: Sequence[str],
     target: str,
     settings: Mapping | None = None,
-    best_kernel=None,
-    best_config: Mapping | None = None,
     random_state=0,
     peer_predictions: pd.DataFrame | None = None,
-    best_sparse: Mapping | None = None,
+    best_predictions: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
     """Test predictions of every compared model on both input sets.
 
@@ -114,20 +98,16 @@ def compare_inputs(
     derived_features, thesis_features : the two input sets.
     target : str
     settings : evaluation settings (the GP subsample, the peers' settings).
-    best_kernel : KernelExpr JSON or kernel, optional
-        the best method's kernel (fitted on the derived inputs only).
-    best_config : FitConfig fields of that method's final model.
     random_state : int
     peer_predictions : DataFrame ``model, run_id, step, mean, std``, optional
         the evaluation's peer predictions of these test rows on the derived
         inputs (``wheelgp.evaluate.peers.evaluate_peers``, same settings and
         seed): their ``se_ard`` and ``hgb`` are the derived side's, not
         refitted (they are the same models).
-    best_sparse : mapping, optional
-        the sparse deployment the evaluation chose for that final model
-        (:func:`chosen_sparse`); ``best_search``'s sparse refit uses it, so it is
-        the model the overall table reports (default: ``sparse.inducing`` and
-        ``sparse.max_iter``).
+    best_predictions : DataFrame ``model, run_id, step, mean, std``, optional
+        the evaluation's test predictions of the best method
+        (:func:`best_method`; ``wheelgp.evaluate.evaluate``): its ``final`` model is
+        the derived side's ``best_search``.
 
     Returns
     -------
@@ -144,23 +124,23 @@ def compare_inputs(
         gp_runs = take_rows(runs, rows)
         X_val, y_val = design_matrix(validation, columns, target, "validation")
         X_test, y_test = design_matrix(test, columns, target, "test")
-        gps = {"basic": (basic_kernel(len(columns)), evaluation_protocol(settings))}
-        deployed = {"basic": settings}
-        if inputs == "derived" and best_kernel is not None:
-            gps["best_search"] = (best_kernel, FitConfig(**(best_config or {})))
-            deployed["best_search"] = with_sparse(settings, best_sparse or {})
-        sparse = beyond_exact_limit(len(y_all), settings)
         predictions = {}
-        for name, (kernel, config) in gps.items():
-            model = fit_gp(kernel, X_all[rows], y_all[rows], config, random_state, runs=gp_runs)
-            if model.ok and sparse:
-                model = refit_sparse(model, X_all, y_all, deployed[name], random_state, runs)
-            if name == "best_search":  # deployed as the final model is
-                model = with_validation_variance(model, X_val, y_val, settings)
-            if model.ok:
-                predictions[name] = predict_gp(model, X_test, settings["predict_chunk"])
+        model = fit_gp(
+            basic_kernel(len(columns)),
+            X_all[rows],
+            y_all[rows],
+            evaluation_protocol(settings),
+            random_state,
+            runs=gp_runs,
+        )
+        if model.ok and beyond_exact_limit(len(y_all), settings):
+            model = refit_sparse(model, X_all, y_all, settings, random_state, runs)
+        if model.ok:
+            predictions["basic"] = predict_gp(model, X_test, settings["predict_chunk"])
+        if inputs == "derived" and best_predictions is not None:
+            predictions.update(_taken(test, best_predictions, {"final": "best_search"}))
         if inputs == "derived" and peer_predictions is not None:
-            predictions.update(_peers_on(test, peer_predictions))
+            predictions.update(_taken(test, peer_predictions, {"se_ard": "se_ard", "hgb": "hgb"}))
         else:  # SE-ARD and HGB exactly as the evaluation's peers of the same names
             se_ard = fit_se_ard_peer(
                 X_all, y_all, X_val, y_val, rows, settings, random_state, runs, val_runs
@@ -189,23 +169,24 @@ def compare_inputs(
     return pd.concat(parts, ignore_index=True)
 
 
-def _peers_on(test: pd.DataFrame, peer_predictions: pd.DataFrame) -> dict:
-    """``{model: (mean, std)}`` of the peers SE-ARD and HGB on ``test``'s rows, in its order."""
+def _taken(test: pd.DataFrame, predictions: pd.DataFrame, names: Mapping[str, str]) -> dict:
+    """``{name: (mean, std)}`` on ``test``'s rows, in its order, of the models ``names``
+    maps from (``model`` in ``predictions``) to (their names here)."""
     keys = test[[RUN_ID, STEP]].astype({RUN_ID: str}).reset_index(drop=True)
     out = {}
-    present = set(peer_predictions["model"])
-    for name in ("se_ard", "hgb"):
-        if name not in present:
+    present = set(predictions["model"])
+    for model, name in names.items():
+        if model not in present:
             continue
-        block = peer_predictions[peer_predictions["model"] == name]
+        block = predictions[predictions["model"] == model]
         block = block[[RUN_ID, STEP, "mean", "std"]].astype({RUN_ID: str})
         rows = keys.merge(block, on=[RUN_ID, STEP], how="left", validate="one_to_one")
         if rows["mean"].isna().all():
-            continue  # the peer's fit failed (NaN predictions) or it was not run
+            continue  # the model's fit failed (NaN predictions) or it was not run
         if rows["mean"].isna().any():
             missing = rows.loc[rows["mean"].isna(), [RUN_ID, STEP]].iloc[0].tolist()
             raise ValueError(
-                f"compare inputs: the peer predictions of {name!r} miss test row "
+                f"compare inputs: the predictions of {model!r} miss test row "
                 f"(run_id, step) = {tuple(missing)}"
             )
         out[name] = (rows["mean"].to_numpy(float), rows["std"].to_numpy(float))
