@@ -604,12 +604,12 @@ def fast_log_marginal_likelihood(
     inv, info = lapack.dpotri(c, lower=1, overwrite_c=1)
     if info != 0:
         return -np.inf, np.zeros(kernel.n_dims + n_term)
-    # inv holds the lower (Fortran) triangle of K^-1 (the other triangle is
-    # left over from K); W_hat = alpha alpha^T - (2 tril(K^-1) - diag(K^-1))
-    # has the same inner product as W with every symmetric matrix.
+    # inv holds the lower (Fortran) triangle of K^-1 (the other triangle is left over
+    # from K): weighted by -2 below the diagonal and -1 on it, plus 2 alpha alpha^T, the
+    # strict triangle holds 2 W, W = alpha alpha^T - K^-1, and the diagonal W + alpha^2
+    # (the upper triangle of the C-ordered G.T)
     np.multiply(inv, _triangle_weights(n), out=inv)
     G = blas.dger(2.0, a, a, a=inv, overwrite_a=1)
-    # W = alpha alpha^T - K^-1: G.T's strict upper triangle holds 2 W, its diagonal W + a^2
     w_diag = np.diagonal(G) - a * a
     grad = 0.5 * np.asarray(node.grad(_Weight(_condensed(G.T), w_diag)), dtype=float)
     if n_term:  # the run term reads blocks of a full weight in one-triangle form
