@@ -693,7 +693,7 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     from wheelgp.evaluate.models import with_validation_variance
     from wheelgp.evaluate.settings import resolve_settings
     from wheelgp.gp.fit import fit_gp, subsample_rows
-    from wheelgp.gp.runs import RowRuns
+    from wheelgp.gp.runs import RowRuns, take_rows
 
     settings = resolve_settings(evaluation)
     features, _, frames, X, y = _repeat_splits(repeat_dir)
@@ -702,12 +702,12 @@ def structure_panel(repeat_dir, structures=PANEL_STRUCTURES, evaluation=None, se
     peer = _se_ard_peer(frames, X, y, settings, seed).estimator
     deploy = Deployment(X["train"], y["train"], settings, seed, runs)
     validation_runs = frames["validation"][RUN_ID].to_numpy()
+    gp_runs = take_rows(runs, rows)
     out = []
     for text in structures:
         t0 = time.perf_counter()
         kernel = parse_kernel(text).to_sklearn(len(features))
         # the peer's fit options: the protocol and its restarts
-        gp_runs = None if runs is None else runs.take(rows)
         fit = fit_gp(kernel, X["train"][rows], y["train"][rows], peer.config, seed, runs=gp_runs)
         model, _ = choose_sparse(
             fit,

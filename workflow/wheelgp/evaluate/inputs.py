@@ -116,12 +116,13 @@ def compare_inputs(
     """
     settings = resolve_settings(settings)
     val_runs = run_ids(validation)
+    # the same training rows and subsample on both input sets
+    rows = subsample_rows(len(train), settings["train_subsample"], random_state)
+    runs = RowRuns.from_frame(train)
+    gp_runs = take_rows(runs, rows)
     parts = []
     for inputs, columns in (("derived", derived_features), ("thesis", thesis_features)):
         X_all, y_all = design_matrix(train, columns, target, "train")
-        rows = subsample_rows(len(y_all), settings["train_subsample"], random_state)
-        runs = RowRuns.from_frame(train)
-        gp_runs = take_rows(runs, rows)
         X_val, y_val = design_matrix(validation, columns, target, "validation")
         X_test, y_test = design_matrix(test, columns, target, "test")
         predictions = {}
